@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.22)
+# C is enabled because PCL's VTK config needs it.
+project(cylpose VERSION 0.1.0 DESCRIPTION "Posture measurement benchmark for articulated manipulators"
+        LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CYLPOSE_WERROR "Fail the build on a warning in cylpose's own code" ON)
+option(CYLPOSE_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(CYLPOSE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Warnings for our own targets only: third-party headers come in through imported targets,
+# whose include directories CMake marks SYSTEM, so their warnings stay silent.
+add_library(cylpose_warnings INTERFACE)
+target_compile_options(cylpose_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${CYLPOSE_WERROR}>:-Werror>)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(urdfdom REQUIRED)
+find_package(assimp REQUIRED)
+
+# Every folder is one library; includes are spelled from the repository root: "robots/urdf.h".
+function(cylpose_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(cylpose_${name} ${ARG_SOURCES})
+  add_library(cylpose::${name} ALIAS cylpose_${name})
+  target_include_directories(cylpose_${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(cylpose_${name} PUBLIC ${ARG_PUBLIC} PRIVATE cylpose_warnings ${ARG_PRIVATE})
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(robots)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

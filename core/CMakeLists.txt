@@ -1,0 +1,1 @@
+cylpose_library(core SOURCES error.cpp PUBLIC Eigen3::Eigen)

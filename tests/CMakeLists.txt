@@ -1,0 +1,16 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test executable per library folder, mirroring the tree: tests/<folder>/*_test.cpp.
+function(cylpose_test_folder folder)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  add_executable(${folder}_test ${sources})
+  target_link_libraries(${folder}_test PRIVATE ${ARG_LIBS} cylpose_warnings GTest::gtest_main)
+  target_compile_definitions(${folder}_test PRIVATE CYLPOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # PRE_TEST: listing the tests happens when ctest runs, not at build time.
+  gtest_discover_tests(${folder}_test DISCOVERY_MODE PRE_TEST)
+endfunction()
+
+cylpose_test_folder(core LIBS cylpose::core)
+cylpose_test_folder(robots LIBS cylpose::robots)
