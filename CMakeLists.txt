@@ -28,6 +28,11 @@ target_compile_options(cylpose_warnings INTERFACE -Wall -Wextra -Wpedantic
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(urdfdom REQUIRED)
 find_package(assimp REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
+find_package(nlohmann_json 3 REQUIRED)
 
 # Every folder is one library; includes are spelled from the repository root: "robots/urdf.h".
 function(cylpose_library name)
@@ -40,8 +45,14 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(robots)
+add_subdirectory(simulator)
 
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
+endif()
+
+option(CYLPOSE_BENCH "Build the Google Benchmark suites in bench/" ON)
+if(CYLPOSE_BENCH)
+  add_subdirectory(bench)
 endif()

@@ -14,3 +14,6 @@ endfunction()
 
 cylpose_test_folder(core LIBS cylpose::core)
 cylpose_test_folder(robots LIBS cylpose::robots)
+cylpose_test_folder(simulator LIBS cylpose::simulator)
+target_include_directories(simulator_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(simulator_test PRIVATE ${PCL_LIBRARIES} opencv_core opencv_imgcodecs)

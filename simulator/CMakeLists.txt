@@ -1,0 +1,5 @@
+cylpose_library(simulator
+  SOURCES occluder.cpp scene.cpp sensor.cpp rig.cpp simulator.cpp dataset_writer.cpp
+  PUBLIC cylpose::core cylpose::robots
+  PRIVATE embree TBB::tbb ${PCL_LIBRARIES} opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
+target_include_directories(cylpose_simulator SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})

@@ -1,0 +1,135 @@
+#include "simulator/dataset_writer.h"
+
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/units.h"
+
+namespace cylpose::simulator {
+namespace fs = std::filesystem;
+namespace {
+
+std::string TempName(const fs::path& path) { return path.string() + ".tmp"; }
+
+[[noreturn]] void WriteFailed(const fs::path& path) {
+  throw std::runtime_error(path.string() + ": cannot write");
+}
+
+}  // namespace
+
+void WriteFileAtomically(const fs::path& path, const std::string& text) {
+  const std::string temp = TempName(path);
+  {
+    std::ofstream file(temp, std::ios::binary | std::ios::trunc);
+    file << text;
+    file.flush();
+    if (!file) WriteFailed(temp);
+  }
+  fs::rename(temp, path);
+}
+
+std::string CamerasJson(const Rig& rig) {
+  nlohmann::ordered_json cameras = nlohmann::ordered_json::array();
+  for (const RigCamera& c : rig.cameras) {
+    const CameraIntrinsics& k = c.sensor.intrinsics;
+    nlohmann::ordered_json j;
+    j["name"] = c.name;
+    j["sensor"] = c.sensor.name;
+    j["width_px"] = k.width_px;
+    j["height_px"] = k.height_px;
+    j["fx_px"] = k.fx_px;
+    j["fy_px"] = k.fy_px;
+    j["cx_px"] = k.cx_px;
+    j["cy_px"] = k.cy_px;
+    j["distortion"] = k.distortion;
+    std::vector<double> X(16);
+    for (int r = 0; r < 4; ++r) {
+      for (int col = 0; col < 4; ++col) X[4 * r + col] = c.X_BC.matrix()(r, col);
+    }
+    j["X_BC"] = X;
+    cameras.push_back(j);
+  }
+  nlohmann::ordered_json root;
+  root["cameras"] = cameras;
+  return root.dump(2) + "\n";
+}
+
+DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int joint_count)
+    : dir_(dir), rig_(nominal_rig), joint_count_(joint_count) {
+  fs::create_directories(dir_ / "frames");
+  WriteFileAtomically(dir_ / "cameras.json", CamerasJson(rig_));
+}
+
+std::string DatasetWriter::FrameFolderName(int frame) {
+  std::ostringstream name;
+  name << std::setw(6) << std::setfill('0') << frame;
+  return name.str();
+}
+
+std::string DatasetWriter::FramesCsvHeader(int joint_count) {
+  std::string header = "frame";
+  for (int j = 1; j <= joint_count; ++j) header += ",q" + std::to_string(j) + "_deg";
+  for (int link : {2, 3, 5}) {
+    const std::string l = "link" + std::to_string(link);
+    header += "," + l + "_visible_points," + l + "_visible_fraction";
+  }
+  return header;
+}
+
+std::string DatasetWriter::FramesCsvRow(const FrameTruth& truth) {
+  std::ostringstream row;
+  row << truth.frame;
+  // 17 significant digits: a double read back is the same double.
+  row << std::setprecision(17);
+  for (int j = 0; j < truth.q_rad.size(); ++j) row << "," << RadToDeg(truth.q_rad[j]);
+  row << std::setprecision(6);
+  for (int link : {2, 3, 5}) {
+    row << "," << truth.links[link].visible_points << "," << truth.links[link].visible_fraction;
+  }
+  return row.str();
+}
+
+void DatasetWriter::Write(const RenderedFrame& frame) {
+  const std::string name = FrameFolderName(frame.truth.frame);
+  const fs::path final_dir = dir_ / "frames" / name;
+  const fs::path temp_dir = dir_ / "frames" / (name + ".tmp");
+  fs::remove_all(temp_dir);
+  fs::create_directories(temp_dir);
+  for (size_t v = 0; v < frame.observation.views.size(); ++v) {
+    const View& view = frame.observation.views[v];
+    const int W = view.intrinsics.width_px, H = view.intrinsics.height_px;
+    const fs::path base = temp_dir / view.camera_name;
+    if (pcl::io::savePCDFileBinaryCompressed(base.string() + ".pcd", *view.cloud) != 0) {
+      WriteFailed(base.string() + ".pcd");
+    }
+    const cv::Mat depth(H, W, CV_16UC1, const_cast<std::uint16_t*>(view.depth_mm.data()));
+    cv::Mat bgr(H, W, CV_8UC3);  // OpenCV stores colour as BGR
+    for (int i = 0; i < W * H; ++i) {
+      for (int c = 0; c < 3; ++c) bgr.data[3 * i + c] = view.rgb[3 * i + 2 - c];
+    }
+    const cv::Mat label(H, W, CV_8UC1, const_cast<std::uint8_t*>(frame.labels[v].data()));
+    if (!cv::imwrite(base.string() + "_depth.png", depth))
+      WriteFailed(base.string() + "_depth.png");
+    if (!cv::imwrite(base.string() + "_rgb.png", bgr)) WriteFailed(base.string() + "_rgb.png");
+    if (!cv::imwrite(base.string() + "_label.png", label))
+      WriteFailed(base.string() + "_label.png");
+  }
+  fs::remove_all(final_dir);
+  fs::rename(temp_dir, final_dir);
+
+  rows_[frame.truth.frame] = FramesCsvRow(frame.truth);
+  std::string csv = FramesCsvHeader(joint_count_) + "\n";
+  for (const auto& [index, row] : rows_) csv += row + "\n";
+  WriteFileAtomically(dir_ / "frames.csv", csv);
+}
+
+}  // namespace cylpose::simulator

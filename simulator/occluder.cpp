@@ -1,0 +1,91 @@
+#include "simulator/occluder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "core/error.h"
+
+namespace cylpose::simulator {
+
+void Occluder::Validate(const std::string& source) const {
+  auto positive = [&](double value, const char* field) {
+    if (!(std::isfinite(value) && value > 0)) {
+      throw InputError(source, field, "must be a finite number > 0");
+    }
+  };
+  switch (shape) {
+    case OccluderShape::kBox:
+      for (int i = 0; i < 3; ++i) positive(box_size_m[i], "size_m");
+      break;
+    case OccluderShape::kCylinder:
+      positive(radius_m, "radius_m");
+      positive(length_m, "length_m");
+      break;
+    case OccluderShape::kCapsule:
+      positive(radius_m, "radius_m");
+      if (!(std::isfinite(length_m) && length_m >= 0)) {
+        throw InputError(source, "length_m", "must be a finite number >= 0");
+      }
+      break;
+    case OccluderShape::kSphere:
+      positive(radius_m, "radius_m");
+      break;
+  }
+  if (!X_BO.matrix().allFinite()) throw InputError(source, "pose", "is not finite");
+  if (!rgb.allFinite() || (rgb.array() < 0).any() || (rgb.array() > 1).any()) {
+    throw InputError(source, "rgb", "must be 3 numbers in [0, 1]");
+  }
+}
+
+std::vector<Occluder> HumanOperator(const Eigen::Isometry3d& X_BF, double height_m) {
+  const double s = height_m / 1.75;  // proportions of a 1.75 m person
+  const Eigen::Vector3d shirt(0.45, 0.42, 0.38), skin(0.80, 0.62, 0.52), trousers(0.25, 0.25, 0.28);
+  // A capsule from a to b (in F) of radius r.
+  auto capsule = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r,
+                     const Eigen::Vector3d& rgb) {
+    Occluder o;
+    o.shape = OccluderShape::kCapsule;
+    o.radius_m = r * s;
+    o.length_m = (b - a).norm() * s;
+    Eigen::Isometry3d X_FO = Eigen::Isometry3d::Identity();
+    X_FO.translation() = (a + b) / 2 * s;
+    X_FO.linear() =
+        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), b - a).toRotationMatrix();
+    o.X_BO = X_BF * X_FO;
+    o.rgb = rgb;
+    return o;
+  };
+  std::vector<Occluder> parts;
+  parts.push_back(capsule({0, 0, 1.05}, {0, 0, 1.40}, 0.17, shirt));           // torso
+  parts.push_back(capsule({0, 0.26, 1.42}, {0.05, 0.28, 1.12}, 0.05, shirt));  // upper arms
+  parts.push_back(capsule({0, -0.26, 1.42}, {0.05, -0.28, 1.12}, 0.05, shirt));
+  parts.push_back(capsule({0.05, 0.28, 1.12}, {0.32, 0.22, 1.05}, 0.04, skin));    // forearms,
+  parts.push_back(capsule({0.05, -0.28, 1.12}, {0.32, -0.22, 1.05}, 0.04, skin));  // reaching
+  parts.push_back(capsule({0, 0.10, 0.08}, {0, 0.10, 0.92}, 0.075, trousers));     // legs
+  parts.push_back(capsule({0, -0.10, 0.08}, {0, -0.10, 0.92}, 0.075, trousers));
+  Occluder head;
+  head.shape = OccluderShape::kSphere;
+  head.radius_m = 0.11 * s;
+  head.X_BO = X_BF * Eigen::Translation3d(0, 0, 1.64 * s);
+  head.rgb = skin;
+  parts.push_back(head);
+  return parts;
+}
+
+Eigen::Isometry3d InterpolatePath(const std::vector<Eigen::Isometry3d>& waypoints, double s) {
+  if (waypoints.empty()) throw std::invalid_argument("InterpolatePath: no waypoints");
+  if (waypoints.size() == 1 || !(s > 0)) return waypoints.front();
+  const double x = std::min(s, 1.0) * static_cast<double>(waypoints.size() - 1);
+  const size_t i = std::min(static_cast<size_t>(x), waypoints.size() - 2);
+  const double t = x - static_cast<double>(i);
+  const Eigen::Isometry3d& a = waypoints[i];
+  const Eigen::Isometry3d& b = waypoints[i + 1];
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() =
+      Eigen::Quaterniond(a.linear()).slerp(t, Eigen::Quaterniond(b.linear())).toRotationMatrix();
+  X.translation() = (1 - t) * a.translation() + t * b.translation();
+  return X;
+}
+
+}  // namespace cylpose::simulator

@@ -1,0 +1,37 @@
+#pragma once
+// Things in the scene that are not the robot: boxes, cylinders, capsules and spheres placed by
+// pose, and a simple human operator built from them. The floor and the pedestal are not here: the
+// floor is part of the scene's options, the pedestal part of the robot description.
+
+#include <vector>
+
+#include <Eigen/Geometry>
+
+namespace cylpose::simulator {
+
+enum class OccluderShape { kBox, kCylinder, kCapsule, kSphere };
+
+struct Occluder {
+  OccluderShape shape{OccluderShape::kBox};
+  // Box: full edge lengths along O's axes. Cylinder, capsule: radius_m and length_m along O's z
+  // (a capsule's length is between its sphere centres). Sphere: radius_m.
+  Eigen::Vector3d box_size_m{Eigen::Vector3d::Zero()};
+  double radius_m{0.0};
+  double length_m{0.0};
+  Eigen::Isometry3d X_BO{Eigen::Isometry3d::Identity()};  // centred on O's origin
+  Eigen::Vector3d rgb{0.55, 0.45, 0.40};
+
+  // Throws InputError(source, "<field>", ...) naming the bad field.
+  void Validate(const std::string& source) const;
+};
+
+// A standing person whose feet frame F is on the floor (z up, facing +x), `height_m` tall:
+// torso, head, two upper arms, two lower arms and two legs, each a capsule or sphere, in
+// clothes of a dull colour that no colour threshold for blue, red or green should take.
+std::vector<Occluder> HumanOperator(const Eigen::Isometry3d& X_BF, double height_m = 1.75);
+
+// Piecewise-linear interpolation of a path of poses (positions linearly, rotations by slerp) at
+// s in [0, 1]; s is clamped. One waypoint gives a static pose.
+Eigen::Isometry3d InterpolatePath(const std::vector<Eigen::Isometry3d>& waypoints, double s);
+
+}  // namespace cylpose::simulator

@@ -1,0 +1,442 @@
+#include "simulator/scene.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <embree3/rtcore.h>
+
+#include "core/error.h"
+#include "core/units.h"
+
+namespace cylpose::simulator {
+namespace {
+
+struct Mesh {
+  std::vector<Eigen::Vector3f> vertices;
+  std::vector<Eigen::Vector3i> triangles;
+
+  void Append(const Mesh& other, const Eigen::Vector3f& offset) {
+    const int first = static_cast<int>(vertices.size());
+    for (const auto& v : other.vertices) vertices.push_back(v + offset);
+    for (const auto& t : other.triangles) triangles.push_back(t + Eigen::Vector3i::Constant(first));
+  }
+};
+
+// Axis z, centred on the origin, closed by two caps.
+Mesh CylinderMesh(double radius, double length, int segments) {
+  Mesh m;
+  const float r = static_cast<float>(radius), h = static_cast<float>(length / 2);
+  for (int i = 0; i < segments; ++i) {
+    const double a = 2 * kPi * i / segments;
+    const float x = r * static_cast<float>(std::cos(a)), y = r * static_cast<float>(std::sin(a));
+    m.vertices.emplace_back(x, y, -h);
+    m.vertices.emplace_back(x, y, h);
+  }
+  const int bottom = static_cast<int>(m.vertices.size());
+  m.vertices.emplace_back(0, 0, -h);
+  m.vertices.emplace_back(0, 0, h);
+  for (int i = 0; i < segments; ++i) {
+    const int j = (i + 1) % segments;
+    const int b0 = 2 * i, t0 = 2 * i + 1, b1 = 2 * j, t1 = 2 * j + 1;
+    m.triangles.emplace_back(b0, b1, t1);
+    m.triangles.emplace_back(b0, t1, t0);
+    m.triangles.emplace_back(bottom, b1, b0);
+    m.triangles.emplace_back(bottom + 1, t0, t1);
+  }
+  return m;
+}
+
+Mesh SphereMesh(double radius, int around = 64, int up = 32) {
+  Mesh m;
+  for (int j = 0; j <= up; ++j) {
+    const double polar = kPi * j / up;
+    for (int i = 0; i < around; ++i) {
+      const double a = 2 * kPi * i / around;
+      m.vertices.emplace_back(static_cast<float>(radius * std::sin(polar) * std::cos(a)),
+                              static_cast<float>(radius * std::sin(polar) * std::sin(a)),
+                              static_cast<float>(radius * std::cos(polar)));
+    }
+  }
+  for (int j = 0; j < up; ++j) {
+    for (int i = 0; i < around; ++i) {
+      const int i1 = (i + 1) % around;
+      const int a = j * around + i, b = j * around + i1;
+      const int c = (j + 1) * around + i, d = (j + 1) * around + i1;
+      if (j > 0) m.triangles.emplace_back(a, b, d);
+      if (j + 1 < up) m.triangles.emplace_back(a, d, c);
+    }
+  }
+  return m;
+}
+
+Mesh BoxMesh(const Eigen::Vector3d& size) {
+  Mesh m;
+  const Eigen::Vector3f h = (size / 2).cast<float>();
+  for (int i = 0; i < 8; ++i) {
+    m.vertices.emplace_back((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(),
+                            (i & 4) ? h.z() : -h.z());
+  }
+  const int quads[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1},
+                           {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
+  for (const auto& q : quads) {
+    m.triangles.emplace_back(q[0], q[1], q[2]);
+    m.triangles.emplace_back(q[0], q[2], q[3]);
+  }
+  return m;
+}
+
+Mesh CapsuleMesh(double radius, double length, int segments) {
+  Mesh m = CylinderMesh(radius, std::max(length, 1e-6), segments);
+  const Mesh sphere = SphereMesh(radius);
+  m.Append(sphere, Eigen::Vector3f(0, 0, static_cast<float>(length / 2)));
+  m.Append(sphere, Eigen::Vector3f(0, 0, static_cast<float>(-length / 2)));
+  return m;
+}
+
+Mesh VisualMesh(const robots::Visual& visual, int segments) {
+  switch (visual.type) {
+    case robots::ShapeType::kBox:
+      return BoxMesh(visual.box_size_m);
+    case robots::ShapeType::kCylinder:
+      return CylinderMesh(visual.radius_m, visual.length_m, segments);
+    case robots::ShapeType::kSphere:
+      return SphereMesh(visual.radius_m);
+    case robots::ShapeType::kMesh: {
+      if (!visual.mesh)
+        throw std::invalid_argument("Scene: mesh visual '" + visual.name +
+                                    "' was parsed without loading its mesh");
+      Mesh m;
+      m.vertices = visual.mesh->vertices_G_m;
+      m.triangles = visual.mesh->triangles;
+      return m;
+    }
+  }
+  return {};
+}
+
+Mesh OccluderMesh(const Occluder& o, int segments) {
+  switch (o.shape) {
+    case OccluderShape::kBox:
+      return BoxMesh(o.box_size_m);
+    case OccluderShape::kCylinder:
+      return CylinderMesh(o.radius_m, o.length_m, segments);
+    case OccluderShape::kCapsule:
+      return CapsuleMesh(o.radius_m, o.length_m, segments);
+    case OccluderShape::kSphere:
+      return SphereMesh(o.radius_m);
+  }
+  return {};
+}
+
+bool SameShape(const Occluder& a, const Occluder& b) {
+  return a.shape == b.shape && a.box_size_m == b.box_size_m && a.radius_m == b.radius_m &&
+         a.length_m == b.length_m;
+}
+
+Eigen::Vector3f Luminance(const Eigen::Vector4d& rgba) { return rgba.head<3>().cast<float>(); }
+
+}  // namespace
+
+void SceneOptions::Validate(const std::string& source) const {
+  if (!std::isfinite(floor_z_m)) throw InputError(source, "floor_z_m", "must be finite");
+  if (!floor_rgb.allFinite() || (floor_rgb.array() < 0).any() || (floor_rgb.array() > 1).any()) {
+    throw InputError(source, "floor_rgb", "must be 3 numbers in [0, 1]");
+  }
+  if (cylinder_segments < 8 || cylinder_segments > 4096) {
+    throw InputError(source, "cylinder_segments", "must be 8 to 4096");
+  }
+}
+
+struct Scene::Impl {
+  // One posed shape: its mesh in a scene of its own, instanced into the world scene and, for
+  // robot visuals, into the scene of its label alone.
+  struct Instance {
+    RTCScene shape{nullptr};
+    unsigned world_id{RTC_INVALID_GEOMETRY_ID};
+    RTCGeometry world_instance{nullptr};
+    RTCGeometry label_instance{nullptr};
+    int object{-1};
+    Eigen::AlignedBox3f bounds_G;
+    Eigen::Isometry3d X_BG{Eigen::Isometry3d::Identity()};
+  };
+
+  const robots::KinematicModel* model{nullptr};
+  SceneOptions options;
+  RTCDevice device{nullptr};
+  RTCScene world{nullptr};
+  RTCScene label_alone[kNumLabels] = {};
+  std::vector<Object> objects;
+  std::vector<Instance> robot;      // one per model visual
+  std::vector<Instance> occluders;  // one per occluder
+  std::vector<Occluder> occluder_shapes;
+  std::vector<int> object_of_world_id;          // world geometry id -> object
+  std::vector<Eigen::Matrix3f> R_BG_of_object;  // to bring instanced normals into B
+
+  Impl(const robots::KinematicModel& m, const SceneOptions& o) : model(&m), options(o) {
+    device = rtcNewDevice("threads=1");  // we parallelise over rays ourselves; no build threads
+    if (device == nullptr) throw std::runtime_error("Embree: cannot create a device");
+    world = NewScene();
+    if (options.floor) AddFloor();
+    for (const robots::ModelVisual& v : model->visuals()) {
+      std::uint8_t label = static_cast<std::uint8_t>(v.visual.paper_link);
+      if (label == 0) label = v.visual.name == "pedestal" ? kLabelPedestal : kLabelRobotOther;
+      robot.push_back(MakeInstance(VisualMesh(v.visual, options.cylinder_segments),
+                                   {label, Luminance(v.visual.rgba)}, true));
+    }
+    SetPosture(Eigen::VectorXd::Zero(model->num_joints()));
+  }
+
+  ~Impl() {
+    for (Instance& i : robot) Release(&i);
+    for (Instance& i : occluders) Release(&i);
+    for (RTCScene s : label_alone) {
+      if (s) rtcReleaseScene(s);
+    }
+    rtcReleaseScene(world);
+    rtcReleaseDevice(device);
+  }
+
+  RTCScene NewScene() const {
+    RTCScene scene = rtcNewScene(device);
+    rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
+    return scene;
+  }
+
+  RTCGeometry NewTriangles(const Mesh& mesh) const {
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertices.size()));
+    for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+      for (int k = 0; k < 3; ++k) v[3 * i + k] = mesh.vertices[i][k];
+    }
+    auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0,
+                                                             RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                                             mesh.triangles.size()));
+    for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+      for (int k = 0; k < 3; ++k) t[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
+    }
+    rtcCommitGeometry(g);
+    return g;
+  }
+
+  void AddFloor() {
+    Mesh quad;
+    const float z = static_cast<float>(options.floor_z_m), e = 50.0f;
+    quad.vertices = {{-e, -e, z}, {e, -e, z}, {e, e, z}, {-e, e, z}};
+    quad.triangles = {{0, 1, 2}, {0, 2, 3}};
+    RTCGeometry g = NewTriangles(quad);
+    const unsigned id = rtcAttachGeometry(world, g);
+    rtcReleaseGeometry(g);
+    MapWorldId(id, static_cast<int>(objects.size()));
+    objects.push_back({kLabelFloor, options.floor_rgb.cast<float>()});
+    R_BG_of_object.push_back(Eigen::Matrix3f::Identity());
+  }
+
+  void MapWorldId(unsigned id, int object) {
+    if (object_of_world_id.size() <= id) object_of_world_id.resize(id + 1, -1);
+    object_of_world_id[id] = object;
+  }
+
+  Instance MakeInstance(const Mesh& mesh, const Object& object, bool with_label_scene) {
+    Instance inst;
+    inst.object = static_cast<int>(objects.size());
+    objects.push_back(object);
+    R_BG_of_object.push_back(Eigen::Matrix3f::Identity());
+    for (const auto& v : mesh.vertices) inst.bounds_G.extend(v);
+    inst.shape = NewScene();
+    RTCGeometry g = NewTriangles(mesh);
+    rtcAttachGeometry(inst.shape, g);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(inst.shape);
+    inst.world_instance = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(inst.world_instance, inst.shape);
+    inst.world_id = rtcAttachGeometry(world, inst.world_instance);
+    MapWorldId(inst.world_id, inst.object);
+    if (with_label_scene) {
+      RTCScene& alone = label_alone[object.label];
+      if (alone == nullptr) alone = NewScene();
+      inst.label_instance = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+      rtcSetGeometryInstancedScene(inst.label_instance, inst.shape);
+      rtcAttachGeometry(alone, inst.label_instance);
+    }
+    return inst;
+  }
+
+  void Release(Instance* inst) {
+    if (inst->world_instance) {
+      rtcDetachGeometry(world, inst->world_id);
+      object_of_world_id[inst->world_id] = -1;
+      rtcReleaseGeometry(inst->world_instance);
+    }
+    if (inst->label_instance) rtcReleaseGeometry(inst->label_instance);
+    if (inst->shape) rtcReleaseScene(inst->shape);
+    *inst = Instance{};
+  }
+
+  void Place(Instance* inst, const Eigen::Isometry3d& X_BG) {
+    inst->X_BG = X_BG;
+    R_BG_of_object[inst->object] = X_BG.linear().cast<float>();
+    // Embree's 3x4 row-major affine transform.
+    float xfm[12];
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 4; ++c) xfm[4 * r + c] = static_cast<float>(X_BG.matrix()(r, c));
+    }
+    for (RTCGeometry g : {inst->world_instance, inst->label_instance}) {
+      if (g == nullptr) continue;
+      rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, xfm);
+      rtcCommitGeometry(g);
+    }
+  }
+
+  void CommitAll() {
+    rtcCommitScene(world);
+    for (RTCScene s : label_alone) {
+      if (s) rtcCommitScene(s);
+    }
+  }
+
+  void SetPosture(const Eigen::VectorXd& q) {
+    const std::vector<robots::PosedVisual> posed = model->PosedVisuals(q);
+    for (size_t i = 0; i < posed.size(); ++i) Place(&robot[i], posed[i].X_BG);
+    CommitAll();
+  }
+
+  void SetOccluders(const std::vector<Occluder>& next) {
+    bool same = next.size() == occluder_shapes.size();
+    for (size_t i = 0; same && i < next.size(); ++i) same = SameShape(next[i], occluder_shapes[i]);
+    if (!same) {
+      for (Instance& inst : occluders) Release(&inst);
+      occluders.clear();
+      // Occluder objects are appended after the robot's; drop the old ones.
+      objects.resize(objects.size() - occluder_shapes.size());
+      R_BG_of_object.resize(objects.size());
+      for (const Occluder& o : next) {
+        occluders.push_back(MakeInstance(OccluderMesh(o, options.cylinder_segments),
+                                         {kLabelOccluder, o.rgb.cast<float>()}, false));
+      }
+      occluder_shapes = next;
+    }
+    for (size_t i = 0; i < next.size(); ++i) {
+      objects[occluders[i].object].rgb = next[i].rgb.cast<float>();
+      Place(&occluders[i], next[i].X_BO);
+    }
+    CommitAll();
+  }
+};
+
+Scene::Scene(const robots::KinematicModel& model, const SceneOptions& options) {
+  options.Validate("scene");
+  impl_ = std::make_unique<Impl>(model, options);
+}
+Scene::~Scene() = default;
+Scene::Scene(Scene&&) noexcept = default;
+Scene& Scene::operator=(Scene&&) noexcept = default;
+
+void Scene::SetPosture(const Eigen::VectorXd& q_rad) { impl_->SetPosture(q_rad); }
+
+void Scene::SetOccluders(const std::vector<Occluder>& occluders) {
+  for (size_t i = 0; i < occluders.size(); ++i) {
+    occluders[i].Validate("occluders[" + std::to_string(i) + "]");
+  }
+  impl_->SetOccluders(occluders);
+}
+
+int Scene::num_objects() const { return static_cast<int>(impl_->objects.size()); }
+const Scene::Object& Scene::object(int index) const { return impl_->objects.at(index); }
+
+namespace {
+
+// Fills a 16-wide packet from rays [first, first + count).
+void FillPacket(const Eigen::Vector3f& origin, const Eigen::Vector3f* dirs, int count,
+                RTCRayHit16* rh, int* valid) {
+  for (int k = 0; k < 16; ++k) {
+    valid[k] = k < count ? -1 : 0;
+    const Eigen::Vector3f d = k < count ? dirs[k] : Eigen::Vector3f::UnitZ();
+    rh->ray.org_x[k] = origin.x();
+    rh->ray.org_y[k] = origin.y();
+    rh->ray.org_z[k] = origin.z();
+    rh->ray.dir_x[k] = d.x();
+    rh->ray.dir_y[k] = d.y();
+    rh->ray.dir_z[k] = d.z();
+    rh->ray.tnear[k] = 0.0f;
+    rh->ray.tfar[k] = std::numeric_limits<float>::infinity();
+    rh->ray.time[k] = 0.0f;
+    rh->ray.mask[k] = ~0u;
+    rh->ray.id[k] = static_cast<unsigned>(k);
+    rh->ray.flags[k] = 0;
+    rh->hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    rh->hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+}
+
+}  // namespace
+
+void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
+                      RayHit* hits) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int valid[16];
+  for (int first = 0; first < n; first += 16) {
+    const int count = std::min(16, n - first);
+    FillPacket(origin_B, dirs_B + first, count, &rh, valid);
+    rtcIntersect16(valid, impl_->world, &context, &rh);
+    for (int k = 0; k < count; ++k) {
+      RayHit& out = hits[first + k];
+      if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
+        out = RayHit{};
+        continue;
+      }
+      const unsigned inst = rh.hit.instID[0][k];
+      const unsigned id = inst != RTC_INVALID_GEOMETRY_ID ? inst : rh.hit.geomID[k];
+      out.object = impl_->object_of_world_id[id];
+      out.range_m = rh.ray.tfar[k];
+      Eigen::Vector3f n_B(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
+      if (inst != RTC_INVALID_GEOMETRY_ID) {
+        // Ng comes back in the instanced shape's frame; the transform is rigid, so rotate it.
+        n_B = impl_->R_BG_of_object[out.object] * n_B;
+      }
+      n_B.normalize();
+      if (n_B.dot(dirs_B[first + k]) > 0) n_B = -n_B;
+      out.normal_B = n_B;
+    }
+  }
+}
+
+void Scene::IntersectLabelAlone(std::uint8_t label, const Eigen::Vector3f& origin_B,
+                                const Eigen::Vector3f* dirs_B, int n, bool* hit) const {
+  RTCScene alone = label < kNumLabels ? impl_->label_alone[label] : nullptr;
+  if (alone == nullptr) {
+    std::fill(hit, hit + n, false);
+    return;
+  }
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int valid[16];
+  for (int first = 0; first < n; first += 16) {
+    const int count = std::min(16, n - first);
+    FillPacket(origin_B, dirs_B + first, count, &rh, valid);
+    rtcIntersect16(valid, alone, &context, &rh);
+    for (int k = 0; k < count; ++k) hit[first + k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+  }
+}
+
+std::vector<Eigen::Vector3d> Scene::LabelBoundsCorners(std::uint8_t label) const {
+  std::vector<Eigen::Vector3d> corners;
+  for (const Impl::Instance& inst : impl_->robot) {
+    if (impl_->objects[inst.object].label != label) continue;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3f corner =
+          inst.bounds_G.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c));
+      corners.push_back(inst.X_BG * corner.cast<double>());
+    }
+  }
+  return corners;
+}
+
+}  // namespace cylpose::simulator

@@ -1,0 +1,82 @@
+#pragma once
+// The ray-cast world: the robot's visuals (re-posed per frame without rebuilding their meshes),
+// the floor and occluders, as Embree geometry behind a pImpl (Embree stays out of this header).
+//
+// Geometry is tessellated: cylinders with `cylinder_segments` facets around (128 by default: the
+// chord error r (1 - cos(pi / 128)) is 0.022 mm at the UR5's largest radius, 0.074 m, well under
+// the 0.1 mm asked for), spheres as 64 x 32 UV spheres.
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "robots/kinematic_model.h"
+#include "simulator/occluder.h"
+
+namespace cylpose::simulator {
+
+// What a pixel's ray hit. 1-8 are the paper's link numbers.
+enum Label : std::uint8_t {
+  kLabelNothing = 0,
+  kLabelRobotOther = 9,  // a robot visual that is no paper link (a user's meshes)
+  kLabelPedestal = 10,
+  kLabelFloor = 11,
+  kLabelOccluder = 12,
+};
+inline constexpr int kNumLabels = 13;
+
+struct SceneOptions {
+  bool floor{true};
+  double floor_z_m{-0.7};  // the UR5's base stands 0.7 m above the floor on its pedestal
+  Eigen::Vector3d floor_rgb{0.55, 0.55, 0.52};
+  int cylinder_segments{128};
+
+  void Validate(const std::string& source) const;
+};
+
+struct RayHit {
+  float range_m{0};  // along the unit ray; meaningless when object < 0
+  int object{-1};    // index into Scene::object(); -1: nothing
+  Eigen::Vector3f normal_B{Eigen::Vector3f::Zero()};  // unit, facing the ray
+};
+
+class Scene {
+ public:
+  struct Object {
+    std::uint8_t label{kLabelNothing};
+    Eigen::Vector3f rgb{Eigen::Vector3f::Zero()};  // albedo
+  };
+
+  Scene(const robots::KinematicModel& model, const SceneOptions& options = {});
+  ~Scene();
+  Scene(Scene&&) noexcept;
+  Scene& operator=(Scene&&) noexcept;
+
+  // Re-poses the robot: instance transforms only.
+  void SetPosture(const Eigen::VectorXd& q_rad);
+  // Replaces the occluders; meshes are rebuilt only when the shapes change, not when they move.
+  void SetOccluders(const std::vector<Occluder>& occluders);
+
+  int num_objects() const;
+  const Object& object(int index) const;
+
+  // Casts n rays from origin_B along the unit directions dirs_B. Safe to call from several
+  // threads at once between Set* calls.
+  void Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
+                 RayHit* hits) const;
+  // The same rays against the objects of one label alone (everything else removed): hit[i] is
+  // whether ray i meets any of them. For BOP-style visible fractions.
+  void IntersectLabelAlone(std::uint8_t label, const Eigen::Vector3f& origin_B,
+                           const Eigen::Vector3f* dirs_B, int n, bool* hit) const;
+  // Corners of the axis-aligned bounds (in B) of every object of `label` as currently posed;
+  // empty when the label has no object.
+  std::vector<Eigen::Vector3d> LabelBoundsCorners(std::uint8_t label) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cylpose::simulator

@@ -1,0 +1,372 @@
+#include "simulator/sensor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "core/error.h"
+#include "core/units.h"
+#include "simulator/random.h"
+
+namespace cylpose::simulator {
+namespace {
+
+// Draw indices within one pixel's stream (CounterRng::Normal(i) uses uniforms 2i, 2i + 1).
+enum Draw : std::uint64_t {
+  kDrawLateralU = 0,
+  kDrawLateralV = 1,
+  kDrawAxial = 2,
+  kDrawAmplitude = 3,
+  kDrawColourR = 4,
+  kDrawColourG = 5,
+  kDrawColourB = 6,
+  kDrawFlyingChance = 20,  // uniforms
+  kDrawFlyingMix = 21,
+};
+
+constexpr double kMaxTheta = kPi / 2 - 1e-3;  // keeps theta / (pi/2 - theta) finite
+
+void RequireFiniteRange(double value, double lo, double hi, const std::string& source,
+                        const char* field) {
+  if (!(std::isfinite(value) && value >= lo && value <= hi)) {
+    throw InputError(source, field,
+                     "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+}
+
+template <typename F>
+void ParallelRows(int rows, int threads, F body) {
+  if (threads <= 1) {
+    body(0, rows);
+    return;
+  }
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, rows, 8),
+                      [&](const tbb::blocked_range<int>& r) { body(r.begin(), r.end()); });
+  });
+}
+
+}  // namespace
+
+AxialNoise ParseAxialNoise(const std::string& name, const std::string& source,
+                           const std::string& field) {
+  if (name == "none") return AxialNoise::kNone;
+  if (name == "kinect_v2") return AxialNoise::kKinectV2;
+  if (name == "kinect_v1") return AxialNoise::kKinectV1;
+  throw InputError(source, field,
+                   "unknown noise model '" + name + "' (none, kinect_v2 or kinect_v1)");
+}
+
+const char* ToString(AxialNoise model) {
+  switch (model) {
+    case AxialNoise::kNone:
+      return "none";
+    case AxialNoise::kKinectV2:
+      return "kinect_v2";
+    case AxialNoise::kKinectV1:
+      return "kinect_v1";
+  }
+  return "?";
+}
+
+NoiseOptions NoiseOptions::None() {
+  NoiseOptions n;
+  n.axial = AxialNoise::kNone;
+  n.lateral = false;
+  n.flying_pixels = false;
+  n.dropouts = false;
+  n.colour_sigma = 0;
+  n.quantise = false;
+  return n;
+}
+
+void NoiseOptions::Validate(const std::string& source) const {
+  RequireFiniteRange(axial_scale, 0, 100, source, "axial_scale");
+  RequireFiniteRange(flying_edge_m, 0, 100, source, "flying_edge_m");
+  RequireFiniteRange(flying_probability, 0, 1, source, "flying_probability");
+  RequireFiniteRange(amplitude_threshold, 0, 1e6, source, "amplitude_threshold");
+  RequireFiniteRange(amplitude_noise, 0, 10, source, "amplitude_noise");
+  RequireFiniteRange(colour_sigma, 0, 255, source, "colour_sigma");
+}
+
+void SensorModel::Validate(const std::string& source) const {
+  intrinsics.Validate(source);
+  if (!(std::isfinite(min_range_m) && min_range_m >= 0)) {
+    throw InputError(source, "min_range_m", "must be a finite number >= 0");
+  }
+  if (!(std::isfinite(max_range_m) && max_range_m > min_range_m)) {
+    throw InputError(source, "max_range_m", "must be finite and > min_range_m");
+  }
+  if (quantisation == DepthQuantisation::kDisparity) {
+    RequireFiniteRange(disparity_baseline_m, 1e-3, 10, source, "disparity_baseline_m");
+    RequireFiniteRange(disparity_step_px, 1e-4, 10, source, "disparity_step_px");
+  }
+  noise.Validate(source);
+  if (!light_direction_B.allFinite() || light_direction_B.norm() < 1e-9) {
+    throw InputError(source, "light_direction", "must be a finite non-zero vector");
+  }
+  RequireFiniteRange(ambient, 0, 1, source, "ambient");
+  RequireFiniteRange(diffuse, 0, 1, source, "diffuse");
+}
+
+SensorModel KinectV2Sensor() { return SensorModel{}; }
+
+SensorModel KinectV1Sensor() {
+  SensorModel s;
+  s.name = "kinect_v1";
+  s.intrinsics = KinectV1Intrinsics();
+  s.min_range_m = 0.5;
+  s.max_range_m = 4.0;
+  s.quantisation = DepthQuantisation::kDisparity;
+  s.noise.axial = AxialNoise::kKinectV1;
+  s.noise.flying_pixels = false;  // structured light: no time-of-flight mixing
+  return s;
+}
+
+SensorModel SensorByName(const std::string& name, const std::string& source,
+                         const std::string& field) {
+  if (name == "kinect_v2") return KinectV2Sensor();
+  if (name == "kinect_v1") return KinectV1Sensor();
+  throw InputError(source, field, "unknown sensor model '" + name + "' (kinect_v2 or kinect_v1)");
+}
+
+double AxialSigmaM(AxialNoise model, double z, double theta) {
+  theta = std::min(std::abs(theta), kMaxTheta);
+  const double t = theta * theta / ((kPi / 2 - theta) * (kPi / 2 - theta));
+  switch (model) {
+    case AxialNoise::kNone:
+      return 0;
+    case AxialNoise::kKinectV2:  // Fankhauser et al. 2015, in mm
+      return 1e-3 * (1.5 - 0.5 * z + 0.3 * z * z + 0.1 * std::pow(z, 1.5) * t);
+    case AxialNoise::kKinectV1:  // Nguyen, Izadi, Lovell 2012, in m
+      return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4) + 0.0001 / std::sqrt(z) * t;
+  }
+  return 0;
+}
+
+double LateralSigmaPx(double theta) {
+  theta = std::min(std::abs(theta), kMaxTheta);
+  return 0.8 + 0.035 * theta / (kPi / 2 - theta);
+}
+
+RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
+                        const Eigen::Isometry3d& X_BC, std::uint64_t seed, int frame, int camera,
+                        int threads) {
+  const CameraIntrinsics& K = sensor.intrinsics;
+  const NoiseOptions& noise = sensor.noise;
+  const int W = K.width_px, H = K.height_px, N = W * H;
+  const Eigen::Matrix3f R_BC = X_BC.linear().cast<float>();
+  const Eigen::Vector3f origin_B = X_BC.translation().cast<float>();
+  const std::uint64_t view_key =
+      StreamKey(seed, static_cast<std::uint64_t>(frame), static_cast<std::uint64_t>(camera));
+  auto rng_of = [&](int pixel) {
+    return CounterRng(Mix64(view_key ^ static_cast<std::uint64_t>(pixel)));
+  };
+  auto ray_C = [&](double u, double v) -> Eigen::Vector3f {
+    const Eigen::Vector2d xy = K.Undistort(u, v);
+    return Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized().cast<float>();
+  };
+
+  // 1. Rays (jittered by the lateral noise's theta-free part) and the cast.
+  std::vector<Eigen::Vector3f> dir_C(N), dir_B(N);
+  std::vector<RayHit> hits(N);
+  auto cast_rows = [&](int r0, int r1) {
+    for (int v = r0; v < r1; ++v) {
+      for (int u = 0; u < W; ++u) {
+        const int i = v * W + u;
+        double du = 0, dv = 0;
+        if (noise.lateral) {
+          const CounterRng rng = rng_of(i);
+          du = LateralSigmaPx(0) * rng.Normal(kDrawLateralU);
+          dv = LateralSigmaPx(0) * rng.Normal(kDrawLateralV);
+        }
+        dir_C[i] = ray_C(u + du, v + dv);
+        dir_B[i] = R_BC * dir_C[i];
+      }
+      scene.Intersect(origin_B, &dir_B[v * W], W, &hits[v * W]);
+    }
+  };
+  ParallelRows(H, threads, cast_rows);
+
+  // The incidence-dependent part of the lateral sigma matters only near grazing incidence:
+  // those few pixels are cast again with their full sigma (same normal draws, so the same
+  // direction of displacement).
+  if (noise.lateral) {
+    std::vector<int> again;
+    for (int i = 0; i < N; ++i) {
+      if (hits[i].object < 0) continue;
+      const double theta = std::acos(std::clamp(-hits[i].normal_B.dot(dir_B[i]), -1.0f, 1.0f));
+      const double sigma = LateralSigmaPx(theta);
+      if (sigma - LateralSigmaPx(0) < 0.05) continue;
+      const CounterRng rng = rng_of(i);
+      dir_C[i] = ray_C(i % W + sigma * rng.Normal(kDrawLateralU),
+                       i / W + sigma * rng.Normal(kDrawLateralV));
+      dir_B[i] = R_BC * dir_C[i];
+      again.push_back(i);
+    }
+    std::vector<Eigen::Vector3f> dirs(again.size());
+    std::vector<RayHit> rehits(again.size());
+    for (size_t k = 0; k < again.size(); ++k) dirs[k] = dir_B[again[k]];
+    scene.Intersect(origin_B, dirs.data(), static_cast<int>(dirs.size()), rehits.data());
+    for (size_t k = 0; k < again.size(); ++k) hits[again[k]] = rehits[k];
+  }
+
+  // 2. Per pixel: range, dropout, axial noise, colour.
+  RenderedView out;
+  out.depth_mm.assign(N, 0);
+  out.rgb.assign(3 * N, 0);
+  out.label.assign(N, kLabelNothing);
+  std::vector<float> depth_m(N, 0.0f);  // 0: no return
+  const Eigen::Vector3f light_B = sensor.light_direction_B.normalized().cast<float>();
+  auto shade_rows = [&](int r0, int r1) {
+    for (int i = r0 * W; i < r1 * W; ++i) {
+      const RayHit& hit = hits[i];
+      if (hit.object < 0) continue;
+      const Scene::Object& object = scene.object(hit.object);
+      out.label[i] = object.label;
+      const CounterRng rng = rng_of(i);
+      const float cos_theta = std::clamp(-hit.normal_B.dot(dir_B[i]), 0.0f, 1.0f);
+      const double theta = std::acos(static_cast<double>(cos_theta));
+      // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
+      const float lambert = std::max(0.0f, -hit.normal_B.dot(light_B));
+      const float shade = static_cast<float>(sensor.ambient + sensor.diffuse * lambert);
+      for (int c = 0; c < 3; ++c) {
+        double level = 255.0 * object.rgb[c] * shade;
+        if (noise.colour_sigma > 0) level += noise.colour_sigma * rng.Normal(kDrawColourR + c);
+        out.rgb[3 * i + c] = static_cast<std::uint8_t>(std::clamp(std::lround(level), 0L, 255L));
+      }
+      const double z = hit.range_m * dir_C[i].z();
+      if (z < sensor.min_range_m || z > sensor.max_range_m) continue;
+      if (noise.dropouts) {
+        // Infrared albedo approximated by the mean of the visible albedo.
+        const double albedo = object.rgb.mean();
+        double amplitude = albedo * cos_theta / (z * z);
+        amplitude *= 1.0 + noise.amplitude_noise * rng.Normal(kDrawAmplitude);
+        if (amplitude < noise.amplitude_threshold) continue;
+      }
+      double z_noisy = z;
+      if (noise.axial != AxialNoise::kNone) {
+        z_noisy += noise.axial_scale * AxialSigmaM(noise.axial, z, theta) * rng.Normal(kDrawAxial);
+      }
+      depth_m[i] = static_cast<float>(std::max(z_noisy, 1e-3));
+    }
+  };
+  ParallelRows(H, threads, shade_rows);
+
+  // 3. Flying pixels: an edge pixel's return mixes its depth with its neighbour's across the
+  // edge. Reads the depths before mixing, so the result does not depend on visiting order.
+  if (noise.flying_pixels && noise.flying_probability > 0) {
+    const std::vector<float> before = depth_m;
+    for (int v = 0; v < H; ++v) {
+      for (int u = 0; u < W; ++u) {
+        const int i = v * W + u;
+        if (before[i] == 0) continue;
+        float other = 0, jump = 0;
+        const int neighbours[4][2] = {{u - 1, v}, {u + 1, v}, {u, v - 1}, {u, v + 1}};
+        for (const auto& n : neighbours) {
+          if (n[0] < 0 || n[0] >= W || n[1] < 0 || n[1] >= H) continue;
+          const float d = before[n[1] * W + n[0]];
+          if (d != 0 && std::abs(d - before[i]) > jump) {
+            jump = std::abs(d - before[i]);
+            other = d;
+          }
+        }
+        if (jump <= noise.flying_edge_m) continue;
+        const CounterRng rng = rng_of(i);
+        if (rng.Uniform(kDrawFlyingChance) >= noise.flying_probability) continue;
+        depth_m[i] =
+            before[i] + static_cast<float>(rng.Uniform(kDrawFlyingMix)) * (other - before[i]);
+      }
+    }
+  }
+
+  // 4. Quantisation, the cloud (from the depth image and the pixel-centre rays, as a real
+  // driver computes it), counts.
+  auto cloud = std::make_shared<CloudXYZRGB>(W, H);
+  cloud->is_dense = false;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  auto cloud_rows = [&](int r0, int r1) {
+    for (int v = r0; v < r1; ++v) {
+      for (int u = 0; u < W; ++u) {
+        const int i = v * W + u;
+        pcl::PointXYZRGB& p = (*cloud)[i];
+        p.r = out.rgb[3 * i];
+        p.g = out.rgb[3 * i + 1];
+        p.b = out.rgb[3 * i + 2];
+        double z = depth_m[i];
+        if (z > 0 && noise.quantise) {
+          if (sensor.quantisation == DepthQuantisation::kDisparity) {
+            const double fb = K.fx_px * sensor.disparity_baseline_m;
+            const double step = sensor.disparity_step_px;
+            z = fb / (std::round(fb / z / step) * step);
+          }
+          z = std::round(z * 1000.0) / 1000.0;
+        }
+        if (!(z > 0) || z > 65.535) {
+          p.x = p.y = p.z = nan;
+          continue;
+        }
+        out.depth_mm[i] = static_cast<std::uint16_t>(std::lround(z * 1000.0));
+        const Eigen::Vector2d xy = K.Undistort(u, v);
+        p.x = static_cast<float>(xy.x() * z);
+        p.y = static_cast<float>(xy.y() * z);
+        p.z = static_cast<float>(z);
+      }
+    }
+  };
+  ParallelRows(H, threads, cloud_rows);
+  out.cloud = cloud;
+  for (int i = 0; i < N; ++i) {
+    ++out.labelled_pixels[out.label[i]];
+    if (std::isfinite((*cloud)[i].z)) ++out.visible_points[out.label[i]];
+  }
+
+  // 5. What each paper link would cover alone: the same rays, only inside the link's projected
+  // bounds, against the link alone.
+  for (int link = 1; link <= 8; ++link) {
+    const std::vector<Eigen::Vector3d> corners =
+        scene.LabelBoundsCorners(static_cast<std::uint8_t>(link));
+    if (corners.empty()) continue;
+    int u0 = 0, u1 = W - 1, v0 = 0, v1 = H - 1;
+    bool in_front = true;
+    Eigen::Vector2d lo(1e30, 1e30), hi(-1e30, -1e30);
+    for (const Eigen::Vector3d& p_B : corners) {
+      const Eigen::Vector3d p_C = X_BC.inverse() * p_B;
+      if (p_C.z() < 1e-3) {
+        in_front = false;
+        break;
+      }
+      const Eigen::Vector2d uv = K.Project(p_C);
+      lo = lo.cwiseMin(uv);
+      hi = hi.cwiseMax(uv);
+    }
+    if (in_front) {
+      // The rays are jittered by up to a few sigma_L: widen the box by 8 px.
+      u0 = std::max(0, static_cast<int>(std::floor(lo.x())) - 8);
+      v0 = std::max(0, static_cast<int>(std::floor(lo.y())) - 8);
+      u1 = std::min(W - 1, static_cast<int>(std::ceil(hi.x())) + 8);
+      v1 = std::min(H - 1, static_cast<int>(std::ceil(hi.y())) + 8);
+    }
+    if (u0 > u1 || v0 > v1) continue;
+    std::vector<Eigen::Vector3f> dirs;
+    dirs.reserve(static_cast<size_t>(u1 - u0 + 1) * (v1 - v0 + 1));
+    for (int v = v0; v <= v1; ++v) {
+      for (int u = u0; u <= u1; ++u) dirs.push_back(dir_B[v * W + u]);
+    }
+    std::unique_ptr<bool[]> covered(new bool[dirs.size()]);
+    scene.IntersectLabelAlone(static_cast<std::uint8_t>(link), origin_B, dirs.data(),
+                              static_cast<int>(dirs.size()), covered.get());
+    out.alone_pixels[link] =
+        static_cast<int>(std::count(covered.get(), covered.get() + dirs.size(), true));
+  }
+  return out;
+}
+
+}  // namespace cylpose::simulator

@@ -1,0 +1,63 @@
+#pragma once
+// One frame of the synthetic data generator: pose the robot, place the occluders, render every
+// camera of the rig, and return the observation (what the estimator gets) with the truth beside
+// it.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/observation.h"
+#include "robots/kinematic_model.h"
+#include "simulator/rig.h"
+#include "simulator/scene.h"
+
+namespace cylpose::simulator {
+
+struct LinkTruth {
+  int visible_points{0};       // pixels of the link with a return, summed over views
+  int visible_pixels{0};       // pixels whose ray hit the link, returned or not
+  int alone_pixels{0};         // pixels it would cover alone (occluders, other links removed)
+  double visible_fraction{0};  // visible_pixels / alone_pixels (BOP's visib_fract); 0 if unseen
+};
+
+struct FrameTruth {
+  int frame{0};
+  Eigen::VectorXd q_rad;
+  std::array<LinkTruth, 9> links{};  // indexed by paper link 1-8; [0] unused
+};
+
+struct RenderedFrame {
+  Observation observation;  // nominal extrinsics, as a calibrated rig reports them
+  FrameTruth truth;
+  std::vector<std::vector<std::uint8_t>> labels;  // per view, row-major Label per pixel
+};
+
+struct SimulatorOptions {
+  SceneOptions scene;
+  CalibrationError calibration_error;
+  std::uint64_t seed{0};
+  int threads{1};  // rays of one view in parallel; changes speed, never results
+};
+
+class Simulator {
+ public:
+  Simulator(const robots::KinematicModel& model, Rig nominal_rig, const SimulatorOptions& options);
+
+  // Not thread-safe (re-poses the scene): use one Simulator per thread.
+  RenderedFrame Render(int frame, const Eigen::VectorXd& q_rad,
+                       const std::vector<Occluder>& occluders = {});
+
+  const Rig& nominal_rig() const { return nominal_; }
+  const Rig& true_rig() const { return true_; }
+
+ private:
+  Rig nominal_;
+  Rig true_;
+  SimulatorOptions options_;
+  Scene scene_;
+};
+
+}  // namespace cylpose::simulator

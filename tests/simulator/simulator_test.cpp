@@ -1,0 +1,181 @@
+// Frames: truth counts, occlusion by an operator, the dataset writer and determinism.
+#include "simulator/simulator.h"
+
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/units.h"
+#include "robots/urdf.h"
+#include "simulator/dataset_writer.h"
+
+namespace cylpose::simulator {
+namespace {
+namespace fs = std::filesystem;
+
+const robots::KinematicModel& Ur5() {
+  static const robots::KinematicModel model(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  return model;
+}
+
+Eigen::VectorXd Posture(double q1, double q2, double q3) {
+  Eigen::VectorXd q(6);
+  q << DegToRad(q1), DegToRad(q2), DegToRad(q3), DegToRad(-90), 0, 0;
+  return q;
+}
+
+fs::path TestDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir = fs::temp_directory_path() / "cylpose_tests" /
+                       (std::string(info->test_suite_name()) + "." + info->name());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+TEST(Simulator, AnOperatorInFrontOfLinkTwoLowersItsVisibleFractionAndCountsMatchTheLabels) {
+  SimulatorOptions options;
+  options.seed = 9;
+  Simulator sim(Ur5(), PaperRig(), options);
+  const Eigen::VectorXd q = Posture(0, -90, 0);
+  const RenderedFrame free = sim.Render(0, q);
+  // Link 2 sits near (0, -0.13, 0.09) at this posture; camera 1 looks along +y from y = -1.55.
+  // An operator 0.5 m in front of the arm, between it and camera 1.
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+  X_BF.translation() = Eigen::Vector3d(0.0, -0.7, -0.7);
+  const RenderedFrame occluded = sim.Render(0, q, HumanOperator(X_BF));
+  const LinkTruth& before = free.truth.links[2];
+  const LinkTruth& after = occluded.truth.links[2];
+  std::printf("link 2: visible fraction %.3f -> %.3f, points %d -> %d\n", before.visible_fraction,
+              after.visible_fraction, before.visible_points, after.visible_points);
+  EXPECT_GT(before.visible_fraction, 0.5);
+  EXPECT_LT(after.visible_fraction, before.visible_fraction - 0.2);
+  // What it would cover alone barely changes: the same jittered rays, except the few that are
+  // re-cast with a grazing-incidence sigma, which depends on what the ray hit first.
+  EXPECT_NEAR(after.alone_pixels, before.alone_pixels, 0.02 * before.alone_pixels);
+  for (int link = 1; link <= 8; ++link) {
+    EXPECT_LE(free.truth.links[link].visible_pixels, free.truth.links[link].alone_pixels);
+  }
+  // Recount from the label images and clouds.
+  for (const RenderedFrame* frame : {&free, &occluded}) {
+    for (int link = 1; link <= 8; ++link) {
+      int points = 0, pixels = 0;
+      for (size_t v = 0; v < frame->labels.size(); ++v) {
+        const auto& cloud = *frame->observation.views[v].cloud;
+        for (size_t i = 0; i < frame->labels[v].size(); ++i) {
+          if (frame->labels[v][i] != link) continue;
+          ++pixels;
+          points += std::isfinite(cloud[i].z);
+        }
+      }
+      EXPECT_EQ(points, frame->truth.links[link].visible_points) << "link " << link;
+      EXPECT_EQ(pixels, frame->truth.links[link].visible_pixels) << "link " << link;
+    }
+  }
+}
+
+TEST(Simulator, ObservationCarriesTheNominalRigWhileRenderingUsesThePerturbedOne) {
+  SimulatorOptions options;
+  options.calibration_error = {1.0, 0.01};
+  options.seed = 4;
+  Simulator sim(Ur5(), PaperRig(), options);
+  const RenderedFrame frame = sim.Render(0, Posture(10, -80, 20));
+  ASSERT_EQ(frame.observation.views.size(), 2u);
+  for (size_t c = 0; c < 2; ++c) {
+    EXPECT_EQ(frame.observation.views[c].X_BC.matrix(), PaperRig().cameras[c].X_BC.matrix());
+    EXPECT_NE(sim.true_rig().cameras[c].X_BC.matrix(), PaperRig().cameras[c].X_BC.matrix());
+  }
+}
+
+// Renders `frames` frames into `dir` with `threads` threads per view.
+void RenderDataset(const fs::path& dir, int threads, int frames) {
+  SimulatorOptions options;
+  options.seed = 123;
+  options.threads = threads;
+  options.calibration_error = {0.5, 0.005};
+  Simulator sim(Ur5(), PaperRig(), options);
+  DatasetWriter writer(dir, sim.nominal_rig(), 6);
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+  for (int f = 0; f < frames; ++f) {
+    X_BF.translation() = Eigen::Vector3d(-0.6 + 0.4 * f, -0.8, -0.7);
+    writer.Write(sim.Render(f, Posture(-40 + 30 * f, -100 + 10 * f, 15 * f), HumanOperator(X_BF)));
+  }
+}
+
+TEST(Simulator, SameSeedGivesTheSameBytesWhateverTheThreadCount) {
+  const fs::path dir = TestDir();
+  RenderDataset(dir / "one_thread", 1, 3);
+  RenderDataset(dir / "two_threads", 2, 3);
+  int files = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(dir / "one_thread")) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path relative = fs::relative(entry.path(), dir / "one_thread");
+    ASSERT_TRUE(fs::exists(dir / "two_threads" / relative)) << relative;
+    EXPECT_EQ(Slurp(entry.path()), Slurp(dir / "two_threads" / relative)) << relative;
+    ++files;
+  }
+  EXPECT_EQ(files, 2 + 3 * 2 * 4);  // cameras.json, frames.csv; per frame and camera 4 files
+}
+
+TEST(Simulator, DatasetFilesAreWhatTheirReadersExpect) {
+  const fs::path dir = TestDir();
+  RenderDataset(dir, 1, 2);
+  // No temporary leftovers.
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path();
+  }
+  // PCL reads the cloud back organized, with NaN where there is no return.
+  pcl::PointCloud<pcl::PointXYZRGB> cloud;
+  ASSERT_EQ(pcl::io::loadPCDFile(dir / "frames/000001/camera1.pcd", cloud), 0);
+  EXPECT_EQ(cloud.width, 512u);
+  EXPECT_EQ(cloud.height, 424u);
+  EXPECT_FALSE(cloud.is_dense);
+  const std::string header = Slurp(dir / "frames/000001/camera1.pcd").substr(0, 400);
+  EXPECT_NE(header.find("DATA binary_compressed"), std::string::npos);
+  // The depth PNG is 16-bit millimetres and agrees with the cloud's z.
+  const cv::Mat depth =
+      cv::imread((dir / "frames/000001/camera1_depth.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(depth.type(), CV_16UC1);
+  int valid = 0;
+  for (int i = 0; i < depth.rows * depth.cols; ++i) {
+    const std::uint16_t mm = depth.at<std::uint16_t>(i / depth.cols, i % depth.cols);
+    if (mm == 0) {
+      EXPECT_FALSE(std::isfinite(cloud[i].z));
+      continue;
+    }
+    ++valid;
+    EXPECT_NEAR(cloud[i].z, mm / 1000.0, 1e-6);  // float storage of a millimetre value
+  }
+  EXPECT_GT(valid, 10000);
+  const cv::Mat rgb =
+      cv::imread((dir / "frames/000001/camera1_rgb.png").string(), cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(rgb.type(), CV_8UC3);
+  // frames.csv: the contract's columns and one row per frame.
+  std::istringstream csv(Slurp(dir / "frames.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line,
+            "frame,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,link2_visible_points,"
+            "link2_visible_fraction,link3_visible_points,link3_visible_fraction,"
+            "link5_visible_points,link5_visible_fraction");
+  std::getline(csv, line);
+  EXPECT_EQ(line.substr(0, 6), "0,-40,");
+  std::getline(csv, line);
+  EXPECT_EQ(line.substr(0, 6), "1,-10,");
+  EXPECT_NE(Slurp(dir / "cameras.json").find("\"X_BC\""), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cylpose::simulator
