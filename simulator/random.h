@@ -27,10 +27,17 @@ class CounterRng {
   double Uniform(std::uint64_t i) const {
     return (static_cast<double>(Mix64(key_ ^ Mix64(i)) >> 11) + 0.5) * 0x1.0p-53;
   }
-  // Standard normal by Box-Muller from uniforms 2i and 2i + 1.
+  // Two independent standard normals by Box-Muller from uniforms 2i and 2i + 1.
+  void NormalPair(std::uint64_t i, double* a, double* b) const {
+    const double r = std::sqrt(-2.0 * std::log(Uniform(2 * i)));
+    const double phi = 6.283185307179586 * Uniform(2 * i + 1);
+    *a = r * std::cos(phi);
+    *b = r * std::sin(phi);
+  }
   double Normal(std::uint64_t i) const {
-    const double u1 = Uniform(2 * i), u2 = Uniform(2 * i + 1);
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    double a, b;
+    NormalPair(i, &a, &b);
+    return a;
   }
 
  private:

@@ -17,17 +17,22 @@
 namespace cylpose::simulator {
 namespace {
 
-// Draw indices within one pixel's stream (CounterRng::Normal(i) uses uniforms 2i, 2i + 1).
+// Draw indices within one pixel's stream. Normal pairs i use uniforms 2i and 2i + 1.
 enum Draw : std::uint64_t {
-  kDrawLateralU = 0,
-  kDrawLateralV = 1,
-  kDrawAxial = 2,
-  kDrawAmplitude = 3,
-  kDrawColourR = 4,
-  kDrawColourG = 5,
-  kDrawColourB = 6,
+  kPairLateral = 0,  // u, v offsets
+  kPairAxialAmplitude = 1,
+  kPairColourRG = 2,
+  kPairColourB = 3,
   kDrawFlyingChance = 20,  // uniforms
   kDrawFlyingMix = 21,
+};
+
+// Scratch buffers reused across calls on the same thread: allocating (and page-faulting) a few
+// megabytes per view cost more than the ray casting.
+struct Scratch {
+  std::vector<Eigen::Vector3f> dir_C, dir_B;
+  std::vector<RayHit> hits;
+  std::vector<float> depth_m, before;
 };
 
 constexpr double kMaxTheta = kPi / 2 - 1e-3;  // keeps theta / (pi/2 - theta) finite
@@ -174,56 +179,64 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
     return Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized().cast<float>();
   };
 
-  // 1. Rays (jittered by the lateral noise's theta-free part) and the cast.
-  std::vector<Eigen::Vector3f> dir_C(N), dir_B(N);
-  std::vector<RayHit> hits(N);
+  // 1. Rays (jittered by the lateral noise's theta-free part) and the cast. The incidence-
+  // dependent part of the lateral sigma matters only near grazing incidence: those pixels are
+  // cast again with their full sigma (same normal draws: same direction of displacement).
+  thread_local Scratch scratch;
+  std::vector<Eigen::Vector3f>& dir_C = scratch.dir_C;
+  std::vector<Eigen::Vector3f>& dir_B = scratch.dir_B;
+  std::vector<RayHit>& hits = scratch.hits;
+  dir_C.resize(N);
+  dir_B.resize(N);
+  hits.resize(N);
   auto cast_rows = [&](int r0, int r1) {
+    std::vector<int> again;
+    std::vector<Eigen::Vector3f> again_dirs;
+    std::vector<RayHit> again_hits;
     for (int v = r0; v < r1; ++v) {
       for (int u = 0; u < W; ++u) {
         const int i = v * W + u;
         double du = 0, dv = 0;
         if (noise.lateral) {
-          const CounterRng rng = rng_of(i);
-          du = LateralSigmaPx(0) * rng.Normal(kDrawLateralU);
-          dv = LateralSigmaPx(0) * rng.Normal(kDrawLateralV);
+          rng_of(i).NormalPair(kPairLateral, &du, &dv);
+          du *= LateralSigmaPx(0);
+          dv *= LateralSigmaPx(0);
         }
         dir_C[i] = ray_C(u + du, v + dv);
         dir_B[i] = R_BC * dir_C[i];
       }
       scene.Intersect(origin_B, &dir_B[v * W], W, &hits[v * W]);
+      if (!noise.lateral) continue;
+      again.clear();
+      again_dirs.clear();
+      for (int u = 0; u < W; ++u) {
+        const int i = v * W + u;
+        if (hits[i].object < 0) continue;
+        const double theta = std::acos(std::clamp(-hits[i].normal_B.dot(dir_B[i]), -1.0f, 1.0f));
+        const double sigma = LateralSigmaPx(theta);
+        if (sigma - LateralSigmaPx(0) < 0.05) continue;
+        double du, dv;
+        rng_of(i).NormalPair(kPairLateral, &du, &dv);
+        dir_C[i] = ray_C(u + sigma * du, v + sigma * dv);
+        dir_B[i] = R_BC * dir_C[i];
+        again.push_back(i);
+        again_dirs.push_back(dir_B[i]);
+      }
+      again_hits.resize(again.size());
+      scene.Intersect(origin_B, again_dirs.data(), static_cast<int>(again.size()),
+                      again_hits.data());
+      for (size_t k = 0; k < again.size(); ++k) hits[again[k]] = again_hits[k];
     }
   };
   ParallelRows(H, threads, cast_rows);
-
-  // The incidence-dependent part of the lateral sigma matters only near grazing incidence:
-  // those few pixels are cast again with their full sigma (same normal draws, so the same
-  // direction of displacement).
-  if (noise.lateral) {
-    std::vector<int> again;
-    for (int i = 0; i < N; ++i) {
-      if (hits[i].object < 0) continue;
-      const double theta = std::acos(std::clamp(-hits[i].normal_B.dot(dir_B[i]), -1.0f, 1.0f));
-      const double sigma = LateralSigmaPx(theta);
-      if (sigma - LateralSigmaPx(0) < 0.05) continue;
-      const CounterRng rng = rng_of(i);
-      dir_C[i] = ray_C(i % W + sigma * rng.Normal(kDrawLateralU),
-                       i / W + sigma * rng.Normal(kDrawLateralV));
-      dir_B[i] = R_BC * dir_C[i];
-      again.push_back(i);
-    }
-    std::vector<Eigen::Vector3f> dirs(again.size());
-    std::vector<RayHit> rehits(again.size());
-    for (size_t k = 0; k < again.size(); ++k) dirs[k] = dir_B[again[k]];
-    scene.Intersect(origin_B, dirs.data(), static_cast<int>(dirs.size()), rehits.data());
-    for (size_t k = 0; k < again.size(); ++k) hits[again[k]] = rehits[k];
-  }
 
   // 2. Per pixel: range, dropout, axial noise, colour.
   RenderedView out;
   out.depth_mm.assign(N, 0);
   out.rgb.assign(3 * N, 0);
   out.label.assign(N, kLabelNothing);
-  std::vector<float> depth_m(N, 0.0f);  // 0: no return
+  std::vector<float>& depth_m = scratch.depth_m;  // 0: no return
+  depth_m.assign(N, 0.0f);
   const Eigen::Vector3f light_B = sensor.light_direction_B.normalized().cast<float>();
   auto shade_rows = [&](int r0, int r1) {
     for (int i = r0 * W; i < r1 * W; ++i) {
@@ -237,10 +250,18 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
       // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
       const float lambert = std::max(0.0f, -hit.normal_B.dot(light_B));
       const float shade = static_cast<float>(sensor.ambient + sensor.diffuse * lambert);
+      double colour_noise[3] = {0, 0, 0};
+      if (noise.colour_sigma > 0) {
+        rng.NormalPair(kPairColourRG, &colour_noise[0], &colour_noise[1]);
+        colour_noise[2] = rng.Normal(kPairColourB);
+      }
       for (int c = 0; c < 3; ++c) {
-        double level = 255.0 * object.rgb[c] * shade;
-        if (noise.colour_sigma > 0) level += noise.colour_sigma * rng.Normal(kDrawColourR + c);
+        const double level = 255.0 * object.rgb[c] * shade + noise.colour_sigma * colour_noise[c];
         out.rgb[3 * i + c] = static_cast<std::uint8_t>(std::clamp(std::lround(level), 0L, 255L));
+      }
+      double axial_draw = 0, amplitude_draw = 0;
+      if (noise.dropouts || noise.axial != AxialNoise::kNone) {
+        rng.NormalPair(kPairAxialAmplitude, &axial_draw, &amplitude_draw);
       }
       const double z = hit.range_m * dir_C[i].z();
       if (z < sensor.min_range_m || z > sensor.max_range_m) continue;
@@ -248,12 +269,12 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
         // Infrared albedo approximated by the mean of the visible albedo.
         const double albedo = object.rgb.mean();
         double amplitude = albedo * cos_theta / (z * z);
-        amplitude *= 1.0 + noise.amplitude_noise * rng.Normal(kDrawAmplitude);
+        amplitude *= 1.0 + noise.amplitude_noise * amplitude_draw;
         if (amplitude < noise.amplitude_threshold) continue;
       }
       double z_noisy = z;
       if (noise.axial != AxialNoise::kNone) {
-        z_noisy += noise.axial_scale * AxialSigmaM(noise.axial, z, theta) * rng.Normal(kDrawAxial);
+        z_noisy += noise.axial_scale * AxialSigmaM(noise.axial, z, theta) * axial_draw;
       }
       depth_m[i] = static_cast<float>(std::max(z_noisy, 1e-3));
     }
@@ -263,28 +284,31 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
   // 3. Flying pixels: an edge pixel's return mixes its depth with its neighbour's across the
   // edge. Reads the depths before mixing, so the result does not depend on visiting order.
   if (noise.flying_pixels && noise.flying_probability > 0) {
-    const std::vector<float> before = depth_m;
-    for (int v = 0; v < H; ++v) {
-      for (int u = 0; u < W; ++u) {
-        const int i = v * W + u;
-        if (before[i] == 0) continue;
-        float other = 0, jump = 0;
-        const int neighbours[4][2] = {{u - 1, v}, {u + 1, v}, {u, v - 1}, {u, v + 1}};
-        for (const auto& n : neighbours) {
-          if (n[0] < 0 || n[0] >= W || n[1] < 0 || n[1] >= H) continue;
-          const float d = before[n[1] * W + n[0]];
-          if (d != 0 && std::abs(d - before[i]) > jump) {
-            jump = std::abs(d - before[i]);
-            other = d;
+    std::vector<float>& before = scratch.before;
+    before = depth_m;
+    ParallelRows(H, threads, [&](int r0, int r1) {
+      for (int v = r0; v < r1; ++v) {
+        for (int u = 0; u < W; ++u) {
+          const int i = v * W + u;
+          if (before[i] == 0) continue;
+          float other = 0, jump = 0;
+          const int neighbours[4][2] = {{u - 1, v}, {u + 1, v}, {u, v - 1}, {u, v + 1}};
+          for (const auto& n : neighbours) {
+            if (n[0] < 0 || n[0] >= W || n[1] < 0 || n[1] >= H) continue;
+            const float d = before[n[1] * W + n[0]];
+            if (d != 0 && std::abs(d - before[i]) > jump) {
+              jump = std::abs(d - before[i]);
+              other = d;
+            }
           }
+          if (jump <= noise.flying_edge_m) continue;
+          const CounterRng rng = rng_of(i);
+          if (rng.Uniform(kDrawFlyingChance) >= noise.flying_probability) continue;
+          depth_m[i] =
+              before[i] + static_cast<float>(rng.Uniform(kDrawFlyingMix)) * (other - before[i]);
         }
-        if (jump <= noise.flying_edge_m) continue;
-        const CounterRng rng = rng_of(i);
-        if (rng.Uniform(kDrawFlyingChance) >= noise.flying_probability) continue;
-        depth_m[i] =
-            before[i] + static_cast<float>(rng.Uniform(kDrawFlyingMix)) * (other - before[i]);
       }
-    }
+    });
   }
 
   // 4. Quantisation, the cloud (from the depth image and the pixel-centre rays, as a real
