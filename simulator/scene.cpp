@@ -373,8 +373,14 @@ void FillPacket(const Eigen::Vector3f& origin, const Eigen::Vector3f* dirs, int 
 
 }  // namespace
 
-void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
-                      RayHit* hits) const {
+namespace {
+
+// Casts the rays through `scene` in coherent 16-wide packets; `use(first, count, rh)` reads each
+// packet's results. (rtcOccluded16 would do for hit-or-miss, but hung on instanced scenes with
+// Embree 3.13.5 here, so both paths intersect.)
+template <typename Use>
+void CastPackets(RTCScene scene, const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B,
+                 int n, Use use) {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
@@ -383,7 +389,16 @@ void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* di
   for (int first = 0; first < n; first += 16) {
     const int count = std::min(16, n - first);
     FillPacket(origin_B, dirs_B + first, count, &rh, valid);
-    rtcIntersect16(valid, impl_->world, &context, &rh);
+    rtcIntersect16(valid, scene, &context, &rh);
+    use(first, count, rh);
+  }
+}
+
+}  // namespace
+
+void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
+                      RayHit* hits) const {
+  CastPackets(impl_->world, origin_B, dirs_B, n, [&](int first, int count, const RTCRayHit16& rh) {
     for (int k = 0; k < count; ++k) {
       RayHit& out = hits[first + k];
       if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
@@ -403,7 +418,7 @@ void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* di
       if (n_B.dot(dirs_B[first + k]) > 0) n_B = -n_B;
       out.normal_B = n_B;
     }
-  }
+  });
 }
 
 void Scene::IntersectLabelAlone(std::uint8_t label, const Eigen::Vector3f& origin_B,
@@ -413,17 +428,9 @@ void Scene::IntersectLabelAlone(std::uint8_t label, const Eigen::Vector3f& origi
     std::fill(hit, hit + n, false);
     return;
   }
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  alignas(64) RTCRayHit16 rh;
-  alignas(64) int valid[16];
-  for (int first = 0; first < n; first += 16) {
-    const int count = std::min(16, n - first);
-    FillPacket(origin_B, dirs_B + first, count, &rh, valid);
-    rtcIntersect16(valid, alone, &context, &rh);
+  CastPackets(alone, origin_B, dirs_B, n, [&](int first, int count, const RTCRayHit16& rh) {
     for (int k = 0; k < count; ++k) hit[first + k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-  }
+  });
 }
 
 std::vector<Eigen::Vector3d> Scene::LabelBoundsCorners(std::uint8_t label) const {

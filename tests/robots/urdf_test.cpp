@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "robots/kinematic_model.h"
+#include "tests/support/temp_dir.h"
 
 namespace cylpose::robots {
 namespace {
@@ -29,15 +30,7 @@ void WriteFile(const fs::path& path, const std::string& text) {
   std::ofstream(path) << text;
 }
 
-// A fresh folder per test: ctest runs tests in parallel.
-fs::path TestDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() / "cylpose_tests" /
-                       (std::string(info->test_suite_name()) + "." + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using cylpose::testing::TestDir;
 
 // The InputError message of `f`, or a failure if it does not throw one.
 template <typename F>

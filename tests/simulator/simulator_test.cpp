@@ -13,6 +13,7 @@
 #include "core/units.h"
 #include "robots/urdf.h"
 #include "simulator/dataset_writer.h"
+#include "tests/support/temp_dir.h"
 
 namespace cylpose::simulator {
 namespace {
@@ -29,14 +30,7 @@ Eigen::VectorXd Posture(double q1, double q2, double q3) {
   return q;
 }
 
-fs::path TestDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() / "cylpose_tests" /
-                       (std::string(info->test_suite_name()) + "." + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using cylpose::testing::TestDir;
 
 std::string Slurp(const fs::path& path) {
   std::ifstream file(path, std::ios::binary);
