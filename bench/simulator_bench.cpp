@@ -25,10 +25,11 @@ void BM_RenderView(benchmark::State& state) {
   Scene scene(Ur5());
   const Rig rig = PaperRig();
   int frame = 0;
+  RenderedView view;  // reused across iterations
   for (auto _ : state) {
     scene.SetPosture(PaperPosture(frame));
-    RenderedView view = RenderView(scene, rig.cameras[0].sensor, rig.cameras[0].X_BC, 1, frame++, 0,
-                                   static_cast<int>(state.range(0)));
+    RenderView(scene, rig.cameras[0].sensor, rig.cameras[0].X_BC, 1, frame++, 0,
+               static_cast<int>(state.range(0)), &view);
     benchmark::DoNotOptimize(view.depth_mm.data());
   }
   const double rays = static_cast<double>(rig.cameras[0].sensor.intrinsics.num_pixels());
@@ -43,6 +44,35 @@ BENCHMARK(BM_RenderView)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
+// Embree alone: the pixel-centre rays of one Kinect v2 view against the posed UR5 and floor.
+void BM_RenderRays(benchmark::State& state) {
+  Scene scene(Ur5());
+  scene.SetPosture(PaperPosture(0));
+  const Rig rig = PaperRig();
+  const CameraIntrinsics& K = rig.cameras[0].sensor.intrinsics;
+  std::vector<Eigen::Vector3f> dirs;
+  for (int v = 0; v < K.height_px; ++v) {
+    for (int u = 0; u < K.width_px; ++u) {
+      const Eigen::Vector2d xy = K.Undistort(u, v);
+      dirs.push_back(
+          (rig.cameras[0].X_BC.linear() * Eigen::Vector3d(xy.x(), xy.y(), 1).normalized())
+              .cast<float>());
+    }
+  }
+  std::vector<RayHit> hits(dirs.size());
+  const Eigen::Vector3f origin = rig.cameras[0].X_BC.translation().cast<float>();
+  for (auto _ : state) {
+    scene.Intersect(origin, dirs.data(), static_cast<int>(dirs.size()), hits.data());
+    benchmark::DoNotOptimize(hits.data());
+  }
+  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(dirs.size()),
+                                                    benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_RenderRays)
+    ->Name("BM_Render/rays/kinect_v2")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
 // A two-view paper-rig frame with an operator, full noise and truth; arg: threads.
 void BM_RenderFrame(benchmark::State& state) {
   SimulatorOptions options;
@@ -52,8 +82,9 @@ void BM_RenderFrame(benchmark::State& state) {
   X_BF.translation() = Eigen::Vector3d(0.2, -0.8, -0.7);
   const std::vector<Occluder> person = HumanOperator(X_BF);
   int frame = 0;
+  RenderedFrame f;  // reused, as a streaming evaluation reuses it
   for (auto _ : state) {
-    RenderedFrame f = sim.Render(frame, PaperPosture(frame), person);
+    sim.Render(frame, PaperPosture(frame), person, &f);
     ++frame;
     benchmark::DoNotOptimize(f.truth.links[2].visible_points);
   }

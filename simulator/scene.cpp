@@ -175,7 +175,9 @@ struct Scene::Impl {
   std::vector<Eigen::Matrix3f> R_BG_of_object;  // to bring instanced normals into B
 
   Impl(const robots::KinematicModel& m, const SceneOptions& o) : model(&m), options(o) {
-    device = rtcNewDevice("threads=1");  // we parallelise over rays ourselves; no build threads
+    // No "threads=N" here: Embree built on TBB turns it into a process-wide tbb::global_control,
+    // which would also cap our own parallel loops at N threads.
+    device = rtcNewDevice(nullptr);
     if (device == nullptr) throw std::runtime_error("Embree: cannot create a device");
     world = NewScene();
     if (options.floor) AddFloor();

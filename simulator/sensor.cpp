@@ -1,6 +1,7 @@
 #include "simulator/sensor.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 
@@ -17,14 +18,17 @@
 namespace cylpose::simulator {
 namespace {
 
-// Draw indices within one pixel's stream. Normal pairs i use uniforms 2i and 2i + 1.
+// Draw indices within one pixel's stream; each is one uniform (and one normal made from it).
 enum Draw : std::uint64_t {
-  kPairLateral = 0,  // u, v offsets
-  kPairAxialAmplitude = 1,
-  kPairColourRG = 2,
-  kPairColourB = 3,
-  kDrawFlyingChance = 20,  // uniforms
-  kDrawFlyingMix = 21,
+  kDrawLateralU = 0,
+  kDrawLateralV = 1,
+  kDrawAxial = 2,
+  kDrawAmplitude = 3,
+  kDrawColourR = 4,
+  kDrawColourG = 5,
+  kDrawColourB = 6,
+  kDrawFlyingChance = 7,
+  kDrawFlyingMix = 8,
 };
 
 // Scratch buffers reused across calls on the same thread: allocating (and page-faulting) a few
@@ -149,7 +153,7 @@ double AxialSigmaM(AxialNoise model, double z, double theta) {
     case AxialNoise::kNone:
       return 0;
     case AxialNoise::kKinectV2:  // Fankhauser et al. 2015, in mm
-      return 1e-3 * (1.5 - 0.5 * z + 0.3 * z * z + 0.1 * std::pow(z, 1.5) * t);
+      return 1e-3 * (1.5 - 0.5 * z + 0.3 * z * z + 0.1 * z * std::sqrt(z) * t);
     case AxialNoise::kKinectV1:  // Nguyen, Izadi, Lovell 2012, in m
       return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4) + 0.0001 / std::sqrt(z) * t;
   }
@@ -164,6 +168,14 @@ double LateralSigmaPx(double theta) {
 RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
                         const Eigen::Isometry3d& X_BC, std::uint64_t seed, int frame, int camera,
                         int threads) {
+  RenderedView out;
+  RenderView(scene, sensor, X_BC, seed, frame, camera, threads, &out);
+  return out;
+}
+
+void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isometry3d& X_BC,
+                std::uint64_t seed, int frame, int camera, int threads, RenderedView* out_view) {
+  RenderedView& out = *out_view;
   const CameraIntrinsics& K = sensor.intrinsics;
   const NoiseOptions& noise = sensor.noise;
   const int W = K.width_px, H = K.height_px, N = W * H;
@@ -198,9 +210,9 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
         const int i = v * W + u;
         double du = 0, dv = 0;
         if (noise.lateral) {
-          rng_of(i).NormalPair(kPairLateral, &du, &dv);
-          du *= LateralSigmaPx(0);
-          dv *= LateralSigmaPx(0);
+          const CounterRng rng = rng_of(i);
+          du = LateralSigmaPx(0) * rng.Normal(kDrawLateralU);
+          dv = LateralSigmaPx(0) * rng.Normal(kDrawLateralV);
         }
         dir_C[i] = ray_C(u + du, v + dv);
         dir_B[i] = R_BC * dir_C[i];
@@ -215,9 +227,9 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
         const double theta = std::acos(std::clamp(-hits[i].normal_B.dot(dir_B[i]), -1.0f, 1.0f));
         const double sigma = LateralSigmaPx(theta);
         if (sigma - LateralSigmaPx(0) < 0.05) continue;
-        double du, dv;
-        rng_of(i).NormalPair(kPairLateral, &du, &dv);
-        dir_C[i] = ray_C(u + sigma * du, v + sigma * dv);
+        const CounterRng rng = rng_of(i);
+        dir_C[i] =
+            ray_C(u + sigma * rng.Normal(kDrawLateralU), v + sigma * rng.Normal(kDrawLateralV));
         dir_B[i] = R_BC * dir_C[i];
         again.push_back(i);
         again_dirs.push_back(dir_B[i]);
@@ -231,17 +243,21 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
   ParallelRows(H, threads, cast_rows);
 
   // 2. Per pixel: range, dropout, axial noise, colour.
-  RenderedView out;
-  out.depth_mm.assign(N, 0);
-  out.rgb.assign(3 * N, 0);
-  out.label.assign(N, kLabelNothing);
+  // Every pixel of every buffer is written below, so reused buffers need no clearing.
+  out.depth_mm.resize(N);
+  out.rgb.resize(3 * N);
+  out.label.resize(N);
   std::vector<float>& depth_m = scratch.depth_m;  // 0: no return
   depth_m.assign(N, 0.0f);
   const Eigen::Vector3f light_B = sensor.light_direction_B.normalized().cast<float>();
   auto shade_rows = [&](int r0, int r1) {
     for (int i = r0 * W; i < r1 * W; ++i) {
       const RayHit& hit = hits[i];
-      if (hit.object < 0) continue;
+      if (hit.object < 0) {
+        out.label[i] = kLabelNothing;
+        out.rgb[3 * i] = out.rgb[3 * i + 1] = out.rgb[3 * i + 2] = 0;
+        continue;
+      }
       const Scene::Object& object = scene.object(hit.object);
       out.label[i] = object.label;
       const CounterRng rng = rng_of(i);
@@ -250,18 +266,10 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
       // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
       const float lambert = std::max(0.0f, -hit.normal_B.dot(light_B));
       const float shade = static_cast<float>(sensor.ambient + sensor.diffuse * lambert);
-      double colour_noise[3] = {0, 0, 0};
-      if (noise.colour_sigma > 0) {
-        rng.NormalPair(kPairColourRG, &colour_noise[0], &colour_noise[1]);
-        colour_noise[2] = rng.Normal(kPairColourB);
-      }
       for (int c = 0; c < 3; ++c) {
-        const double level = 255.0 * object.rgb[c] * shade + noise.colour_sigma * colour_noise[c];
-        out.rgb[3 * i + c] = static_cast<std::uint8_t>(std::clamp(std::lround(level), 0L, 255L));
-      }
-      double axial_draw = 0, amplitude_draw = 0;
-      if (noise.dropouts || noise.axial != AxialNoise::kNone) {
-        rng.NormalPair(kPairAxialAmplitude, &axial_draw, &amplitude_draw);
+        double level = 255.0 * object.rgb[c] * shade;
+        if (noise.colour_sigma > 0) level += noise.colour_sigma * rng.Normal(kDrawColourR + c);
+        out.rgb[3 * i + c] = static_cast<std::uint8_t>(std::clamp(level + 0.5, 0.0, 255.0));
       }
       const double z = hit.range_m * dir_C[i].z();
       if (z < sensor.min_range_m || z > sensor.max_range_m) continue;
@@ -269,12 +277,12 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
         // Infrared albedo approximated by the mean of the visible albedo.
         const double albedo = object.rgb.mean();
         double amplitude = albedo * cos_theta / (z * z);
-        amplitude *= 1.0 + noise.amplitude_noise * amplitude_draw;
+        amplitude *= 1.0 + noise.amplitude_noise * rng.Normal(kDrawAmplitude);
         if (amplitude < noise.amplitude_threshold) continue;
       }
       double z_noisy = z;
       if (noise.axial != AxialNoise::kNone) {
-        z_noisy += noise.axial_scale * AxialSigmaM(noise.axial, z, theta) * axial_draw;
+        z_noisy += noise.axial_scale * AxialSigmaM(noise.axial, z, theta) * rng.Normal(kDrawAxial);
       }
       depth_m[i] = static_cast<float>(std::max(z_noisy, 1e-3));
     }
@@ -313,10 +321,17 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
 
   // 4. Quantisation, the cloud (from the depth image and the pixel-centre rays, as a real
   // driver computes it), counts.
-  auto cloud = std::make_shared<CloudXYZRGB>(W, H);
+  // A cloud nobody else holds is reused: a fresh one costs thousands of page faults.
+  if (!out.cloud || out.cloud.use_count() > 1 || out.cloud->width != static_cast<unsigned>(W) ||
+      out.cloud->height != static_cast<unsigned>(H)) {
+    out.cloud = std::make_shared<CloudXYZRGB>(W, H);
+  }
+  CloudXYZRGB* cloud = out.cloud.get();
   cloud->is_dense = false;
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::array<std::atomic<int>, kNumLabels> labelled{}, visible{};
   auto cloud_rows = [&](int r0, int r1) {
+    std::array<int, kNumLabels> labelled_here{}, visible_here{};
     for (int v = r0; v < r1; ++v) {
       for (int u = 0; u < W; ++u) {
         const int i = v * W + u;
@@ -333,10 +348,13 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
           }
           z = std::round(z * 1000.0) / 1000.0;
         }
+        ++labelled_here[out.label[i]];
         if (!(z > 0) || z > 65.535) {
           p.x = p.y = p.z = nan;
+          out.depth_mm[i] = 0;
           continue;
         }
+        ++visible_here[out.label[i]];
         out.depth_mm[i] = static_cast<std::uint16_t>(std::lround(z * 1000.0));
         const Eigen::Vector2d xy = K.Undistort(u, v);
         p.x = static_cast<float>(xy.x() * z);
@@ -344,12 +362,16 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
         p.z = static_cast<float>(z);
       }
     }
+    for (int l = 0; l < kNumLabels; ++l) {  // integer sums: the same in any order
+      labelled[l] += labelled_here[l];
+      visible[l] += visible_here[l];
+    }
   };
   ParallelRows(H, threads, cloud_rows);
-  out.cloud = cloud;
-  for (int i = 0; i < N; ++i) {
-    ++out.labelled_pixels[out.label[i]];
-    if (std::isfinite((*cloud)[i].z)) ++out.visible_points[out.label[i]];
+  for (int l = 0; l < kNumLabels; ++l) {
+    out.labelled_pixels[l] = labelled[l];
+    out.visible_points[l] = visible[l];
+    out.alone_pixels[l] = 0;
   }
 
   // 5. What each paper link would cover alone: the same rays, only inside the link's projected
@@ -390,7 +412,6 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
     out.alone_pixels[link] =
         static_cast<int>(std::count(covered.get(), covered.get() + dirs.size(), true));
   }
-  return out;
 }
 
 }  // namespace cylpose::simulator

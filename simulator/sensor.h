@@ -90,5 +90,8 @@ struct RenderedView {
 RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
                         const Eigen::Isometry3d& X_BC, std::uint64_t seed, int frame, int camera,
                         int threads = 1);
+// The same into `out`, reusing its buffers (and its cloud when nothing else holds it).
+void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isometry3d& X_BC,
+                std::uint64_t seed, int frame, int camera, int threads, RenderedView* out);
 
 }  // namespace cylpose::simulator

@@ -1,5 +1,10 @@
 #include "simulator/simulator.h"
 
+#include <algorithm>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include "core/error.h"
 
 namespace cylpose::simulator {
@@ -15,36 +20,64 @@ Simulator::Simulator(const robots::KinematicModel& model, Rig nominal_rig,
 
 RenderedFrame Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
                                 const std::vector<Occluder>& occluders) {
+  RenderedFrame out;
+  Render(frame, q_rad, occluders, &out);
+  return out;
+}
+
+void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
+                       const std::vector<Occluder>& occluders, RenderedFrame* out) {
   scene_.SetPosture(q_rad);
   scene_.SetOccluders(occluders);
-  RenderedFrame out;
-  out.truth.frame = frame;
-  out.truth.q_rad = q_rad;
-  for (size_t c = 0; c < nominal_.cameras.size(); ++c) {
+  const int num_views = static_cast<int>(nominal_.cameras.size());
+  out->observation.views.resize(num_views);
+  out->labels.resize(num_views);
+  out->truth = FrameTruth{};
+  out->truth.frame = frame;
+  out->truth.q_rad = q_rad;
+  std::vector<RenderedView> rendered(num_views);
+  // Views in parallel when there are threads for it: each view's passes then run on one thread,
+  // which wastes less than splitting every pass. Results do not depend on the split.
+  const int parallel_views = std::min(options_.threads, num_views);
+  const int threads_per_view = std::max(1, options_.threads / std::max(1, parallel_views));
+  auto render = [&](int c) {
+    View& view = out->observation.views[c];
+    RenderedView& r = rendered[c];
+    r.cloud = std::move(view.cloud);
+    r.depth_mm = std::move(view.depth_mm);
+    r.rgb = std::move(view.rgb);
+    r.label = std::move(out->labels[c]);
+    RenderView(scene_, nominal_.cameras[c].sensor, true_.cameras[c].X_BC, options_.seed, frame, c,
+               threads_per_view, &r);
+  };
+  if (parallel_views > 1) {
+    tbb::task_arena arena(parallel_views);
+    arena.execute([&] { tbb::parallel_for(0, num_views, render); });
+  } else {
+    for (int c = 0; c < num_views; ++c) render(c);
+  }
+  for (int c = 0; c < num_views; ++c) {
     const RigCamera& nominal = nominal_.cameras[c];
-    RenderedView rendered = RenderView(scene_, nominal.sensor, true_.cameras[c].X_BC, options_.seed,
-                                       frame, static_cast<int>(c), options_.threads);
-    View view;
+    View& view = out->observation.views[c];
+    RenderedView& r = rendered[c];
     view.camera_name = nominal.name;
     view.intrinsics = nominal.sensor.intrinsics;
     view.X_BC = nominal.X_BC;
-    view.cloud = std::move(rendered.cloud);
-    view.depth_mm = std::move(rendered.depth_mm);
-    view.rgb = std::move(rendered.rgb);
-    out.observation.views.push_back(std::move(view));
-    out.labels.push_back(std::move(rendered.label));
+    view.cloud = std::move(r.cloud);
+    view.depth_mm = std::move(r.depth_mm);
+    view.rgb = std::move(r.rgb);
+    out->labels[c] = std::move(r.label);
     for (int link = 1; link <= 8; ++link) {
-      LinkTruth& t = out.truth.links[link];
-      t.visible_points += rendered.visible_points[link];
-      t.visible_pixels += rendered.labelled_pixels[link];
-      t.alone_pixels += rendered.alone_pixels[link];
+      LinkTruth& t = out->truth.links[link];
+      t.visible_points += r.visible_points[link];
+      t.visible_pixels += r.labelled_pixels[link];
+      t.alone_pixels += r.alone_pixels[link];
     }
   }
-  for (LinkTruth& t : out.truth.links) {
+  for (LinkTruth& t : out->truth.links) {
     t.visible_fraction =
         t.alone_pixels > 0 ? static_cast<double>(t.visible_pixels) / t.alone_pixels : 0.0;
   }
-  return out;
 }
 
 }  // namespace cylpose::simulator

@@ -46,9 +46,14 @@ class Simulator {
  public:
   Simulator(const robots::KinematicModel& model, Rig nominal_rig, const SimulatorOptions& options);
 
-  // Not thread-safe (re-poses the scene): use one Simulator per thread.
+  // Not thread-safe (re-poses the scene): use one Simulator per thread. With threads >= 2 the
+  // views render concurrently.
   RenderedFrame Render(int frame, const Eigen::VectorXd& q_rad,
                        const std::vector<Occluder>& occluders = {});
+  // The same into `out`, reusing the buffers of the frame it held before (clouds only where
+  // nothing else holds them): a streaming loop allocates once.
+  void Render(int frame, const Eigen::VectorXd& q_rad, const std::vector<Occluder>& occluders,
+              RenderedFrame* out);
 
   const Rig& nominal_rig() const { return nominal_; }
   const Rig& true_rig() const { return true_; }

@@ -1,6 +1,7 @@
 // Frames: truth counts, occlusion by an operator, the dataset writer and determinism.
 #include "simulator/simulator.h"
 
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -90,6 +91,36 @@ TEST(Simulator, ObservationCarriesTheNominalRigWhileRenderingUsesThePerturbedOne
   for (size_t c = 0; c < 2; ++c) {
     EXPECT_EQ(frame.observation.views[c].X_BC.matrix(), PaperRig().cameras[c].X_BC.matrix());
     EXPECT_NE(sim.true_rig().cameras[c].X_BC.matrix(), PaperRig().cameras[c].X_BC.matrix());
+  }
+}
+
+// Rendering into a frame that held another one must give exactly what a fresh render gives:
+// every pixel of every reused buffer is rewritten.
+TEST(Simulator, ReusedBuffersGiveTheSameFrameAsFreshOnes) {
+  SimulatorOptions options;
+  options.seed = 77;
+  options.threads = 2;
+  Simulator sim(Ur5(), PaperRig(), options);
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+  X_BF.translation() = Eigen::Vector3d(0.1, -0.7, -0.7);
+  RenderedFrame reused;
+  sim.Render(0, Posture(-60, -120, 70), HumanOperator(X_BF), &reused);  // different content
+  sim.Render(1, Posture(30, -70, -20), {}, &reused);
+  const RenderedFrame fresh = sim.Render(1, Posture(30, -70, -20));
+  ASSERT_EQ(reused.observation.views.size(), fresh.observation.views.size());
+  for (size_t v = 0; v < fresh.observation.views.size(); ++v) {
+    const View& a = reused.observation.views[v];
+    const View& b = fresh.observation.views[v];
+    EXPECT_EQ(a.depth_mm, b.depth_mm);
+    EXPECT_EQ(a.rgb, b.rgb);
+    EXPECT_EQ(reused.labels[v], fresh.labels[v]);
+    ASSERT_EQ(a.cloud->size(), b.cloud->size());
+    EXPECT_EQ(0, std::memcmp(a.cloud->points.data(), b.cloud->points.data(),
+                             b.cloud->size() * sizeof(pcl::PointXYZRGB)));
+  }
+  for (int link = 1; link <= 8; ++link) {
+    EXPECT_EQ(reused.truth.links[link].visible_points, fresh.truth.links[link].visible_points);
+    EXPECT_EQ(reused.truth.links[link].alone_pixels, fresh.truth.links[link].alone_pixels);
   }
 }
 
