@@ -48,6 +48,11 @@ bool CameraIntrinsics::HasDistortion() const {
   return false;
 }
 
+bool CameraIntrinsics::operator==(const CameraIntrinsics& o) const {
+  return width_px == o.width_px && height_px == o.height_px && fx_px == o.fx_px &&
+         fy_px == o.fy_px && cx_px == o.cx_px && cy_px == o.cy_px && distortion == o.distortion;
+}
+
 Eigen::Vector2d CameraIntrinsics::Undistort(double u_px, double v_px) const {
   const Eigen::Vector2d distorted((u_px - cx_px) / fx_px, (v_px - cy_px) / fy_px);
   if (!HasDistortion()) return distorted;

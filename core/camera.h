@@ -23,6 +23,7 @@ struct CameraIntrinsics {
   // Throws InputError(source, "<field>", ...) naming the first bad field.
   void Validate(const std::string& source) const;
   bool HasDistortion() const;
+  bool operator==(const CameraIntrinsics& other) const;
   int num_pixels() const { return width_px * height_px; }
 
   // Normalized image coordinates (x/z, y/z) of the ray through pixel (u, v), distortion removed.

@@ -27,28 +27,39 @@ class CounterRng {
   double Uniform(std::uint64_t i) const {
     return (static_cast<double>(Mix64(key_ ^ Mix64(i)) >> 11) + 0.5) * 0x1.0p-53;
   }
-  // Standard normal from uniform i by the inverse CDF (Acklam's rational approximation,
-  // relative error < 1.2e-9): one uniform per draw and, in 95 % of draws, no transcendental
-  // function at all, which is what makes per-pixel noise cheap.
-  double Normal(std::uint64_t i) const { return InverseNormalCdf(Uniform(i)); }
+  // Uniform in (0, 1) with 23 bits, for float work: never 0 or 1. (With 24 bits the largest
+  // value, (2^24 - 0.5) / 2^24, rounds to 1.0f.)
+  float UniformF(std::uint64_t i) const { return UniformFFromBits(Mix64(key_ ^ Mix64(i))); }
+  static float UniformFFromBits(std::uint64_t bits) {
+    return (static_cast<float>(bits >> 41) + 0.5f) * 0x1.0p-23f;
+  }
 
-  static double InverseNormalCdf(double p) {
-    constexpr double a[6] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
-                             1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
-    constexpr double b[5] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
-                             6.680131188771972e+01, -1.328068155288572e+01};
-    constexpr double c[6] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
-                             -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
-    constexpr double d[4] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
-                             3.754408661907416e+00};
-    constexpr double kLow = 0.02425;
+  // Standard normal from uniform i by the inverse CDF (Acklam's rational approximation,
+  // relative error ~1e-7 in float): one uniform per draw and, in 95 % of draws, no
+  // transcendental function at all, which is what makes per-pixel noise cheap. Tails reach
+  // 5.3 sigma (the 23-bit uniform's resolution).
+  float Normal(std::uint64_t i) const { return InverseNormalCdf(UniformF(i)); }
+
+  static float InverseNormalCdf(float p) {
+    constexpr float a[6] = {-3.969683028665376e+01f, 2.209460984245205e+02f,
+                            -2.759285104469687e+02f, 1.383577518672690e+02f,
+                            -3.066479806614716e+01f, 2.506628277459239e+00f};
+    constexpr float b[5] = {-5.447609879822406e+01f, 1.615858368580409e+02f,
+                            -1.556989798598866e+02f, 6.680131188771972e+01f,
+                            -1.328068155288572e+01f};
+    constexpr float c[6] = {-7.784894002430293e-03f, -3.223964580411365e-01f,
+                            -2.400758277161838e+00f, -2.549732539343734e+00f,
+                            4.374664141464968e+00f,  2.938163982698783e+00f};
+    constexpr float d[4] = {7.784695709041462e-03f, 3.224671290700398e-01f, 2.445134137142996e+00f,
+                            3.754408661907416e+00f};
+    constexpr float kLow = 0.02425f;
     if (p < kLow || p > 1 - kLow) {
-      const double q = std::sqrt(-2 * std::log(p < kLow ? p : 1 - p));
-      const double x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
-                       ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+      const float q = std::sqrt(-2 * std::log(p < kLow ? p : 1 - p));
+      const float x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+                      ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
       return p < kLow ? x : -x;
     }
-    const double q = p - 0.5, r = q * q;
+    const float q = p - 0.5f, r = q * q;
     return (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
            (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
   }

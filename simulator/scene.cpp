@@ -410,7 +410,7 @@ void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* di
       const unsigned inst = rh.hit.instID[0][k];
       const unsigned id = inst != RTC_INVALID_GEOMETRY_ID ? inst : rh.hit.geomID[k];
       out.object = impl_->object_of_world_id[id];
-      out.range_m = rh.ray.tfar[k];
+      out.t = rh.ray.tfar[k];
       Eigen::Vector3f n_B(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
       if (inst != RTC_INVALID_GEOMETRY_ID) {
         // Ng comes back in the instanced shape's frame; the transform is rigid, so rotate it.

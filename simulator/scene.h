@@ -37,8 +37,10 @@ struct SceneOptions {
 };
 
 struct RayHit {
-  float range_m{0};  // along the unit ray; meaningless when object < 0
-  int object{-1};    // index into Scene::object(); -1: nothing
+  // The hit is at origin + t dir, in units of the ray's direction as given (Embree's t): for a
+  // camera ray (x/z, y/z, 1) that is the z-depth. Meaningless when object < 0.
+  float t{0};
+  int object{-1};                                     // index into Scene::object(); -1: nothing
   Eigen::Vector3f normal_B{Eigen::Vector3f::Zero()};  // unit, facing the ray
 };
 
@@ -62,7 +64,7 @@ class Scene {
   int num_objects() const;
   const Object& object(int index) const;
 
-  // Casts n rays from origin_B along the unit directions dirs_B. Safe to call from several
+  // Casts n rays from origin_B along dirs_B (any non-zero length). Safe to call from several
   // threads at once between Set* calls.
   void Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
                  RayHit* hits) const;

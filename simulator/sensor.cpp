@@ -34,12 +34,17 @@ enum Draw : std::uint64_t {
 // Scratch buffers reused across calls on the same thread: allocating (and page-faulting) a few
 // megabytes per view cost more than the ray casting.
 struct Scratch {
+  CameraIntrinsics table_intrinsics;
+  std::vector<Eigen::Vector2f> xy_centre;  // undistorted normalized pixel centres
   std::vector<Eigen::Vector3f> dir_C, dir_B;
   std::vector<RayHit> hits;
   std::vector<float> depth_m, before;
+  std::vector<Eigen::Vector3f> alone_dirs;
 };
 
-constexpr double kMaxTheta = kPi / 2 - 1e-3;  // keeps theta / (pi/2 - theta) finite
+constexpr double kMaxTheta = kPi / 2 - 1e-3;
+constexpr float kLateralSigma0 =
+    0.8f;  // sigma_L at normal incidence, px  // keeps theta / (pi/2 - theta) finite
 
 void RequireFiniteRange(double value, double lo, double hi, const std::string& source,
                         const char* field) {
@@ -186,15 +191,35 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   auto rng_of = [&](int pixel) {
     return CounterRng(Mix64(view_key ^ static_cast<std::uint64_t>(pixel)));
   };
-  auto ray_C = [&](double u, double v) -> Eigen::Vector3f {
-    const Eigen::Vector2d xy = K.Undistort(u, v);
-    return Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized().cast<float>();
+  // Normalized coordinates of every pixel centre, computed once per thread and intrinsics.
+  thread_local Scratch scratch;
+  if (!(scratch.table_intrinsics == K) || scratch.xy_centre.size() != static_cast<size_t>(N)) {
+    scratch.xy_centre.resize(N);
+    for (int v = 0; v < H; ++v) {
+      for (int u = 0; u < W; ++u) scratch.xy_centre[v * W + u] = K.Undistort(u, v).cast<float>();
+    }
+    scratch.table_intrinsics = K;
+  }
+  const std::vector<Eigen::Vector2f>& xy_centre = scratch.xy_centre;
+  const bool distorted = K.HasDistortion();
+  const float inv_fx = static_cast<float>(1 / K.fx_px), inv_fy = static_cast<float>(1 / K.fy_px);
+  // The ray (x/z, y/z, 1) through pixel i displaced by (du, dv) pixels: not unit length, so a
+  // hit's t is its z-depth. Without distortion the displacement is exact in normalized
+  // coordinates; with it, the full undistortion runs.
+  auto ray_C = [&](int i, float du, float dv) -> Eigen::Vector3f {
+    Eigen::Vector2f xy = xy_centre[i];
+    if (du != 0 || dv != 0) {
+      xy = distorted ? K.Undistort(i % W + du, i / W + dv).cast<float>()
+                     : Eigen::Vector2f(xy.x() + du * inv_fx, xy.y() + dv * inv_fy);
+    }
+    return Eigen::Vector3f(xy.x(), xy.y(), 1.0f);
   };
+  // sigma_L(theta) exceeds its theta-free part by 0.05 px where cos(theta) < this.
+  const float kRecastCos = static_cast<float>(std::cos(0.05 / (0.035 + 0.05) * (kPi / 2)));
 
   // 1. Rays (jittered by the lateral noise's theta-free part) and the cast. The incidence-
   // dependent part of the lateral sigma matters only near grazing incidence: those pixels are
   // cast again with their full sigma (same normal draws: same direction of displacement).
-  thread_local Scratch scratch;
   std::vector<Eigen::Vector3f>& dir_C = scratch.dir_C;
   std::vector<Eigen::Vector3f>& dir_B = scratch.dir_B;
   std::vector<RayHit>& hits = scratch.hits;
@@ -208,13 +233,13 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
     for (int v = r0; v < r1; ++v) {
       for (int u = 0; u < W; ++u) {
         const int i = v * W + u;
-        double du = 0, dv = 0;
+        float du = 0, dv = 0;
         if (noise.lateral) {
           const CounterRng rng = rng_of(i);
-          du = LateralSigmaPx(0) * rng.Normal(kDrawLateralU);
-          dv = LateralSigmaPx(0) * rng.Normal(kDrawLateralV);
+          du = kLateralSigma0 * rng.Normal(kDrawLateralU);
+          dv = kLateralSigma0 * rng.Normal(kDrawLateralV);
         }
-        dir_C[i] = ray_C(u + du, v + dv);
+        dir_C[i] = ray_C(i, du, dv);
         dir_B[i] = R_BC * dir_C[i];
       }
       scene.Intersect(origin_B, &dir_B[v * W], W, &hits[v * W]);
@@ -224,12 +249,12 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
       for (int u = 0; u < W; ++u) {
         const int i = v * W + u;
         if (hits[i].object < 0) continue;
-        const double theta = std::acos(std::clamp(-hits[i].normal_B.dot(dir_B[i]), -1.0f, 1.0f));
-        const double sigma = LateralSigmaPx(theta);
-        if (sigma - LateralSigmaPx(0) < 0.05) continue;
+        const float cos_theta =
+            std::clamp(-hits[i].normal_B.dot(dir_B[i]) / dir_B[i].norm(), -1.0f, 1.0f);
+        if (cos_theta >= kRecastCos) continue;
+        const float sigma = static_cast<float>(LateralSigmaPx(std::acos(cos_theta)));
         const CounterRng rng = rng_of(i);
-        dir_C[i] =
-            ray_C(u + sigma * rng.Normal(kDrawLateralU), v + sigma * rng.Normal(kDrawLateralV));
+        dir_C[i] = ray_C(i, sigma * rng.Normal(kDrawLateralU), sigma * rng.Normal(kDrawLateralV));
         dir_B[i] = R_BC * dir_C[i];
         again.push_back(i);
         again_dirs.push_back(dir_B[i]);
@@ -261,8 +286,8 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
       const Scene::Object& object = scene.object(hit.object);
       out.label[i] = object.label;
       const CounterRng rng = rng_of(i);
-      const float cos_theta = std::clamp(-hit.normal_B.dot(dir_B[i]), 0.0f, 1.0f);
-      const double theta = std::acos(static_cast<double>(cos_theta));
+      const float cos_theta = std::clamp(-hit.normal_B.dot(dir_B[i]) / dir_B[i].norm(), 0.0f, 1.0f);
+      const double theta = static_cast<double>(std::acos(cos_theta));  // float acos: fast
       // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
       const float lambert = std::max(0.0f, -hit.normal_B.dot(light_B));
       const float shade = static_cast<float>(sensor.ambient + sensor.diffuse * lambert);
@@ -271,7 +296,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
         if (noise.colour_sigma > 0) level += noise.colour_sigma * rng.Normal(kDrawColourR + c);
         out.rgb[3 * i + c] = static_cast<std::uint8_t>(std::clamp(level + 0.5, 0.0, 255.0));
       }
-      const double z = hit.range_m * dir_C[i].z();
+      const double z = hit.t;  // the ray's z component is 1
       if (z < sensor.min_range_m || z > sensor.max_range_m) continue;
       if (noise.dropouts) {
         // Infrared albedo approximated by the mean of the visible albedo.
@@ -356,7 +381,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
         }
         ++visible_here[out.label[i]];
         out.depth_mm[i] = static_cast<std::uint16_t>(std::lround(z * 1000.0));
-        const Eigen::Vector2d xy = K.Undistort(u, v);
+        const Eigen::Vector2f& xy = xy_centre[i];
         p.x = static_cast<float>(xy.x() * z);
         p.y = static_cast<float>(xy.y() * z);
         p.z = static_cast<float>(z);
@@ -401,15 +426,19 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
       v1 = std::min(H - 1, static_cast<int>(std::ceil(hi.y())) + 8);
     }
     if (u0 > u1 || v0 > v1) continue;
-    std::vector<Eigen::Vector3f> dirs;
-    dirs.reserve(static_cast<size_t>(u1 - u0 + 1) * (v1 - v0 + 1));
+    // A ray that hit the link in the full scene hits it alone: only the others need casting.
+    std::vector<Eigen::Vector3f>& dirs = scratch.alone_dirs;
+    dirs.clear();
     for (int v = v0; v <= v1; ++v) {
-      for (int u = u0; u <= u1; ++u) dirs.push_back(dir_B[v * W + u]);
+      for (int u = u0; u <= u1; ++u) {
+        if (out.label[v * W + u] != link) dirs.push_back(dir_B[v * W + u]);
+      }
     }
     std::unique_ptr<bool[]> covered(new bool[dirs.size()]);
     scene.IntersectLabelAlone(static_cast<std::uint8_t>(link), origin_B, dirs.data(),
                               static_cast<int>(dirs.size()), covered.get());
     out.alone_pixels[link] =
+        out.labelled_pixels[link] +
         static_cast<int>(std::count(covered.get(), covered.get() + dirs.size(), true));
   }
 }

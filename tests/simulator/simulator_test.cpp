@@ -115,8 +115,16 @@ TEST(Simulator, ReusedBuffersGiveTheSameFrameAsFreshOnes) {
     EXPECT_EQ(a.rgb, b.rgb);
     EXPECT_EQ(reused.labels[v], fresh.labels[v]);
     ASSERT_EQ(a.cloud->size(), b.cloud->size());
-    EXPECT_EQ(0, std::memcmp(a.cloud->points.data(), b.cloud->points.data(),
-                             b.cloud->size() * sizeof(pcl::PointXYZRGB)));
+    int differing = 0;
+    for (size_t i = 0; i < b.cloud->size(); ++i) {
+      const pcl::PointXYZRGB &p = (*a.cloud)[i], &q = (*b.cloud)[i];
+      const bool same_xyz = std::memcmp(p.data, q.data, sizeof(p.data)) == 0;
+      const bool same_rgba = p.rgba == q.rgba;
+      if (!(same_xyz && same_rgba) && differing++ < 3) {
+        ADD_FAILURE() << "view " << v << " point " << i << ": " << p << " vs " << q;
+      }
+    }
+    EXPECT_EQ(differing, 0);
   }
   for (int link = 1; link <= 8; ++link) {
     EXPECT_EQ(reused.truth.links[link].visible_points, fresh.truth.links[link].visible_points);
