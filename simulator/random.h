@@ -68,4 +68,27 @@ class CounterRng {
   std::uint64_t key_;
 };
 
+// The per-pixel generator of the renderer: one 64-bit key per pixel, then each draw k costs one
+// 32-bit finaliser (MurmurHash3's fmix32, a bijection with full avalanche) instead of two 64-bit
+// mixes. Statistically plenty for sensor noise; tests check its moments and tails.
+class PixelRng {
+ public:
+  explicit PixelRng(std::uint64_t key)
+      : lo_(static_cast<std::uint32_t>(key)), hi_(static_cast<std::uint32_t>(key >> 32)) {}
+
+  float UniformF(std::uint32_t k) const {
+    std::uint32_t x = (lo_ + k * 0x9e3779b9u) ^ hi_;
+    x ^= x >> 16;
+    x *= 0x85ebca6bu;
+    x ^= x >> 13;
+    x *= 0xc2b2ae35u;
+    x ^= x >> 16;
+    return (static_cast<float>(x >> 9) + 0.5f) * 0x1.0p-23f;  // 23 bits: never 0 or 1
+  }
+  float Normal(std::uint32_t k) const { return CounterRng::InverseNormalCdf(UniformF(k)); }
+
+ private:
+  std::uint32_t lo_, hi_;
+};
+
 }  // namespace cylpose::simulator

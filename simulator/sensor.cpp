@@ -42,9 +42,23 @@ struct Scratch {
   std::vector<Eigen::Vector3f> alone_dirs;
 };
 
-constexpr double kMaxTheta = kPi / 2 - 1e-3;
-constexpr float kLateralSigma0 =
-    0.8f;  // sigma_L at normal incidence, px  // keeps theta / (pi/2 - theta) finite
+constexpr double kMaxTheta = kPi / 2 - 1e-3;  // keeps theta / (pi/2 - theta) finite
+constexpr float kLateralSigma0 = 0.8f;        // sigma_L at normal incidence, px
+
+// acos on [0, 1] to 2e-8 rad (Abramowitz and Stegun 4.4.46): a polynomial and a square root,
+// several times cheaper than the library's.
+inline float AcosUnit(float x) {
+  const float p =
+      ((((((-0.0012624911f * x + 0.0066700901f) * x - 0.0170881256f) * x + 0.0308918810f) * x -
+         0.0501743046f) *
+            x +
+        0.0889789874f) *
+           x -
+       0.2145988016f) *
+          x +
+      1.5707963050f;
+  return std::sqrt(std::max(0.0f, 1.0f - x)) * p;
+}
 
 void RequireFiniteRange(double value, double lo, double hi, const std::string& source,
                         const char* field) {
@@ -189,7 +203,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   const std::uint64_t view_key =
       StreamKey(seed, static_cast<std::uint64_t>(frame), static_cast<std::uint64_t>(camera));
   auto rng_of = [&](int pixel) {
-    return CounterRng(Mix64(view_key ^ static_cast<std::uint64_t>(pixel)));
+    return PixelRng(Mix64(view_key ^ static_cast<std::uint64_t>(pixel)));
   };
   // Normalized coordinates of every pixel centre, computed once per thread and intrinsics.
   thread_local Scratch scratch;
@@ -235,7 +249,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
         const int i = v * W + u;
         float du = 0, dv = 0;
         if (noise.lateral) {
-          const CounterRng rng = rng_of(i);
+          const PixelRng rng = rng_of(i);
           du = kLateralSigma0 * rng.Normal(kDrawLateralU);
           dv = kLateralSigma0 * rng.Normal(kDrawLateralV);
         }
@@ -252,8 +266,8 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
         const float cos_theta =
             std::clamp(-hits[i].normal_B.dot(dir_B[i]) / dir_B[i].norm(), -1.0f, 1.0f);
         if (cos_theta >= kRecastCos) continue;
-        const float sigma = static_cast<float>(LateralSigmaPx(std::acos(cos_theta)));
-        const CounterRng rng = rng_of(i);
+        const float sigma = static_cast<float>(LateralSigmaPx(AcosUnit(cos_theta)));
+        const PixelRng rng = rng_of(i);
         dir_C[i] = ray_C(i, sigma * rng.Normal(kDrawLateralU), sigma * rng.Normal(kDrawLateralV));
         dir_B[i] = R_BC * dir_C[i];
         again.push_back(i);
@@ -285,9 +299,9 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
       }
       const Scene::Object& object = scene.object(hit.object);
       out.label[i] = object.label;
-      const CounterRng rng = rng_of(i);
+      const PixelRng rng = rng_of(i);
       const float cos_theta = std::clamp(-hit.normal_B.dot(dir_B[i]) / dir_B[i].norm(), 0.0f, 1.0f);
-      const double theta = static_cast<double>(std::acos(cos_theta));  // float acos: fast
+      const double theta = AcosUnit(cos_theta);
       // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
       const float lambert = std::max(0.0f, -hit.normal_B.dot(light_B));
       const float shade = static_cast<float>(sensor.ambient + sensor.diffuse * lambert);
@@ -335,10 +349,9 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
             }
           }
           if (jump <= noise.flying_edge_m) continue;
-          const CounterRng rng = rng_of(i);
-          if (rng.Uniform(kDrawFlyingChance) >= noise.flying_probability) continue;
-          depth_m[i] =
-              before[i] + static_cast<float>(rng.Uniform(kDrawFlyingMix)) * (other - before[i]);
+          const PixelRng rng = rng_of(i);
+          if (rng.UniformF(kDrawFlyingChance) >= noise.flying_probability) continue;
+          depth_m[i] = before[i] + rng.UniformF(kDrawFlyingMix) * (other - before[i]);
         }
       }
     });

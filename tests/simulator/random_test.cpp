@@ -20,13 +20,15 @@ TEST(CounterRng, UniformsStayInsideTheOpenInterval) {
               0.1);
 }
 
-TEST(CounterRng, NormalsHaveTheMomentsAndTailsOfAStandardNormal) {
-  const CounterRng rng(StreamKey(1, 2, 3));
+// Both generators: draws along one stream (CounterRng), and the first few draws of many pixels
+// (PixelRng, as the renderer uses it).
+template <typename Draw>
+void ExpectStandardNormal(Draw draw) {
   const int n = 1000000;
   double sum = 0, sum_sq = 0;
   int beyond_2 = 0, beyond_3 = 0;
   for (int i = 0; i < n; ++i) {
-    const double x = rng.Normal(static_cast<std::uint64_t>(i));
+    const double x = draw(i);
     ASSERT_TRUE(std::isfinite(x));
     sum += x;
     sum_sq += x * x;
@@ -40,6 +42,33 @@ TEST(CounterRng, NormalsHaveTheMomentsAndTailsOfAStandardNormal) {
   EXPECT_NEAR(var, 1.0, 0.007);
   EXPECT_NEAR(beyond_2 / static_cast<double>(n), 0.0455, 0.001);
   EXPECT_NEAR(beyond_3 / static_cast<double>(n), 0.0027, 0.00025);
+}
+
+TEST(CounterRng, NormalsHaveTheMomentsAndTailsOfAStandardNormal) {
+  const CounterRng rng(StreamKey(1, 2, 3));
+  ExpectStandardNormal([&](int i) { return rng.Normal(static_cast<std::uint64_t>(i)); });
+}
+
+TEST(PixelRng, NormalsHaveTheMomentsAndTailsOfAStandardNormal) {
+  const std::uint64_t view = StreamKey(1, 2, 3);
+  ExpectStandardNormal([&](int i) {
+    return PixelRng(Mix64(view ^ static_cast<std::uint64_t>(i / 4))).Normal(i % 4);
+  });
+}
+
+TEST(PixelRng, NeighbouringDrawsAreUncorrelated) {
+  const std::uint64_t view = StreamKey(9, 0, 1);
+  double sum_xy = 0, sum_xz = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const PixelRng a(Mix64(view ^ static_cast<std::uint64_t>(i)));
+    const PixelRng b(Mix64(view ^ static_cast<std::uint64_t>(i + 1)));
+    sum_xy += a.Normal(0) * a.Normal(1);  // two draws of one pixel
+    sum_xz += a.Normal(2) * b.Normal(2);  // the same draw of neighbouring pixels
+  }
+  // Correlation estimates have standard error 1 / sqrt(n) = 0.0022: 0.01 is 4.5 of them.
+  EXPECT_NEAR(sum_xy / n, 0.0, 0.01);
+  EXPECT_NEAR(sum_xz / n, 0.0, 0.01);
 }
 
 TEST(CounterRng, DrawsDependOnlyOnTheirKeyAndIndex) {
