@@ -61,11 +61,19 @@
       <geometry><cylinder radius="0.074" length="0.119"/></geometry>
       <material name="grey"/>
     </visual>
-    <!-- paper link 2: shoulder-lift housing on the joint-2 axis (z = d1, along -y), offset 0.060 to 0.196 -->
+    <!-- paper link 2: shoulder-lift housing on the joint-2 axis (z = d1, along -y), offset 0 to
+         0.196: its inner end lies inside the pan housing, so no blue disc shows there -->
     <visual name="paper_link_2_shoulder_lift_housing">
-      <origin xyz="0 -0.128 0.089159" rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.060" length="0.136"/></geometry>
+      <origin xyz="0 -0.098 0.089159" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.060" length="0.196"/></geometry>
       <material name="blue"/>
+    </visual>
+    <!-- its end lid, unpainted: the paint covers the housing's curved surface, so the blue
+         cluster is a cylinder wall and not a disc seen face-on (offset 0.196 to 0.200) -->
+    <visual name="paper_link_1_shoulder_lift_lid">
+      <origin xyz="0 -0.198 0.089159" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.0605" length="0.004"/></geometry>
+      <material name="grey"/>
     </visual>
   </link>
 

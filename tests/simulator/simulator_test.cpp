@@ -44,18 +44,20 @@ TEST(Simulator, AnOperatorInFrontOfLinkTwoLowersItsVisibleFractionAndCountsMatch
   SimulatorOptions options;
   options.seed = 9;
   Simulator sim(Ur5(), PaperRig(), options);
-  const Eigen::VectorXd q = Posture(0, -90, 0);
+  // q1 = 60 turns link 2's housing side-on to camera 1 (at q1 = 0 it shows its lid).
+  const Eigen::VectorXd q = Posture(60, -90, 0);
   const RenderedFrame free = sim.Render(0, q);
-  // Link 2 sits near (0, -0.13, 0.09) at this posture; camera 1 looks along +y from y = -1.55.
-  // An operator 0.5 m in front of the arm, between it and camera 1.
+  // An operator 0.85 m in front of the base, between the arm and camera 1 (at y = -1.55).
   Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
-  X_BF.translation() = Eigen::Vector3d(0.0, -0.7, -0.7);
+  X_BF.translation() = Eigen::Vector3d(0.1, -0.7, -0.7);
   const RenderedFrame occluded = sim.Render(0, q, HumanOperator(X_BF));
   const LinkTruth& before = free.truth.links[2];
   const LinkTruth& after = occluded.truth.links[2];
   std::printf("link 2: visible fraction %.3f -> %.3f, points %d -> %d\n", before.visible_fraction,
               after.visible_fraction, before.visible_points, after.visible_points);
-  EXPECT_GT(before.visible_fraction, 0.5);
+  // Alone, the housing's inner half (inside the pan housing) would show too: about half of it
+  // is visible unoccluded.
+  EXPECT_GT(before.visible_fraction, 0.4);
   EXPECT_LT(after.visible_fraction, before.visible_fraction - 0.2);
   // What it would cover alone barely changes: the same jittered rays, except the few that are
   // re-cast with a grazing-incidence sigma, which depends on what the ray hit first.

@@ -1,0 +1,46 @@
+#pragma once
+// What a posture estimator returns for one frame: the paper's three joints (q1-q3, UR
+// controller angles in degrees), how each was obtained, and enough of the intermediate results
+// to see why. An estimator that cannot determine a joint says so (kUnmeasurable, q NaN); it
+// never returns a silent guess.
+
+#include <array>
+#include <limits>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace cylpose {
+
+enum class JointStatus { kMeasured, kCompensated, kUnmeasurable };
+
+// "measured", "compensated", "unmeasurable" (the CSV contract's spelling).
+const char* ToString(JointStatus status);
+
+struct CylinderFit {
+  bool valid{false};
+  Eigen::Vector3d point_B{Eigen::Vector3d::Zero()};  // a point on the axis
+  Eigen::Vector3d axis_B{Eigen::Vector3d::Zero()};   // unit, oriented as the method decided
+  double radius_m{0.0};
+  int inliers{0};
+};
+
+struct StageTimes {
+  double merge_ms{0}, crop_ms{0}, segment_ms{0}, filter_ms{0}, normals_ms{0}, fit_ms{0},
+      angles_ms{0}, total_ms{0};
+};
+
+struct JointEstimate {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  std::array<double, 3> q_deg{kNaN, kNaN, kNaN};  // NaN exactly when unmeasurable
+  std::array<JointStatus, 3> status{JointStatus::kUnmeasurable, JointStatus::kUnmeasurable,
+                                    JointStatus::kUnmeasurable};
+  // Clusters of paper links 2, 3, 5 (index 0, 1, 2): points before and after outlier removal.
+  std::array<int, 3> cluster_points{};
+  std::array<int, 3> filtered_points{};
+  std::array<CylinderFit, 3> cylinders{};
+  StageTimes times;
+  std::string note;  // why a joint is unmeasurable, for a person reading the CSV
+};
+
+}  // namespace cylpose

@@ -1,0 +1,6 @@
+cylpose_library(estimator
+  SOURCES estimator.cpp stages.cpp
+  PUBLIC cylpose::core
+  PRIVATE ${PCL_LIBRARIES})
+# PCL's headers for the sources and for the stage tests that include estimator/stages.h.
+target_include_directories(cylpose_estimator SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})

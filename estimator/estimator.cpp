@@ -1,0 +1,234 @@
+#include "estimator/estimator.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/units.h"
+#include "estimator/angles.h"
+#include "estimator/stages.h"
+
+namespace cylpose::estimator {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+Eigen::Vector3d Horizontal(const Eigen::Vector3d& v) { return {v.x(), v.y(), 0.0}; }
+
+}  // namespace
+
+double Q1FromAxes(const Eigen::Vector3d& z1) { return std::atan2(z1.x(), -z1.y()); }
+
+double Q2FromAxes(const Eigen::Vector3d& z1, const Eigen::Vector3d& d3) {
+  const Eigen::Vector3d n = Horizontal(z1).normalized();
+  const Eigen::Vector3d e_out = n.cross(Eigen::Vector3d::UnitZ());
+  return std::atan2(e_out.cross(d3).dot(n), e_out.dot(d3));
+}
+
+double Q3FromAxes(const Eigen::Vector3d& z1, const Eigen::Vector3d& d3, const Eigen::Vector3d& d5) {
+  const Eigen::Vector3d n = Horizontal(z1).normalized();
+  return std::atan2(d3.cross(d5).dot(n), d3.dot(d5));
+}
+
+Method ParseMethod(const std::string& name, const std::string& source, const std::string& field) {
+  if (name == "original") return Method::kOriginal;
+  if (name == "proposed") return Method::kProposed;
+  throw InputError(source, field, "unknown method '" + name + "' (original or proposed)");
+}
+
+const char* ToString(Method method) {
+  return method == Method::kOriginal ? "original" : "proposed";
+}
+
+// original: the paper's "cylindrical model segmentation". Normals from a fixed neighbourhood
+//   of K = 50 (PCL's tutorial value, which the paper's method inherits), no noise filtering,
+//   every axis fitted, and each axis's sign by a fixed convention, since the method has no
+//   notion of which end is which: link 2 with y <= 0, link 3 pointing up, link 5 along link 3.
+//   Those conventions are right inside the paper's ranges but flip at their ends (q1 near
+//   +-90, the upper arm horizontal, q3 near +-90), where a noisy fit can cross them.
+// proposed: the same plus (a) statistical outlier removal per cluster, (b) a neighbourhood
+//   adapted to each cluster (the paper's eq. 20 is lost: reconstructed as a patch of half the
+//   link's radius at the cluster's density), (c) axes oriented by the clusters' centre points,
+//   (d) principal axis compensation of link 2 below 500 points.
+EstimatorOptions EstimatorOptions::ForMethod(Method method) {
+  EstimatorOptions o;
+  o.method = method;
+  if (method == Method::kOriginal) {
+    o.outlier_removal = false;
+    o.adaptive_normals = false;
+    o.normal_k = 50;
+    o.orient_by_centres = false;
+    o.compensation = false;
+  }
+  return o;
+}
+
+void EstimatorOptions::Validate(const std::string& source) const {
+  for (int i = 0; i < 3; ++i) {
+    if (!(std::isfinite(crop_min_m[i]) && std::isfinite(crop_max_m[i]) &&
+          crop_min_m[i] < crop_max_m[i])) {
+      throw InputError(source, "crop", "need finite min < max on every axis");
+    }
+    if (!(expected_radius_m[i] > 0 && std::isfinite(expected_radius_m[i]))) {
+      throw InputError(source, "expected_radius_m", "must be > 0");
+    }
+  }
+  if (outlier_k < 1) throw InputError(source, "outlier_k", "must be >= 1");
+  if (!(outlier_alpha > 0 && std::isfinite(outlier_alpha))) {
+    throw InputError(source, "outlier_alpha", "must be > 0");
+  }
+  if (normal_k < 3) throw InputError(source, "normal_k", "must be >= 3");
+  if (!(patch_fraction > 0 && patch_fraction <= 2)) {
+    throw InputError(source, "patch_fraction", "must be in (0, 2]");
+  }
+  if (adaptive_k_min < 3 || adaptive_k_max < adaptive_k_min) {
+    throw InputError(source, "adaptive_k", "need 3 <= adaptive_k_min <= adaptive_k_max");
+  }
+  if (!(distance_threshold_m > 0)) throw InputError(source, "distance_threshold_m", "must be > 0");
+  if (!(normal_distance_weight >= 0 && normal_distance_weight <= 1)) {
+    throw InputError(source, "normal_distance_weight", "must be in [0, 1]");
+  }
+  if (!(radius_min_m >= 0 && radius_max_m > radius_min_m)) {
+    throw InputError(source, "radius_limits", "need 0 <= radius_min_m < radius_max_m");
+  }
+  if (max_iterations < 1) throw InputError(source, "max_iterations", "must be >= 1");
+  if (compensation_min_points < 0) {
+    throw InputError(source, "compensation_min_points", "must be >= 0");
+  }
+  if (min_cluster_points < 3) throw InputError(source, "min_cluster_points", "must be >= 3");
+}
+
+JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o) {
+  o.Validate("estimator options");
+  JointEstimate out;
+  const auto start = Clock::now();
+  auto t = Clock::now();
+  const Cloud::Ptr merged = MergeViews(observation);
+  out.times.merge_ms = MsSince(t);
+
+  t = Clock::now();
+  const Cloud::Ptr cropped = CropToBox(*merged, o.crop_min_m, o.crop_max_m);
+  out.times.crop_ms = MsSince(t);
+
+  t = Clock::now();
+  std::array<Cloud::Ptr, 3> clusters = SegmentByColour(*cropped, o.colour);
+  out.times.segment_ms = MsSince(t);
+
+  t = Clock::now();
+  for (int c = 0; c < 3; ++c) {
+    out.cluster_points[c] = static_cast<int>(clusters[c]->size());
+    if (o.outlier_removal) {
+      clusters[c] = RemoveStatisticalOutliers(*clusters[c], o.outlier_k, o.outlier_alpha);
+    }
+    out.filtered_points[c] = static_cast<int>(clusters[c]->size());
+  }
+  out.times.filter_ms = MsSince(t);
+
+  // Every cluster with enough points gets a cylinder; under compensation link 2's is only the
+  // fallback for when links 3 and 5 leave its axis undetermined.
+  std::array<bool, 3> fit_it{};
+  for (int c = 0; c < 3; ++c) fit_it[c] = out.filtered_points[c] >= o.min_cluster_points;
+  const bool compensate_link2 =
+      o.compensation && out.filtered_points[0] < o.compensation_min_points;
+
+  std::array<Normals::Ptr, 3> normals;
+  t = Clock::now();
+  for (int c = 0; c < 3; ++c) {
+    if (!fit_it[c]) continue;
+    const int k = o.adaptive_normals
+                      ? AdaptiveNeighbourCount(*clusters[c], o.expected_radius_m[c],
+                                               o.patch_fraction, o.adaptive_k_min, o.adaptive_k_max)
+                      : o.normal_k;
+    normals[c] = EstimateNormals(*clusters[c], k);
+  }
+  out.times.normals_ms = MsSince(t);
+
+  t = Clock::now();
+  for (int c = 0; c < 3; ++c) {
+    if (fit_it[c]) out.cylinders[c] = FitCylinder(*clusters[c], *normals[c], o);
+  }
+  out.times.fit_ms = MsSince(t);
+
+  t = Clock::now();
+  std::array<Eigen::Vector3d, 3> centre;
+  for (int c = 0; c < 3; ++c) centre[c] = Centroid(*clusters[c]);
+  CylinderFit& l2 = out.cylinders[0];
+  CylinderFit& l3 = out.cylinders[1];
+  CylinderFit& l5 = out.cylinders[2];
+  auto flip_unless = [](CylinderFit* fit, bool keep) {
+    if (!keep) fit->axis_B = -fit->axis_B;
+  };
+  if (o.orient_by_centres) {
+    if (l2.valid) flip_unless(&l2, Horizontal(l2.axis_B).dot(Horizontal(centre[0])) > 0);
+    if (l3.valid) {
+      // Proximal -> distal: from link 2's centre if it was seen, else back from link 5's.
+      const bool have2 = out.filtered_points[0] >= o.min_cluster_points;
+      const Eigen::Vector3d toward =
+          have2 ? centre[1] - centre[0]
+                : (l5.valid ? centre[2] - centre[1] : centre[1] - Eigen::Vector3d(0, 0, 0.089159));
+      flip_unless(&l3, l3.axis_B.dot(toward) > 0);
+    }
+    if (l5.valid) flip_unless(&l5, l5.axis_B.dot(centre[2] - centre[1]) > 0);
+  } else {
+    if (l2.valid) flip_unless(&l2, l2.axis_B.y() <= 0);
+    if (l3.valid) flip_unless(&l3, l3.axis_B.z() >= 0);
+    if (l5.valid && l3.valid) flip_unless(&l5, l5.axis_B.dot(l3.axis_B) >= 0);
+  }
+
+  // Link 2's axis: fitted, or compensated from links 3 and 5: perpendicular to link 1's axis
+  // (z_B) and to the arm plane that links 3 and 5 span.
+  Eigen::Vector3d z1 = Eigen::Vector3d::Zero();
+  JointStatus q1_status = JointStatus::kUnmeasurable;
+  // A fitted link-2 axis counts only within 60 degrees of horizontal: the joint-2 axis is.
+  const bool fitted2 = l2.valid && Horizontal(l2.axis_B).norm() > 0.5;
+  if (compensate_link2 && l3.valid) {
+    const double kMinSine = std::sin(DegToRad(5));
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    if (l5.valid && l3.axis_B.cross(l5.axis_B).norm() > kMinSine) {
+      n = Horizontal(l3.axis_B.cross(l5.axis_B));
+    }
+    if (n.norm() < kMinSine && Eigen::Vector3d::UnitZ().cross(l3.axis_B).norm() > kMinSine) {
+      n = Eigen::Vector3d::UnitZ().cross(l3.axis_B);
+    }
+    if (n.norm() >= kMinSine) {
+      // The upper-arm tube sits 0.136 m out along the joint-2 axis from the arm's plane through
+      // the base: that fixes the sign.
+      z1 = n.normalized();
+      if (z1.dot(Horizontal(centre[1])) < 0) z1 = -z1;
+      q1_status = JointStatus::kCompensated;
+    }
+  }
+  if (q1_status == JointStatus::kUnmeasurable && fitted2) {
+    z1 = Horizontal(l2.axis_B).normalized();
+    q1_status = JointStatus::kMeasured;
+  }
+  if (q1_status != JointStatus::kUnmeasurable) {
+    out.q_deg[0] = RadToDeg(Q1FromAxes(z1));
+    out.status[0] = q1_status;
+    if (l3.valid) {
+      out.q_deg[1] = RadToDeg(Q2FromAxes(z1, l3.axis_B));
+      out.status[1] = JointStatus::kMeasured;
+      if (l5.valid) {
+        out.q_deg[2] = RadToDeg(Q3FromAxes(z1, l3.axis_B, l5.axis_B));
+        out.status[2] = JointStatus::kMeasured;
+      }
+    }
+  }
+  out.times.angles_ms = MsSince(t);
+  out.times.total_ms = MsSince(start);
+
+  const char* names[3] = {"link 2", "link 3", "link 5"};
+  for (int c = 0; c < 3; ++c) {
+    if (out.cylinders[c].valid || (c == 0 && q1_status == JointStatus::kCompensated)) continue;
+    if (!out.note.empty()) out.note += "; ";
+    out.note += std::string(names[c]) + (fit_it[c] ? ": no cylinder found"
+                                                   : ": " + std::to_string(out.filtered_points[c]) +
+                                                         " points, too few to fit");
+  }
+  return out;
+}
+
+}  // namespace cylpose::estimator

@@ -1,0 +1,88 @@
+#pragma once
+// Posture of the UR5's joints 1-3 from the merged clouds of calibrated RGB-D cameras, by the two
+// methods of Shi et al. 2019 (DESIGN.md section 3). Only core types here; PCL stays in the
+// sources and in estimator/stages.h.
+//
+// Pipeline: merge the views into the base frame B -> crop to the workspace -> split by colour
+// into clusters of paper links 2 (blue), 3 (red), 5 (green) -> [proposed: statistical outlier
+// removal] -> normals -> RANSAC cylinder per cluster -> orient the axes -> [proposed: principal
+// axis compensation of link 2] -> joint angles.
+//
+// Joint angles from the axes (signs and zeroes those of the UR controller and of the URDF's FK):
+//   z1 = link 2's axis (the joint-2 axis), horizontal, pointing away from the base's z axis;
+//   q1 = atan2(z1.x, -z1.y);
+//   e_out = z1 x z_B (the arm's zero direction in the arm plane, -x_B at q1 = 0);
+//   q2 = atan2((e_out x d3) . z1, e_out . d3), d3 = link 3's axis, shoulder -> elbow;
+//   q3 = atan2((d3 x d5) . z1, d3 . d5),        d5 = link 5's axis, elbow -> wrist 1.
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "core/joint_estimate.h"
+#include "core/observation.h"
+
+namespace cylpose::estimator {
+
+enum class Method { kOriginal, kProposed };
+// "original" or "proposed"; InputError(source, field, ...) otherwise.
+Method ParseMethod(const std::string& name, const std::string& source, const std::string& field);
+const char* ToString(Method method);
+
+struct ColourThresholds {
+  // HSV windows; hue in degrees [0, 360), saturation and value in [0, 1]. Chosen to take the
+  // paint under the simulator's shading (ambient 0.35 to full light) and camera noise, and to
+  // leave grey, black, the floor, the pedestal and skin out (their saturation is below 0.4).
+  double min_saturation{0.5};
+  double min_value{0.12};
+  double blue_hue_deg[2]{195, 255};
+  double red_hue_deg[2]{-25, 25};  // wraps through 0
+  double green_hue_deg[2]{90, 165};
+};
+
+struct EstimatorOptions {
+  Method method{Method::kProposed};
+  // Workspace crop in B (pass-through filter), metres.
+  Eigen::Vector3d crop_min_m{-1.2, -1.2, -0.65};
+  Eigen::Vector3d crop_max_m{1.2, 1.2, 1.3};
+  ColourThresholds colour;
+  // "Gaussian noise filtering": drop points whose mean distance to their k neighbours exceeds
+  // the cluster's mean by more than alpha standard deviations (PCL's StatisticalOutlierRemoval).
+  bool outlier_removal{true};
+  int outlier_k{30};
+  double outlier_alpha{1.0};
+  // Normals: fixed neighbourhood of normal_k points, or adapted per cluster so that the
+  // neighbourhood covers a patch of radius patch_fraction * the link's radius.
+  bool adaptive_normals{true};
+  int normal_k{50};
+  double patch_fraction{0.5};
+  int adaptive_k_min{12};
+  int adaptive_k_max{80};
+  // RANSAC cylinder (PCL's SACSegmentationFromNormals, SACMODEL_CYLINDER); PCL tutorial values.
+  double normal_distance_weight{0.1};
+  double distance_threshold_m{0.05};
+  double radius_min_m{0.0};
+  double radius_max_m{0.1};
+  int max_iterations{10000};
+  // Radii of paper links 2, 3, 5 (URDF), for the adaptive neighbourhood.
+  double expected_radius_m[3]{0.060, 0.055, 0.040};
+  // Orient each axis with the clusters' centre points (proximal -> distal) instead of a fixed
+  // sign convention.
+  bool orient_by_centres{true};
+  // Principal axis compensation: below this many points link 2's axis is derived from links 3
+  // and 5 instead of fitted.
+  bool compensation{true};
+  int compensation_min_points{500};
+  // A cluster with fewer points than this is not fitted at all.
+  int min_cluster_points{20};
+
+  // The paper's two methods as presets (see estimator.cpp for what each reconstructs).
+  static EstimatorOptions ForMethod(Method method);
+  void Validate(const std::string& source) const;
+};
+
+// Never throws for a bad cloud: joints it cannot determine come back kUnmeasurable, with a
+// note. Throws InputError only for invalid options.
+JointEstimate Estimate(const Observation& observation, const EstimatorOptions& options);
+
+}  // namespace cylpose::estimator

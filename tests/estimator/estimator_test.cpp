@@ -1,0 +1,143 @@
+// The estimator end to end on simulated frames: the paper's two methods against ground truth.
+#include "estimator/estimator.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include "core/units.h"
+#include "estimator/angles.h"
+#include "robots/urdf.h"
+#include "simulator/simulator.h"
+
+namespace cylpose::estimator {
+namespace {
+
+const robots::KinematicModel& Ur5() {
+  static const robots::KinematicModel model(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  return model;
+}
+
+Eigen::VectorXd Posture(double q1, double q2, double q3) {
+  Eigen::VectorXd q(6);
+  q << DegToRad(q1), DegToRad(q2), DegToRad(q3), DegToRad(-90), 0, 0;
+  return q;
+}
+
+double WrappedErrorDeg(double truth, double estimate) {
+  double e = std::fmod(truth - estimate, 360.0);
+  if (e > 180) e -= 360;
+  if (e <= -180) e += 360;
+  return e;
+}
+
+// Axes straight from FK give back the joint angles: the formulas' signs and zeroes are the
+// URDF's.
+TEST(Angles, AxesFromForwardKinematicsGiveBackTheJointAngles) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> any(-kPi, kPi);
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::VectorXd q(6);
+    for (int i = 0; i < 6; ++i) q[i] = any(rng);
+    const auto X = Ur5().LinkPoses(q);
+    const Eigen::Vector3d z1 = X[Ur5().LinkIndex("upper_arm_link")].linear().col(2);
+    const Eigen::Vector3d shoulder = X[Ur5().LinkIndex("upper_arm_link")].translation();
+    const Eigen::Vector3d elbow = X[Ur5().LinkIndex("forearm_link")].translation();
+    const Eigen::Vector3d wrist = X[Ur5().LinkIndex("wrist_1_link")].translation();
+    // Pure rotations and cross products: rounding only.
+    EXPECT_NEAR(WrappedErrorDeg(RadToDeg(q[0]), RadToDeg(Q1FromAxes(z1))), 0, 1e-9);
+    EXPECT_NEAR(WrappedErrorDeg(RadToDeg(q[1]), RadToDeg(Q2FromAxes(z1, elbow - shoulder))), 0,
+                1e-9);
+    EXPECT_NEAR(
+        WrappedErrorDeg(RadToDeg(q[2]), RadToDeg(Q3FromAxes(z1, elbow - shoulder, wrist - elbow))),
+        0, 1e-9);
+  }
+}
+
+struct Trial {
+  Eigen::VectorXd q;
+  JointEstimate original, proposed;
+  int link2_points;
+};
+
+std::vector<Trial> RunRandomPostures(bool noise, int count, std::uint64_t seed) {
+  simulator::SensorModel sensor = simulator::KinectV2Sensor();
+  if (!noise) sensor.noise = simulator::NoiseOptions::None();
+  simulator::SimulatorOptions options;
+  options.seed = seed;
+  options.threads = 2;
+  simulator::Simulator sim(Ur5(), simulator::PaperRig(sensor), options);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> q1(-90, 90), q2(-180, 0), q3(-90, 90);
+  std::vector<Trial> trials;
+  for (int i = 0; i < count; ++i) {
+    Trial t;
+    t.q = Posture(q1(rng), q2(rng), q3(rng));
+    const simulator::RenderedFrame frame = sim.Render(i, t.q);
+    t.link2_points = frame.truth.links[2].visible_points;
+    t.original = Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kOriginal));
+    t.proposed = Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kProposed));
+    trials.push_back(t);
+  }
+  return trials;
+}
+
+TEST(Estimator, NoiseFreeRandomPosturesAreRecovered) {
+  const std::vector<Trial> trials = RunRandomPostures(false, 50, 2026);
+  double worst_proposed = 0, worst_original = 0;
+  for (const Trial& t : trials) {
+    for (int j = 0; j < 3; ++j) {
+      const double truth = RadToDeg(t.q[j]);
+      ASSERT_NE(t.proposed.status[j], JointStatus::kUnmeasurable)
+          << "joint " << j + 1 << " q " << t.q.head<3>().transpose() << ": " << t.proposed.note;
+      const double ep = std::abs(WrappedErrorDeg(truth, t.proposed.q_deg[j]));
+      worst_proposed = std::max(worst_proposed, ep);
+      EXPECT_LT(ep, 0.5) << "proposed joint " << j + 1 << " at " << RadToDeg(t.q[0]) << ", "
+                         << RadToDeg(t.q[1]) << ", " << RadToDeg(t.q[2]) << " (" << t.link2_points
+                         << " link-2 points)";
+      if (t.link2_points >= 500 && t.original.status[j] != JointStatus::kUnmeasurable) {
+        const double eo = std::abs(WrappedErrorDeg(truth, t.original.q_deg[j]));
+        worst_original = std::max(worst_original, eo);
+        EXPECT_LT(eo, 1.0) << "original joint " << j + 1 << " at " << RadToDeg(t.q[0]) << ", "
+                           << RadToDeg(t.q[1]) << ", " << RadToDeg(t.q[2]);
+      }
+    }
+  }
+  std::printf("noise-free, 50 postures: worst |error| proposed %.3f deg, original %.3f deg\n",
+              worst_proposed, worst_original);
+}
+
+// With the Kinect v2's noise the proposed method must do at least as well as the original.
+TEST(Estimator, WithKinectNoiseProposedIsAtLeastAsAccurateAsOriginal) {
+  const std::vector<Trial> trials = RunRandomPostures(true, 50, 77);
+  double sum[2] = {0, 0};
+  int n[2] = {0, 0}, unmeasurable[2] = {0, 0};
+  for (const Trial& t : trials) {
+    for (int j = 0; j < 3; ++j) {
+      const JointEstimate* e[2] = {&t.original, &t.proposed};
+      for (int m = 0; m < 2; ++m) {
+        if (e[m]->status[j] == JointStatus::kUnmeasurable) {
+          ++unmeasurable[m];
+          continue;
+        }
+        ASSERT_TRUE(std::isfinite(e[m]->q_deg[j]));
+        sum[m] += std::abs(WrappedErrorDeg(RadToDeg(t.q[j]), e[m]->q_deg[j]));
+        ++n[m];
+      }
+    }
+  }
+  const double mae_original = sum[0] / n[0], mae_proposed = sum[1] / n[1];
+  std::printf(
+      "Kinect v2 noise, 50 postures: MAE original %.3f deg (%d joints, %d unmeasurable), "
+      "proposed %.3f deg (%d joints, %d unmeasurable)\n",
+      mae_original, n[0], unmeasurable[0], mae_proposed, n[1], unmeasurable[1]);
+  EXPECT_LE(mae_proposed, mae_original);
+  // Both must answer for most joints: an estimator that gives up is not accurate.
+  EXPECT_GE(n[1], 140);
+}
+
+}  // namespace
+}  // namespace cylpose::estimator
