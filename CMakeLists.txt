@@ -47,6 +47,7 @@ add_subdirectory(core)
 add_subdirectory(robots)
 add_subdirectory(simulator)
 add_subdirectory(estimator)
+add_subdirectory(cli)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -1,6 +1,6 @@
 cylpose_library(estimator
-  SOURCES estimator.cpp stages.cpp
+  SOURCES estimator.cpp stages.cpp dataset.cpp
   PUBLIC cylpose::core
-  PRIVATE ${PCL_LIBRARIES})
+  PRIVATE ${PCL_LIBRARIES} nlohmann_json::nlohmann_json)
 # PCL's headers for the sources and for the stage tests that include estimator/stages.h.
 target_include_directories(cylpose_estimator SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})

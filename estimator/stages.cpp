@@ -135,6 +135,11 @@ int AdaptiveNeighbourCount(const Cloud& cloud, double radius_m, double patch_fra
 CylinderFit FitCylinder(const Cloud& cloud, const Normals& normals, const EstimatorOptions& o) {
   CylinderFit fit;
   if (cloud.size() < 3 || normals.size() != cloud.size()) return fit;
+  // Points all within a few millimetres of each other hold no cylinder (and make PCL complain
+  // about identical samples on every iteration).
+  Eigen::AlignedBox3f box;
+  for (const pcl::PointXYZRGB& p : cloud) box.extend(p.getVector3fMap());
+  if (box.diagonal().norm() < 0.005f) return fit;
   pcl::SACSegmentationFromNormals<pcl::PointXYZRGB, pcl::Normal> seg;
   seg.setOptimizeCoefficients(true);
   seg.setModelType(pcl::SACMODEL_CYLINDER);

@@ -8,8 +8,10 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include "core/observation.h"
 #include "core/units.h"
 #include "estimator/angles.h"
+#include "estimator/stages.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
 
@@ -108,6 +110,110 @@ TEST(Estimator, NoiseFreeRandomPosturesAreRecovered) {
   }
   std::printf("noise-free, 50 postures: worst |error| proposed %.3f deg, original %.3f deg\n",
               worst_proposed, worst_original);
+}
+
+// An operator in front of link 2 leaves it a few dozen points: the proposed method derives its
+// axis from links 3 and 5; the original fits what little it has.
+TEST(Estimator, OccludedLinkTwoIsCompensated) {
+  simulator::SimulatorOptions options;
+  options.seed = 3;
+  simulator::Simulator sim(Ur5(), simulator::PaperRig(), options);
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+  X_BF.translation() = Eigen::Vector3d(0.1, -0.7, -0.7);
+  const Eigen::VectorXd q = Posture(-45, -45, 30);
+  const simulator::RenderedFrame frame = sim.Render(0, q, simulator::HumanOperator(X_BF));
+  ASSERT_LT(frame.truth.links[2].visible_points, 500);
+  const JointEstimate proposed =
+      Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kProposed));
+  const JointEstimate original =
+      Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kOriginal));
+  EXPECT_EQ(proposed.status[0], JointStatus::kCompensated);
+  EXPECT_LT(std::abs(WrappedErrorDeg(-45, proposed.q_deg[0])), 2.0);
+  EXPECT_LT(std::abs(WrappedErrorDeg(-45, proposed.q_deg[1])), 2.0);
+  EXPECT_LT(std::abs(WrappedErrorDeg(30, proposed.q_deg[2])), 2.0);
+  EXPECT_NE(original.status[0], JointStatus::kCompensated);  // the original never compensates
+  std::printf("link 2 with %d points: proposed q1 %.2f (%s), original q1 %s%.2f (%s); truth -45\n",
+              frame.truth.links[2].visible_points, proposed.q_deg[0], ToString(proposed.status[0]),
+              "", original.q_deg[0], ToString(original.status[0]));
+}
+
+// Recolours every red point grey: the upper arm is gone.
+Observation WithoutLinkThree(Observation observation) {
+  for (View& view : observation.views) {
+    auto cloud = std::make_shared<CloudXYZRGB>(*view.cloud);
+    for (pcl::PointXYZRGB& p : *cloud) {
+      if (ClassifyColour(p.r, p.g, p.b, ColourThresholds{}) == Paint::kRed) p.r = p.g = p.b = 128;
+    }
+    view.cloud = cloud;
+  }
+  return observation;
+}
+
+TEST(Estimator, WithoutLinkThreeJointsTwoAndThreeAreUnmeasurable) {
+  simulator::SimulatorOptions options;
+  simulator::Simulator sim(Ur5(), simulator::PaperRig(), options);
+  const simulator::RenderedFrame frame = sim.Render(0, Posture(20, -70, 40));
+  for (Method method : {Method::kOriginal, Method::kProposed}) {
+    const JointEstimate e =
+        Estimate(WithoutLinkThree(frame.observation), EstimatorOptions::ForMethod(method));
+    EXPECT_EQ(e.cluster_points[1], 0);
+    for (int j : {1, 2}) {
+      EXPECT_EQ(e.status[j], JointStatus::kUnmeasurable) << ToString(method) << " q" << j + 1;
+      EXPECT_TRUE(std::isnan(e.q_deg[j]));
+    }
+    EXPECT_NE(e.note.find("link 3"), std::string::npos) << e.note;
+  }
+}
+
+void ExpectAllUnmeasurable(const Observation& observation, const char* what) {
+  for (Method method : {Method::kOriginal, Method::kProposed}) {
+    JointEstimate e;
+    ASSERT_NO_THROW(e = Estimate(observation, EstimatorOptions::ForMethod(method))) << what;
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_EQ(e.status[j], JointStatus::kUnmeasurable) << what << " " << ToString(method);
+      EXPECT_TRUE(std::isnan(e.q_deg[j])) << what;
+    }
+  }
+}
+
+View CloudView(std::shared_ptr<CloudXYZRGB> cloud) {
+  View v;
+  v.camera_name = "c";
+  v.cloud = std::move(cloud);
+  return v;
+}
+
+TEST(Estimator, DegenerateObservationsGiveUnmeasurableJoints) {
+  ExpectAllUnmeasurable(Observation{}, "no views");
+  Observation empty_cloud;
+  empty_cloud.views.push_back(CloudView(std::make_shared<CloudXYZRGB>()));
+  ExpectAllUnmeasurable(empty_cloud, "an empty cloud");
+  auto nan_cloud = std::make_shared<CloudXYZRGB>(512, 424);
+  for (pcl::PointXYZRGB& p : *nan_cloud) p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
+  Observation all_nan;
+  all_nan.views.push_back(CloudView(nan_cloud));
+  ExpectAllUnmeasurable(all_nan, "all-NaN clouds");
+  auto singles = std::make_shared<CloudXYZRGB>();
+  const std::uint8_t colours[3][3] = {{25, 56, 204}, {204, 25, 25}, {30, 166, 51}};
+  for (int c = 0; c < 3; ++c) {
+    pcl::PointXYZRGB p;
+    p.x = 0.1f * c;
+    p.y = -0.1f;
+    p.z = 0.3f;
+    p.r = colours[c][0];
+    p.g = colours[c][1];
+    p.b = colours[c][2];
+    singles->push_back(p);
+  }
+  Observation one_point_each;
+  one_point_each.views.push_back(CloudView(singles));
+  ExpectAllUnmeasurable(one_point_each, "one point per cluster");
+  // The same few points many times over: a cluster of identical points has no cylinder.
+  auto identical = std::make_shared<CloudXYZRGB>();
+  for (int i = 0; i < 300; ++i) identical->push_back((*singles)[i % 3]);
+  Observation repeated;
+  repeated.views.push_back(CloudView(identical));
+  ExpectAllUnmeasurable(repeated, "identical points");
 }
 
 // With the Kinect v2's noise the proposed method must do at least as well as the original.

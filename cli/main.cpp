@@ -1,0 +1,113 @@
+// The cylpose command line: parse, call the libraries, map errors to exit codes
+// (0 ok, 1 a gate failed, 2 bad input or usage: one line on stderr naming the file and field).
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+
+#include "core/error.h"
+#include "estimator/dataset.h"
+#include "estimator/estimator.h"
+#include "simulator/dataset_writer.h"
+
+namespace cylpose {
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitBadInput = 2;
+
+std::string Field(double q_deg) {
+  if (!std::isfinite(q_deg)) return "";  // unmeasurable: an empty field, never 0 or NaN
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(6) << q_deg;
+  return s.str();
+}
+
+// A progress line on a terminal, nothing otherwise (CI, pipes).
+class Progress {
+ public:
+  explicit Progress(int total) : total_(total), tty_(isatty(STDERR_FILENO) != 0) {}
+  void Update(int done) const {
+    if (tty_) std::fprintf(stderr, "\r%d/%d frames", done, total_);
+  }
+  ~Progress() {
+    if (tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  int total_;
+  bool tty_;
+};
+
+int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
+                const std::string& out_path) {
+  const estimator::Method method = estimator::ParseMethod(method_name, "--method", "");
+  const estimator::EstimatorOptions options = estimator::EstimatorOptions::ForMethod(method);
+  const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir);
+  std::ostringstream csv;
+  csv << "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms,"
+         "link2_points,link3_points,link5_points\n";
+  int skipped = 0, done = 0;
+  const Progress progress(static_cast<int>(dataset.frames.size()));
+  for (int frame : dataset.frames) {
+    progress.Update(done++);
+    Observation observation;
+    try {
+      observation = estimator::ReadFrame(dataset, frame);
+    } catch (const InputError& error) {
+      std::cerr << error.what() << " (frame " << frame << " skipped)\n";
+      ++skipped;
+      continue;
+    }
+    const JointEstimate e = estimator::Estimate(observation, options);
+    csv << frame;
+    for (int j = 0; j < 3; ++j) csv << "," << Field(e.q_deg[j]);
+    for (int j = 0; j < 3; ++j) csv << "," << ToString(e.status[j]);
+    csv << "," << std::fixed << std::setprecision(3) << e.times.total_ms;
+    for (int c = 0; c < 3; ++c) csv << "," << e.filtered_points[c];
+    csv << "\n";
+  }
+  progress.Update(done);
+  simulator::WriteFileAtomically(out_path, csv.str());
+  if (skipped > 0) {
+    std::cerr << "estimated " << dataset.frames.size() - skipped << " of " << dataset.frames.size()
+              << " frames; " << skipped << " skipped\n";
+  }
+  return kExitOk;
+}
+
+}  // namespace
+}  // namespace cylpose
+
+int main(int argc, char** argv) {
+  CLI::App app{"cylpose: posture measurement of an articulated manipulator from RGB-D clouds"};
+  app.require_subcommand(1);
+  std::string dataset, method = "proposed", out = "estimates.csv";
+  CLI::App* estimate = app.add_subcommand(
+      "estimate", "Estimate q1-q3 for every frame of a dataset directory (rendered or recorded)");
+  estimate->add_option("DATASET", dataset, "Dataset directory (cameras.json, frames/)")->required();
+  estimate->add_option("--method", method, "original or proposed")->capture_default_str();
+  estimate->add_option("--out", out, "Where to write the estimates CSV")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : cylpose::kExitBadInput;
+  }
+  try {
+    if (*estimate) return cylpose::RunEstimate(dataset, method, out);
+  } catch (const cylpose::InputError& e) {
+    std::cerr << e.what() << "\n";
+    return cylpose::kExitBadInput;
+  } catch (const std::exception& e) {  // e.g. an --out folder that cannot be written
+    std::cerr << "cylpose: " << e.what() << "\n";
+    return cylpose::kExitBadInput;
+  }
+  return cylpose::kExitOk;
+}

@@ -1,0 +1,175 @@
+#include "estimator/dataset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <set>
+#include <sstream>
+
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+
+namespace cylpose::estimator {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const json& Field(const json& object, const char* key, const std::string& source,
+                  const std::string& where) {
+  if (!object.is_object() || !object.contains(key)) {
+    throw InputError(source, where + "." + key, "missing");
+  }
+  return object.at(key);
+}
+
+double Number(const json& object, const char* key, const std::string& source,
+              const std::string& where) {
+  const json& v = Field(object, key, source, where);
+  if (!v.is_number()) throw InputError(source, where + "." + key, "must be a number");
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) throw InputError(source, where + "." + key, "must be finite");
+  return d;
+}
+
+int Integer(const json& object, const char* key, const std::string& source,
+            const std::string& where) {
+  const json& v = Field(object, key, source, where);
+  if (!v.is_number_integer()) throw InputError(source, where + "." + key, "must be an integer");
+  const auto i = v.get<long long>();
+  if (i < 1 || i > 16384) throw InputError(source, where + "." + key, "must be 1 to 16384");
+  return static_cast<int>(i);
+}
+
+}  // namespace
+
+Dataset OpenDataset(const fs::path& dir) {
+  Dataset dataset;
+  dataset.dir = dir;
+  const fs::path path = dir / "cameras.json";
+  const std::string source = path.string();
+  std::error_code error;
+  if (!fs::is_directory(dir, error)) throw InputError(dir.string(), "", "not a dataset directory");
+  std::ifstream file(path);
+  if (!file) throw InputError(source, "", "file not found");
+  json root;
+  try {
+    root = json::parse(file);
+  } catch (const json::parse_error& e) {
+    throw InputError(source, "", std::string("not valid JSON: ") + e.what());
+  }
+  const json& cameras = Field(root, "cameras", source, "");
+  if (!cameras.is_array() || cameras.empty()) {
+    throw InputError(source, "cameras", "must be a non-empty list");
+  }
+  std::set<std::string> names;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    const std::string where = "cameras[" + std::to_string(i) + "]";
+    const json& c = cameras[i];
+    DatasetCamera camera;
+    const json& name = Field(c, "name", source, where);
+    if (!name.is_string() || name.get<std::string>().empty()) {
+      throw InputError(source, where + ".name", "must be a non-empty string");
+    }
+    camera.name = name.get<std::string>();
+    if (camera.name.find('/') != std::string::npos || camera.name == "." || camera.name == "..") {
+      throw InputError(source, where + ".name", "must not name a path");
+    }
+    if (!names.insert(camera.name).second) {
+      throw InputError(source, where + ".name", "duplicate camera name '" + camera.name + "'");
+    }
+    CameraIntrinsics& k = camera.intrinsics;
+    k.width_px = Integer(c, "width_px", source, where);
+    k.height_px = Integer(c, "height_px", source, where);
+    k.fx_px = Number(c, "fx_px", source, where);
+    k.fy_px = Number(c, "fy_px", source, where);
+    k.cx_px = Number(c, "cx_px", source, where);
+    k.cy_px = Number(c, "cy_px", source, where);
+    if (c.contains("distortion")) {
+      const json& d = c.at("distortion");
+      if (!d.is_array() || d.size() != 5) {
+        throw InputError(source, where + ".distortion", "must be 5 numbers (k1 k2 p1 p2 k3)");
+      }
+      for (int j = 0; j < 5; ++j) {
+        if (!d[j].is_number()) throw InputError(source, where + ".distortion", "must be numbers");
+        k.distortion[j] = d[j].get<double>();
+      }
+    }
+    k.Validate(source + ": " + where);
+    const json& X = Field(c, "X_BC", source, where);
+    if (!X.is_array() || X.size() != 16) {
+      throw InputError(source, where + ".X_BC", "must be 16 numbers (4x4, row-major)");
+    }
+    Eigen::Matrix4d M;
+    for (int j = 0; j < 16; ++j) {
+      if (!X[j].is_number()) throw InputError(source, where + ".X_BC", "must be numbers");
+      M(j / 4, j % 4) = X[j].get<double>();
+    }
+    CheckRigidTransform(M, source, where + ".X_BC");
+    camera.X_BC.matrix() = M;
+    dataset.cameras.push_back(camera);
+  }
+  // Frames: the folders frames/NNNNNN (digits only; temporary ".tmp" folders are not frames).
+  const fs::path frames_dir = dir / "frames";
+  if (fs::is_directory(frames_dir, error)) {
+    for (const auto& entry : fs::directory_iterator(frames_dir)) {
+      const std::string name = entry.path().filename().string();
+      if (!entry.is_directory() || name.empty() || name.size() > 9 ||
+          !std::all_of(name.begin(), name.end(), [](char ch) { return ch >= '0' && ch <= '9'; })) {
+        continue;
+      }
+      dataset.frames.push_back(std::stoi(name));
+    }
+  }
+  std::sort(dataset.frames.begin(), dataset.frames.end());
+  return dataset;
+}
+
+Observation ReadFrame(const Dataset& dataset, int frame) {
+  std::ostringstream folder;
+  folder << std::setw(6) << std::setfill('0') << frame;
+  Observation observation;
+  for (const DatasetCamera& camera : dataset.cameras) {
+    const fs::path path = dataset.dir / "frames" / folder.str() / (camera.name + ".pcd");
+    std::error_code error;
+    if (!fs::is_regular_file(path, error)) throw InputError(path.string(), "", "file not found");
+    auto cloud = std::make_shared<CloudXYZRGB>();
+    pcl::PCDReader reader;
+    // Check the header first: PCL would try to allocate whatever point count a header claims.
+    pcl::PCLPointCloud2 header;
+    Eigen::Vector4f origin;
+    Eigen::Quaternionf orientation;
+    int version = 0, type = 0;
+    unsigned int offset = 0;
+    if (reader.readHeader(path.string(), header, origin, orientation, version, type, offset) != 0) {
+      throw InputError(path.string(), "header", "not a readable PCD file");
+    }
+    const auto claimed = static_cast<std::uint64_t>(header.width) * header.height;
+    if (header.width != static_cast<unsigned>(camera.intrinsics.width_px) ||
+        header.height != static_cast<unsigned>(camera.intrinsics.height_px)) {
+      throw InputError(path.string(), "WIDTH/HEIGHT",
+                       "is " + std::to_string(header.width) + " x " +
+                           std::to_string(header.height) + ", camera '" + camera.name + "' is " +
+                           std::to_string(camera.intrinsics.width_px) + " x " +
+                           std::to_string(camera.intrinsics.height_px) + " (" +
+                           std::to_string(claimed) + " points claimed)");
+    }
+    if (reader.read(path.string(), *cloud) != 0) {
+      throw InputError(path.string(), "DATA", "cannot read the points");
+    }
+    View view;
+    view.camera_name = camera.name;
+    view.intrinsics = camera.intrinsics;
+    view.X_BC = camera.X_BC;
+    view.cloud = cloud;
+    observation.views.push_back(std::move(view));
+  }
+  return observation;
+}
+
+}  // namespace cylpose::estimator

@@ -1,0 +1,35 @@
+#pragma once
+// Reading a dataset directory (DESIGN.md section 5), rendered or recorded by real cameras:
+//   cameras.json, frames.csv (optional for a recording: truth), frames/NNNNNN/<camera>.pcd.
+// Only the clouds are needed to estimate; depth and colour PNGs are for people and other tools.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/observation.h"
+
+namespace cylpose::estimator {
+
+struct DatasetCamera {
+  std::string name;
+  CameraIntrinsics intrinsics;
+  Eigen::Isometry3d X_BC{Eigen::Isometry3d::Identity()};
+};
+
+struct Dataset {
+  std::filesystem::path dir;
+  std::vector<DatasetCamera> cameras;
+  std::vector<int> frames;  // frame numbers found under frames/, ascending
+};
+
+// Reads and validates cameras.json and lists the frames. InputError naming the file and field
+// for anything malformed: missing keys, wrong types, non-finite numbers, duplicate names, a
+// pose that is not rigid.
+Dataset OpenDataset(const std::filesystem::path& dir);
+
+// One frame's observation: every camera's cloud, with the dataset's intrinsics and poses.
+// InputError naming the file when a cloud is missing, unreadable or not the camera's size.
+Observation ReadFrame(const Dataset& dataset, int frame);
+
+}  // namespace cylpose::estimator

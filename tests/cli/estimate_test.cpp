@@ -1,0 +1,133 @@
+// `cylpose estimate` end to end: a rendered dataset on disk, the real binary, its CSV.
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/units.h"
+#include "estimator/estimator.h"
+#include "robots/urdf.h"
+#include "simulator/dataset_writer.h"
+#include "simulator/simulator.h"
+#include "tests/support/temp_dir.h"
+
+namespace cylpose {
+namespace {
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing::TestDir;
+
+struct CommandResult {
+  int exit_code;
+  std::string err;
+};
+
+CommandResult Cylpose(const std::string& args, const fs::path& dir) {
+  const fs::path err = dir / "stderr.txt";
+  const std::string command = std::string(CYLPOSE_BINARY) + " " + args + " 2> " + err.string();
+  const int status = std::system(command.c_str());
+  std::ifstream file(err);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
+}
+
+std::vector<std::vector<std::string>> ReadCsv(const fs::path& path) {
+  std::ifstream file(path);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(file, line)) {
+    std::vector<std::string> fields;
+    std::stringstream s(line);
+    std::string field;
+    while (std::getline(s, field, ',')) fields.push_back(field);
+    if (!line.empty() && line.back() == ',') fields.push_back("");
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+// Renders 5 frames to `dir` and returns the in-memory estimates of the same frames.
+std::vector<JointEstimate> RenderFive(const fs::path& dir, estimator::Method method) {
+  static const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  simulator::SimulatorOptions options;
+  options.seed = 5;
+  simulator::Simulator sim(robot, simulator::PaperRig(), options);
+  simulator::DatasetWriter writer(dir, sim.nominal_rig(), 6);
+  std::vector<JointEstimate> estimates;
+  for (int f = 0; f < 5; ++f) {
+    Eigen::VectorXd q(6);
+    q << DegToRad(-60 + 30 * f), DegToRad(-150 + 25 * f), DegToRad(-40 + 20 * f), DegToRad(-90), 0,
+        0;
+    const simulator::RenderedFrame frame = sim.Render(f, q);
+    writer.Write(frame);
+    estimates.push_back(
+        estimator::Estimate(frame.observation, estimator::EstimatorOptions::ForMethod(method)));
+  }
+  return estimates;
+}
+
+TEST(CliEstimate, AgreesWithTheInMemoryEstimateOfTheSameFrames) {
+  const fs::path dir = TestDir();
+  const std::vector<JointEstimate> expected =
+      RenderFive(dir / "data", estimator::Method::kProposed);
+  const CommandResult run =
+      Cylpose("estimate " + (dir / "data").string() + " --method proposed --out " +
+                  (dir / "estimates.csv").string(),
+              dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto rows = ReadCsv(dir / "estimates.csv");
+  ASSERT_EQ(rows.size(), 6u);
+  EXPECT_EQ(rows[0][0], "frame");
+  EXPECT_THAT(rows[0], ::testing::ElementsAre("frame", "q1_est_deg", "q2_est_deg", "q3_est_deg",
+                                              "q1_status", "q2_status", "q3_status", "ms",
+                                              "link2_points", "link3_points", "link5_points"));
+  for (int f = 0; f < 5; ++f) {
+    const auto& row = rows[f + 1];
+    EXPECT_EQ(row[0], std::to_string(f));
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_EQ(row[4 + j], ToString(expected[f].status[j])) << "frame " << f;
+      if (expected[f].status[j] == JointStatus::kUnmeasurable) {
+        EXPECT_EQ(row[1 + j], "");
+      } else {
+        // The PCD round trip is exact and the CSV keeps 6 decimals.
+        EXPECT_NEAR(std::stod(row[1 + j]), expected[f].q_deg[j], 1e-6) << "frame " << f;
+      }
+    }
+  }
+}
+
+TEST(CliEstimate, AFrameWithAMissingCloudIsReportedAndSkipped) {
+  const fs::path dir = TestDir();
+  RenderFive(dir / "data", estimator::Method::kOriginal);
+  fs::remove(dir / "data/frames/000002/camera2.pcd");
+  const CommandResult run = Cylpose("estimate " + (dir / "data").string() +
+                                        " --method original --out " + (dir / "e.csv").string(),
+                                    dir);
+  EXPECT_EQ(run.exit_code, 0);
+  EXPECT_THAT(run.err, HasSubstr("frames/000002/camera2.pcd: file not found (frame 2 skipped)"));
+  EXPECT_EQ(ReadCsv(dir / "e.csv").size(), 5u);  // header and frames 0, 1, 3, 4
+}
+
+TEST(CliEstimate, BadInputExitsWithCodeTwoAndOneLine) {
+  const fs::path dir = TestDir();
+  fs::create_directories(dir / "data");
+  std::ofstream(dir / "data/cameras.json") << R"({"cameras": [{"name": "c", "width_px": 512,
+      "height_px": 424, "fx_px": -1, "fy_px": 365, "cx_px": 255, "cy_px": 205,
+      "X_BC": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]}]})";
+  CommandResult run =
+      Cylpose("estimate " + (dir / "data").string() + " --out " + (dir / "e.csv").string(), dir);
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(run.err, HasSubstr("cameras.json: cameras[0]: fx_px: must be > 0, got -1"));
+  EXPECT_FALSE(fs::exists(dir / "e.csv"));  // nothing half-written
+  run = Cylpose("estimate " + (dir / "data").string() + " --method magic", dir);
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(run.err, HasSubstr("--method: unknown method 'magic'"));
+  run = Cylpose("estimate", dir);
+  EXPECT_EQ(run.exit_code, 2);
+}
+
+}  // namespace
+}  // namespace cylpose

@@ -1,0 +1,166 @@
+// Each estimator stage on inputs whose answer is known.
+#include "estimator/stages.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/units.h"
+#include "robots/urdf.h"
+#include "simulator/simulator.h"
+
+namespace cylpose::estimator {
+namespace {
+
+pcl::PointXYZRGB Point(const Eigen::Vector3d& p, std::uint8_t r = 200, std::uint8_t g = 20,
+                       std::uint8_t b = 20) {
+  pcl::PointXYZRGB q;
+  q.getVector3fMap() = p.cast<float>();
+  q.r = r;
+  q.g = g;
+  q.b = b;
+  return q;
+}
+
+// The side of a cylinder facing one way (half its circumference), with radial Gaussian noise.
+Cloud HalfCylinder(const Eigen::Vector3d& axis, double radius, double length, int n, double noise_m,
+                   std::mt19937_64* rng) {
+  const Eigen::Vector3d a = axis.normalized(), u = a.unitOrthogonal(), v = a.cross(u);
+  std::uniform_real_distribution<double> along(-length / 2, length / 2), angle(0, kPi);
+  std::normal_distribution<double> radial(0, noise_m);
+  Cloud cloud;
+  for (int i = 0; i < n; ++i) {
+    const double t = angle(*rng);
+    cloud.push_back(Point(Eigen::Vector3d(0.1, -0.2, 0.4) + along(*rng) * a +
+                          (radius + radial(*rng)) * (std::cos(t) * u + std::sin(t) * v)));
+  }
+  return cloud;
+}
+
+TEST(FitCylinder, RecoversTheAxisOfAHalfVisibleNoisyCylinder) {
+  std::mt19937_64 rng(42);
+  const Eigen::Vector3d axis(-0.6, 0.3, 0.74);
+  // The upper arm's radius and visible length, with the Kinect v2's axial sigma at 1.3 m.
+  const Cloud cloud = HalfCylinder(axis, 0.055, 0.3, 3000, 1.4e-3, &rng);
+  for (Method method : {Method::kOriginal, Method::kProposed}) {
+    const EstimatorOptions o = EstimatorOptions::ForMethod(method);
+    const int k = o.adaptive_normals ? AdaptiveNeighbourCount(cloud, 0.055, o.patch_fraction,
+                                                              o.adaptive_k_min, o.adaptive_k_max)
+                                     : o.normal_k;
+    const CylinderFit fit = FitCylinder(cloud, *EstimateNormals(cloud, k), o);
+    ASSERT_TRUE(fit.valid);
+    const double error_deg =
+        RadToDeg(std::acos(std::min(1.0, std::abs(fit.axis_B.dot(axis.normalized())))));
+    std::printf("%s: axis error %.4f deg, radius %.4f m, k %d\n", ToString(method), error_deg,
+                fit.radius_m, k);
+    EXPECT_LT(error_deg, 0.2);
+    EXPECT_NEAR(fit.radius_m, 0.055, 0.003);  // 2 sigma of the noise
+  }
+}
+
+TEST(RemoveStatisticalOutliers, RemovesInjectedOutliersAndKeepsTheSurface) {
+  std::mt19937_64 rng(7);
+  Cloud cloud = HalfCylinder(Eigen::Vector3d::UnitX(), 0.04, 0.3, 2000, 1e-3, &rng);
+  const size_t inliers = cloud.size();
+  std::uniform_real_distribution<double> box(-0.3, 0.3);
+  for (int i = 0; i < 100; ++i) {  // 5 % scattered points, as flying pixels scatter
+    cloud.push_back(Point(Eigen::Vector3d(0.1 + box(rng), -0.2 + box(rng), 0.4 + box(rng))));
+  }
+  const Cloud::Ptr kept = RemoveStatisticalOutliers(cloud, 30, 1.0);
+  int kept_inliers = 0, kept_outliers = 0;
+  for (const pcl::PointXYZRGB& p : *kept) {
+    const Eigen::Vector3d q = p.getVector3fMap().cast<double>() - Eigen::Vector3d(0.1, -0.2, 0.4);
+    const bool on_surface =
+        std::abs(std::hypot(q.y(), q.z()) - 0.04) < 0.005 && std::abs(q.x()) <= 0.15;
+    (on_surface ? kept_inliers : kept_outliers) += 1;
+  }
+  std::printf("kept %d of %zu surface points and %d of 100 outliers\n", kept_inliers, inliers,
+              kept_outliers);
+  EXPECT_GE(kept_inliers, 0.9 * inliers);  // alpha = 1 trims the sparse tail of the surface too
+  EXPECT_LE(kept_outliers, 5);
+}
+
+TEST(MergeViews, TransformsIntoTheBaseFrameAndDropsInvalidPoints) {
+  auto cloud = std::make_shared<CloudXYZRGB>();
+  cloud->push_back(Point(Eigen::Vector3d(0.1, 0.2, 1.5)));
+  cloud->push_back(Point(Eigen::Vector3d::Zero()));  // a driver's "no return"
+  pcl::PointXYZRGB nan = Point(Eigen::Vector3d(1, 1, 1));
+  nan.z = std::numeric_limits<float>::quiet_NaN();
+  cloud->push_back(nan);
+  Observation o;
+  View v;
+  v.cloud = cloud;
+  v.X_BC = simulator::LookAt(Eigen::Vector3d(0, -1.5, 0.6), Eigen::Vector3d(0, 0, 0.3));
+  o.views = {v, v};
+  const Cloud::Ptr merged = MergeViews(o);
+  ASSERT_EQ(merged->size(), 2u);
+  const Eigen::Vector3d expected = v.X_BC * Eigen::Vector3d(0.1, 0.2, 1.5);
+  EXPECT_LT(((*merged)[0].getVector3fMap().cast<double>() - expected).norm(), 1e-6);  // float
+  EXPECT_EQ((*merged)[0].r, 200);
+}
+
+TEST(CropToBox, KeepsExactlyThePointsInside) {
+  Cloud cloud;
+  cloud.push_back(Point(Eigen::Vector3d(0, 0, 0)));
+  cloud.push_back(Point(Eigen::Vector3d(0, 0, -0.69)));  // the floor
+  cloud.push_back(Point(Eigen::Vector3d(1.5, 0, 0.2)));
+  const Cloud::Ptr kept =
+      CropToBox(cloud, Eigen::Vector3d(-1.2, -1.2, -0.65), Eigen::Vector3d(1.2, 1.2, 1.3));
+  ASSERT_EQ(kept->size(), 1u);
+}
+
+// Against the simulator's label image, with its shading and colour noise: every pixel with a
+// return, classified by colour, compared to what the ray hit.
+TEST(SegmentByColour, MatchesTheLabelImageOnARenderedFrame) {
+  const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  simulator::SimulatorOptions options;
+  options.seed = 11;
+  simulator::Simulator sim(robot, simulator::PaperRig(), options);
+  Eigen::VectorXd q(6);
+  q << DegToRad(35), DegToRad(-110), DegToRad(60), DegToRad(-90), 0, 0;
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+  X_BF.translation() = Eigen::Vector3d(0.6, -0.6, -0.7);
+  const simulator::RenderedFrame frame = sim.Render(0, q, simulator::HumanOperator(X_BF));
+  const int links[3] = {2, 3, 5};
+  int tp[3] = {}, fp[3] = {}, fn[3] = {};
+  for (size_t v = 0; v < frame.observation.views.size(); ++v) {
+    const CloudXYZRGB& cloud = *frame.observation.views[v].cloud;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      if (!std::isfinite(cloud[i].z)) continue;
+      const Paint paint = ClassifyColour(cloud[i].r, cloud[i].g, cloud[i].b, ColourThresholds{});
+      for (int c = 0; c < 3; ++c) {
+        const bool truth = frame.labels[v][i] == links[c];
+        const bool said = static_cast<int>(paint) == c;
+        tp[c] += truth && said;
+        fp[c] += !truth && said;
+        fn[c] += truth && !said;
+      }
+    }
+  }
+  for (int c = 0; c < 3; ++c) {
+    const double precision = tp[c] / static_cast<double>(tp[c] + fp[c]);
+    const double recall = tp[c] / static_cast<double>(tp[c] + fn[c]);
+    std::printf("link %d: precision %.4f recall %.4f (%d points)\n", links[c], precision, recall,
+                tp[c] + fn[c]);
+    EXPECT_GT(tp[c] + fn[c], 100);
+    EXPECT_GT(precision, 0.99);
+    EXPECT_GT(recall, 0.99);
+  }
+}
+
+TEST(AdaptiveNeighbourCount, GrowsWithDensityAndStaysInItsBounds) {
+  std::mt19937_64 rng(1);
+  const Cloud sparse = HalfCylinder(Eigen::Vector3d::UnitZ(), 0.055, 0.3, 300, 0, &rng);
+  const Cloud dense = HalfCylinder(Eigen::Vector3d::UnitZ(), 0.055, 0.3, 3000, 0, &rng);
+  const int k_sparse = AdaptiveNeighbourCount(sparse, 0.055, 0.5, 12, 80);
+  const int k_dense = AdaptiveNeighbourCount(dense, 0.055, 0.5, 12, 80);
+  // 3000 points over pi r L = 0.052 m^2, a patch of pi (r/2)^2 = 0.0024 m^2: about 137, clamped.
+  EXPECT_EQ(k_dense, 80);
+  EXPECT_LT(k_sparse, k_dense);
+  EXPECT_GE(k_sparse, 12);
+  EXPECT_NEAR(k_sparse, 14, 2);  // 300 points: a tenth of the density, about 14
+}
+
+}  // namespace
+}  // namespace cylpose::estimator
