@@ -60,7 +60,7 @@ int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
     Observation observation;
     try {
       observation = estimator::ReadFrame(dataset, frame);
-    } catch (const InputError& error) {
+    } catch (const std::exception& error) {  // InputError, or anything a reader threw
       std::cerr << error.what() << " (frame " << frame << " skipped)\n";
       ++skipped;
       continue;

@@ -20,10 +20,43 @@ using nlohmann::json;
 
 namespace {
 
+struct PcdSize {
+  std::uint64_t width{0}, height{0};
+};
+
+// WIDTH and HEIGHT from a PCD header, with the checks PCL's own reader skips.
+PcdSize ReadPcdSize(const fs::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw InputError(path.string(), "", "cannot open");
+  PcdSize size;
+  bool have_width = false, have_height = false;
+  std::string line;
+  for (int n = 0; n < 64 && std::getline(file, line); ++n) {
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (key == "WIDTH" || key == "HEIGHT") {
+      long long value = -1;
+      if (!(words >> value) || value < 0) {
+        throw InputError(path.string(), key, "must be a whole number >= 0");
+      }
+      (key == "WIDTH" ? size.width : size.height) = static_cast<std::uint64_t>(value);
+      (key == "WIDTH" ? have_width : have_height) = true;
+    }
+    if (key == "DATA") {
+      if (!have_width || !have_height) {
+        throw InputError(path.string(), "header", "WIDTH or HEIGHT missing before DATA");
+      }
+      return size;
+    }
+  }
+  throw InputError(path.string(), "header", "not a PCD header (no DATA line)");
+}
+
 const json& Field(const json& object, const char* key, const std::string& source,
                   const std::string& where) {
   if (!object.is_object() || !object.contains(key)) {
-    throw InputError(source, where + "." + key, "missing");
+    throw InputError(source, where.empty() ? key : where + "." + key, "missing");
   }
   return object.at(key);
 }
@@ -60,10 +93,11 @@ Dataset OpenDataset(const fs::path& dir) {
   json root;
   try {
     root = json::parse(file);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax errors, and numbers beyond double's range
     throw InputError(source, "", std::string("not valid JSON: ") + e.what());
   }
-  const json& cameras = Field(root, "cameras", source, "");
+  // {"cameras": [...]} as we write it, or a bare list of cameras.
+  const json& cameras = root.is_array() ? root : Field(root, "cameras", source, "");
   if (!cameras.is_array() || cameras.empty()) {
     throw InputError(source, "cameras", "must be a non-empty list");
   }
@@ -140,18 +174,17 @@ Observation ReadFrame(const Dataset& dataset, int frame) {
     if (!fs::is_regular_file(path, error)) throw InputError(path.string(), "", "file not found");
     auto cloud = std::make_shared<CloudXYZRGB>();
     pcl::PCDReader reader;
-    // Check the header first: PCL would try to allocate whatever point count a header claims.
-    pcl::PCLPointCloud2 header;
-    Eigen::Vector4f origin;
-    Eigen::Quaternionf orientation;
-    int version = 0, type = 0;
-    unsigned int offset = 0;
-    if (reader.readHeader(path.string(), header, origin, orientation, version, type, offset) != 0) {
-      throw InputError(path.string(), "header", "not a readable PCD file");
-    }
-    const auto claimed = static_cast<std::uint64_t>(header.width) * header.height;
-    if (header.width != static_cast<unsigned>(camera.intrinsics.width_px) ||
-        header.height != static_cast<unsigned>(camera.intrinsics.height_px)) {
+    // Check the header ourselves first: PCL's reader allocates whatever point count a header
+    // claims before it looks at the data.
+    const PcdSize header = ReadPcdSize(path);
+    // Organized at the camera's size, as we write them; or, from another recorder, unorganized
+    // (height 1) with no more points than the camera has pixels.
+    const std::uint64_t claimed = header.width * header.height;
+    const auto pixels = static_cast<std::uint64_t>(camera.intrinsics.num_pixels());
+    const bool organized = header.width == static_cast<std::uint64_t>(camera.intrinsics.width_px) &&
+                           header.height == static_cast<std::uint64_t>(camera.intrinsics.height_px);
+    const bool unorganized = header.height == 1 && claimed <= pixels;
+    if (!organized && !unorganized) {
       throw InputError(path.string(), "WIDTH/HEIGHT",
                        "is " + std::to_string(header.width) + " x " +
                            std::to_string(header.height) + ", camera '" + camera.name + "' is " +
@@ -159,9 +192,13 @@ Observation ReadFrame(const Dataset& dataset, int frame) {
                            std::to_string(camera.intrinsics.height_px) + " (" +
                            std::to_string(claimed) + " points claimed)");
     }
-    if (reader.read(path.string(), *cloud) != 0) {
-      throw InputError(path.string(), "DATA", "cannot read the points");
+    int status = -1;
+    try {
+      status = reader.read(path.string(), *cloud);
+    } catch (const std::exception& e) {  // PCL throws for some malformed files
+      throw InputError(path.string(), "DATA", std::string("cannot read the points: ") + e.what());
     }
+    if (status != 0) throw InputError(path.string(), "DATA", "cannot read the points");
     View view;
     view.camera_name = camera.name;
     view.intrinsics = camera.intrinsics;
