@@ -17,6 +17,11 @@ if(CYLPOSE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # Under ASan, Eigen stops trusting malloc's 16-byte alignment and switches to its own aligned
+  # allocator, which is not compatible with the one PCL's (uninstrumented) libraries use: a
+  # cloud resized inside libpcl and freed in our code then looks like a heap overflow. Keep the
+  # release builds' choice.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # Warnings for our own targets only: third-party headers come in through imported targets,
