@@ -52,6 +52,7 @@ add_subdirectory(core)
 add_subdirectory(robots)
 add_subdirectory(simulator)
 add_subdirectory(estimator)
+add_subdirectory(reports)
 add_subdirectory(cli)
 
 include(CTest)

@@ -1,0 +1,1 @@
+cylpose_library(reports SOURCES scoring.cpp PUBLIC cylpose::core)
