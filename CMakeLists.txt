@@ -38,6 +38,7 @@ find_package(TBB REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io search kdtree features filters sample_consensus segmentation)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 # Every folder is one library; includes are spelled from the repository root: "robots/urdf.h".
 function(cylpose_library name)
@@ -52,6 +53,7 @@ add_subdirectory(core)
 add_subdirectory(robots)
 add_subdirectory(simulator)
 add_subdirectory(estimator)
+add_subdirectory(scenarios)
 add_subdirectory(reports)
 add_subdirectory(cli)
 

@@ -13,6 +13,9 @@ std::string Compose(std::string_view source, std::string_view field, std::string
 }  // namespace
 
 InputError::InputError(std::string_view source, std::string_view field, std::string_view what)
-    : std::runtime_error(Compose(source, field, what)), source_(source), field_(field) {}
+    : std::runtime_error(Compose(source, field, what)),
+      source_(source),
+      field_(field),
+      problem_(what) {}
 
 }  // namespace cylpose

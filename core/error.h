@@ -20,10 +20,12 @@ class InputError : public std::runtime_error {
 
   const std::string& source() const { return source_; }
   const std::string& field() const { return field_; }
+  const std::string& problem() const { return problem_; }
 
  private:
   std::string source_;
   std::string field_;
+  std::string problem_;
 };
 
 }  // namespace cylpose

@@ -1,0 +1,78 @@
+#pragma once
+// A scenario: which robot, which rig and sensor, which scene, which postures, which methods and
+// which gates. Read from YAML (yaml-cpp, kept out of this header):
+//
+//   name: paper_table1
+//   include: base.yaml            # optional: start from another scenario, then override
+//   robot: ../robots/ur5/ur5.urdf # relative to this file; default: the shipped UR5
+//   seed: 1
+//   rig:
+//     sensor: kinect_v2           # or kinect_v1; resets the noise to the model's defaults
+//     preset: paper               # the paper's two cameras, or:
+//     cameras: [{name: c1, position_m: [x, y, z], look_at_m: [x, y, z]}, {name: c2, X_BC: [16]}]
+//     noise: {axial: kinect_v2, axial_scale: 1, lateral: true, flying_pixels: true,
+//             dropouts: true, amplitude_threshold: 0.02, colour_sigma: 3}
+//   scene:
+//     floor: true
+//     operator: {height_m: 1.75, path: [[x, y, yaw_deg], ...]}   # feet on the floor; the path
+//                                                                # runs once over the frames
+//   calibration_error: {rotation_deg: 0, translation_m: 0}
+//   postures:                     # concatenated in order
+//     - sweep: {joint: 1, from_deg: -90, to_deg: 90, step_deg: 1, rest_deg: [0, -90, 0, -90, 0, 0]}
+//     - random: {count: 20, seed: 3, min_deg: [6 numbers], max_deg: [6 numbers]}
+//     - list: [[q1, ..., q6], ...]
+//   methods: [original, proposed]
+//   gates: [{name: q1 accuracy, method: proposed, metric: q1.mae_deg, op: "<=", threshold: 1}]
+//
+// An included file's keys are applied first, then this file's: a key present here replaces the
+// included value (maps key by key, lists whole). Unknown keys are errors. Every error is an
+// InputError "file:line: field: what".
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "simulator/occluder.h"
+#include "simulator/rig.h"
+#include "simulator/scene.h"
+
+namespace cylpose::scenarios {
+
+struct Gate {
+  std::string name;
+  std::string method;
+  std::string metric;  // e.g. "q1.mae_deg", "all.std_deg", "frames_per_second"
+  std::string op;      // "<=", "<", ">=", ">"
+  double threshold{0};
+};
+
+struct OperatorSpec {
+  bool enabled{false};
+  double height_m{1.75};
+  std::vector<Eigen::Isometry3d> path;  // feet frames on the floor
+};
+
+struct Scenario {
+  std::string name;
+  std::filesystem::path source;      // the top-level file
+  std::filesystem::path robot_urdf;  // resolved
+  std::uint64_t seed{1};
+  simulator::Rig rig;  // nominal
+  simulator::SceneOptions scene;
+  OperatorSpec operator_spec;
+  simulator::CalibrationError calibration_error;
+  std::vector<Eigen::VectorXd> postures_rad;  // one per frame
+  std::vector<std::string> methods{"original", "proposed"};
+  std::vector<Gate> gates;
+
+  int num_frames() const { return static_cast<int>(postures_rad.size()); }
+  // The occluders at a frame: the operator moved along its path (empty without an operator).
+  std::vector<simulator::Occluder> OccludersAt(int frame) const;
+};
+
+Scenario LoadScenario(const std::filesystem::path& path);
+
+}  // namespace cylpose::scenarios
