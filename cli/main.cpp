@@ -3,6 +3,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
@@ -14,6 +16,8 @@
 #include "core/error.h"
 #include "estimator/dataset.h"
 #include "estimator/estimator.h"
+#include "robots/urdf.h"
+#include "scenarios/scenario.h"
 #include "simulator/dataset_writer.h"
 
 namespace cylpose {
@@ -29,12 +33,19 @@ std::string Field(double q_deg) {
   return s.str();
 }
 
-// A progress line on a terminal, nothing otherwise (CI, pipes).
+// A progress line on a terminal (frames done, frames/s, time left), nothing otherwise (CI,
+// pipes).
 class Progress {
  public:
-  explicit Progress(int total) : total_(total), tty_(isatty(STDERR_FILENO) != 0) {}
+  explicit Progress(int total)
+      : total_(total), tty_(isatty(STDERR_FILENO) != 0), start_(std::chrono::steady_clock::now()) {}
   void Update(int done) const {
-    if (tty_) std::fprintf(stderr, "\r%d/%d frames", done, total_);
+    if (!tty_) return;
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double rate = s > 0 ? done / s : 0;
+    const double left = rate > 0 ? (total_ - done) / rate : 0;
+    std::fprintf(stderr, "\r%d/%d frames, %.1f frames/s, %.0f s left   ", done, total_, rate, left);
   }
   ~Progress() {
     if (tty_) std::fprintf(stderr, "\n");
@@ -43,6 +54,7 @@ class Progress {
  private:
   int total_;
   bool tty_;
+  std::chrono::steady_clock::time_point start_;
 };
 
 int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
@@ -82,6 +94,31 @@ int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
   return kExitOk;
 }
 
+int RunRender(const std::string& scenario_path, const std::string& out_dir, int max_frames,
+              int threads) {
+  const scenarios::Scenario scenario = scenarios::LoadScenario(scenario_path);
+  if (threads < 1) throw InputError("--threads", "", "must be >= 1");
+  const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
+  simulator::SimulatorOptions options;
+  options.scene = scenario.scene;
+  options.calibration_error = scenario.calibration_error;
+  options.seed = scenario.seed;
+  options.threads = threads;
+  simulator::Simulator sim(model, scenario.rig, options);
+  simulator::DatasetWriter writer(out_dir, sim.nominal_rig(), model.num_joints());
+  const int frames =
+      max_frames > 0 ? std::min(max_frames, scenario.num_frames()) : scenario.num_frames();
+  const Progress progress(frames);
+  simulator::RenderedFrame frame;
+  for (int f = 0; f < frames; ++f) {
+    progress.Update(f);
+    sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
+    writer.Write(frame);
+  }
+  progress.Update(frames);
+  return kExitOk;
+}
+
 }  // namespace
 }  // namespace cylpose
 
@@ -94,6 +131,15 @@ int main(int argc, char** argv) {
   estimate->add_option("DATASET", dataset, "Dataset directory (cameras.json, frames/)")->required();
   estimate->add_option("--method", method, "original or proposed")->capture_default_str();
   estimate->add_option("--out", out, "Where to write the estimates CSV")->capture_default_str();
+  std::string scenario, render_out;
+  int frames = 0, threads = 2;
+  CLI::App* render =
+      app.add_subcommand("render", "Render a scenario's frames into a dataset directory");
+  render->add_option("SCENARIO", scenario, "Scenario YAML")->required();
+  render->add_option("--out", render_out, "Dataset directory to write")->required();
+  render->add_option("--frames", frames, "Render only the first N frames (0: all)")
+      ->capture_default_str();
+  render->add_option("--threads", threads, "Threads per frame")->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -102,6 +148,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (*estimate) return cylpose::RunEstimate(dataset, method, out);
+    if (*render) return cylpose::RunRender(scenario, render_out, frames, threads);
   } catch (const cylpose::InputError& e) {
     std::cerr << e.what() << "\n";
     return cylpose::kExitBadInput;

@@ -129,5 +129,23 @@ TEST(CliEstimate, BadInputExitsWithCodeTwoAndOneLine) {
   EXPECT_EQ(run.exit_code, 2);
 }
 
+TEST(CliRender, WritesTheScenariosFramesAndRejectsABadScenario) {
+  const fs::path dir = TestDir();
+  const std::string smoke = std::string(CYLPOSE_SOURCE_DIR) + "/scenarios/smoke.yaml";
+  CommandResult run =
+      Cylpose("render " + smoke + " --out " + (dir / "data").string() + " --frames 3", dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(run.err.empty()) << run.err;  // no progress bar when stderr is not a terminal
+  EXPECT_EQ(ReadCsv(dir / "data/frames.csv").size(), 4u);
+  EXPECT_TRUE(fs::exists(dir / "data/frames/000002/camera2_depth.png"));
+  EXPECT_FALSE(fs::exists(dir / "data/frames/000003"));
+  std::ofstream(dir / "bad.yaml")
+      << "postures:\n  - list: [[0, -90, 0, -90, 0, 0]]\nrig: {sensor: lidar}\n";
+  run = Cylpose("render " + (dir / "bad.yaml").string() + " --out " + (dir / "x").string(), dir);
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(run.err, HasSubstr("bad.yaml:3: rig.sensor: unknown sensor model 'lidar'"));
+  EXPECT_FALSE(fs::exists(dir / "x"));
+}
+
 }  // namespace
 }  // namespace cylpose
