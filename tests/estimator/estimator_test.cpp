@@ -14,20 +14,13 @@
 #include "estimator/stages.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
+#include "tests/support/ur5.h"
 
 namespace cylpose::estimator {
 namespace {
 
-const robots::KinematicModel& Ur5() {
-  static const robots::KinematicModel model(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
-  return model;
-}
-
-Eigen::VectorXd Posture(double q1, double q2, double q3) {
-  Eigen::VectorXd q(6);
-  q << DegToRad(q1), DegToRad(q2), DegToRad(q3), DegToRad(-90), 0, 0;
-  return q;
-}
+using cylpose::testing::Posture;
+using cylpose::testing::Ur5;
 
 double WrappedErrorDeg(double truth, double estimate) {
   double e = std::fmod(truth - estimate, 360.0);
