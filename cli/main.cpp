@@ -7,15 +7,19 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
 
 #include "core/error.h"
+#include "core/units.h"
 #include "estimator/dataset.h"
 #include "estimator/estimator.h"
+#include "reports/summary.h"
 #include "robots/urdf.h"
 #include "scenarios/scenario.h"
 #include "simulator/dataset_writer.h"
@@ -24,6 +28,7 @@ namespace cylpose {
 namespace {
 
 constexpr int kExitOk = 0;
+constexpr int kExitGateFailed = 1;
 constexpr int kExitBadInput = 2;
 
 std::string Field(double q_deg) {
@@ -119,6 +124,84 @@ int RunRender(const std::string& scenario_path, const std::string& out_dir, int 
   return kExitOk;
 }
 
+std::vector<std::string> SplitComma(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream s(text);
+  for (std::string item; std::getline(s, item, ',');) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+// Streams simulator -> estimators -> scores: frames are not kept, so memory does not grow with
+// their number. errors.csv is written as it goes under a temporary name and renamed at the end.
+int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
+                const std::string& methods_arg, int max_frames, int threads) {
+  const scenarios::Scenario scenario = scenarios::LoadScenario(scenario_path);
+  if (threads < 1) throw InputError("--threads", "", "must be >= 1");
+  std::vector<std::string> methods =
+      methods_arg.empty() ? scenario.methods : SplitComma(methods_arg);
+  std::vector<estimator::EstimatorOptions> options;
+  for (const std::string& m : methods) {
+    options.push_back(
+        estimator::EstimatorOptions::ForMethod(estimator::ParseMethod(m, "--methods", "")));
+  }
+  const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
+  simulator::SimulatorOptions sim_options;
+  sim_options.scene = scenario.scene;
+  sim_options.calibration_error = scenario.calibration_error;
+  sim_options.seed = scenario.seed;
+  sim_options.threads = threads;
+  simulator::Simulator sim(model, scenario.rig, sim_options);
+  const int frames =
+      max_frames > 0 ? std::min(max_frames, scenario.num_frames()) : scenario.num_frames();
+
+  std::filesystem::create_directories(out_dir);
+  const std::filesystem::path errors_path = std::filesystem::path(out_dir) / "errors.csv";
+  const std::string errors_temp = errors_path.string() + ".tmp";
+  std::ofstream errors(errors_temp, std::ios::trunc);
+  errors << "frame,method,q1_true_deg,q2_true_deg,q3_true_deg,q1_est_deg,q2_est_deg,q3_est_deg,"
+            "q1_status,q2_status,q3_status,ms,link2_visible_points\n";
+  std::map<std::string, reports::MethodResults> results;
+  const Progress progress(frames);
+  simulator::RenderedFrame frame;
+  for (int f = 0; f < frames; ++f) {
+    progress.Update(f);
+    sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
+    const std::array<double, 3> truth = {RadToDeg(frame.truth.q_rad[0]),
+                                         RadToDeg(frame.truth.q_rad[1]),
+                                         RadToDeg(frame.truth.q_rad[2])};
+    for (size_t m = 0; m < methods.size(); ++m) {
+      const JointEstimate e = estimator::Estimate(frame.observation, options[m]);
+      results[methods[m]].Add(truth, e);
+      errors << f << "," << methods[m];
+      for (double t : truth) errors << "," << Field(t);
+      for (int j = 0; j < 3; ++j) errors << "," << Field(e.q_deg[j]);
+      for (int j = 0; j < 3; ++j) errors << "," << ToString(e.status[j]);
+      errors << "," << std::fixed << std::setprecision(3) << e.times.total_ms << ","
+             << frame.truth.links[2].visible_points << "\n";
+    }
+  }
+  progress.Update(frames);
+  errors.close();
+  if (!errors) throw std::runtime_error(errors_temp + ": cannot write");
+  std::filesystem::rename(errors_temp, errors_path);
+
+  std::map<std::string, reports::MethodSummary> summaries;
+  for (const auto& [name, r] : results) summaries[name] = reports::Summarize(r);
+  const std::vector<reports::GateResult> gates = reports::EvaluateGates(scenario.gates, summaries);
+  simulator::WriteFileAtomically(std::filesystem::path(out_dir) / "summary.json",
+                                 reports::SummaryJson(scenario.name, frames, summaries, gates));
+  bool passed = true;
+  for (const reports::GateResult& g : gates) {
+    std::cout << (g.passed ? "pass " : "FAIL ") << g.gate.name << ": " << g.gate.method << " "
+              << g.gate.metric << " = " << g.value << " " << g.gate.op << " " << g.gate.threshold
+              << "\n";
+    passed = passed && g.passed;
+  }
+  return passed ? kExitOk : kExitGateFailed;
+}
+
 }  // namespace
 }  // namespace cylpose
 
@@ -140,6 +223,18 @@ int main(int argc, char** argv) {
   render->add_option("--frames", frames, "Render only the first N frames (0: all)")
       ->capture_default_str();
   render->add_option("--threads", threads, "Threads per frame")->capture_default_str();
+  std::string eval_scenario, eval_out, eval_methods;
+  int eval_frames = 0, eval_threads = 2;
+  CLI::App* evaluate = app.add_subcommand(
+      "evaluate",
+      "Render, estimate and score a scenario; summary.json and errors.csv; exit 1 if a gate fails");
+  evaluate->add_option("SCENARIO", eval_scenario, "Scenario YAML")->required();
+  evaluate->add_option("--out", eval_out, "Output directory")->required();
+  evaluate->add_option("--methods", eval_methods,
+                       "Comma-separated methods (default: the scenario's)");
+  evaluate->add_option("--frames", eval_frames, "Only the first N frames (0: all)")
+      ->capture_default_str();
+  evaluate->add_option("--threads", eval_threads, "Threads for rendering")->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -149,6 +244,9 @@ int main(int argc, char** argv) {
   try {
     if (*estimate) return cylpose::RunEstimate(dataset, method, out);
     if (*render) return cylpose::RunRender(scenario, render_out, frames, threads);
+    if (*evaluate) {
+      return cylpose::RunEvaluate(eval_scenario, eval_out, eval_methods, eval_frames, eval_threads);
+    }
   } catch (const cylpose::InputError& e) {
     std::cerr << e.what() << "\n";
     return cylpose::kExitBadInput;

@@ -1,1 +1,4 @@
-cylpose_library(reports SOURCES scoring.cpp PUBLIC cylpose::core)
+cylpose_library(reports
+  SOURCES scoring.cpp summary.cpp
+  PUBLIC cylpose::core cylpose::scenarios
+  PRIVATE nlohmann_json::nlohmann_json)

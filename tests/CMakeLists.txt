@@ -19,7 +19,12 @@ target_include_directories(simulator_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(simulator_test PRIVATE ${PCL_LIBRARIES} opencv_core opencv_imgcodecs)
 cylpose_test_folder(estimator LIBS cylpose::estimator cylpose::simulator)
 cylpose_test_folder(scenarios LIBS cylpose::scenarios)
-cylpose_test_folder(reports LIBS cylpose::reports)
-cylpose_test_folder(cli LIBS cylpose::estimator cylpose::simulator)
+cylpose_test_folder(reports LIBS cylpose::reports nlohmann_json::nlohmann_json)
+cylpose_test_folder(cli LIBS cylpose::estimator cylpose::simulator nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_test PRIVATE CYLPOSE_BINARY="$<TARGET_FILE:cylpose>")
 add_dependencies(cli_test cylpose)
+
+# The harness end to end: the smoke scenario's gates must pass (exit 1 fails this test).
+add_test(NAME smoke_evaluate
+         COMMAND cylpose evaluate ${PROJECT_SOURCE_DIR}/scenarios/smoke.yaml
+                 --out ${CMAKE_BINARY_DIR}/smoke_evaluate)

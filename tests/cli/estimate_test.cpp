@@ -5,6 +5,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "core/units.h"
 #include "estimator/estimator.h"
@@ -145,6 +146,33 @@ TEST(CliRender, WritesTheScenariosFramesAndRejectsABadScenario) {
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.err, HasSubstr("bad.yaml:3: rig.sensor: unknown sensor model 'lidar'"));
   EXPECT_FALSE(fs::exists(dir / "x"));
+}
+
+TEST(CliEvaluate, WritesASummaryWithFiniteNumbersAndExitsOneWhenAGateFails) {
+  const fs::path dir = TestDir();
+  std::ofstream(dir / "s.yaml") << "include: " << CYLPOSE_SOURCE_DIR << "/scenarios/smoke.yaml\n"
+                                << "gates:\n  - {name: impossible, method: proposed, metric: "
+                                   "all.max_abs_deg, op: '<', threshold: 0}\n";
+  const CommandResult run = Cylpose(
+      "evaluate " + (dir / "s.yaml").string() + " --frames 4 --out " + (dir / "out").string(), dir);
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  std::ifstream file(dir / "out/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(file);
+  EXPECT_EQ(j["frames"], 4);
+  EXPECT_EQ(j["passed"], false);
+  for (const char* m : {"original", "proposed"}) {
+    for (const char* q : {"q1", "q2", "q3"}) {
+      const auto& stats = j["methods"][m]["joints"][q];
+      EXPECT_EQ(stats["measured"].get<int>() + stats["compensated"].get<int>() +
+                    stats["unmeasurable"].get<int>(),
+                4);
+      // Plausible: a few degrees at most for the proposed method on four smoke frames.
+      EXPECT_TRUE(std::isfinite(stats["mae_deg"].get<double>()));
+    }
+    EXPECT_GT(j["methods"][m]["frames_per_second"].get<double>(), 0);
+  }
+  EXPECT_LT(j["methods"]["proposed"]["all"]["mae_deg"].get<double>(), 5);
+  EXPECT_EQ(ReadCsv(dir / "out/errors.csv").size(), 1u + 4 * 2);
 }
 
 }  // namespace

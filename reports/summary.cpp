@@ -1,0 +1,156 @@
+#include "reports/summary.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+
+namespace cylpose::reports {
+using nlohmann::ordered_json;
+
+void MethodResults::Add(const std::array<double, 3>& truth, const JointEstimate& e) {
+  for (int j = 0; j < 3; ++j) {
+    truth_deg[j].push_back(truth[j]);
+    estimate_deg[j].push_back(e.q_deg[j]);
+    status[j].push_back(e.status[j]);
+  }
+  ms.push_back(e.times.total_ms);
+}
+
+MethodSummary Summarize(const MethodResults& r) {
+  MethodSummary s;
+  std::vector<double> truth, estimate;
+  std::vector<JointStatus> status;
+  for (int j = 0; j < 3; ++j) {
+    s.joints[j] = ScoreJoint(r.truth_deg[j], r.estimate_deg[j], r.status[j]);
+    truth.insert(truth.end(), r.truth_deg[j].begin(), r.truth_deg[j].end());
+    estimate.insert(estimate.end(), r.estimate_deg[j].begin(), r.estimate_deg[j].end());
+    status.insert(status.end(), r.status[j].begin(), r.status[j].end());
+  }
+  s.all = ScoreJoint(truth, estimate, status);
+  if (!r.ms.empty()) {
+    const double total = std::accumulate(r.ms.begin(), r.ms.end(), 0.0);
+    s.frames_per_second = total > 0 ? 1000.0 * static_cast<double>(r.ms.size()) / total : 0;
+    std::vector<double> sorted = r.ms;
+    std::sort(sorted.begin(), sorted.end());
+    const size_t n = sorted.size();
+    s.ms_per_frame_median = n % 2 ? sorted[n / 2] : (sorted[n / 2 - 1] + sorted[n / 2]) / 2;
+  }
+  return s;
+}
+
+namespace {
+
+ordered_json StatsJson(const ErrorStats& s) {
+  ordered_json j;
+  j["mean_deg"] = s.mean_deg;
+  j["mae_deg"] = s.mae_deg;
+  j["std_deg"] = s.std_deg;
+  j["rmse_deg"] = s.rmse_deg;
+  j["max_abs_deg"] = s.max_abs_deg;
+  j["p95_abs_deg"] = s.p95_abs_deg;
+  j["measured"] = s.measured;
+  j["compensated"] = s.compensated;
+  j["unmeasurable"] = s.unmeasurable;
+  return j;
+}
+
+}  // namespace
+
+double MetricValue(const MethodSummary& s, const std::string& metric, const std::string& gate) {
+  if (metric == "frames_per_second") return s.frames_per_second;
+  if (metric == "ms_per_frame_median") return s.ms_per_frame_median;
+  const size_t dot = metric.find('.');
+  const std::string scope = metric.substr(0, dot),
+                    key = dot == std::string::npos ? "" : metric.substr(dot + 1);
+  const ErrorStats* stats = nullptr;
+  if (scope == "q1") stats = &s.joints[0];
+  if (scope == "q2") stats = &s.joints[1];
+  if (scope == "q3") stats = &s.joints[2];
+  if (scope == "all") stats = &s.all;
+  if (stats != nullptr) {
+    const ordered_json j = StatsJson(*stats);
+    if (j.contains(key)) return j.at(key).get<double>();
+  }
+  throw InputError("gate '" + gate + "'", "metric",
+                   "unknown metric '" + metric +
+                       "' (q1|q2|q3|all.<mean_deg|mae_deg|std_deg|rmse_deg|max_abs_deg|"
+                       "p95_abs_deg|measured|compensated|unmeasurable>, frames_per_second, "
+                       "ms_per_frame_median)");
+}
+
+std::vector<GateResult> EvaluateGates(const std::vector<scenarios::Gate>& gates,
+                                      const std::map<std::string, MethodSummary>& summaries) {
+  std::vector<GateResult> out;
+  for (const scenarios::Gate& g : gates) {
+    const auto it = summaries.find(g.method);
+    if (it == summaries.end()) {
+      throw InputError("gate '" + g.name + "'", "method", "method '" + g.method + "' was not run");
+    }
+    GateResult r;
+    r.gate = g;
+    r.value = MetricValue(it->second, g.metric, g.name);
+    const double t = g.threshold;
+    r.passed = g.op == "<="   ? r.value <= t
+               : g.op == "<"  ? r.value < t
+               : g.op == ">=" ? r.value >= t
+                              : r.value > t;
+    out.push_back(r);
+  }
+  return out;
+}
+
+std::string SummaryJson(const std::string& scenario, int frames,
+                        const std::map<std::string, MethodSummary>& summaries,
+                        const std::vector<GateResult>& gates) {
+  ordered_json root;
+  root["scenario"] = scenario;
+  root["frames"] = frames;
+  ordered_json methods = ordered_json::object();
+  for (const auto& [name, s] : summaries) {
+    ordered_json m;
+    ordered_json joints;
+    joints["q1"] = StatsJson(s.joints[0]);
+    joints["q2"] = StatsJson(s.joints[1]);
+    joints["q3"] = StatsJson(s.joints[2]);
+    m["joints"] = joints;
+    m["all"] = StatsJson(s.all);
+    m["frames_per_second"] = s.frames_per_second;
+    m["ms_per_frame_median"] = s.ms_per_frame_median;
+    methods[name] = m;
+  }
+  root["methods"] = methods;
+  if (summaries.count("original") && summaries.count("proposed")) {
+    const MethodSummary& base = summaries.at("original");
+    const MethodSummary& cand = summaries.at("proposed");
+    ordered_json c;
+    c["baseline"] = "original";
+    c["candidate"] = "proposed";
+    c["mae_reduction_pct"] = ReductionPct(base.all.mae_deg, cand.all.mae_deg);
+    c["std_reduction_pct"] = ReductionPct(base.all.std_deg, cand.all.std_deg);
+    c["paper_mae_reduction_pct"] = 27.97;
+    c["paper_std_reduction_pct"] = 54.21;
+    root["comparison"] = c;
+  }
+  ordered_json g = ordered_json::array();
+  bool passed = true;
+  for (const GateResult& r : gates) {
+    ordered_json j;
+    j["name"] = r.gate.name;
+    j["metric"] = r.gate.metric;
+    j["method"] = r.gate.method;
+    j["op"] = r.gate.op;
+    j["threshold"] = r.gate.threshold;
+    j["value"] = r.value;
+    j["passed"] = r.passed;
+    g.push_back(j);
+    passed = passed && r.passed;
+  }
+  root["gates"] = g;
+  root["passed"] = passed;
+  return root.dump(2) + "\n";
+}
+
+}  // namespace cylpose::reports

@@ -1,0 +1,53 @@
+#pragma once
+// Per-method results of an evaluation, their summary, the paper's comparison, gates, and the
+// summary.json of DESIGN.md section 5.
+
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/joint_estimate.h"
+#include "reports/scoring.h"
+#include "scenarios/scenario.h"
+
+namespace cylpose::reports {
+
+// What one method produced over the frames, in frame order.
+struct MethodResults {
+  std::array<std::vector<double>, 3> truth_deg, estimate_deg;
+  std::array<std::vector<JointStatus>, 3> status;
+  std::vector<double> ms;  // estimator time per frame
+
+  void Add(const std::array<double, 3>& truth, const JointEstimate& estimate);
+};
+
+struct MethodSummary {
+  std::array<ErrorStats, 3> joints;
+  ErrorStats all;  // pooled over q1-q3
+  double frames_per_second{0};
+  double ms_per_frame_median{0};
+};
+
+MethodSummary Summarize(const MethodResults& results);
+
+struct GateResult {
+  scenarios::Gate gate;
+  double value{0};
+  bool passed{false};
+};
+
+// A gate's metric: "q1.mae_deg" ... "q3.<key>", "all.<key>", "frames_per_second",
+// "ms_per_frame_median"; keys as in summary.json. InputError naming the gate otherwise.
+double MetricValue(const MethodSummary& summary, const std::string& metric,
+                   const std::string& gate);
+
+std::vector<GateResult> EvaluateGates(const std::vector<scenarios::Gate>& gates,
+                                      const std::map<std::string, MethodSummary>& summaries);
+
+// summary.json, with the comparison of "original" (baseline) and "proposed" when both ran.
+std::string SummaryJson(const std::string& scenario, int frames,
+                        const std::map<std::string, MethodSummary>& summaries,
+                        const std::vector<GateResult>& gates);
+
+}  // namespace cylpose::reports
