@@ -4,3 +4,5 @@ target_link_libraries(cylpose PRIVATE cylpose::reports cylpose::scenarios cylpos
                       cylpose_warnings)
 # The contract: build/cylpose.
 set_target_properties(cylpose PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# `cylpose reproduce` reads the shipped scenario and writes the committed report in this tree.
+target_compile_definitions(cylpose PRIVATE CYLPOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -192,6 +192,17 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
   const std::vector<reports::GateResult> gates = reports::EvaluateGates(scenario.gates, summaries);
   simulator::WriteFileAtomically(std::filesystem::path(out_dir) / "summary.json",
                                  reports::SummaryJson(scenario.name, frames, summaries, gates));
+  simulator::WriteFileAtomically(std::filesystem::path(out_dir) / "report.md",
+                                 reports::ReportMarkdown(scenario.name, frames, summaries, gates));
+  if (summaries.count("original") && summaries.count("proposed")) {
+    const auto& b = summaries.at("original").all;
+    const auto& c = summaries.at("proposed").all;
+    std::printf(
+        "proposed vs original: MAE %.3f -> %.3f deg (%.2f %% reduction; paper 27.97 %%), "
+        "std %.3f -> %.3f deg (%.2f %% reduction; paper 54.21 %%)\n",
+        b.mae_deg, c.mae_deg, reports::ReductionPct(b.mae_deg, c.mae_deg), b.std_deg, c.std_deg,
+        reports::ReductionPct(b.std_deg, c.std_deg));
+  }
   bool passed = true;
   for (const reports::GateResult& g : gates) {
     std::cout << (g.passed ? "pass " : "FAIL ") << g.gate.name << ": " << g.gate.method << " "
@@ -235,6 +246,12 @@ int main(int argc, char** argv) {
   evaluate->add_option("--frames", eval_frames, "Only the first N frames (0: all)")
       ->capture_default_str();
   evaluate->add_option("--threads", eval_threads, "Threads for rendering")->capture_default_str();
+  int reproduce_threads = 2;
+  CLI::App* reproduce = app.add_subcommand(
+      "reproduce",
+      "Evaluate scenarios/paper_table1.yaml into reports/paper_table1/ and compare with the paper");
+  reproduce->add_option("--threads", reproduce_threads, "Threads for rendering")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -244,6 +261,11 @@ int main(int argc, char** argv) {
   try {
     if (*estimate) return cylpose::RunEstimate(dataset, method, out);
     if (*render) return cylpose::RunRender(scenario, render_out, frames, threads);
+    if (*reproduce) {
+      const std::string root = CYLPOSE_SOURCE_DIR;
+      return cylpose::RunEvaluate(root + "/scenarios/paper_table1.yaml",
+                                  root + "/reports/paper_table1", "", 0, reproduce_threads);
+    }
     if (*evaluate) {
       return cylpose::RunEvaluate(eval_scenario, eval_out, eval_methods, eval_frames, eval_threads);
     }

@@ -1,6 +1,7 @@
 #include "reports/summary.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <numeric>
 
 #include <nlohmann/json.hpp>
@@ -151,6 +152,61 @@ std::string SummaryJson(const std::string& scenario, int frames,
   root["gates"] = g;
   root["passed"] = passed;
   return root.dump(2) + "\n";
+}
+
+std::string ReportMarkdown(const std::string& scenario, int frames,
+                           const std::map<std::string, MethodSummary>& summaries,
+                           const std::vector<GateResult>& gates) {
+  char line[512];
+  std::string md = "# " + scenario + "\n\n" + std::to_string(frames) +
+                   " frames. Error = truth - estimate, degrees, wrapped to (-180, 180]; std is the "
+                   "sample standard deviation (n - 1) of the signed error.\n\n";
+  for (const auto& [name, s] : summaries) {
+    std::snprintf(line, sizeof line, "## %s (%.1f frames/s, median %.1f ms per frame)\n\n",
+                  name.c_str(), s.frames_per_second, s.ms_per_frame_median);
+    md += line;
+    md +=
+        "| joint | mean | MAE | std | RMSE | max abs | p95 abs | measured | compensated | "
+        "unmeasurable |\n";
+    md += "|---|---|---|---|---|---|---|---|---|---|\n";
+    const char* names[4] = {"q1", "q2", "q3", "all"};
+    for (int j = 0; j < 4; ++j) {
+      const ErrorStats& e = j < 3 ? s.joints[j] : s.all;
+      std::snprintf(line, sizeof line,
+                    "| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %d | %d | %d |\n", names[j],
+                    e.mean_deg, e.mae_deg, e.std_deg, e.rmse_deg, e.max_abs_deg, e.p95_abs_deg,
+                    e.measured, e.compensated, e.unmeasurable);
+      md += line;
+    }
+    md += "\n";
+  }
+  if (summaries.count("original") && summaries.count("proposed")) {
+    const MethodSummary& b = summaries.at("original");
+    const MethodSummary& c = summaries.at("proposed");
+    md += "## Proposed against original\n\n| | ours | paper |\n|---|---|---|\n";
+    std::snprintf(
+        line, sizeof line,
+        "| MAE reduction | %.2f %% | 27.97 %% |\n| std reduction | %.2f %% | 54.21 %% |\n",
+        ReductionPct(b.all.mae_deg, c.all.mae_deg), ReductionPct(b.all.std_deg, c.all.std_deg));
+    md += line;
+    std::snprintf(
+        line, sizeof line,
+        "| speed, original -> proposed | %.1f -> %.1f frames/s | about 6 -> 5 frames/s |\n\n",
+        b.frames_per_second, c.frames_per_second);
+    md += line;
+  }
+  if (!gates.empty()) {
+    md +=
+        "## Gates\n\n| gate | method | metric | value | threshold | result "
+        "|\n|---|---|---|---|---|---|\n";
+    for (const GateResult& g : gates) {
+      std::snprintf(line, sizeof line, "| %s | %s | %s | %.4g | %s %.4g | %s |\n",
+                    g.gate.name.c_str(), g.gate.method.c_str(), g.gate.metric.c_str(), g.value,
+                    g.gate.op.c_str(), g.gate.threshold, g.passed ? "pass" : "FAIL");
+      md += line;
+    }
+  }
+  return md;
 }
 
 }  // namespace cylpose::reports

@@ -50,4 +50,9 @@ std::string SummaryJson(const std::string& scenario, int frames,
                         const std::map<std::string, MethodSummary>& summaries,
                         const std::vector<GateResult>& gates);
 
+// report.md: the per-joint tables of every method and the comparison beside the paper's figures.
+std::string ReportMarkdown(const std::string& scenario, int frames,
+                           const std::map<std::string, MethodSummary>& summaries,
+                           const std::vector<GateResult>& gates);
+
 }  // namespace cylpose::reports
