@@ -99,28 +99,43 @@ int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
   return kExitOk;
 }
 
+// A scenario's robot and simulator, built once per command; the model outlives the simulator
+// that refers to it. Also the frame count a --frames option leaves.
+struct ScenarioSimulator {
+  ScenarioSimulator(const scenarios::Scenario& scenario, int threads, int max_frames)
+      : model(robots::ParseUrdfFile(scenario.robot_urdf)),
+        sim(model, scenario.rig, Options(scenario, threads)),
+        frames(max_frames > 0 ? std::min(max_frames, scenario.num_frames())
+                              : scenario.num_frames()) {}
+
+  static simulator::SimulatorOptions Options(const scenarios::Scenario& scenario, int threads) {
+    if (threads < 1) throw InputError("--threads", "", "must be >= 1");
+    simulator::SimulatorOptions options;
+    options.scene = scenario.scene;
+    options.calibration_error = scenario.calibration_error;
+    options.seed = scenario.seed;
+    options.threads = threads;
+    return options;
+  }
+
+  robots::KinematicModel model;
+  simulator::Simulator sim;
+  int frames;
+};
+
 int RunRender(const std::string& scenario_path, const std::string& out_dir, int max_frames,
               int threads) {
   const scenarios::Scenario scenario = scenarios::LoadScenario(scenario_path);
-  if (threads < 1) throw InputError("--threads", "", "must be >= 1");
-  const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
-  simulator::SimulatorOptions options;
-  options.scene = scenario.scene;
-  options.calibration_error = scenario.calibration_error;
-  options.seed = scenario.seed;
-  options.threads = threads;
-  simulator::Simulator sim(model, scenario.rig, options);
-  simulator::DatasetWriter writer(out_dir, sim.nominal_rig(), model.num_joints());
-  const int frames =
-      max_frames > 0 ? std::min(max_frames, scenario.num_frames()) : scenario.num_frames();
-  const Progress progress(frames);
+  ScenarioSimulator run(scenario, threads, max_frames);
+  simulator::DatasetWriter writer(out_dir, run.sim.nominal_rig(), run.model.num_joints());
+  const Progress progress(run.frames);
   simulator::RenderedFrame frame;
-  for (int f = 0; f < frames; ++f) {
+  for (int f = 0; f < run.frames; ++f) {
     progress.Update(f);
-    sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
+    run.sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
     writer.Write(frame);
   }
-  progress.Update(frames);
+  progress.Update(run.frames);
   return kExitOk;
 }
 
@@ -138,7 +153,6 @@ std::vector<std::string> SplitComma(const std::string& text) {
 int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
                 const std::string& methods_arg, int max_frames, int threads) {
   const scenarios::Scenario scenario = scenarios::LoadScenario(scenario_path);
-  if (threads < 1) throw InputError("--threads", "", "must be >= 1");
   std::vector<std::string> methods =
       methods_arg.empty() ? scenario.methods : SplitComma(methods_arg);
   std::vector<estimator::EstimatorOptions> options;
@@ -146,15 +160,9 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
     options.push_back(
         estimator::EstimatorOptions::ForMethod(estimator::ParseMethod(m, "--methods", "")));
   }
-  const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
-  simulator::SimulatorOptions sim_options;
-  sim_options.scene = scenario.scene;
-  sim_options.calibration_error = scenario.calibration_error;
-  sim_options.seed = scenario.seed;
-  sim_options.threads = threads;
-  simulator::Simulator sim(model, scenario.rig, sim_options);
-  const int frames =
-      max_frames > 0 ? std::min(max_frames, scenario.num_frames()) : scenario.num_frames();
+  ScenarioSimulator run(scenario, threads, max_frames);
+  simulator::Simulator& sim = run.sim;
+  const int frames = run.frames;
 
   std::filesystem::create_directories(out_dir);
   const std::filesystem::path errors_path = std::filesystem::path(out_dir) / "errors.csv";
