@@ -7,6 +7,8 @@
 
 #include "core/error.h"
 #include "core/units.h"
+#include "robots/urdf.h"
+#include "simulator/simulator.h"
 #include "tests/support/temp_dir.h"
 
 namespace cylpose::scenarios {
@@ -137,6 +139,27 @@ TEST(Scenario, EveryMistakeIsNamedWithFileLineAndField) {
               HasSubstr("base.yaml:3: seed: must be 0 to"));
   // Including oneself is a cycle, not a hang.
   EXPECT_THAT(ErrorOf("include: s.yaml\n"), HasSubstr("include: nested too deeply"));
+}
+
+// The truth of the occlusion-heavy set: at least 40 % of its frames leave link 2 under 500
+// visible points (the compensation threshold). All 200 frames are rendered, truth only.
+TEST(Scenario, OcclusionHeavyHidesLinkTwoInAtLeastFortyPercentOfFrames) {
+  const Scenario s = LoadScenario(kShipped / "occlusion_heavy.yaml");
+  ASSERT_EQ(s.num_frames(), 200);
+  const robots::KinematicModel robot(robots::ParseUrdfFile(s.robot_urdf));
+  simulator::SimulatorOptions options;
+  options.seed = s.seed;
+  options.threads = 2;
+  simulator::Simulator sim(robot, s.rig, options);
+  simulator::RenderedFrame frame;
+  int hidden = 0;
+  for (int f = 0; f < s.num_frames(); ++f) {
+    sim.Render(f, s.postures_rad[f], s.OccludersAt(f), &frame);
+    hidden += frame.truth.links[2].visible_points < 500;
+  }
+  std::printf("occlusion_heavy: %d of %d frames with link 2 under 500 points\n", hidden,
+              s.num_frames());
+  EXPECT_GE(hidden, 0.4 * s.num_frames());
 }
 
 }  // namespace
