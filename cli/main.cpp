@@ -19,6 +19,7 @@
 #include "core/units.h"
 #include "estimator/dataset.h"
 #include "estimator/estimator.h"
+#include "reports/csv.h"
 #include "reports/summary.h"
 #include "robots/urdf.h"
 #include "scenarios/scenario.h"
@@ -221,6 +222,37 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
   return passed ? kExitOk : kExitGateFailed;
 }
 
+// Scores any estimator's estimates.csv against a dataset's truth; a frame with truth but no
+// estimate counts as unmeasurable.
+int RunScore(const std::string& dataset_dir, const std::string& estimates_path,
+             const std::string& method, const std::string& out_dir) {
+  const auto truth = reports::ReadTruth(std::filesystem::path(dataset_dir) / "frames.csv");
+  const auto estimates = reports::ReadEstimates(estimates_path);
+  for (const auto& [frame, e] : estimates) {
+    if (!truth.count(frame)) {
+      throw InputError(estimates_path, "frame",
+                       "frame " + std::to_string(frame) + " has no truth in frames.csv");
+    }
+  }
+  reports::MethodResults results;
+  for (const auto& [frame, t] : truth) {
+    const auto it = estimates.find(frame);
+    results.Add(t, it != estimates.end() ? it->second : JointEstimate{});
+  }
+  const std::map<std::string, reports::MethodSummary> summaries = {
+      {method, reports::Summarize(results)}};
+  const std::string json =
+      reports::SummaryJson(std::filesystem::path(dataset_dir).filename().string(),
+                           static_cast<int>(truth.size()), summaries, {});
+  if (out_dir.empty()) {
+    std::cout << json;
+  } else {
+    std::filesystem::create_directories(out_dir);
+    simulator::WriteFileAtomically(std::filesystem::path(out_dir) / "summary.json", json);
+  }
+  return kExitOk;
+}
+
 }  // namespace
 }  // namespace cylpose
 
@@ -254,6 +286,15 @@ int main(int argc, char** argv) {
   evaluate->add_option("--frames", eval_frames, "Only the first N frames (0: all)")
       ->capture_default_str();
   evaluate->add_option("--threads", eval_threads, "Threads for rendering")->capture_default_str();
+  std::string score_dataset, score_estimates, score_method = "candidate", score_out;
+  CLI::App* score = app.add_subcommand(
+      "score", "Score an estimates CSV (any estimator's) against a dataset's truth");
+  score->add_option("DATASET", score_dataset, "Dataset directory (frames.csv holds the truth)")
+      ->required();
+  score->add_option("ESTIMATES", score_estimates, "estimates.csv")->required();
+  score->add_option("--method", score_method, "Name to file the results under")
+      ->capture_default_str();
+  score->add_option("--out", score_out, "Write summary.json here (default: print it)");
   int reproduce_threads = 2;
   CLI::App* reproduce = app.add_subcommand(
       "reproduce",
@@ -269,6 +310,7 @@ int main(int argc, char** argv) {
   try {
     if (*estimate) return cylpose::RunEstimate(dataset, method, out);
     if (*render) return cylpose::RunRender(scenario, render_out, frames, threads);
+    if (*score) return cylpose::RunScore(score_dataset, score_estimates, score_method, score_out);
     if (*reproduce) {
       const std::string root = CYLPOSE_SOURCE_DIR;
       return cylpose::RunEvaluate(root + "/scenarios/paper_table1.yaml",

@@ -11,3 +11,5 @@ gates:
   - {name: proposed q1 accuracy, method: proposed, metric: q1.mae_deg, op: "<=", threshold: 2.0}
   - {name: proposed q2 accuracy, method: proposed, metric: q2.mae_deg, op: "<=", threshold: 2.0}
   - {name: proposed q3 accuracy, method: proposed, metric: q3.mae_deg, op: "<=", threshold: 2.0}
+  # Speed: a floor a loaded CI machine still clears (this machine: about 9 frames/s).
+  - {name: proposed speed floor, method: proposed, metric: frames_per_second, op: ">=", threshold: 0.5}

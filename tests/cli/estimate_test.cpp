@@ -100,6 +100,44 @@ TEST(CliEstimate, AgreesWithTheInMemoryEstimateOfTheSameFrames) {
   }
 }
 
+TEST(CliScore, ScoresAnEstimatesFileAgainstTheDatasetsTruth) {
+  const fs::path dir = TestDir();
+  const std::vector<JointEstimate> expected =
+      RenderFive(dir / "data", estimator::Method::kProposed);
+  ASSERT_EQ(
+      Cylpose("estimate " + (dir / "data").string() + " --out " + (dir / "e.csv").string(), dir)
+          .exit_code,
+      0);
+  CommandResult run = Cylpose("score " + (dir / "data").string() + " " + (dir / "e.csv").string() +
+                                  " --method proposed --out " + (dir / "score").string(),
+                              dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::ifstream file(dir / "score/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(file);
+  int scored = 0, unmeasurable = 0;
+  for (const JointEstimate& e : expected) {
+    for (JointStatus s : e.status) (s == JointStatus::kUnmeasurable ? unmeasurable : scored) += 1;
+  }
+  const auto& all = j["methods"]["proposed"]["all"];
+  EXPECT_EQ(all["measured"].get<int>() + all["compensated"].get<int>(), scored);
+  EXPECT_EQ(all["unmeasurable"].get<int>(), unmeasurable);
+  EXPECT_LT(all["mae_deg"].get<double>(), 5);
+  // A malformed estimates file: one line naming file, line and column; exit 2.
+  std::ofstream(dir / "bad.csv")
+      << "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms\n"
+      << "0,1,2,3,measured,measured,guessed,5\n";
+  run = Cylpose("score " + (dir / "data").string() + " " + (dir / "bad.csv").string(), dir);
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(
+      run.err,
+      HasSubstr("bad.csv:2: q3_status: 'guessed' is not measured, compensated or unmeasurable"));
+  std::ofstream(dir / "bad2.csv")
+      << "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms\n"
+      << "0,,2,3,measured,measured,measured,5\n";
+  run = Cylpose("score " + (dir / "data").string() + " " + (dir / "bad2.csv").string(), dir);
+  EXPECT_THAT(run.err, HasSubstr("bad2.csv:2: q1_est_deg: empty, but the status says measured"));
+}
+
 TEST(CliEstimate, AFrameWithAMissingCloudIsReportedAndSkipped) {
   const fs::path dir = TestDir();
   RenderFive(dir / "data", estimator::Method::kOriginal);

@@ -53,7 +53,7 @@ TEST(Scenario, AVariantIncludesAndOverridesInAFewLines) {
 TEST(Scenario, SmokeHasAnOperatorWalkingPast) {
   const Scenario s = LoadScenario(kShipped / "smoke.yaml");
   EXPECT_EQ(s.num_frames(), 20);
-  EXPECT_EQ(s.gates.size(), 3u);
+  EXPECT_EQ(s.gates.size(), 4u);
   const auto first = s.OccludersAt(0), last = s.OccludersAt(19);
   ASSERT_FALSE(first.empty());
   // The torso goes from x = -0.9 to x = 0.9 over the frames.
