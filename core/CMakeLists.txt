@@ -1,1 +1,2 @@
-cylpose_library(core SOURCES error.cpp camera.cpp joint_estimate.cpp PUBLIC Eigen3::Eigen)
+cylpose_library(core SOURCES error.cpp camera.cpp joint_estimate.cpp dataset_layout.cpp
+  PUBLIC Eigen3::Eigen)

@@ -14,4 +14,15 @@ const char* ToString(JointStatus status) {
   return "unmeasurable";
 }
 
+bool ParseJointStatus(const std::string& text, JointStatus* status) {
+  for (JointStatus s :
+       {JointStatus::kMeasured, JointStatus::kCompensated, JointStatus::kUnmeasurable}) {
+    if (text == ToString(s)) {
+      *status = s;
+      return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace cylpose

@@ -16,6 +16,8 @@ enum class JointStatus { kMeasured, kCompensated, kUnmeasurable };
 
 // "measured", "compensated", "unmeasurable" (the CSV contract's spelling).
 const char* ToString(JointStatus status);
+// The inverse of ToString; false (status untouched) for any other text.
+bool ParseJointStatus(const std::string& text, JointStatus* status);
 
 struct CylinderFit {
   bool valid{false};

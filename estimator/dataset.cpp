@@ -12,6 +12,7 @@
 #include <pcl/point_types.h>
 #include <nlohmann/json.hpp>
 
+#include "core/dataset_layout.h"
 #include "core/error.h"
 
 namespace cylpose::estimator {
@@ -165,11 +166,10 @@ Dataset OpenDataset(const fs::path& dir) {
 }
 
 Observation ReadFrame(const Dataset& dataset, int frame) {
-  std::ostringstream folder;
-  folder << std::setw(6) << std::setfill('0') << frame;
+  const std::string folder = FrameFolderName(frame);
   Observation observation;
   for (const DatasetCamera& camera : dataset.cameras) {
-    const fs::path path = dataset.dir / "frames" / folder.str() / (camera.name + ".pcd");
+    const fs::path path = dataset.dir / "frames" / folder / (camera.name + ".pcd");
     std::error_code error;
     if (!fs::is_regular_file(path, error)) throw InputError(path.string(), "", "file not found");
     auto cloud = std::make_shared<CloudXYZRGB>();

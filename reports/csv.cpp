@@ -118,13 +118,7 @@ std::map<int, JointEstimate> ReadEstimates(const std::filesystem::path& path) {
     for (int j = 0; j < 3; ++j) {
       const std::string& s = row.fields[status[j]];
       const std::string column = "q" + std::to_string(j + 1) + "_status";
-      if (s == "measured") {
-        e.status[j] = JointStatus::kMeasured;
-      } else if (s == "compensated") {
-        e.status[j] = JointStatus::kCompensated;
-      } else if (s == "unmeasurable") {
-        e.status[j] = JointStatus::kUnmeasurable;
-      } else {
+      if (!ParseJointStatus(s, &e.status[j])) {
         t.Fail(row, column, "'" + s + "' is not measured, compensated or unmeasurable");
       }
       const bool empty = row.fields[q[j]].empty();

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/dataset_layout.h"
 #include "core/units.h"
 
 namespace cylpose::simulator {
@@ -67,12 +68,6 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int jo
     : dir_(dir), rig_(nominal_rig), joint_count_(joint_count) {
   fs::create_directories(dir_ / "frames");
   WriteFileAtomically(dir_ / "cameras.json", CamerasJson(rig_));
-}
-
-std::string DatasetWriter::FrameFolderName(int frame) {
-  std::ostringstream name;
-  name << std::setw(6) << std::setfill('0') << frame;
-  return name.str();
 }
 
 std::string DatasetWriter::FramesCsvHeader(int joint_count) {

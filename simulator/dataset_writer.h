@@ -28,7 +28,6 @@ class DatasetWriter {
   // Writes the frame's folder and the updated frames.csv. Not thread-safe.
   void Write(const RenderedFrame& frame);
 
-  static std::string FrameFolderName(int frame);  // "000042"
   static std::string FramesCsvHeader(int joint_count);
   static std::string FramesCsvRow(const FrameTruth& truth);
 

@@ -135,7 +135,7 @@ bool SameShape(const Occluder& a, const Occluder& b) {
          a.length_m == b.length_m;
 }
 
-Eigen::Vector3f Luminance(const Eigen::Vector4d& rgba) { return rgba.head<3>().cast<float>(); }
+Eigen::Vector3f Albedo(const Eigen::Vector4d& rgba) { return rgba.head<3>().cast<float>(); }
 
 }  // namespace
 
@@ -185,7 +185,7 @@ struct Scene::Impl {
       std::uint8_t label = static_cast<std::uint8_t>(v.visual.paper_link);
       if (label == 0) label = v.visual.name == "pedestal" ? kLabelPedestal : kLabelRobotOther;
       robot.push_back(MakeInstance(VisualMesh(v.visual, options.cylinder_segments),
-                                   {label, Luminance(v.visual.rgba)}, true));
+                                   {label, Albedo(v.visual.rgba)}, true));
     }
     SetPosture(Eigen::VectorXd::Zero(model->num_joints()));
   }

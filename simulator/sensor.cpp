@@ -36,7 +36,7 @@ enum Draw : std::uint64_t {
 struct Scratch {
   CameraIntrinsics table_intrinsics;
   std::vector<Eigen::Vector2f> xy_centre;  // undistorted normalized pixel centres
-  std::vector<Eigen::Vector3f> dir_C, dir_B;
+  std::vector<Eigen::Vector3f> dir_B;      // camera rays (x/z, y/z, 1) rotated into B
   std::vector<RayHit> hits;
   std::vector<float> depth_m, before;
   std::vector<Eigen::Vector3f> alone_dirs;
@@ -234,10 +234,8 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   // 1. Rays (jittered by the lateral noise's theta-free part) and the cast. The incidence-
   // dependent part of the lateral sigma matters only near grazing incidence: those pixels are
   // cast again with their full sigma (same normal draws: same direction of displacement).
-  std::vector<Eigen::Vector3f>& dir_C = scratch.dir_C;
   std::vector<Eigen::Vector3f>& dir_B = scratch.dir_B;
   std::vector<RayHit>& hits = scratch.hits;
-  dir_C.resize(N);
   dir_B.resize(N);
   hits.resize(N);
   auto cast_rows = [&](int r0, int r1) {
@@ -253,8 +251,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
           du = kLateralSigma0 * rng.Normal(kDrawLateralU);
           dv = kLateralSigma0 * rng.Normal(kDrawLateralV);
         }
-        dir_C[i] = ray_C(i, du, dv);
-        dir_B[i] = R_BC * dir_C[i];
+        dir_B[i] = R_BC * ray_C(i, du, dv);
       }
       scene.Intersect(origin_B, &dir_B[v * W], W, &hits[v * W]);
       if (!noise.lateral) continue;
@@ -268,8 +265,8 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
         if (cos_theta >= kRecastCos) continue;
         const float sigma = static_cast<float>(LateralSigmaPx(AcosUnit(cos_theta)));
         const PixelRng rng = rng_of(i);
-        dir_C[i] = ray_C(i, sigma * rng.Normal(kDrawLateralU), sigma * rng.Normal(kDrawLateralV));
-        dir_B[i] = R_BC * dir_C[i];
+        dir_B[i] =
+            R_BC * ray_C(i, sigma * rng.Normal(kDrawLateralU), sigma * rng.Normal(kDrawLateralV));
         again.push_back(i);
         again_dirs.push_back(dir_B[i]);
       }
