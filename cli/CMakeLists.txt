@@ -1,5 +1,5 @@
 find_package(CLI11 REQUIRED)
-add_executable(cylpose main.cpp)
+add_executable(cylpose main.cpp interrupt.cpp)
 target_link_libraries(cylpose PRIVATE cylpose::reports cylpose::scenarios cylpose::estimator cylpose::simulator CLI11::CLI11
                       cylpose_warnings)
 # The contract: build/cylpose.

@@ -15,11 +15,15 @@
 
 #include <CLI/CLI.hpp>
 
+#include "cli/interrupt.h"
 #include "core/error.h"
+#include "core/files.h"
 #include "core/units.h"
 #include "estimator/dataset.h"
 #include "estimator/estimator.h"
 #include "reports/csv.h"
+#include "reports/evaluation.h"
+#include "reports/overlay.h"
 #include "reports/summary.h"
 #include "robots/urdf.h"
 #include "scenarios/scenario.h"
@@ -31,6 +35,8 @@ namespace {
 constexpr int kExitOk = 0;
 constexpr int kExitGateFailed = 1;
 constexpr int kExitBadInput = 2;
+// Interrupted by SIGINT or SIGTERM: 128 + the signal, as a shell reports it.
+int ExitInterrupted(int signal) { return 128 + signal; }
 
 std::string Field(double q_deg) {
   if (!std::isfinite(q_deg)) return "";  // unmeasurable: an empty field, never 0 or NaN
@@ -92,7 +98,7 @@ int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
     csv << "\n";
   }
   progress.Update(done);
-  simulator::WriteFileAtomically(out_path, csv.str());
+  WriteFileAtomically(out_path, csv.str());
   if (skipped > 0) {
     std::cerr << "estimated " << dataset.frames.size() - skipped << " of " << dataset.frames.size()
               << " frames; " << skipped << " skipped\n";
@@ -125,16 +131,26 @@ struct ScenarioSimulator {
 };
 
 int RunRender(const std::string& scenario_path, const std::string& out_dir, int max_frames,
-              int threads) {
+              int threads, bool resume) {
   const scenarios::Scenario scenario = scenarios::LoadScenario(scenario_path);
   ScenarioSimulator run(scenario, threads, max_frames);
-  simulator::DatasetWriter writer(out_dir, run.sim.nominal_rig(), run.model.num_joints());
+  simulator::DatasetWriter writer(
+      out_dir, run.sim.nominal_rig(), run.model.num_joints(),
+      resume ? simulator::DatasetWriter::Mode::kResume : simulator::DatasetWriter::Mode::kNew);
+  cli::InstallInterruptHandlers();
   const Progress progress(run.frames);
   simulator::RenderedFrame frame;
   for (int f = 0; f < run.frames; ++f) {
     progress.Update(f);
+    if (writer.Finished(f)) continue;
+    if (cli::InterruptSignal() != 0) break;
     run.sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
     writer.Write(frame);
+  }
+  if (const int signal = cli::InterruptSignal(); signal != 0) {
+    std::cerr << "interrupted: " << writer.finished_count() << " of " << run.frames
+              << " frames written whole; render again with --resume to finish\n";
+    return ExitInterrupted(signal);
   }
   progress.Update(run.frames);
   return kExitOk;
@@ -149,60 +165,9 @@ std::vector<std::string> SplitComma(const std::string& text) {
   return out;
 }
 
-// Streams simulator -> estimators -> scores: frames are not kept, so memory does not grow with
-// their number. errors.csv is written as it goes under a temporary name and renamed at the end.
-int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
-                const std::string& methods_arg, int max_frames, int threads) {
-  const scenarios::Scenario scenario = scenarios::LoadScenario(scenario_path);
-  std::vector<std::string> methods =
-      methods_arg.empty() ? scenario.methods : SplitComma(methods_arg);
-  std::vector<estimator::EstimatorOptions> options;
-  for (const std::string& m : methods) {
-    options.push_back(
-        estimator::EstimatorOptions::ForMethod(estimator::ParseMethod(m, "--methods", "")));
-  }
-  ScenarioSimulator run(scenario, threads, max_frames);
-  simulator::Simulator& sim = run.sim;
-  const int frames = run.frames;
-
-  std::filesystem::create_directories(out_dir);
-  const std::filesystem::path errors_path = std::filesystem::path(out_dir) / "errors.csv";
-  const std::string errors_temp = errors_path.string() + ".tmp";
-  std::ofstream errors(errors_temp, std::ios::trunc);
-  errors << "frame,method,q1_true_deg,q2_true_deg,q3_true_deg,q1_est_deg,q2_est_deg,q3_est_deg,"
-            "q1_status,q2_status,q3_status,ms,link2_visible_points\n";
-  std::map<std::string, reports::MethodResults> results;
-  const Progress progress(frames);
-  simulator::RenderedFrame frame;
-  for (int f = 0; f < frames; ++f) {
-    progress.Update(f);
-    sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
-    const std::array<double, 3> truth = {RadToDeg(frame.truth.q_rad[0]),
-                                         RadToDeg(frame.truth.q_rad[1]),
-                                         RadToDeg(frame.truth.q_rad[2])};
-    for (size_t m = 0; m < methods.size(); ++m) {
-      const JointEstimate e = estimator::Estimate(frame.observation, options[m]);
-      results[methods[m]].Add(truth, e);
-      errors << f << "," << methods[m];
-      for (double t : truth) errors << "," << Field(t);
-      for (int j = 0; j < 3; ++j) errors << "," << Field(e.q_deg[j]);
-      for (int j = 0; j < 3; ++j) errors << "," << ToString(e.status[j]);
-      errors << "," << std::fixed << std::setprecision(3) << e.times.total_ms << ","
-             << frame.truth.links[2].visible_points << "\n";
-    }
-  }
-  progress.Update(frames);
-  errors.close();
-  if (!errors) throw std::runtime_error(errors_temp + ": cannot write");
-  std::filesystem::rename(errors_temp, errors_path);
-
-  std::map<std::string, reports::MethodSummary> summaries;
-  for (const auto& [name, r] : results) summaries[name] = reports::Summarize(r);
-  const std::vector<reports::GateResult> gates = reports::EvaluateGates(scenario.gates, summaries);
-  simulator::WriteFileAtomically(std::filesystem::path(out_dir) / "summary.json",
-                                 reports::SummaryJson(scenario.name, frames, summaries, gates));
-  simulator::WriteFileAtomically(std::filesystem::path(out_dir) / "report.md",
-                                 reports::ReportMarkdown(scenario.name, frames, summaries, gates));
+void PrintComparisonAndGates(const std::vector<reports::ErrorRow>& rows,
+                             const std::vector<reports::GateResult>& gates) {
+  const auto summaries = reports::SummarizeRows(rows);
   if (summaries.count("original") && summaries.count("proposed")) {
     const auto& b = summaries.at("original").all;
     const auto& c = summaries.at("proposed").all;
@@ -212,14 +177,111 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
         b.mae_deg, c.mae_deg, reports::ReductionPct(b.mae_deg, c.mae_deg), b.std_deg, c.std_deg,
         reports::ReductionPct(b.std_deg, c.std_deg));
   }
-  bool passed = true;
   for (const reports::GateResult& g : gates) {
     std::cout << (g.passed ? "pass " : "FAIL ") << g.gate.name << ": " << g.gate.method << " "
               << g.gate.metric << " = " << g.value << " " << g.gate.op << " " << g.gate.threshold
               << "\n";
-    passed = passed && g.passed;
   }
-  return passed ? kExitOk : kExitGateFailed;
+}
+
+int GateExit(const std::vector<reports::GateResult>& gates) {
+  for (const reports::GateResult& g : gates) {
+    if (!g.passed) return kExitGateFailed;
+  }
+  return kExitOk;
+}
+
+// The overlay's frame so far: camera 1 and the last method's estimate at the frame with the
+// fewest link 2 points (the earliest of those), as reports::OverlayFrame picks it.
+struct OverlayCandidate {
+  int frame{-1};
+  int link2_points{0};
+  View view;
+  JointEstimate estimate;
+  std::array<double, 3> truth{};
+  std::string method;
+};
+
+// Streams simulator -> estimators -> scores: a frame's clouds are dropped once it is scored, so
+// memory grows only by one errors.csv row per frame and method.
+int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
+                const std::string& methods_arg, int max_frames, int threads,
+                const std::string& shard_arg) {
+  const scenarios::Scenario scenario = scenarios::LoadScenario(scenario_path);
+  std::vector<std::string> methods =
+      methods_arg.empty() ? scenario.methods : SplitComma(methods_arg);
+  std::vector<estimator::EstimatorOptions> options;
+  for (const std::string& m : methods) {
+    options.push_back(
+        estimator::EstimatorOptions::ForMethod(estimator::ParseMethod(m, "--methods", "")));
+  }
+  const reports::Shard shard =
+      shard_arg.empty() ? reports::Shard{} : reports::ParseShard(shard_arg, "--shard");
+  ScenarioSimulator run(scenario, threads, max_frames);
+
+  reports::Evaluation evaluation;
+  evaluation.scenario = scenario.name;
+  evaluation.shard = shard;
+  for (const scenarios::Gate& g : scenario.gates) {
+    // A gate on a method this run leaves out (--methods) cannot be judged here.
+    if (std::find(methods.begin(), methods.end(), g.method) != methods.end()) {
+      evaluation.gates.push_back(g);
+    } else {
+      std::cerr << "gate '" << g.name << "' not judged: --methods leaves out " << g.method << "\n";
+    }
+  }
+  cli::InstallInterruptHandlers();
+  OverlayCandidate overlay;
+  int total = 0;
+  for (int f = shard.index; f < run.frames; f += shard.count) ++total;
+  const Progress progress(total);
+  simulator::RenderedFrame frame;
+  for (int f = shard.index; f < run.frames; f += shard.count) {
+    progress.Update(evaluation.frames);
+    if (const int signal = cli::InterruptSignal(); signal != 0) {
+      std::cerr << "interrupted after " << evaluation.frames << " of " << total
+                << " frames; nothing written\n";
+      return ExitInterrupted(signal);
+    }
+    run.sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
+    const std::array<double, 3> truth = {RadToDeg(frame.truth.q_rad[0]),
+                                         RadToDeg(frame.truth.q_rad[1]),
+                                         RadToDeg(frame.truth.q_rad[2])};
+    const int link2 = frame.truth.links[2].visible_points;
+    for (size_t m = 0; m < methods.size(); ++m) {
+      const JointEstimate e = estimator::Estimate(frame.observation, options[m]);
+      evaluation.rows.push_back(
+          reports::MakeErrorRow(f, methods[m], truth, e, link2, scenario.swept_joint[f]));
+      if (m + 1 == methods.size() && (overlay.frame < 0 || link2 < overlay.link2_points)) {
+        overlay = {f, link2, frame.observation.views[0], e, truth, methods[m]};
+      }
+    }
+    ++evaluation.frames;
+  }
+  progress.Update(evaluation.frames);
+
+  std::filesystem::create_directories(out_dir);
+  const std::filesystem::path overlay_path = std::filesystem::path(out_dir) / "overlay.png";
+  std::error_code ignored;
+  std::filesystem::remove(overlay_path, ignored);
+  if (overlay.frame >= 0) {
+    const std::vector<std::uint8_t> png = reports::OverlayPng(
+        overlay.view, overlay.estimate, overlay.truth,
+        scenario.name + " frame " + std::to_string(overlay.frame) + ", " + overlay.method);
+    if (!png.empty()) WriteFileAtomically(overlay_path, std::string(png.begin(), png.end()));
+  }
+  const std::vector<reports::GateResult> gates = reports::WriteEvaluation(out_dir, evaluation);
+  PrintComparisonAndGates(evaluation.rows, gates);
+  return GateExit(gates);
+}
+
+// Merges the output folders of `evaluate --shard i/N` for i = 0..N-1 into one.
+int RunMerge(const std::vector<std::string>& shard_dirs, const std::string& out_dir) {
+  std::vector<std::filesystem::path> dirs(shard_dirs.begin(), shard_dirs.end());
+  const reports::Evaluation merged = reports::MergeShards(dirs, out_dir);
+  const std::vector<reports::GateResult> gates = reports::WriteEvaluation(out_dir, merged);
+  PrintComparisonAndGates(merged.rows, gates);
+  return GateExit(gates);
 }
 
 // Scores any estimator's estimates.csv against a dataset's truth; a frame with truth but no
@@ -248,7 +310,7 @@ int RunScore(const std::string& dataset_dir, const std::string& estimates_path,
     std::cout << json;
   } else {
     std::filesystem::create_directories(out_dir);
-    simulator::WriteFileAtomically(std::filesystem::path(out_dir) / "summary.json", json);
+    WriteFileAtomically(std::filesystem::path(out_dir) / "summary.json", json);
   }
   return kExitOk;
 }
@@ -274,6 +336,9 @@ int main(int argc, char** argv) {
   render->add_option("--frames", frames, "Render only the first N frames (0: all)")
       ->capture_default_str();
   render->add_option("--threads", threads, "Threads per frame")->capture_default_str();
+  bool resume = false;
+  render->add_flag("--resume", resume,
+                   "Complete the dataset in --out: keep its finished frames, render the rest");
   std::string eval_scenario, eval_out, eval_methods;
   int eval_frames = 0, eval_threads = 2;
   CLI::App* evaluate = app.add_subcommand(
@@ -286,6 +351,15 @@ int main(int argc, char** argv) {
   evaluate->add_option("--frames", eval_frames, "Only the first N frames (0: all)")
       ->capture_default_str();
   evaluate->add_option("--threads", eval_threads, "Threads for rendering")->capture_default_str();
+  std::string eval_shard;
+  evaluate->add_option("--shard", eval_shard,
+                       "i/N: only frames i, i + N, i + 2N, ... (merge the N folders with `merge`)");
+  std::vector<std::string> merge_dirs;
+  std::string merge_out;
+  CLI::App* merge = app.add_subcommand(
+      "merge", "Merge the output folders of evaluate --shard 0/N .. N-1/N into one evaluation");
+  merge->add_option("SHARD_DIRS", merge_dirs, "The shards' output folders")->required();
+  merge->add_option("--out", merge_out, "Output directory")->required();
   std::string score_dataset, score_estimates, score_method = "candidate", score_out;
   CLI::App* score = app.add_subcommand(
       "score", "Score an estimates CSV (any estimator's) against a dataset's truth");
@@ -309,15 +383,17 @@ int main(int argc, char** argv) {
   }
   try {
     if (*estimate) return cylpose::RunEstimate(dataset, method, out);
-    if (*render) return cylpose::RunRender(scenario, render_out, frames, threads);
+    if (*render) return cylpose::RunRender(scenario, render_out, frames, threads, resume);
+    if (*merge) return cylpose::RunMerge(merge_dirs, merge_out);
     if (*score) return cylpose::RunScore(score_dataset, score_estimates, score_method, score_out);
     if (*reproduce) {
       const std::string root = CYLPOSE_SOURCE_DIR;
       return cylpose::RunEvaluate(root + "/scenarios/paper_table1.yaml",
-                                  root + "/reports/paper_table1", "", 0, reproduce_threads);
+                                  root + "/reports/paper_table1", "", 0, reproduce_threads, "");
     }
     if (*evaluate) {
-      return cylpose::RunEvaluate(eval_scenario, eval_out, eval_methods, eval_frames, eval_threads);
+      return cylpose::RunEvaluate(eval_scenario, eval_out, eval_methods, eval_frames, eval_threads,
+                                  eval_shard);
     }
   } catch (const cylpose::InputError& e) {
     std::cerr << e.what() << "\n";

@@ -21,8 +21,11 @@ bool ParseJointStatus(const std::string& text, JointStatus* status);
 
 struct CylinderFit {
   bool valid{false};
-  Eigen::Vector3d point_B{Eigen::Vector3d::Zero()};  // a point on the axis
-  Eigen::Vector3d axis_B{Eigen::Vector3d::Zero()};   // unit, oriented as the method decided
+  // The axis from the inliers' lowest to their highest projection: point_B + t axis_B for t in
+  // [0, length_m] spans the fitted part of the link.
+  Eigen::Vector3d point_B{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d axis_B{Eigen::Vector3d::Zero()};  // unit, oriented as the method decided
+  double length_m{0.0};
   double radius_m{0.0};
   int inliers{0};
 };

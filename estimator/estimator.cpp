@@ -159,7 +159,9 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
   CylinderFit& l3 = out.cylinders[1];
   CylinderFit& l5 = out.cylinders[2];
   auto flip_unless = [](CylinderFit* fit, bool keep) {
-    if (!keep) fit->axis_B = -fit->axis_B;
+    if (keep) return;
+    fit->point_B += fit->length_m * fit->axis_B;  // the same segment, from its other end
+    fit->axis_B = -fit->axis_B;
   };
   if (o.orient_by_centres) {
     if (l2.valid) flip_unless(&l2, Horizontal(l2.axis_B).dot(Horizontal(centre[0])) > 0);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/statistical_outlier_removal.h>
@@ -158,8 +159,16 @@ CylinderFit FitCylinder(const Cloud& cloud, const Normals& normals, const Estima
   const Eigen::Vector3d axis(v[3], v[4], v[5]);
   if (!axis.allFinite() || axis.norm() < 1e-9 || !std::isfinite(v[6])) return fit;
   fit.valid = true;
-  fit.point_B = Eigen::Vector3d(v[0], v[1], v[2]);
   fit.axis_B = axis.normalized();
+  const Eigen::Vector3d on_axis(v[0], v[1], v[2]);
+  double t_min = std::numeric_limits<double>::infinity(), t_max = -t_min;
+  for (int i : inliers.indices) {
+    const double t = (cloud[i].getVector3fMap().cast<double>() - on_axis).dot(fit.axis_B);
+    t_min = std::min(t_min, t);
+    t_max = std::max(t_max, t);
+  }
+  fit.point_B = on_axis + t_min * fit.axis_B;
+  fit.length_m = t_max - t_min;
   fit.radius_m = v[6];
   fit.inliers = static_cast<int>(inliers.indices.size());
   return fit;

@@ -1,6 +1,8 @@
 #include "reports/csv.h"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -102,35 +104,124 @@ std::map<int, std::array<double, 3>> ReadTruth(const std::filesystem::path& path
   return out;
 }
 
+namespace {
+
+// The estimate columns qN_est_deg, qN_status and ms of a row of estimates.csv or errors.csv.
+struct EstimateColumns {
+  explicit EstimateColumns(const Table& t) {
+    for (int j = 0; j < 3; ++j) {
+      q[j] = t.Column("q" + std::to_string(j + 1) + "_est_deg");
+      status[j] = t.Column("q" + std::to_string(j + 1) + "_status");
+    }
+    ms = t.Column("ms");
+  }
+  JointEstimate Read(const Table& t, const Table::Row& row) const;
+  int q[3], status[3], ms;
+};
+
+JointEstimate EstimateColumns::Read(const Table& t, const Table::Row& row) const {
+  JointEstimate e;
+  for (int j = 0; j < 3; ++j) {
+    const std::string& s = row.fields[status[j]];
+    const std::string column = "q" + std::to_string(j + 1) + "_status";
+    if (!ParseJointStatus(s, &e.status[j])) {
+      t.Fail(row, column, "'" + s + "' is not measured, compensated or unmeasurable");
+    }
+    const bool empty = row.fields[q[j]].empty();
+    if (empty != (e.status[j] == JointStatus::kUnmeasurable)) {
+      t.Fail(
+          row, "q" + std::to_string(j + 1) + "_est_deg",
+          empty ? "empty, but the status says " + s : "a number, but the status says unmeasurable");
+    }
+    if (!empty) e.q_deg[j] = t.Number(row, q[j]);
+  }
+  e.times.total_ms = t.Number(row, ms);
+  return e;
+}
+
+// `value` printed with `decimals` decimals and read back: exactly what a CSV reader gets.
+double AsWritten(double value, int decimals) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", decimals, value);
+  return std::strtod(text, nullptr);
+}
+
+std::string Fixed(double value, int decimals) {
+  if (!std::isfinite(value)) return "";  // unmeasurable: an empty field, never 0 or NaN
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", decimals, value);
+  return text;
+}
+
+}  // namespace
+
 std::map<int, JointEstimate> ReadEstimates(const std::filesystem::path& path) {
   const Table t(path);
   const int frame = t.Column("frame");
-  int q[3], status[3];
-  for (int j = 0; j < 3; ++j) {
-    q[j] = t.Column("q" + std::to_string(j + 1) + "_est_deg");
-    status[j] = t.Column("q" + std::to_string(j + 1) + "_status");
-  }
-  const int ms = t.Column("ms");
+  const EstimateColumns columns(t);
   std::map<int, JointEstimate> out;
   for (const auto& row : t.rows()) {
     const int f = t.Frame(row, frame);
-    JointEstimate e;
-    for (int j = 0; j < 3; ++j) {
-      const std::string& s = row.fields[status[j]];
-      const std::string column = "q" + std::to_string(j + 1) + "_status";
-      if (!ParseJointStatus(s, &e.status[j])) {
-        t.Fail(row, column, "'" + s + "' is not measured, compensated or unmeasurable");
-      }
-      const bool empty = row.fields[q[j]].empty();
-      if (empty != (e.status[j] == JointStatus::kUnmeasurable)) {
-        t.Fail(row, "q" + std::to_string(j + 1) + "_est_deg",
-               empty ? "empty, but the status says " + s
-                     : "a number, but the status says unmeasurable");
-      }
-      if (!empty) e.q_deg[j] = t.Number(row, q[j]);
+    if (!out.emplace(f, columns.Read(t, row)).second)
+      t.Fail(row, "frame", "frame " + std::to_string(f) + " twice");
+  }
+  return out;
+}
+
+ErrorRow MakeErrorRow(int frame, const std::string& method, const std::array<double, 3>& truth,
+                      const JointEstimate& estimate, int link2_visible_points, int swept_joint) {
+  ErrorRow row;
+  row.frame = frame;
+  row.method = method;
+  for (int j = 0; j < 3; ++j) {
+    row.truth_deg[j] = AsWritten(truth[j], 6);
+    row.estimate.status[j] = estimate.status[j];
+    if (estimate.status[j] != JointStatus::kUnmeasurable) {
+      row.estimate.q_deg[j] = AsWritten(estimate.q_deg[j], 6);
     }
-    e.times.total_ms = t.Number(row, ms);
-    if (!out.emplace(f, e).second) t.Fail(row, "frame", "frame " + std::to_string(f) + " twice");
+  }
+  row.estimate.times.total_ms = AsWritten(estimate.times.total_ms, 3);
+  row.link2_visible_points = link2_visible_points;
+  row.swept_joint = swept_joint;
+  return row;
+}
+
+std::string ErrorsCsvHeader() {
+  return "frame,method,q1_true_deg,q2_true_deg,q3_true_deg,q1_est_deg,q2_est_deg,q3_est_deg,"
+         "q1_status,q2_status,q3_status,ms,link2_visible_points,swept_joint";
+}
+
+std::string ErrorsCsvRow(const ErrorRow& r) {
+  std::string line = std::to_string(r.frame) + "," + r.method;
+  for (double t : r.truth_deg) line += "," + Fixed(t, 6);
+  for (double q : r.estimate.q_deg) line += "," + Fixed(q, 6);
+  for (JointStatus s : r.estimate.status) line += std::string(",") + ToString(s);
+  line += "," + Fixed(r.estimate.times.total_ms, 3) + "," + std::to_string(r.link2_visible_points) +
+          "," + std::to_string(r.swept_joint);
+  return line;
+}
+
+std::vector<ErrorRow> ReadErrors(const std::filesystem::path& path) {
+  const Table t(path);
+  const int frame = t.Column("frame"), method = t.Column("method");
+  const int link2 = t.Column("link2_visible_points"), swept = t.Column("swept_joint");
+  int truth[3];
+  for (int j = 0; j < 3; ++j) truth[j] = t.Column("q" + std::to_string(j + 1) + "_true_deg");
+  const EstimateColumns columns(t);
+  std::vector<ErrorRow> out;
+  for (const auto& row : t.rows()) {
+    ErrorRow r;
+    r.frame = t.Frame(row, frame);
+    r.method = row.fields[method];
+    if (r.method.empty()) t.Fail(row, "method", "empty");
+    for (int j = 0; j < 3; ++j) r.truth_deg[j] = t.Number(row, truth[j]);
+    r.estimate = columns.Read(t, row);
+    r.link2_visible_points = t.Frame(row, link2);  // a count: the same rule as a frame number
+    const double s = t.Number(row, swept);
+    if (s != 0 && s != 1 && s != 2 && s != 3 && s != 4 && s != 5 && s != 6)
+      t.Fail(row, "swept_joint", "must be 0 to 6");
+    r.swept_joint = static_cast<int>(s);
+    out.push_back(r);
   }
   return out;
 }

@@ -6,6 +6,8 @@
 #include <array>
 #include <filesystem>
 #include <map>
+#include <string>
+#include <vector>
 
 #include "core/joint_estimate.h"
 
@@ -17,5 +19,28 @@ std::map<int, std::array<double, 3>> ReadTruth(const std::filesystem::path& fram
 // frame -> estimate (q_deg, status, times.total_ms), from estimates.csv. An empty angle must
 // come with status unmeasurable; a number with measured or compensated.
 std::map<int, JointEstimate> ReadEstimates(const std::filesystem::path& estimates_csv);
+
+// One row of errors.csv: one frame as one method saw it.
+struct ErrorRow {
+  int frame{0};
+  std::string method;
+  std::array<double, 3> truth_deg{};
+  JointEstimate estimate;  // q_deg, status and times.total_ms are what the row holds
+  int link2_visible_points{0};
+  int swept_joint{0};  // the joint the scenario's sweep moves at this frame, 0 outside sweeps
+};
+
+// A row with its numbers rounded as errors.csv writes them (angles to 1e-6 degrees, ms to
+// 1e-3), so that a summary of rows read back from errors.csv (a merge of shards) equals the
+// summary of the rows as evaluated.
+ErrorRow MakeErrorRow(int frame, const std::string& method, const std::array<double, 3>& truth,
+                      const JointEstimate& estimate, int link2_visible_points, int swept_joint);
+
+// errors.csv (DESIGN.md section 5): the header line and one row, each without the newline.
+std::string ErrorsCsvHeader();
+std::string ErrorsCsvRow(const ErrorRow& row);
+
+// The rows of an errors.csv, in file order.
+std::vector<ErrorRow> ReadErrors(const std::filesystem::path& errors_csv);
 
 }  // namespace cylpose::reports

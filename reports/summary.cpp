@@ -42,6 +42,24 @@ MethodSummary Summarize(const MethodResults& r) {
   return s;
 }
 
+std::map<std::string, MethodSummary> SummarizeRows(const std::vector<ErrorRow>& rows) {
+  std::map<std::string, MethodResults> results;
+  for (const ErrorRow& r : rows) results[r.method].Add(r.truth_deg, r.estimate);
+  std::map<std::string, MethodSummary> out;
+  for (const auto& [name, r] : results) out[name] = Summarize(r);
+  return out;
+}
+
+Shard ParseShard(const std::string& text, const std::string& option) {
+  Shard s;
+  int used = 0;
+  if (std::sscanf(text.c_str(), "%d/%d%n", &s.index, &s.count, &used) != 2 ||
+      used != static_cast<int>(text.size()) || s.count < 1 || s.index < 0 || s.index >= s.count) {
+    throw InputError(option, "", "'" + text + "' is not i/N with 0 <= i < N");
+  }
+  return s;
+}
+
 namespace {
 
 ordered_json StatsJson(const ErrorStats& s) {
@@ -105,10 +123,11 @@ std::vector<GateResult> EvaluateGates(const std::vector<scenarios::Gate>& gates,
 
 std::string SummaryJson(const std::string& scenario, int frames,
                         const std::map<std::string, MethodSummary>& summaries,
-                        const std::vector<GateResult>& gates) {
+                        const std::vector<GateResult>& gates, const Shard& shard) {
   ordered_json root;
   root["scenario"] = scenario;
   root["frames"] = frames;
+  if (shard.count > 1) root["shard"] = {{"index", shard.index}, {"count", shard.count}};
   ordered_json methods = ordered_json::object();
   for (const auto& [name, s] : summaries) {
     ordered_json m;
@@ -156,7 +175,7 @@ std::string SummaryJson(const std::string& scenario, int frames,
 
 std::string ReportMarkdown(const std::string& scenario, int frames,
                            const std::map<std::string, MethodSummary>& summaries,
-                           const std::vector<GateResult>& gates) {
+                           const std::vector<GateResult>& gates, const std::vector<Plot>& figures) {
   char line[512];
   std::string md = "# " + scenario + "\n\n" + std::to_string(frames) +
                    " frames. Error = truth - estimate, degrees, wrapped to (-180, 180]; std is the "
@@ -205,7 +224,10 @@ std::string ReportMarkdown(const std::string& scenario, int frames,
                     g.gate.op.c_str(), g.gate.threshold, g.passed ? "pass" : "FAIL");
       md += line;
     }
+    md += "\n";
   }
+  if (!figures.empty()) md += "## Figures\n\n";
+  for (const Plot& f : figures) md += "![" + f.file + "](" + f.file + ")\n\n" + f.caption + "\n\n";
   return md;
 }
 

@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "core/joint_estimate.h"
+#include "reports/csv.h"
+#include "reports/plots.h"
 #include "reports/scoring.h"
 #include "scenarios/scenario.h"
 
@@ -31,6 +33,19 @@ struct MethodSummary {
 
 MethodSummary Summarize(const MethodResults& results);
 
+// Each method's summary over the rows of errors.csv.
+std::map<std::string, MethodSummary> SummarizeRows(const std::vector<ErrorRow>& rows);
+
+// Every count-th frame starting at index (0 <= index < count): one job of an array of count.
+struct Shard {
+  int index{0};
+  int count{1};
+  bool Contains(int frame) const { return frame % count == index; }
+};
+
+// "i/N"; InputError naming `option` otherwise.
+Shard ParseShard(const std::string& text, const std::string& option);
+
 struct GateResult {
   scenarios::Gate gate;
   double value{0};
@@ -45,14 +60,17 @@ double MetricValue(const MethodSummary& summary, const std::string& metric,
 std::vector<GateResult> EvaluateGates(const std::vector<scenarios::Gate>& gates,
                                       const std::map<std::string, MethodSummary>& summaries);
 
-// summary.json, with the comparison of "original" (baseline) and "proposed" when both ran.
+// summary.json, with the comparison of "original" (baseline) and "proposed" when both ran, and
+// "shard": {"index", "count"} when `shard` is one of several.
 std::string SummaryJson(const std::string& scenario, int frames,
                         const std::map<std::string, MethodSummary>& summaries,
-                        const std::vector<GateResult>& gates);
+                        const std::vector<GateResult>& gates, const Shard& shard = {});
 
-// report.md: the per-joint tables of every method and the comparison beside the paper's figures.
+// report.md: the per-joint tables of every method, the comparison beside the paper's figures,
+// the gates, and the figures (PNG files in the same folder) embedded.
 std::string ReportMarkdown(const std::string& scenario, int frames,
                            const std::map<std::string, MethodSummary>& summaries,
-                           const std::vector<GateResult>& gates);
+                           const std::vector<GateResult>& gates,
+                           const std::vector<Plot>& figures = {});
 
 }  // namespace cylpose::reports

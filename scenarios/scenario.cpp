@@ -243,9 +243,13 @@ void ApplyScene(const Reader& r, const YAML::Node& node, Scenario* s) {
   }
 }
 
-std::vector<Eigen::VectorXd> ReadPostures(const Reader& r, const YAML::Node& node) {
+// The postures in order, and for each the joint (1-6) its sweep moves, 0 outside sweeps.
+void ReadPostures(const Reader& r, const YAML::Node& node, Scenario* s) {
   if (!node.IsSequence() || node.size() == 0) r.Fail(node, "postures", "must be a non-empty list");
-  std::vector<Eigen::VectorXd> out;
+  std::vector<Eigen::VectorXd>& out = s->postures_rad;
+  std::vector<int>& swept = s->swept_joint;
+  out.clear();
+  swept.clear();
   auto six = [&](const YAML::Node& n, const std::string& field) {
     const std::vector<double> v = r.Numbers(n, field, 6);
     Eigen::VectorXd q(6);
@@ -278,6 +282,7 @@ std::vector<Eigen::VectorXd> ReadPostures(const Reader& r, const YAML::Node& nod
         Eigen::VectorXd q = rest;
         q[joint - 1] = DegToRad(from + sign * k * step);
         out.push_back(q);
+        swept.push_back(joint);
       }
     } else if (p["random"]) {
       const YAML::Node& w = p["random"];
@@ -311,8 +316,8 @@ std::vector<Eigen::VectorXd> ReadPostures(const Reader& r, const YAML::Node& nod
     }
     if (out.size() > static_cast<size_t>(kMaxFrames))
       r.Fail(p, field, "more than 10,000,000 postures");
+    swept.resize(out.size(), 0);
   }
-  return out;
 }
 
 std::vector<Gate> ReadGates(const Reader& r, const YAML::Node& node) {
@@ -384,7 +389,7 @@ void ApplyFile(const fs::path& path, int depth, Scenario* s) {
       r.Fail(c, "calibration_error." + e.field(), e.problem());
     }
   }
-  if (root["postures"]) s->postures_rad = ReadPostures(r, root["postures"]);
+  if (root["postures"]) ReadPostures(r, root["postures"], s);
   if (root["methods"]) {
     const YAML::Node& m = root["methods"];
     if (!m.IsSequence() || m.size() == 0) r.Fail(m, "methods", "must be a non-empty list");

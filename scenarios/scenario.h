@@ -65,6 +65,7 @@ struct Scenario {
   OperatorSpec operator_spec;
   simulator::CalibrationError calibration_error;
   std::vector<Eigen::VectorXd> postures_rad;  // one per frame
+  std::vector<int> swept_joint;               // per frame: the joint (1-6) its sweep moves, or 0
   std::vector<std::string> methods{"original", "proposed"};
   std::vector<Gate> gates;
 

@@ -13,30 +13,19 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/dataset_layout.h"
+#include "core/error.h"
+#include "core/files.h"
 #include "core/units.h"
 
 namespace cylpose::simulator {
 namespace fs = std::filesystem;
 namespace {
 
-std::string TempName(const fs::path& path) { return path.string() + ".tmp"; }
-
 [[noreturn]] void WriteFailed(const fs::path& path) {
   throw std::runtime_error(path.string() + ": cannot write");
 }
 
 }  // namespace
-
-void WriteFileAtomically(const fs::path& path, const std::string& text) {
-  const std::string temp = TempName(path);
-  {
-    std::ofstream file(temp, std::ios::binary | std::ios::trunc);
-    file << text;
-    file.flush();
-    if (!file) WriteFailed(temp);
-  }
-  fs::rename(temp, path);
-}
 
 std::string CamerasJson(const Rig& rig) {
   nlohmann::ordered_json cameras = nlohmann::ordered_json::array();
@@ -64,10 +53,64 @@ std::string CamerasJson(const Rig& rig) {
   return root.dump(2) + "\n";
 }
 
-DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int joint_count)
+namespace {
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int joint_count,
+                             Mode mode)
     : dir_(dir), rig_(nominal_rig), joint_count_(joint_count) {
+  const std::string cameras = CamerasJson(rig_);
+  const bool exists = fs::exists(dir_ / "cameras.json") || fs::exists(dir_ / "frames.csv") ||
+                      (fs::exists(dir_ / "frames") && !fs::is_empty(dir_ / "frames"));
+  if (exists && mode == Mode::kNew) {
+    throw InputError(dir_.string(), "",
+                     "already holds a dataset; --resume completes it, or remove it first");
+  }
+  if (exists) {
+    if (ReadText(dir_ / "cameras.json") != cameras) {
+      throw InputError((dir_ / "cameras.json").string(), "",
+                       "is not the scenario's rig; not resuming into another dataset");
+    }
+    // Finished frames: a frames.csv row and a folder.
+    std::ifstream csv(dir_ / "frames.csv");
+    std::string line;
+    if (csv && std::getline(csv, line) && line != FramesCsvHeader(joint_count_)) {
+      throw InputError((dir_ / "frames.csv").string() + ":1", "",
+                       "is not the header this robot's frames.csv has");
+    }
+    for (int n = 2; std::getline(csv, line); ++n) {
+      const size_t comma = line.find(',');
+      const std::string head = line.substr(0, comma);
+      if (comma == std::string::npos || head.empty() ||
+          head.find_first_not_of("0123456789") != std::string::npos || head.size() > 9) {
+        throw InputError((dir_ / "frames.csv").string() + ":" + std::to_string(n), "frame",
+                         "'" + head + "' is not a frame number");
+      }
+      const int frame = std::stoi(head);
+      if (fs::is_directory(dir_ / "frames" / FrameFolderName(frame))) rows_[frame] = line;
+    }
+    // Everything else under frames/ is an unfinished write.
+    if (fs::exists(dir_ / "frames")) {
+      std::vector<fs::path> unfinished;
+      for (const auto& entry : fs::directory_iterator(dir_ / "frames")) {
+        const std::string name = entry.path().filename().string();
+        const bool finished = name.find_first_not_of("0123456789") == std::string::npos &&
+                              !name.empty() && name.size() <= 9 && rows_.count(std::stoi(name));
+        if (!finished) unfinished.push_back(entry.path());
+      }
+      for (const fs::path& p : unfinished) fs::remove_all(p);
+    }
+  }
   fs::create_directories(dir_ / "frames");
-  WriteFileAtomically(dir_ / "cameras.json", CamerasJson(rig_));
+  WriteFileAtomically(dir_ / "cameras.json", cameras);
 }
 
 std::string DatasetWriter::FramesCsvHeader(int joint_count) {

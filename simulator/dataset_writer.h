@@ -7,7 +7,9 @@
 //   frames/NNNNNN/<camera>_rgb.png     8-bit colour
 //   frames/NNNNNN/<camera>_label.png   8-bit: what each pixel's ray hit (simulator/scene.h Label)
 // Every file is written under a temporary name and renamed; a frame's folder appears whole or
-// not at all, and frames.csv is rewritten (atomically) after each frame.
+// not at all, and frames.csv is rewritten (atomically) after each frame. A frame is finished
+// when it has both its folder and its frames.csv row: a run killed between the two leaves a
+// folder that a resumed run renders again.
 
 #include <filesystem>
 #include <map>
@@ -21,9 +23,20 @@ namespace cylpose::simulator {
 
 class DatasetWriter {
  public:
-  // Creates `dir` (which may exist) and writes cameras.json for the nominal rig.
-  // `joint_count` is the number of q*_deg columns in frames.csv (6 for the UR5).
-  DatasetWriter(const std::filesystem::path& dir, const Rig& nominal_rig, int joint_count);
+  enum class Mode {
+    kNew,     // `dir` must not hold a dataset yet (InputError otherwise)
+    kResume,  // complete the dataset in `dir`, or start one if there is none
+  };
+
+  // Creates `dir` if needed and writes cameras.json for the nominal rig. `joint_count` is the
+  // number of q*_deg columns in frames.csv (6 for the UR5). Resuming, cameras.json and
+  // frames.csv's header must be what this rig and joint count write (InputError otherwise);
+  // finished frames are kept (Finished()), the rest of an interrupted write is removed.
+  DatasetWriter(const std::filesystem::path& dir, const Rig& nominal_rig, int joint_count,
+                Mode mode = Mode::kNew);
+
+  bool Finished(int frame) const { return rows_.count(frame) > 0; }
+  int finished_count() const { return static_cast<int>(rows_.size()); }
 
   // Writes the frame's folder and the updated frames.csv. Not thread-safe.
   void Write(const RenderedFrame& frame);
@@ -35,13 +48,10 @@ class DatasetWriter {
   std::filesystem::path dir_;
   Rig rig_;
   int joint_count_;
-  std::map<int, std::string> rows_;
+  std::map<int, std::string> rows_;  // frames.csv rows of the finished frames
 };
 
 // cameras.json text for a rig (nominal poses).
 std::string CamerasJson(const Rig& rig);
-
-// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
-void WriteFileAtomically(const std::filesystem::path& path, const std::string& text);
 
 }  // namespace cylpose::simulator

@@ -12,43 +12,17 @@
 #include "robots/urdf.h"
 #include "simulator/dataset_writer.h"
 #include "simulator/simulator.h"
+#include "tests/support/command.h"
 #include "tests/support/temp_dir.h"
 
 namespace cylpose {
 namespace {
 namespace fs = std::filesystem;
+using testing::CommandResult;
+using testing::Cylpose;
 using ::testing::HasSubstr;
+using testing::ReadCsv;
 using testing::TestDir;
-
-struct CommandResult {
-  int exit_code;
-  std::string err;
-};
-
-CommandResult Cylpose(const std::string& args, const fs::path& dir) {
-  const fs::path err = dir / "stderr.txt";
-  const std::string command = std::string(CYLPOSE_BINARY) + " " + args + " 2> " + err.string();
-  const int status = std::system(command.c_str());
-  std::ifstream file(err);
-  std::ostringstream text;
-  text << file.rdbuf();
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
-}
-
-std::vector<std::vector<std::string>> ReadCsv(const fs::path& path) {
-  std::ifstream file(path);
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  while (std::getline(file, line)) {
-    std::vector<std::string> fields;
-    std::stringstream s(line);
-    std::string field;
-    while (std::getline(s, field, ',')) fields.push_back(field);
-    if (!line.empty() && line.back() == ',') fields.push_back("");
-    rows.push_back(fields);
-  }
-  return rows;
-}
 
 // Renders 5 frames to `dir` and returns the in-memory estimates of the same frames.
 std::vector<JointEstimate> RenderFive(const fs::path& dir, estimator::Method method) {

@@ -9,6 +9,7 @@
 #include "core/units.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
+#include "tests/support/bad_scenarios.h"
 #include "tests/support/temp_dir.h"
 
 namespace cylpose::scenarios {
@@ -81,61 +82,13 @@ std::string ErrorOf(const std::string& yaml, const std::string& extra_name = "",
   return "no error";
 }
 
-const char* kPostures = "postures:\n  - list: [[0, -90, 0, -90, 0, 0]]\n";
-
 TEST(Scenario, EveryMistakeIsNamedWithFileLineAndField) {
-  struct Case {
-    std::string yaml, message;
-  };
-  const std::vector<Case> cases = {
-      {std::string(kPostures) + "colour: red\n", "s.yaml:3: colour: unknown key"},
-      {"name: [1\n", "s.yaml:2: not valid YAML"},
-      {"name: x\n", "s.yaml: postures: no postures given"},
-      {"postures:\n  - list: [[0, -90, 0]]\n",
-       "s.yaml:2: postures[0].list[0]: must be a list of 6 numbers"},
-      {"postures:\n  - sweep: {joint: 7, from_deg: 0, to_deg: 1, step_deg: 1}\n",
-       "s.yaml:2: postures[0].sweep.joint: must be 1 to 6"},
-      {"postures:\n  - sweep: {joint: 1, from_deg: 0, to_deg: 1, step_deg: 0}\n",
-       "s.yaml:2: postures[0].sweep.step_deg: must be > 0"},
-      {"postures:\n  - sweep: {joint: 1, from_deg: abc, to_deg: 1, step_deg: 1}\n",
-       "postures[0].sweep.from_deg: must be a number, got 'abc'"},
-      {"postures:\n  - random: {count: 5, min_deg: [0,0,0,0,0,0], max_deg: [1,1,-1,1,1,1]}\n",
-       "postures[0].random.max_deg: must be >= min_deg on every joint"},
-      {std::string(kPostures) + "rig:\n  cameras:\n    - {name: a, position_m: [0, -1, 0.5], "
-                                "look_at_m: [0, 0, 0.3], fx_px: -5}\n",
-       "s.yaml:5: rig.cameras[0].fx_px: must be > 0"},
-      {std::string(kPostures) +
-           "rig:\n  cameras:\n    - {name: a, position_m: [0, -1, 0.5], look_at_m: [0, 0, 0.3]}\n"
-           "    - {name: a, position_m: [1, -1, 0.5], look_at_m: [0, 0, 0.3]}\n",
-       "s.yaml: cameras[1].name: duplicate camera name 'a'"},
-      {std::string(kPostures) +
-           "rig:\n  cameras:\n    - {name: a, X_BC: [1,0,0,0, 0,1,0,0, 0,0,2,0, 0,0,0,1]}\n",
-       "rig.cameras[0].X_BC: is not a rigid transform"},
-      {std::string(kPostures) + "rig: {sensor: realsense}\n",
-       "s.yaml:3: rig.sensor: unknown sensor model 'realsense'"},
-      {std::string(kPostures) + "rig: {noise: {axial: kinect_v3}}\n",
-       "rig.noise.axial: unknown noise model 'kinect_v3'"},
-      {std::string(kPostures) + "rig: {noise: {flying_probability: 2}}\n",
-       "s.yaml:3: rig.noise.flying_probability: must be in [0"},
-      {std::string(kPostures) + "rig: {preset: lab}\n", "rig.preset: unknown preset"},
-      {std::string(kPostures) + "methods: [original, magic]\n",
-       "s.yaml:3: methods[1]: unknown method 'magic'"},
-      {std::string(kPostures) +
-           "gates: [{name: g, method: proposed, metric: q1.mae_deg, op: '=', threshold: 1}]\n",
-       "gates[0].op: must be <=, <, >= or >"},
-      {std::string(kPostures) + "methods: [original]\ngates: [{name: g, method: proposed, metric: "
-                                "q1.mae_deg, op: '<', threshold: 1}]\n",
-       "gate 'g' names method 'proposed', which the scenario does not run"},
-      {std::string(kPostures) + "scene: {operator: {height_m: 1.8}}\n",
-       "scene.operator.path: needs a list"},
-      {std::string(kPostures) + "calibration_error: {rotation_deg: -1}\n",
-       "calibration_error.rotation_deg: must be in [0, 90]"},
-      {std::string(kPostures) + "robot: missing.urdf\n", "s.yaml:3: robot: file not found"},
-      {std::string(kPostures) + "include: nowhere.yaml\n", "nowhere.yaml: file not found"},
-  };
-  for (const Case& c : cases) EXPECT_THAT(ErrorOf(c.yaml), HasSubstr(c.message)) << c.yaml;
+  for (const testing::BadScenario& c : testing::BadScenarios()) {
+    EXPECT_THAT(ErrorOf(c.yaml), HasSubstr(c.message)) << c.yaml;
+  }
   // An error inside an included file names that file.
-  EXPECT_THAT(ErrorOf("include: base.yaml\n", "base.yaml", std::string(kPostures) + "seed: -3\n"),
+  EXPECT_THAT(ErrorOf("include: base.yaml\n", "base.yaml",
+                      std::string(testing::kOnePosture) + "seed: -3\n"),
               HasSubstr("base.yaml:3: seed: must be 0 to"));
   // Including oneself is a cycle, not a hang.
   EXPECT_THAT(ErrorOf("include: s.yaml\n"), HasSubstr("include: nested too deeply"));

@@ -1,0 +1,13 @@
+#pragma once
+// Writing output files so that a reader never sees half of one.
+
+#include <filesystem>
+#include <string>
+
+namespace cylpose {
+
+// Writes `text` to `path` atomically: a temporary file "<path>.tmp" in the same folder, then a
+// rename. Throws std::runtime_error naming the file when it cannot be written.
+void WriteFileAtomically(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace cylpose

@@ -1,0 +1,179 @@
+#include "reports/evaluation.h"
+
+#include <algorithm>
+#include <fstream>
+#include <set>
+#include <tuple>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/files.h"
+
+namespace cylpose::reports {
+namespace fs = std::filesystem;
+namespace {
+
+struct ShardFolder {
+  std::string scenario;
+  Shard shard;
+  std::vector<scenarios::Gate> gates;
+};
+
+// summary.json of a shard: its scenario, shard and gate definitions.
+ShardFolder ReadShardSummary(const fs::path& path) {
+  const std::string name = path.string();
+  std::ifstream file(path);
+  if (!file) throw InputError(name, "", "file not found");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(file);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(name, "", std::string("not valid JSON: ") + e.what());
+  }
+  ShardFolder out;
+  try {
+    out.scenario = j.at("scenario").get<std::string>();
+    if (j.contains("shard")) {
+      out.shard.index = j.at("shard").at("index").get<int>();
+      out.shard.count = j.at("shard").at("count").get<int>();
+    }
+    for (const auto& g : j.at("gates")) {
+      scenarios::Gate gate;
+      gate.name = g.at("name").get<std::string>();
+      gate.method = g.at("method").get<std::string>();
+      gate.metric = g.at("metric").get<std::string>();
+      gate.op = g.at("op").get<std::string>();
+      gate.threshold = g.at("threshold").get<double>();
+      out.gates.push_back(gate);
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(name, "", std::string("not an evaluation's summary: ") + e.what());
+  }
+  if (out.shard.count < 1 || out.shard.index < 0 || out.shard.index >= out.shard.count) {
+    throw InputError(name, "shard", "index must be 0 to count - 1");
+  }
+  return out;
+}
+
+bool SameGates(const std::vector<scenarios::Gate>& a, const std::vector<scenarios::Gate>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (std::tie(a[i].name, a[i].method, a[i].metric, a[i].op, a[i].threshold) !=
+        std::tie(b[i].name, b[i].method, b[i].metric, b[i].op, b[i].threshold)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+int OverlayFrame(const std::vector<ErrorRow>& rows) {
+  int best = -1, best_points = 0;
+  for (const ErrorRow& r : rows) {
+    if (best < 0 || r.link2_visible_points < best_points ||
+        (r.link2_visible_points == best_points && r.frame < best)) {
+      best = r.frame;
+      best_points = r.link2_visible_points;
+    }
+  }
+  return best;
+}
+
+std::vector<GateResult> WriteEvaluation(const fs::path& dir, const Evaluation& e) {
+  fs::create_directories(dir);
+  std::string csv = ErrorsCsvHeader() + "\n";
+  for (const ErrorRow& r : e.rows) csv += ErrorsCsvRow(r) + "\n";
+  WriteFileAtomically(dir / "errors.csv", csv);
+  const std::map<std::string, MethodSummary> summaries = SummarizeRows(e.rows);
+  const std::vector<GateResult> gates = EvaluateGates(e.gates, summaries);
+  std::vector<Plot> figures = DrawPlots(dir, e.rows);
+  if (fs::exists(dir / "overlay.png")) {
+    figures.push_back(
+        {"overlay.png", "Frame " + std::to_string(OverlayFrame(e.rows)) +
+                            " (the fewest link 2 points), camera 1, with the fitted cylinders"});
+  }
+  WriteFileAtomically(dir / "summary.json",
+                      SummaryJson(e.scenario, e.frames, summaries, gates, e.shard));
+  WriteFileAtomically(dir / "report.md",
+                      ReportMarkdown(e.scenario, e.frames, summaries, gates, figures));
+  return gates;
+}
+
+Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_dir) {
+  if (dirs.empty()) throw InputError("merge", "", "no shard folders given");
+  Evaluation merged;
+  std::set<std::pair<int, std::string>> seen;
+  std::vector<std::set<std::string>> methods_of(dirs.size());
+  std::vector<std::set<int>> frames_of(dirs.size());
+  int count = 0;
+  std::set<int> indices;
+  for (size_t d = 0; d < dirs.size(); ++d) {
+    const fs::path summary = dirs[d] / "summary.json";
+    const ShardFolder s = ReadShardSummary(summary);
+    if (d == 0) {
+      merged.scenario = s.scenario;
+      merged.gates = s.gates;
+      count = s.shard.count;
+    } else if (s.scenario != merged.scenario) {
+      throw InputError(
+          summary.string(), "scenario",
+          "'" + s.scenario + "', but " + dirs[0].string() + " is '" + merged.scenario + "'");
+    } else if (s.shard.count != count) {
+      throw InputError(
+          summary.string(), "shard.count",
+          std::to_string(s.shard.count) + ", but the first shard's is " + std::to_string(count));
+    } else if (!SameGates(s.gates, merged.gates)) {
+      throw InputError(summary.string(), "gates", "differ from the first shard's");
+    }
+    if (!indices.insert(s.shard.index).second) {
+      throw InputError(summary.string(), "shard.index",
+                       "shard " + std::to_string(s.shard.index) + " given twice");
+    }
+    const fs::path errors = dirs[d] / "errors.csv";
+    for (ErrorRow& r : ReadErrors(errors)) {
+      if (!s.shard.Contains(r.frame)) {
+        throw InputError(errors.string(), "frame",
+                         "frame " + std::to_string(r.frame) + " is not in shard " +
+                             std::to_string(s.shard.index) + "/" + std::to_string(count));
+      }
+      if (!seen.insert({r.frame, r.method}).second) {
+        throw InputError(errors.string(), "frame",
+                         "frame " + std::to_string(r.frame) + " of " + r.method + " twice");
+      }
+      methods_of[d].insert(r.method);
+      frames_of[d].insert(r.frame);
+      merged.rows.push_back(std::move(r));
+    }
+    if (d > 0 && !methods_of[d].empty() && !methods_of[0].empty() &&
+        methods_of[d] != methods_of[0]) {
+      throw InputError(errors.string(), "method", "other methods than the first shard's");
+    }
+  }
+  for (int i = 0; i < count; ++i) {
+    if (!indices.count(i)) {
+      throw InputError("merge", "shard",
+                       "shard " + std::to_string(i) + "/" + std::to_string(count) + " missing");
+    }
+  }
+  // By frame; within a frame the methods keep the order the shards ran them in.
+  std::stable_sort(merged.rows.begin(), merged.rows.end(),
+                   [](const ErrorRow& a, const ErrorRow& b) { return a.frame < b.frame; });
+  std::set<int> frames;
+  for (const ErrorRow& r : merged.rows) frames.insert(r.frame);
+  merged.frames = static_cast<int>(frames.size());
+
+  fs::create_directories(out_dir);
+  const int overlay = OverlayFrame(merged.rows);
+  for (size_t d = 0; d < dirs.size(); ++d) {
+    if (frames_of[d].count(overlay) && fs::exists(dirs[d] / "overlay.png")) {
+      fs::copy_file(dirs[d] / "overlay.png", out_dir / "overlay.png.tmp",
+                    fs::copy_options::overwrite_existing);
+      fs::rename(out_dir / "overlay.png.tmp", out_dir / "overlay.png");
+    }
+  }
+  return merged;
+}
+
+}  // namespace cylpose::reports

@@ -1,0 +1,39 @@
+#pragma once
+// An evaluation's output folder (DESIGN.md section 5): errors.csv, summary.json, report.md and
+// the plots, written from its rows; and the merge of shards' folders into one.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "reports/csv.h"
+#include "reports/summary.h"
+#include "scenarios/scenario.h"
+
+namespace cylpose::reports {
+
+struct Evaluation {
+  std::string scenario;
+  int frames{0};  // frames evaluated (each has one row per method)
+  Shard shard;
+  std::vector<scenarios::Gate> gates;
+  std::vector<ErrorRow> rows;  // by frame, then in the order the methods ran
+};
+
+// The frame an overlay shows: the one with the fewest link 2 visible points, the earliest of
+// those; -1 without rows.
+int OverlayFrame(const std::vector<ErrorRow>& rows);
+
+// Writes errors.csv, the plots, summary.json and report.md into `dir` (created if missing),
+// each file atomically, and returns the gates' results. report.md embeds overlay.png when the
+// folder has one.
+std::vector<GateResult> WriteEvaluation(const std::filesystem::path& dir, const Evaluation& e);
+
+// Reads shards' output folders (summary.json for scenario, shard and gates; errors.csv for the
+// rows) and checks they are shards 0..N-1 of one scenario, each once, with the same methods and
+// gates. The result is the evaluation an unsharded run gives, timing aside. The overlay is
+// copied from the shard that holds OverlayFrame() of the merged rows.
+Evaluation MergeShards(const std::vector<std::filesystem::path>& dirs,
+                       const std::filesystem::path& out_dir);
+
+}  // namespace cylpose::reports

@@ -1,0 +1,232 @@
+#include "reports/plots.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+#include "reports/scoring.h"
+
+namespace cylpose::reports {
+namespace fs = std::filesystem;
+namespace {
+
+// A gnuplot single-quoted string: no escapes inside, '' stands for one quote.
+std::string Quoted(const std::string& text) {
+  std::string out = "'";
+  for (char c : text) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string Temp(const fs::path& dir, const std::string& file) {
+  return (dir / (file + ".tmp")).string();
+}
+
+struct Point {
+  double x, y;
+};
+
+// The methods in order of first appearance.
+std::vector<std::string> Methods(const std::vector<ErrorRow>& rows) {
+  std::vector<std::string> out;
+  for (const ErrorRow& r : rows) {
+    if (std::find(out.begin(), out.end(), r.method) == out.end()) out.push_back(r.method);
+  }
+  return out;
+}
+
+double SignedError(const ErrorRow& r, int j) {
+  return WrapDeg(r.truth_deg[j] - r.estimate.q_deg[j]);
+}
+
+bool Measured(const ErrorRow& r, int j) {
+  return r.estimate.status[j] != JointStatus::kUnmeasurable;
+}
+
+void DataBlock(const std::string& name, const std::vector<Point>& points, std::ostream& out) {
+  out << "$" << name << " << EOD\n";
+  for (const Point& p : points) out << p.x << " " << p.y << "\n";
+  out << "EOD\n";
+}
+
+}  // namespace
+
+std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
+                       std::vector<Plot>* plots) {
+  plots->clear();
+  const std::vector<std::string> methods = Methods(rows);
+  // One error scale for every plot: 1.5 times the 99th percentile of |error| (at least 0.2
+  // degrees), so that a few gross failures do not flatten the rest; what falls outside is counted
+  // in the caption.
+  std::vector<double> abs_errors;
+  for (const ErrorRow& r : rows) {
+    for (int j = 0; j < 3; ++j) {
+      if (Measured(r, j)) abs_errors.push_back(std::abs(SignedError(r, j)));
+    }
+  }
+  double limit = 0.2;
+  if (!abs_errors.empty()) {
+    std::sort(abs_errors.begin(), abs_errors.end());
+    limit = std::max(limit, 1.5 * abs_errors[(abs_errors.size() - 1) * 99 / 100]);
+  }
+  const auto beyond = [&](const std::vector<Point>& points) {
+    return std::count_if(points.begin(), points.end(),
+                         [&](const Point& p) { return std::abs(p.y) > limit; });
+  };
+  char text[512];
+  std::ostringstream s;
+  s.precision(9);
+  s << "set terminal pngcairo size 900,540 font ',11'\nset grid\nset key outside right top\n";
+  const auto output = [&](const std::string& file) {
+    s << "set output " << Quoted(Temp(dir, file)) << "\n";
+  };
+
+  for (int j = 0; j < 3; ++j) {
+    bool swept = false;
+    for (const ErrorRow& r : rows) swept = swept || r.swept_joint == j + 1;
+    long outside = 0;
+    std::string plot_line;
+    for (size_t m = 0; m < methods.size(); ++m) {
+      std::vector<Point> points;
+      for (const ErrorRow& r : rows) {
+        if (r.method != methods[m] || !Measured(r, j)) continue;
+        if (swept && r.swept_joint != j + 1) continue;
+        points.push_back({r.truth_deg[j], SignedError(r, j)});
+      }
+      std::sort(points.begin(), points.end(),
+                [](const Point& a, const Point& b) { return a.x < b.x; });
+      outside += beyond(points);
+      const std::string block = "e" + std::to_string(m) + "_q" + std::to_string(j + 1);
+      DataBlock(block, points, s);
+      plot_line += (m ? ", " : "plot ") + std::string("$") + block + " using 1:2 with " +
+                   (swept ? "linespoints pt 7 ps 0.7" : "points pt 7 ps 0.7") + " title " +
+                   Quoted(methods[m]);
+    }
+    const std::string file = "error_vs_q" + std::to_string(j + 1) + ".png";
+    output(file);
+    s << "set title " << Quoted("q" + std::to_string(j + 1) + " error against its true angle")
+      << "\n"
+      << "set xlabel " << Quoted("true q" + std::to_string(j + 1) + " (deg)") << "\n"
+      << "set ylabel 'truth - estimate (deg)'\nunset logscale\nset xrange [*:*]\n"
+      << "set yrange [" << -limit << ":" << limit << "]\n"
+      << (plot_line.empty() ? "plot 0 notitle" : plot_line) << "\n";
+    std::snprintf(text, sizeof text,
+                  "q%d error against true q%d (%s); %ld points beyond +-%.3g deg not shown", j + 1,
+                  j + 1, swept ? "frames of its sweep" : "all frames", outside, limit);
+    plots->push_back({file, text});
+  }
+
+  // Histogram of the signed error pooled over q1-q3: 40 bins over [-limit, limit].
+  {
+    const int bins = 40;
+    const double width = 2 * limit / bins;
+    std::string plot_line;
+    long outside = 0;
+    for (size_t m = 0; m < methods.size(); ++m) {
+      std::vector<double> count(bins, 0);
+      for (const ErrorRow& r : rows) {
+        if (r.method != methods[m]) continue;
+        for (int j = 0; j < 3; ++j) {
+          if (!Measured(r, j)) continue;
+          const double e = SignedError(r, j);
+          const int b = static_cast<int>(std::floor((e + limit) / width));
+          if (b < 0 || b >= bins) {
+            ++outside;
+          } else {
+            ++count[b];
+          }
+        }
+      }
+      std::vector<Point> points;
+      for (int b = 0; b < bins; ++b) points.push_back({-limit + (b + 0.5) * width, count[b]});
+      const std::string block = "h" + std::to_string(m);
+      DataBlock(block, points, s);
+      plot_line += (m ? ", " : "plot ") + std::string("$") + block +
+                   " using 1:2 with histeps lw 2 title " + Quoted(methods[m]);
+    }
+    output("error_histogram.png");
+    s << "set title 'Signed error, q1-q3 pooled'\nset xlabel 'truth - estimate (deg)'\n"
+      << "set ylabel 'joint estimates per bin'\nunset logscale\nset xrange [" << -limit << ":"
+      << limit << "]\nset yrange [0:*]\n"
+      << (plot_line.empty() ? "plot 0 notitle" : plot_line) << "\n";
+    std::snprintf(text, sizeof text,
+                  "Signed error of q1-q3 pooled, %d bins of %.3g deg; %ld estimates beyond +-%.3g "
+                  "deg not shown",
+                  bins, width, outside, limit);
+    plots->push_back({"error_histogram.png", text});
+  }
+
+  // |q1 error| against link 2's visible points (the paper's Fig 9), the threshold at 500.
+  {
+    std::string plot_line;
+    long outside = 0;
+    for (size_t m = 0; m < methods.size(); ++m) {
+      std::vector<Point> points;
+      for (const ErrorRow& r : rows) {
+        if (r.method != methods[m] || !Measured(r, 0)) continue;
+        points.push_back({std::max(1.0, static_cast<double>(r.link2_visible_points)),
+                          std::abs(SignedError(r, 0))});
+      }
+      outside += beyond(points);
+      const std::string block = "p" + std::to_string(m);
+      DataBlock(block, points, s);
+      plot_line += (m ? ", " : "plot ") + std::string("$") + block +
+                   " using 1:2 with points pt 7 ps 0.7 title " + Quoted(methods[m]);
+    }
+    output("error_vs_link2_points.png");
+    s << "set title 'q1 error against the points link 2 shows'\n"
+      << "set xlabel 'link 2 visible points, both cameras (log; 0 drawn at 1)'\n"
+      << "set ylabel '|truth - estimate| of q1 (deg)'\nset logscale x\nset xrange [*:*]\n"
+      << "set yrange [0:" << limit << "]\n"
+      << "set arrow 1 from 500, graph 0 to 500, graph 1 nohead dt 2 lw 2\n"
+      << "set label 1 'compensation below 500' at 500, graph 0.95 offset 1,0\n"
+      << (plot_line.empty() ? "plot 1 notitle" : plot_line) << "\n"
+      << "unset arrow 1\nunset label 1\n";
+    std::snprintf(text, sizeof text,
+                  "|q1 error| against link 2's visible points (truth); the dashed line is the "
+                  "500-point threshold; %ld points beyond %.3g deg not shown",
+                  outside, limit);
+    plots->push_back({"error_vs_link2_points.png", text});
+  }
+  s << "unset output\n";
+  return s.str();
+}
+
+std::vector<Plot> DrawPlots(const fs::path& dir, const std::vector<ErrorRow>& rows) {
+  std::vector<Plot> plots;
+  const std::string script = PlotScript(dir, rows, &plots);
+  const fs::path script_path = dir / "plots.gp.tmp";
+  const fs::path log_path = dir / "plots.log.tmp";
+  {
+    std::ofstream file(script_path, std::ios::trunc);
+    file << script;
+    if (!file) throw std::runtime_error(script_path.string() + ": cannot write");
+  }
+  std::string quoted_script = "'", quoted_log = "'";
+  for (char c : script_path.string())
+    quoted_script += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  for (char c : log_path.string())
+    quoted_log += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  const std::string command = "gnuplot " + quoted_script + "' > " + quoted_log + "' 2>&1";
+  const int status = std::system(command.c_str());
+  std::error_code ignored;
+  fs::remove(script_path, ignored);
+  if (status != 0) {
+    std::ifstream log(log_path);
+    std::string first;
+    std::getline(log, first);
+    std::cerr << "cylpose: plots not drawn: " << (first.empty() ? "gnuplot failed" : first) << "\n";
+    fs::remove(log_path, ignored);
+    for (const Plot& p : plots) fs::remove(Temp(dir, p.file), ignored);
+    return {};
+  }
+  fs::remove(log_path, ignored);
+  for (const Plot& p : plots) fs::rename(Temp(dir, p.file), dir / p.file);
+  return plots;
+}
+
+}  // namespace cylpose::reports

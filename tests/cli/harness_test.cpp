@@ -1,0 +1,222 @@
+// The harness's long-running commands end to end: sharded evaluation and its merge, render
+// interrupted and resumed, and bad scenarios through the command line.
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <fcntl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/support/bad_scenarios.h"
+#include "tests/support/command.h"
+#include "tests/support/temp_dir.h"
+
+extern char** environ;
+
+namespace cylpose {
+namespace {
+namespace fs = std::filesystem;
+using testing::CommandResult;
+using testing::Cylpose;
+using ::testing::HasSubstr;
+using testing::ReadCsv;
+using testing::TestDir;
+
+const std::string kSmoke = std::string(CYLPOSE_SOURCE_DIR) + "/scenarios/smoke.yaml";
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+// Every regular file under `dir`, by relative path.
+std::map<std::string, std::string> Files(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    if (entry.is_regular_file()) out[fs::relative(entry.path(), dir).string()] = ReadFile(entry);
+  }
+  return out;
+}
+
+// summary.json without the timing figures (they differ run to run).
+nlohmann::json WithoutTiming(nlohmann::json j) {
+  for (auto& [name, m] : j["methods"].items()) {
+    m.erase("frames_per_second");
+    m.erase("ms_per_frame_median");
+  }
+  for (auto& g : j["gates"]) {
+    if (g["metric"] == "frames_per_second" || g["metric"] == "ms_per_frame_median") {
+      g.erase("value");
+      g.erase("passed");
+    }
+  }
+  return j;
+}
+
+// errors.csv without the ms column.
+std::vector<std::vector<std::string>> WithoutMs(std::vector<std::vector<std::string>> rows) {
+  const size_t ms = std::find(rows[0].begin(), rows[0].end(), "ms") - rows[0].begin();
+  for (auto& row : rows) row.erase(row.begin() + static_cast<long>(ms));
+  return rows;
+}
+
+TEST(CliEvaluate, ShardsMergeIntoTheUnshardedEvaluation) {
+  const fs::path dir = TestDir();
+  CommandResult whole =
+      Cylpose("evaluate " + kSmoke + " --frames 6 --out " + (dir / "whole").string(), dir);
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  // Four shards of six frames: 2, 2, 1 and 1 frames.
+  std::string shards;
+  for (int i = 0; i < 4; ++i) {
+    const fs::path out = dir / ("shard" + std::to_string(i));
+    const CommandResult r = Cylpose("evaluate " + kSmoke + " --frames 6 --shard " +
+                                        std::to_string(i) + "/4 --out " + out.string(),
+                                    dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(ReadFile(out / "summary.json"));
+    EXPECT_EQ(j["frames"], i < 2 ? 2 : 1);
+    EXPECT_EQ(j["shard"]["index"], i);
+    EXPECT_EQ(j["shard"]["count"], 4);
+    shards += " " + out.string();
+  }
+  const CommandResult merge =
+      Cylpose("merge" + shards + " --out " + (dir / "merged").string(), dir);
+  ASSERT_EQ(merge.exit_code, 0) << merge.err;
+  const nlohmann::json a = nlohmann::json::parse(ReadFile(dir / "whole/summary.json"));
+  const nlohmann::json b = nlohmann::json::parse(ReadFile(dir / "merged/summary.json"));
+  EXPECT_FALSE(b.contains("shard"));
+  // Exactly equal, not approximately: both summaries are computed from the rows as errors.csv
+  // holds them.
+  EXPECT_EQ(WithoutTiming(a), WithoutTiming(b));
+  EXPECT_EQ(WithoutMs(ReadCsv(dir / "whole/errors.csv")),
+            WithoutMs(ReadCsv(dir / "merged/errors.csv")));
+  EXPECT_EQ(ReadFile(dir / "whole/overlay.png"), ReadFile(dir / "merged/overlay.png"));
+  for (const char* png : {"error_vs_q1.png", "error_histogram.png", "error_vs_link2_points.png"}) {
+    EXPECT_TRUE(fs::exists(dir / "merged" / png)) << png;
+  }
+
+  // A shard missing, or given twice, is refused.
+  CommandResult bad = Cylpose("merge " + (dir / "shard0").string() + " " +
+                                  (dir / "shard1").string() + " --out " + (dir / "m2").string(),
+                              dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("shard 2/4 missing"));
+  bad = Cylpose(
+      "merge" + shards + " " + (dir / "shard0").string() + " --out " + (dir / "m3").string(), dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("shard 0 given twice"));
+  bad = Cylpose("evaluate " + kSmoke + " --shard 4/4 --out " + (dir / "m4").string(), dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--shard: '4/4' is not i/N with 0 <= i < N"));
+  EXPECT_FALSE(fs::exists(dir / "m4"));
+}
+
+// Starts build/cylpose with `args` in the background; stderr goes to `err`.
+pid_t Start(const std::vector<std::string>& args, const fs::path& err) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<std::string> all = {CYLPOSE_BINARY};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  EXPECT_EQ(posix_spawn(&pid, CYLPOSE_BINARY, &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
+// Waits (up to a minute) until `path` exists or the process has ended.
+void WaitFor(const fs::path& path, pid_t pid) {
+  for (int i = 0; i < 6000 && !fs::exists(path); ++i) {
+    if (waitpid(pid, nullptr, WNOHANG) != 0) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+int ExitCode(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(CliRender, InterruptedAndResumedGivesTheSameBytesAsOneRun) {
+  const fs::path dir = TestDir();
+  const std::string frames = "10";
+  CommandResult one =
+      Cylpose("render " + kSmoke + " --frames " + frames + " --out " + (dir / "one").string(), dir);
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+
+  // SIGINT: the frame in hand is finished, the command says so and exits with 128 + 2.
+  const fs::path part = dir / "part";
+  pid_t pid =
+      Start({"render", kSmoke, "--frames", frames, "--threads", "1", "--out", part.string()},
+            dir / "err.txt");
+  WaitFor(part / "frames/000001", pid);
+  kill(pid, SIGINT);
+  ASSERT_EQ(ExitCode(pid), 130) << ReadFile(dir / "err.txt");
+  EXPECT_THAT(ReadFile(dir / "err.txt"), HasSubstr("render again with --resume to finish"));
+  // Only whole frames: every folder has all 8 files and a frames.csv row, nothing temporary.
+  int folders = 0;
+  for (const auto& entry : fs::directory_iterator(part / "frames")) {
+    EXPECT_EQ(entry.path().extension(), "") << entry.path();
+    EXPECT_EQ(std::distance(fs::directory_iterator(entry), fs::directory_iterator()), 8);
+    ++folders;
+  }
+  EXPECT_GE(folders, 2);
+  EXPECT_LT(folders, 10);
+  EXPECT_EQ(ReadCsv(part / "frames.csv").size(), 1u + folders);
+
+  // Without --resume an existing dataset is not overwritten.
+  CommandResult again =
+      Cylpose("render " + kSmoke + " --frames " + frames + " --out " + part.string(), dir);
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_THAT(again.err, HasSubstr("already holds a dataset; --resume completes it"));
+
+  // SIGKILL in the middle of a resumed run: whatever it leaves, the next resume cleans up.
+  pid = Start(
+      {"render", kSmoke, "--frames", frames, "--threads", "1", "--resume", "--out", part.string()},
+      dir / "err.txt");
+  WaitFor(part / "frames" / ("00000" + std::to_string(folders + 1)), pid);
+  kill(pid, SIGKILL);
+  ExitCode(pid);
+  const CommandResult resume =
+      Cylpose("render " + kSmoke + " --frames " + frames + " --resume --out " + part.string(), dir);
+  ASSERT_EQ(resume.exit_code, 0) << resume.err;
+  // Every draw depends on (seed, frame, camera, pixel) only: the pieces add up to one run.
+  const auto expected = Files(dir / "one"), actual = Files(part);
+  ASSERT_EQ(expected.size(), actual.size());
+  for (const auto& [name, bytes] : expected) {
+    ASSERT_TRUE(actual.count(name)) << name;
+    EXPECT_TRUE(actual.at(name) == bytes) << name << " differs";
+  }
+}
+
+TEST(CliEvaluate, EveryBadScenarioExitsTwoWithOneLineNamingIt) {
+  const fs::path dir = TestDir();
+  for (const testing::BadScenario& c : testing::BadScenarios()) {
+    std::ofstream(dir / "s.yaml") << c.yaml;
+    const CommandResult r =
+        Cylpose("evaluate " + (dir / "s.yaml").string() + " --out " + (dir / "out").string(), dir);
+    EXPECT_EQ(r.exit_code, 2) << c.yaml;
+    EXPECT_THAT(r.err, HasSubstr(c.message)) << c.yaml;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out")) << c.yaml;
+  }
+}
+
+}  // namespace
+}  // namespace cylpose
