@@ -70,9 +70,10 @@ class Progress {
 };
 
 int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
-                const std::string& out_path) {
+                const std::string& impl, const std::string& out_path) {
   const estimator::Method method = estimator::ParseMethod(method_name, "--method", "");
-  const estimator::EstimatorOptions options = estimator::EstimatorOptions::ForMethod(method);
+  const estimator::EstimatorOptions options = estimator::EstimatorOptions::ForMethod(
+      method, estimator::ParseImplementation(impl, "--impl", ""));
   const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir);
   std::ostringstream csv;
   csv << "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms,"
@@ -206,14 +207,15 @@ struct OverlayCandidate {
 // memory grows only by one errors.csv row per frame and method.
 int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
                 const std::string& methods_arg, int max_frames, int threads,
-                const std::string& shard_arg) {
+                const std::string& shard_arg, const std::string& impl_arg) {
   const scenarios::Scenario scenario = scenarios::LoadScenario(scenario_path);
   std::vector<std::string> methods =
       methods_arg.empty() ? scenario.methods : SplitComma(methods_arg);
+  const estimator::Implementation impl = estimator::ParseImplementation(impl_arg, "--impl", "");
   std::vector<estimator::EstimatorOptions> options;
   for (const std::string& m : methods) {
     options.push_back(
-        estimator::EstimatorOptions::ForMethod(estimator::ParseMethod(m, "--methods", "")));
+        estimator::EstimatorOptions::ForMethod(estimator::ParseMethod(m, "--methods", ""), impl));
   }
   const reports::Shard shard =
       shard_arg.empty() ? reports::Shard{} : reports::ParseShard(shard_arg, "--shard");
@@ -221,6 +223,7 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
 
   reports::Evaluation evaluation;
   evaluation.scenario = scenario.name;
+  evaluation.implementation = estimator::ToString(impl);
   evaluation.shard = shard;
   for (const scenarios::Gate& g : scenario.gates) {
     // A gate on a method this run leaves out (--methods) cannot be judged here.
@@ -327,6 +330,9 @@ int main(int argc, char** argv) {
   estimate->add_option("DATASET", dataset, "Dataset directory (cameras.json, frames/)")->required();
   estimate->add_option("--method", method, "original or proposed")->capture_default_str();
   estimate->add_option("--out", out, "Where to write the estimates CSV")->capture_default_str();
+  std::string impl = "fast";
+  estimate->add_option("--impl", impl, "fast or pcl_reference (PCL's stock classes)")
+      ->capture_default_str();
   std::string scenario, render_out;
   int frames = 0, threads = 2;
   CLI::App* render =
@@ -351,7 +357,9 @@ int main(int argc, char** argv) {
   evaluate->add_option("--frames", eval_frames, "Only the first N frames (0: all)")
       ->capture_default_str();
   evaluate->add_option("--threads", eval_threads, "Threads for rendering")->capture_default_str();
-  std::string eval_shard;
+  std::string eval_shard, eval_impl = "fast";
+  evaluate->add_option("--impl", eval_impl, "fast or pcl_reference (PCL's stock classes)")
+      ->capture_default_str();
   evaluate->add_option("--shard", eval_shard,
                        "i/N: only frames i, i + N, i + 2N, ... (merge the N folders with `merge`)");
   std::vector<std::string> merge_dirs;
@@ -382,18 +390,19 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : cylpose::kExitBadInput;
   }
   try {
-    if (*estimate) return cylpose::RunEstimate(dataset, method, out);
+    if (*estimate) return cylpose::RunEstimate(dataset, method, impl, out);
     if (*render) return cylpose::RunRender(scenario, render_out, frames, threads, resume);
     if (*merge) return cylpose::RunMerge(merge_dirs, merge_out);
     if (*score) return cylpose::RunScore(score_dataset, score_estimates, score_method, score_out);
     if (*reproduce) {
       const std::string root = CYLPOSE_SOURCE_DIR;
       return cylpose::RunEvaluate(root + "/scenarios/paper_table1.yaml",
-                                  root + "/reports/paper_table1", "", 0, reproduce_threads, "");
+                                  root + "/reports/paper_table1", "", 0, reproduce_threads, "",
+                                  "pcl_reference");
     }
     if (*evaluate) {
       return cylpose::RunEvaluate(eval_scenario, eval_out, eval_methods, eval_frames, eval_threads,
-                                  eval_shard);
+                                  eval_shard, eval_impl);
     }
   } catch (const cylpose::InputError& e) {
     std::cerr << e.what() << "\n";

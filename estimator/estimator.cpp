@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/units.h"
 #include "estimator/angles.h"
+#include "estimator/fast.h"
 #include "estimator/stages.h"
 
 namespace cylpose::estimator {
@@ -43,6 +44,17 @@ const char* ToString(Method method) {
   return method == Method::kOriginal ? "original" : "proposed";
 }
 
+Implementation ParseImplementation(const std::string& name, const std::string& source,
+                                   const std::string& field) {
+  if (name == "fast") return Implementation::kFast;
+  if (name == "pcl_reference") return Implementation::kPclReference;
+  throw InputError(source, field, "unknown implementation '" + name + "' (fast or pcl_reference)");
+}
+
+const char* ToString(Implementation implementation) {
+  return implementation == Implementation::kFast ? "fast" : "pcl_reference";
+}
+
 // original: the paper's "cylindrical model segmentation". Normals from a fixed neighbourhood
 //   of K = 50 (PCL's tutorial value, which the paper's method inherits), no noise filtering,
 //   every axis fitted, and each axis's sign by a fixed convention, since the method has no
@@ -53,9 +65,10 @@ const char* ToString(Method method) {
 //   adapted to each cluster (the paper's eq. 20 is lost: reconstructed as a patch of half the
 //   link's radius at the cluster's density), (c) axes oriented by the clusters' centre points,
 //   (d) principal axis compensation of link 2 below 500 points.
-EstimatorOptions EstimatorOptions::ForMethod(Method method) {
+EstimatorOptions EstimatorOptions::ForMethod(Method method, Implementation implementation) {
   EstimatorOptions o;
   o.method = method;
+  o.implementation = implementation;
   if (method == Method::kOriginal) {
     o.outlier_removal = false;
     o.adaptive_normals = false;
@@ -101,10 +114,12 @@ void EstimatorOptions::Validate(const std::string& source) const {
   if (min_cluster_points < 3) throw InputError(source, "min_cluster_points", "must be >= 3");
 }
 
-JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o) {
-  o.Validate("estimator options");
-  JointEstimate out;
-  const auto start = Clock::now();
+namespace {
+
+// The clusters, their filtering, normals and cylinders by PCL's stock classes on the merged
+// cloud; fills `out` up to the fits and returns the filtered clusters' centres.
+std::array<Eigen::Vector3d, 3> MeasureWithPcl(const Observation& observation,
+                                              const EstimatorOptions& o, JointEstimate& out) {
   auto t = Clock::now();
   const Cloud::Ptr merged = MergeViews(observation);
   out.times.merge_ms = MsSince(t);
@@ -127,17 +142,10 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
   }
   out.times.filter_ms = MsSince(t);
 
-  // Every cluster with enough points gets a cylinder; under compensation link 2's is only the
-  // fallback for when links 3 and 5 leave its axis undetermined.
-  std::array<bool, 3> fit_it{};
-  for (int c = 0; c < 3; ++c) fit_it[c] = out.filtered_points[c] >= o.min_cluster_points;
-  const bool compensate_link2 =
-      o.compensation && out.filtered_points[0] < o.compensation_min_points;
-
   std::array<Normals::Ptr, 3> normals;
   t = Clock::now();
   for (int c = 0; c < 3; ++c) {
-    if (!fit_it[c]) continue;
+    if (!ShouldFit(out, c, o)) continue;
     const int k = o.adaptive_normals
                       ? AdaptiveNeighbourCount(*clusters[c], o.expected_radius_m[c],
                                                o.patch_fraction, o.adaptive_k_min, o.adaptive_k_max)
@@ -148,13 +156,32 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
 
   t = Clock::now();
   for (int c = 0; c < 3; ++c) {
-    if (fit_it[c]) out.cylinders[c] = FitCylinder(*clusters[c], *normals[c], o);
+    if (ShouldFit(out, c, o)) out.cylinders[c] = FitCylinder(*clusters[c], *normals[c], o);
   }
   out.times.fit_ms = MsSince(t);
-
-  t = Clock::now();
   std::array<Eigen::Vector3d, 3> centre;
   for (int c = 0; c < 3; ++c) centre[c] = Centroid(*clusters[c]);
+  return centre;
+}
+
+}  // namespace
+
+JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o) {
+  o.Validate("estimator options");
+  JointEstimate out;
+  const auto start = Clock::now();
+  const std::array<Eigen::Vector3d, 3> centre =
+      o.implementation == Implementation::kFast && fast::Organized(observation)
+          ? fast::Measure(observation, o, out)
+          : MeasureWithPcl(observation, o, out);
+  // Every cluster with enough points got a cylinder; under compensation link 2's is only the
+  // fallback for when links 3 and 5 leave its axis undetermined.
+  std::array<bool, 3> fit_it{};
+  for (int c = 0; c < 3; ++c) fit_it[c] = ShouldFit(out, c, o);
+  const bool compensate_link2 =
+      o.compensation && out.filtered_points[0] < o.compensation_min_points;
+
+  auto t = Clock::now();
   CylinderFit& l2 = out.cylinders[0];
   CylinderFit& l3 = out.cylinders[1];
   CylinderFit& l5 = out.cylinders[2];

@@ -25,6 +25,19 @@
 namespace cylpose::estimator {
 
 enum class Method { kOriginal, kProposed };
+
+// How the stages run (DESIGN.md section 5's <impl>):
+//   kFast          image-space neighbourhoods on each organized view, own RANSAC and
+//                  Gauss-Newton cylinder refinement (estimator/fast.cpp);
+//   kPclReference  PCL's stock classes on the merged cloud, as the paper did: kd-tree normals,
+//                  StatisticalOutlierRemoval, SACSegmentationFromNormals (estimator/stages.h).
+// Both compute the same method; the reference is the baseline every speed figure is compared
+// against and the fast one is checked against it for accuracy.
+enum class Implementation { kFast, kPclReference };
+// "fast" or "pcl_reference"; InputError(source, field, ...) otherwise.
+Implementation ParseImplementation(const std::string& name, const std::string& source,
+                                   const std::string& field);
+const char* ToString(Implementation implementation);
 // "original" or "proposed"; InputError(source, field, ...) otherwise.
 Method ParseMethod(const std::string& name, const std::string& source, const std::string& field);
 const char* ToString(Method method);
@@ -42,6 +55,7 @@ struct ColourThresholds {
 
 struct EstimatorOptions {
   Method method{Method::kProposed};
+  Implementation implementation{Implementation::kFast};
   // Workspace crop in B (pass-through filter), metres.
   Eigen::Vector3d crop_min_m{-1.2, -1.2, -0.65};
   Eigen::Vector3d crop_max_m{1.2, 1.2, 1.3};
@@ -77,7 +91,8 @@ struct EstimatorOptions {
   int min_cluster_points{20};
 
   // The paper's two methods as presets (see estimator.cpp for what each reconstructs).
-  static EstimatorOptions ForMethod(Method method);
+  static EstimatorOptions ForMethod(Method method,
+                                    Implementation implementation = Implementation::kFast);
   void Validate(const std::string& source) const;
 };
 

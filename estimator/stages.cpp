@@ -8,7 +8,6 @@
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/sac_segmentation.h>
-#include <Eigen/Eigenvalues>
 
 namespace cylpose::estimator {
 
@@ -100,37 +99,6 @@ Normals::Ptr EstimateNormals(const Cloud& cloud, int k) {
   ne.setKSearch(std::min<int>(k, static_cast<int>(cloud.size()) - 1));
   ne.compute(*normals);
   return normals;
-}
-
-Eigen::Vector3d Centroid(const Cloud& cloud) {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const pcl::PointXYZRGB& p : cloud) sum += p.getVector3fMap().cast<double>();
-  return cloud.empty() ? sum : sum / static_cast<double>(cloud.size());
-}
-
-int AdaptiveNeighbourCount(const Cloud& cloud, double radius_m, double patch_fraction, int k_min,
-                           int k_max) {
-  if (cloud.size() < 3) return k_min;
-  const Eigen::Vector3d c = Centroid(cloud);
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (const pcl::PointXYZRGB& p : cloud) {
-    const Eigen::Vector3d d = p.getVector3fMap().cast<double>() - c;
-    scatter += d * d.transpose();
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
-  const Eigen::Vector3d principal = eig.eigenvectors().col(2);
-  double lo = 1e30, hi = -1e30;
-  for (const pcl::PointXYZRGB& p : cloud) {
-    const double s = (p.getVector3fMap().cast<double>() - c).dot(principal);
-    lo = std::min(lo, s);
-    hi = std::max(hi, s);
-  }
-  const double length = std::max(hi - lo, radius_m);  // a short stub: at least one radius
-  const double density =
-      static_cast<double>(cloud.size()) / (3.14159265358979323846 * radius_m * length);
-  const double patch =
-      3.14159265358979323846 * patch_fraction * patch_fraction * radius_m * radius_m;
-  return std::clamp(static_cast<int>(std::lround(density * patch)), k_min, k_max);
 }
 
 CylinderFit FitCylinder(const Cloud& cloud, const Normals& normals, const EstimatorOptions& o) {

@@ -2,11 +2,14 @@
 // The estimator's stages as separate functions, on PCL clouds. Included by estimator.cpp and
 // the tests; keep it out of headers that many files include (it pulls in PCL).
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+#include <Eigen/Eigenvalues>
 
 #include "core/joint_estimate.h"
 #include "core/observation.h"
@@ -35,16 +38,50 @@ Cloud::Ptr RemoveStatisticalOutliers(const Cloud& cloud, int k, double alpha);
 // Normals from the k nearest neighbours (PCL's NormalEstimation on a kd-tree).
 Normals::Ptr EstimateNormals(const Cloud& cloud, int k);
 
+// A point's position, for the helpers below that take PCL clouds and plain point lists alike.
+inline Eigen::Vector3d Position(const pcl::PointXYZRGB& p) {
+  return p.getVector3fMap().cast<double>();
+}
+inline Eigen::Vector3d Position(const Eigen::Vector3f& p) { return p.cast<double>(); }
+
+// The mean position; zero for no points.
+template <typename Points>
+Eigen::Vector3d Centroid(const Points& points) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& p : points) sum += Position(p);
+  return points.empty() ? sum : sum / static_cast<double>(points.size());
+}
+
 // The neighbourhood size for a cluster of a cylinder of radius r: the cluster's density over
 // its visible surface (about pi r L for visible length L along its principal axis) times the
 // area of a patch of radius patch_fraction * r, clamped to [k_min, k_max].
-int AdaptiveNeighbourCount(const Cloud& cloud, double radius_m, double patch_fraction, int k_min,
-                           int k_max);
+template <typename Points>
+int AdaptiveNeighbourCount(const Points& points, double radius_m, double patch_fraction, int k_min,
+                           int k_max) {
+  if (points.size() < 3) return k_min;
+  const Eigen::Vector3d c = Centroid(points);
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) {
+    const Eigen::Vector3d d = Position(p) - c;
+    scatter += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+  const Eigen::Vector3d principal = eig.eigenvectors().col(2);
+  double lo = 1e30, hi = -1e30;
+  for (const auto& p : points) {
+    const double s = (Position(p) - c).dot(principal);
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  const double length = std::max(hi - lo, radius_m);  // a short stub: at least one radius
+  const double pi = 3.14159265358979323846;
+  const double density = static_cast<double>(points.size()) / (pi * radius_m * length);
+  const double patch = pi * patch_fraction * patch_fraction * radius_m * radius_m;
+  return std::clamp(static_cast<int>(std::lround(density * patch)), k_min, k_max);
+}
 
 // RANSAC cylinder through PCL's SACSegmentationFromNormals; invalid when no model is found.
 CylinderFit FitCylinder(const Cloud& cloud, const Normals& normals,
                         const EstimatorOptions& options);
-
-Eigen::Vector3d Centroid(const Cloud& cloud);
 
 }  // namespace cylpose::estimator

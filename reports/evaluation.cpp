@@ -16,6 +16,7 @@ namespace {
 
 struct ShardFolder {
   std::string scenario;
+  std::string implementation;
   Shard shard;
   std::vector<scenarios::Gate> gates;
 };
@@ -34,6 +35,7 @@ ShardFolder ReadShardSummary(const fs::path& path) {
   ShardFolder out;
   try {
     out.scenario = j.at("scenario").get<std::string>();
+    out.implementation = j.value("implementation", std::string("fast"));
     if (j.contains("shard")) {
       out.shard.index = j.at("shard").at("index").get<int>();
       out.shard.count = j.at("shard").at("count").get<int>();
@@ -94,10 +96,10 @@ std::vector<GateResult> WriteEvaluation(const fs::path& dir, const Evaluation& e
         {"overlay.png", "Frame " + std::to_string(OverlayFrame(e.rows)) +
                             " (the fewest link 2 points), camera 1, with the fitted cylinders"});
   }
-  WriteFileAtomically(dir / "summary.json",
-                      SummaryJson(e.scenario, e.frames, summaries, gates, e.shard));
-  WriteFileAtomically(dir / "report.md",
-                      ReportMarkdown(e.scenario, e.frames, summaries, gates, figures));
+  WriteFileAtomically(dir / "summary.json", SummaryJson(e.scenario, e.frames, summaries, gates,
+                                                        e.shard, e.implementation));
+  WriteFileAtomically(dir / "report.md", ReportMarkdown(e.scenario + " (" + e.implementation + ")",
+                                                        e.frames, summaries, gates, figures));
   return gates;
 }
 
@@ -114,6 +116,7 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_di
     const ShardFolder s = ReadShardSummary(summary);
     if (d == 0) {
       merged.scenario = s.scenario;
+      merged.implementation = s.implementation;
       merged.gates = s.gates;
       count = s.shard.count;
     } else if (s.scenario != merged.scenario) {
@@ -124,6 +127,10 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_di
       throw InputError(
           summary.string(), "shard.count",
           std::to_string(s.shard.count) + ", but the first shard's is " + std::to_string(count));
+    } else if (s.implementation != merged.implementation) {
+      throw InputError(
+          summary.string(), "implementation",
+          "'" + s.implementation + "', but the first shard's is '" + merged.implementation + "'");
     } else if (!SameGates(s.gates, merged.gates)) {
       throw InputError(summary.string(), "gates", "differ from the first shard's");
     }

@@ -14,7 +14,8 @@ namespace cylpose::reports {
 
 struct Evaluation {
   std::string scenario;
-  int frames{0};  // frames evaluated (each has one row per method)
+  int frames{0};                       // frames evaluated (each has one row per method)
+  std::string implementation{"fast"};  // of the estimator stages: fast or pcl_reference
   Shard shard;
   std::vector<scenarios::Gate> gates;
   std::vector<ErrorRow> rows;  // by frame, then in the order the methods ran

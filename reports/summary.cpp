@@ -123,10 +123,12 @@ std::vector<GateResult> EvaluateGates(const std::vector<scenarios::Gate>& gates,
 
 std::string SummaryJson(const std::string& scenario, int frames,
                         const std::map<std::string, MethodSummary>& summaries,
-                        const std::vector<GateResult>& gates, const Shard& shard) {
+                        const std::vector<GateResult>& gates, const Shard& shard,
+                        const std::string& implementation) {
   ordered_json root;
   root["scenario"] = scenario;
   root["frames"] = frames;
+  if (!implementation.empty()) root["implementation"] = implementation;
   if (shard.count > 1) root["shard"] = {{"index", shard.index}, {"count", shard.count}};
   ordered_json methods = ordered_json::object();
   for (const auto& [name, s] : summaries) {

@@ -61,10 +61,12 @@ std::vector<GateResult> EvaluateGates(const std::vector<scenarios::Gate>& gates,
                                       const std::map<std::string, MethodSummary>& summaries);
 
 // summary.json, with the comparison of "original" (baseline) and "proposed" when both ran, and
-// "shard": {"index", "count"} when `shard` is one of several.
+// "shard": {"index", "count"} when `shard` is one of several, and "implementation" (fast or
+// pcl_reference) when given.
 std::string SummaryJson(const std::string& scenario, int frames,
                         const std::map<std::string, MethodSummary>& summaries,
-                        const std::vector<GateResult>& gates, const Shard& shard = {});
+                        const std::vector<GateResult>& gates, const Shard& shard = {},
+                        const std::string& implementation = "");
 
 // report.md: the per-joint tables of every method, the comparison beside the paper's figures,
 // the gates, and the figures (PNG files in the same folder) embedded.

@@ -52,13 +52,23 @@ TEST(Angles, AxesFromForwardKinematicsGiveBackTheJointAngles) {
   }
 }
 
+constexpr Implementation kImplementations[2] = {Implementation::kFast,
+                                                Implementation::kPclReference};
+
 struct Trial {
   Eigen::VectorXd q;
-  JointEstimate original, proposed;
+  JointEstimate original, proposed;  // by `implementation`
+  JointEstimate reference[2];        // original, proposed by the other implementation
   int link2_points;
 };
 
-std::vector<Trial> RunRandomPostures(bool noise, int count, std::uint64_t seed) {
+// Random postures in the paper's ranges, estimated by both methods and both implementations;
+// `original` and `proposed` are those of `implementation`.
+std::vector<Trial> RunRandomPostures(bool noise, int count, std::uint64_t seed,
+                                     Implementation implementation = Implementation::kFast) {
+  const Implementation other = implementation == Implementation::kFast
+                                   ? Implementation::kPclReference
+                                   : Implementation::kFast;
   simulator::SensorModel sensor = simulator::KinectV2Sensor();
   if (!noise) sensor.noise = simulator::NoiseOptions::None();
   simulator::SimulatorOptions options;
@@ -73,8 +83,14 @@ std::vector<Trial> RunRandomPostures(bool noise, int count, std::uint64_t seed) 
     t.q = Posture(q1(rng), q2(rng), q3(rng));
     const simulator::RenderedFrame frame = sim.Render(i, t.q);
     t.link2_points = frame.truth.links[2].visible_points;
-    t.original = Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kOriginal));
-    t.proposed = Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kProposed));
+    t.original =
+        Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kOriginal, implementation));
+    t.proposed =
+        Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kProposed, implementation));
+    t.reference[0] =
+        Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kOriginal, other));
+    t.reference[1] =
+        Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kProposed, other));
     trials.push_back(t);
   }
   return trials;
@@ -82,27 +98,77 @@ std::vector<Trial> RunRandomPostures(bool noise, int count, std::uint64_t seed) 
 
 TEST(Estimator, NoiseFreeRandomPosturesAreRecovered) {
   const std::vector<Trial> trials = RunRandomPostures(false, 50, 2026);
-  double worst_proposed = 0, worst_original = 0;
-  for (const Trial& t : trials) {
-    for (int j = 0; j < 3; ++j) {
-      const double truth = RadToDeg(t.q[j]);
-      ASSERT_NE(t.proposed.status[j], JointStatus::kUnmeasurable)
-          << "joint " << j + 1 << " q " << t.q.head<3>().transpose() << ": " << t.proposed.note;
-      const double ep = std::abs(WrappedErrorDeg(truth, t.proposed.q_deg[j]));
-      worst_proposed = std::max(worst_proposed, ep);
-      EXPECT_LT(ep, 0.5) << "proposed joint " << j + 1 << " at " << RadToDeg(t.q[0]) << ", "
-                         << RadToDeg(t.q[1]) << ", " << RadToDeg(t.q[2]) << " (" << t.link2_points
-                         << " link-2 points)";
-      if (t.link2_points >= 500 && t.original.status[j] != JointStatus::kUnmeasurable) {
-        const double eo = std::abs(WrappedErrorDeg(truth, t.original.q_deg[j]));
-        worst_original = std::max(worst_original, eo);
-        EXPECT_LT(eo, 1.0) << "original joint " << j + 1 << " at " << RadToDeg(t.q[0]) << ", "
-                           << RadToDeg(t.q[1]) << ", " << RadToDeg(t.q[2]);
+  for (int impl = 0; impl < 2; ++impl) {
+    double worst_proposed = 0, worst_original = 0;
+    for (const Trial& t : trials) {
+      const JointEstimate& original = impl == 0 ? t.original : t.reference[0];
+      const JointEstimate& proposed = impl == 0 ? t.proposed : t.reference[1];
+      for (int j = 0; j < 3; ++j) {
+        const double truth = RadToDeg(t.q[j]);
+        ASSERT_NE(proposed.status[j], JointStatus::kUnmeasurable)
+            << "joint " << j + 1 << " q " << t.q.head<3>().transpose() << ": " << proposed.note;
+        const double ep = std::abs(WrappedErrorDeg(truth, proposed.q_deg[j]));
+        worst_proposed = std::max(worst_proposed, ep);
+        EXPECT_LT(ep, 0.5) << ToString(kImplementations[impl]) << " proposed joint " << j + 1
+                           << " at " << t.q.head<3>().transpose() << " (" << t.link2_points
+                           << " link-2 points)";
+        if (t.link2_points >= 500 && original.status[j] != JointStatus::kUnmeasurable) {
+          const double eo = std::abs(WrappedErrorDeg(truth, original.q_deg[j]));
+          worst_original = std::max(worst_original, eo);
+          EXPECT_LT(eo, 1.0) << ToString(kImplementations[impl]) << " original joint " << j + 1
+                             << " at " << t.q.head<3>().transpose();
+        }
       }
     }
+    std::printf("noise-free, 50 postures, %s: worst |error| proposed %.3f deg, original %.3f deg\n",
+                ToString(kImplementations[impl]), worst_proposed, worst_original);
   }
-  std::printf("noise-free, 50 postures: worst |error| proposed %.3f deg, original %.3f deg\n",
-              worst_proposed, worst_original);
+}
+
+// Rendered 50 postures with Kinect v2 noise: the fast implementation against PCL's. Per joint
+// and method its MAE is at most 0.05 degrees above the reference's (never meaningfully worse),
+// and for the proposed method, on the joints both get within 10 degrees (leaving out gross
+// failures, discrete events either may hit on a frame where the other does not), the two differ
+// by at most 0.05 degrees: the accuracy bar of issue #6, a third of the method's own MAE.
+// The original method is NOT held to the second bar: without outlier removal its K = 50 kd-tree
+// normals on the merged cloud mix both views' noise and flying pixels, the image-space ones do
+// not, and the fast original comes out about twice as accurate on q1 (printed). That is why
+// `cylpose reproduce` runs pcl_reference: the paper's baseline must stay the paper's.
+TEST(Estimator, FastAndPclReferenceAreEquallyAccurate) {
+  const std::vector<Trial> trials = RunRandomPostures(true, 50, 31);
+  for (int m = 0; m < 2; ++m) {
+    for (int j = 0; j < 3; ++j) {
+      double sum[2] = {0, 0}, sum_both[2] = {0, 0};
+      int n[2] = {0, 0}, gross[2] = {0, 0}, both = 0;
+      for (const Trial& t : trials) {
+        const JointEstimate* e[2] = {m == 0 ? &t.original : &t.proposed, &t.reference[m]};
+        double error[2] = {1e9, 1e9};
+        for (int i = 0; i < 2; ++i) {
+          if (e[i]->status[j] == JointStatus::kUnmeasurable) continue;
+          error[i] = std::abs(WrappedErrorDeg(RadToDeg(t.q[j]), e[i]->q_deg[j]));
+          sum[i] += error[i];
+          ++n[i];
+          gross[i] += error[i] > 10;
+        }
+        if (error[0] <= 10 && error[1] <= 10) {
+          sum_both[0] += error[0];
+          sum_both[1] += error[1];
+          ++both;
+        }
+      }
+      const char* method = m == 0 ? "original" : "proposed";
+      std::printf(
+          "%s q%d: MAE fast %.4f deg (%d joints, %d beyond 10 deg), pcl_reference %.4f deg (%d, "
+          "%d); on the %d both get within 10 deg: %.4f vs %.4f\n",
+          method, j + 1, sum[0] / n[0], n[0], gross[0], sum[1] / n[1], n[1], gross[1], both,
+          sum_both[0] / both, sum_both[1] / both);
+      EXPECT_LE(sum[0] / n[0], sum[1] / n[1] + 0.05) << method << " q" << j + 1;
+      if (m == 1) {
+        EXPECT_NEAR(sum_both[0] / both, sum_both[1] / both, 0.05) << method << " q" << j + 1;
+      }
+      EXPECT_GE(n[0], n[1] - 1);  // the fast path gives up no more often
+    }
+  }
 }
 
 // An operator in front of link 2 leaves it a few dozen points: the proposed method derives its
@@ -159,12 +225,15 @@ TEST(Estimator, WithoutLinkThreeJointsTwoAndThreeAreUnmeasurable) {
 }
 
 void ExpectAllUnmeasurable(const Observation& observation, const char* what) {
-  for (Method method : {Method::kOriginal, Method::kProposed}) {
-    JointEstimate e;
-    ASSERT_NO_THROW(e = Estimate(observation, EstimatorOptions::ForMethod(method))) << what;
-    for (int j = 0; j < 3; ++j) {
-      EXPECT_EQ(e.status[j], JointStatus::kUnmeasurable) << what << " " << ToString(method);
-      EXPECT_TRUE(std::isnan(e.q_deg[j])) << what;
+  for (Implementation impl : kImplementations) {
+    for (Method method : {Method::kOriginal, Method::kProposed}) {
+      JointEstimate e;
+      ASSERT_NO_THROW(e = Estimate(observation, EstimatorOptions::ForMethod(method, impl))) << what;
+      for (int j = 0; j < 3; ++j) {
+        EXPECT_EQ(e.status[j], JointStatus::kUnmeasurable)
+            << what << " " << ToString(method) << " " << ToString(impl);
+        EXPECT_TRUE(std::isnan(e.q_deg[j])) << what;
+      }
     }
   }
 }

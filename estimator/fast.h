@@ -1,0 +1,49 @@
+#pragma once
+// The fast implementation of the estimator's stages (Implementation::kFast), and what it shares
+// with the PCL reference in estimator.cpp. Internal to estimator/.
+//
+// Instead of kd-tree searches on the merged cloud it works on each organized view: a point's
+// neighbours are the same cluster's points nearest to it in the image (a spiral of pixel
+// offsets), which is what a k-nearest search on one view's surface finds, at a fraction of the
+// cost. Segmentation, merging and cropping are one pass over the pixels; the cylinder is PCL's
+// model (two points and normals, the same weighted inlier test) found by RANSAC with adaptive
+// termination and hypotheses scored on a subsample, then refined by Gauss-Newton on the
+// point-to-surface distance over all inliers.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/joint_estimate.h"
+#include "core/observation.h"
+#include "estimator/estimator.h"
+
+namespace cylpose::estimator {
+
+// A cluster is fitted when it keeps at least min_cluster_points after filtering.
+inline bool ShouldFit(const JointEstimate& e, int cluster, const EstimatorOptions& o) {
+  return e.filtered_points[cluster] >= o.min_cluster_points;
+}
+
+namespace fast {
+
+// Fills `out` up to the cylinder fits (cluster and filtered counts, cylinders, stage times) and
+// returns the filtered clusters' centres, as the reference does. Merge, crop and segmentation
+// are one pass, timed as segment_ms (merge_ms and crop_ms stay 0).
+std::array<Eigen::Vector3d, 3> Measure(const Observation& observation, const EstimatorOptions& o,
+                                       JointEstimate& out);
+
+// Whether every view's cloud is organized (width x height, height > 1): image-space
+// neighbourhoods need it. Unorganized clouds go to the reference implementation.
+bool Organized(const Observation& observation);
+
+// RANSAC + Gauss-Newton cylinder on points with normals (exposed for the tests and benchmarks).
+// Deterministic: the samples come from `seed`.
+CylinderFit FitCylinder(const std::vector<Eigen::Vector3f>& points,
+                        const std::vector<Eigen::Vector3f>& normals, const EstimatorOptions& o,
+                        std::uint64_t seed);
+
+}  // namespace fast
+}  // namespace cylpose::estimator
