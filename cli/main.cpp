@@ -166,9 +166,10 @@ std::vector<std::string> SplitComma(const std::string& text) {
   return out;
 }
 
-void PrintComparisonAndGates(const std::vector<reports::ErrorRow>& rows,
-                             const std::vector<reports::GateResult>& gates) {
-  const auto summaries = reports::SummarizeRows(rows);
+// Prints the comparison beside the paper's figures and each gate's verdict; returns the exit
+// code (1 when a gate failed).
+int Report(const reports::EvaluationResult& result) {
+  const auto& summaries = result.summaries;
   if (summaries.count("original") && summaries.count("proposed")) {
     const auto& b = summaries.at("original").all;
     const auto& c = summaries.at("proposed").all;
@@ -178,18 +179,14 @@ void PrintComparisonAndGates(const std::vector<reports::ErrorRow>& rows,
         b.mae_deg, c.mae_deg, reports::ReductionPct(b.mae_deg, c.mae_deg), b.std_deg, c.std_deg,
         reports::ReductionPct(b.std_deg, c.std_deg));
   }
-  for (const reports::GateResult& g : gates) {
+  int exit_code = kExitOk;
+  for (const reports::GateResult& g : result.gates) {
     std::cout << (g.passed ? "pass " : "FAIL ") << g.gate.name << ": " << g.gate.method << " "
               << g.gate.metric << " = " << g.value << " " << g.gate.op << " " << g.gate.threshold
               << "\n";
+    if (!g.passed) exit_code = kExitGateFailed;
   }
-}
-
-int GateExit(const std::vector<reports::GateResult>& gates) {
-  for (const reports::GateResult& g : gates) {
-    if (!g.passed) return kExitGateFailed;
-  }
-  return kExitOk;
+  return exit_code;
 }
 
 // The overlay's frame so far: camera 1 and the last method's estimate at the frame with the
@@ -273,18 +270,14 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
         scenario.name + " frame " + std::to_string(overlay.frame) + ", " + overlay.method);
     if (!png.empty()) WriteFileAtomically(overlay_path, std::string(png.begin(), png.end()));
   }
-  const std::vector<reports::GateResult> gates = reports::WriteEvaluation(out_dir, evaluation);
-  PrintComparisonAndGates(evaluation.rows, gates);
-  return GateExit(gates);
+  return Report(reports::WriteEvaluation(out_dir, evaluation));
 }
 
 // Merges the output folders of `evaluate --shard i/N` for i = 0..N-1 into one.
 int RunMerge(const std::vector<std::string>& shard_dirs, const std::string& out_dir) {
   std::vector<std::filesystem::path> dirs(shard_dirs.begin(), shard_dirs.end());
   const reports::Evaluation merged = reports::MergeShards(dirs, out_dir);
-  const std::vector<reports::GateResult> gates = reports::WriteEvaluation(out_dir, merged);
-  PrintComparisonAndGates(merged.rows, gates);
-  return GateExit(gates);
+  return Report(reports::WriteEvaluation(out_dir, merged));
 }
 
 // Scores any estimator's estimates.csv against a dataset's truth; a frame with truth but no

@@ -83,7 +83,7 @@ int OverlayFrame(const std::vector<ErrorRow>& rows) {
   return best;
 }
 
-std::vector<GateResult> WriteEvaluation(const fs::path& dir, const Evaluation& e) {
+EvaluationResult WriteEvaluation(const fs::path& dir, const Evaluation& e) {
   fs::create_directories(dir);
   std::string csv = ErrorsCsvHeader() + "\n";
   for (const ErrorRow& r : e.rows) csv += ErrorsCsvRow(r) + "\n";
@@ -100,7 +100,7 @@ std::vector<GateResult> WriteEvaluation(const fs::path& dir, const Evaluation& e
                                                         e.shard, e.implementation));
   WriteFileAtomically(dir / "report.md", ReportMarkdown(e.scenario + " (" + e.implementation + ")",
                                                         e.frames, summaries, gates, figures));
-  return gates;
+  return {summaries, gates};
 }
 
 Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_dir) {

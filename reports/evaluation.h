@@ -3,6 +3,7 @@
 // the plots, written from its rows; and the merge of shards' folders into one.
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -25,10 +26,15 @@ struct Evaluation {
 // those; -1 without rows.
 int OverlayFrame(const std::vector<ErrorRow>& rows);
 
+struct EvaluationResult {
+  std::map<std::string, MethodSummary> summaries;
+  std::vector<GateResult> gates;
+};
+
 // Writes errors.csv, the plots, summary.json and report.md into `dir` (created if missing),
-// each file atomically, and returns the gates' results. report.md embeds overlay.png when the
-// folder has one.
-std::vector<GateResult> WriteEvaluation(const std::filesystem::path& dir, const Evaluation& e);
+// each file atomically, and returns what summary.json says. report.md embeds overlay.png when
+// the folder has one.
+EvaluationResult WriteEvaluation(const std::filesystem::path& dir, const Evaluation& e);
 
 // Reads shards' output folders (summary.json for scenario, shard and gates; errors.csv for the
 // rows) and checks they are shards 0..N-1 of one scenario, each once, with the same methods and

@@ -206,12 +206,13 @@ std::vector<Plot> DrawPlots(const fs::path& dir, const std::vector<ErrorRow>& ro
     file << script;
     if (!file) throw std::runtime_error(script_path.string() + ": cannot write");
   }
-  std::string quoted_script = "'", quoted_log = "'";
-  for (char c : script_path.string())
-    quoted_script += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  for (char c : log_path.string())
-    quoted_log += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  const std::string command = "gnuplot " + quoted_script + "' > " + quoted_log + "' 2>&1";
+  const auto shell_quoted = [](const std::string& text) {  // '...' with ' as '\''
+    std::string out = "'";
+    for (char c : text) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return out + "'";
+  };
+  const std::string command = "gnuplot " + shell_quoted(script_path.string()) + " > " +
+                              shell_quoted(log_path.string()) + " 2>&1";
   const int status = std::system(command.c_str());
   std::error_code ignored;
   fs::remove(script_path, ignored);
