@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <iomanip>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -37,13 +36,6 @@ constexpr int kExitGateFailed = 1;
 constexpr int kExitBadInput = 2;
 // Interrupted by SIGINT or SIGTERM: 128 + the signal, as a shell reports it.
 int ExitInterrupted(int signal) { return 128 + signal; }
-
-std::string Field(double q_deg) {
-  if (!std::isfinite(q_deg)) return "";  // unmeasurable: an empty field, never 0 or NaN
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(6) << q_deg;
-  return s.str();
-}
 
 // A progress line on a terminal (frames done, frames/s, time left), nothing otherwise (CI,
 // pipes).
@@ -76,8 +68,7 @@ int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
       method, estimator::ParseImplementation(impl, "--impl", ""));
   const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir);
   std::ostringstream csv;
-  csv << "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms,"
-         "link2_points,link3_points,link5_points\n";
+  csv << reports::EstimatesCsvHeader() << "\n";
   int skipped = 0, done = 0;
   const Progress progress(static_cast<int>(dataset.frames.size()));
   for (int frame : dataset.frames) {
@@ -91,12 +82,7 @@ int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
       continue;
     }
     const JointEstimate e = estimator::Estimate(observation, options);
-    csv << frame;
-    for (int j = 0; j < 3; ++j) csv << "," << Field(e.q_deg[j]);
-    for (int j = 0; j < 3; ++j) csv << "," << ToString(e.status[j]);
-    csv << "," << std::fixed << std::setprecision(3) << e.times.total_ms;
-    for (int c = 0; c < 3; ++c) csv << "," << e.filtered_points[c];
-    csv << "\n";
+    csv << reports::EstimatesCsvRow(frame, e) << "\n";
   }
   progress.Update(done);
   WriteFileAtomically(out_path, csv.str());

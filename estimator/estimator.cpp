@@ -1,6 +1,5 @@
 #include "estimator/estimator.h"
 
-#include <chrono>
 #include <cmath>
 
 #include "core/error.h"
@@ -11,11 +10,6 @@
 
 namespace cylpose::estimator {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double MsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 Eigen::Vector3d Horizontal(const Eigen::Vector3d& v) { return {v.x(), v.y(), 0.0}; }
 

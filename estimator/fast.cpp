@@ -1,7 +1,6 @@
 #include "estimator/fast.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -13,11 +12,6 @@
 
 namespace cylpose::estimator::fast {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double MsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
@@ -131,10 +125,9 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Scratch&
       const pcl::PointXYZRGB& p = cloud[i];
       const Paint paint = QuickColour(p.r, p.g, p.b, o.colour);
       if (paint == Paint::kNone) continue;
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
-      if (p.x == 0 && p.y == 0 && p.z == 0) continue;  // real drivers mark "no return" by zeros
+      if (!IsReturn(p)) continue;
       const Eigen::Vector3f q = R * p.getVector3fMap() + t;
-      if (!((q.array() >= lo.array()).all() && (q.array() <= hi.array()).all())) continue;
+      if (!InBox(q, lo, hi)) continue;
       const int c = static_cast<int>(paint);
       Cluster& cluster = s.clusters[c];
       grid.label[i] = static_cast<std::int8_t>(c);

@@ -11,6 +11,7 @@
 // point-to-surface distance over all inliers.
 
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <vector>
 
@@ -21,6 +22,12 @@
 #include "estimator/estimator.h"
 
 namespace cylpose::estimator {
+
+// Stage timing for StageTimes: milliseconds since `start`.
+using Clock = std::chrono::steady_clock;
+inline double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
 
 // A cluster is fitted when it keeps at least min_cluster_points after filtering.
 inline bool ShouldFit(const JointEstimate& e, int cluster, const EstimatorOptions& o) {

@@ -18,8 +18,7 @@ Cloud::Ptr MergeViews(const Observation& observation) {
     const Eigen::Isometry3f X_BC = view.X_BC.cast<float>();
     merged->reserve(merged->size() + view.cloud->size() / 2);
     for (const pcl::PointXYZRGB& p : *view.cloud) {
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
-      if (p.x == 0 && p.y == 0 && p.z == 0) continue;  // real drivers mark "no return" by zeros
+      if (!IsReturn(p)) continue;
       pcl::PointXYZRGB q = p;
       q.getVector3fMap() = X_BC * p.getVector3fMap();
       merged->push_back(q);
@@ -33,8 +32,7 @@ Cloud::Ptr CropToBox(const Cloud& cloud, const Eigen::Vector3d& min_m,
   auto out = std::make_shared<Cloud>();
   const Eigen::Vector3f lo = min_m.cast<float>(), hi = max_m.cast<float>();
   for (const pcl::PointXYZRGB& p : cloud) {
-    const Eigen::Vector3f v = p.getVector3fMap();
-    if ((v.array() >= lo.array()).all() && (v.array() <= hi.array()).all()) out->push_back(p);
+    if (InBox(p.getVector3fMap(), lo, hi)) out->push_back(p);
   }
   return out;
 }

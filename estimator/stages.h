@@ -20,7 +20,18 @@ namespace cylpose::estimator {
 using Cloud = pcl::PointCloud<pcl::PointXYZRGB>;
 using Normals = pcl::PointCloud<pcl::Normal>;
 
-// Every view's finite, non-zero points, transformed into B by the view's X_BC.
+// Whether a cloud point is a return: finite, and not the zeros real drivers mark "no return" by.
+inline bool IsReturn(const pcl::PointXYZRGB& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+         !(p.x == 0 && p.y == 0 && p.z == 0);
+}
+
+// Whether v lies in the axis-aligned box [lo, hi], faces included.
+inline bool InBox(const Eigen::Vector3f& v, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
+  return (v.array() >= lo.array()).all() && (v.array() <= hi.array()).all();
+}
+
+// Every view's points that are returns (IsReturn), transformed into B by the view's X_BC.
 Cloud::Ptr MergeViews(const Observation& observation);
 
 // Points inside the axis-aligned box [min, max] (pass-through crop).

@@ -168,6 +168,20 @@ std::map<int, JointEstimate> ReadEstimates(const std::filesystem::path& path) {
   return out;
 }
 
+std::string EstimatesCsvHeader() {
+  return "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms,"
+         "link2_points,link3_points,link5_points";
+}
+
+std::string EstimatesCsvRow(int frame, const JointEstimate& e) {
+  std::string line = std::to_string(frame);
+  for (double q : e.q_deg) line += "," + Fixed(q, 6);
+  for (JointStatus s : e.status) line += std::string(",") + ToString(s);
+  line += "," + Fixed(e.times.total_ms, 3);
+  for (int points : e.filtered_points) line += "," + std::to_string(points);
+  return line;
+}
+
 ErrorRow MakeErrorRow(int frame, const std::string& method, const std::array<double, 3>& truth,
                       const JointEstimate& estimate, int link2_visible_points, int swept_joint) {
   ErrorRow row;

@@ -20,6 +20,11 @@ std::map<int, std::array<double, 3>> ReadTruth(const std::filesystem::path& fram
 // come with status unmeasurable; a number with measured or compensated.
 std::map<int, JointEstimate> ReadEstimates(const std::filesystem::path& estimates_csv);
 
+// estimates.csv (DESIGN.md section 5, then each cluster's points after filtering): the header
+// line and one frame's row, each without the newline; an unmeasurable joint is an empty field.
+std::string EstimatesCsvHeader();
+std::string EstimatesCsvRow(int frame, const JointEstimate& estimate);
+
 // One row of errors.csv: one frame as one method saw it.
 struct ErrorRow {
   int frame{0};

@@ -107,8 +107,8 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_di
   if (dirs.empty()) throw InputError("merge", "", "no shard folders given");
   Evaluation merged;
   std::set<std::pair<int, std::string>> seen;
-  std::vector<std::set<std::string>> methods_of(dirs.size());
-  std::vector<std::set<int>> frames_of(dirs.size());
+  std::set<std::string> first_methods;
+  std::vector<int> shard_index(dirs.size());
   int count = 0;
   std::set<int> indices;
   for (size_t d = 0; d < dirs.size(); ++d) {
@@ -134,11 +134,13 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_di
     } else if (!SameGates(s.gates, merged.gates)) {
       throw InputError(summary.string(), "gates", "differ from the first shard's");
     }
+    shard_index[d] = s.shard.index;
     if (!indices.insert(s.shard.index).second) {
       throw InputError(summary.string(), "shard.index",
                        "shard " + std::to_string(s.shard.index) + " given twice");
     }
     const fs::path errors = dirs[d] / "errors.csv";
+    std::set<std::string> methods;
     for (ErrorRow& r : ReadErrors(errors)) {
       if (!s.shard.Contains(r.frame)) {
         throw InputError(errors.string(), "frame",
@@ -149,12 +151,12 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_di
         throw InputError(errors.string(), "frame",
                          "frame " + std::to_string(r.frame) + " of " + r.method + " twice");
       }
-      methods_of[d].insert(r.method);
-      frames_of[d].insert(r.frame);
+      methods.insert(r.method);
       merged.rows.push_back(std::move(r));
     }
-    if (d > 0 && !methods_of[d].empty() && !methods_of[0].empty() &&
-        methods_of[d] != methods_of[0]) {
+    if (d == 0) {
+      first_methods = methods;
+    } else if (!methods.empty() && !first_methods.empty() && methods != first_methods) {
       throw InputError(errors.string(), "method", "other methods than the first shard's");
     }
   }
@@ -174,7 +176,7 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_di
   fs::create_directories(out_dir);
   const int overlay = OverlayFrame(merged.rows);
   for (size_t d = 0; d < dirs.size(); ++d) {
-    if (frames_of[d].count(overlay) && fs::exists(dirs[d] / "overlay.png")) {
+    if (overlay >= 0 && shard_index[d] == overlay % count && fs::exists(dirs[d] / "overlay.png")) {
       fs::copy_file(dirs[d] / "overlay.png", out_dir / "overlay.png.tmp",
                     fs::copy_options::overwrite_existing);
       fs::rename(out_dir / "overlay.png.tmp", out_dir / "overlay.png");

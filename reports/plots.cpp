@@ -47,10 +47,21 @@ bool Measured(const ErrorRow& r, int j) {
   return r.estimate.status[j] != JointStatus::kUnmeasurable;
 }
 
-void DataBlock(const std::string& name, const std::vector<Point>& points, std::ostream& out) {
+// Writes `points` as the datablock $name and returns the clause that plots it.
+std::string Series(const std::string& name, const std::vector<Point>& points,
+                   const std::string& style, const std::string& title, std::ostream& out) {
   out << "$" << name << " << EOD\n";
   for (const Point& p : points) out << p.x << " " << p.y << "\n";
   out << "EOD\n";
+  return "$" + name + " using 1:2 with " + style + " title " + Quoted(title);
+}
+
+// "plot a, b, ..."; `empty` when there is nothing to plot.
+std::string PlotCommand(const std::vector<std::string>& series, const std::string& empty) {
+  if (series.empty()) return empty;
+  std::string command = "plot ";
+  for (size_t i = 0; i < series.size(); ++i) command += (i ? ", " : "") + series[i];
+  return command;
 }
 
 }  // namespace
@@ -89,7 +100,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
     bool swept = false;
     for (const ErrorRow& r : rows) swept = swept || r.swept_joint == j + 1;
     long outside = 0;
-    std::string plot_line;
+    std::vector<std::string> series;
     for (size_t m = 0; m < methods.size(); ++m) {
       std::vector<Point> points;
       for (const ErrorRow& r : rows) {
@@ -101,10 +112,8 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
                 [](const Point& a, const Point& b) { return a.x < b.x; });
       outside += beyond(points);
       const std::string block = "e" + std::to_string(m) + "_q" + std::to_string(j + 1);
-      DataBlock(block, points, s);
-      plot_line += (m ? ", " : "plot ") + std::string("$") + block + " using 1:2 with " +
-                   (swept ? "linespoints pt 7 ps 0.7" : "points pt 7 ps 0.7") + " title " +
-                   Quoted(methods[m]);
+      series.push_back(Series(
+          block, points, swept ? "linespoints pt 7 ps 0.7" : "points pt 7 ps 0.7", methods[m], s));
     }
     const std::string file = "error_vs_q" + std::to_string(j + 1) + ".png";
     output(file);
@@ -113,7 +122,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
       << "set xlabel " << Quoted("true q" + std::to_string(j + 1) + " (deg)") << "\n"
       << "set ylabel 'truth - estimate (deg)'\nunset logscale\nset xrange [*:*]\n"
       << "set yrange [" << -limit << ":" << limit << "]\n"
-      << (plot_line.empty() ? "plot 0 notitle" : plot_line) << "\n";
+      << PlotCommand(series, "plot 0 notitle") << "\n";
     std::snprintf(text, sizeof text,
                   "q%d error against true q%d (%s); %ld points beyond +-%.3g deg not shown", j + 1,
                   j + 1, swept ? "frames of its sweep" : "all frames", outside, limit);
@@ -124,7 +133,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
   {
     const int bins = 40;
     const double width = 2 * limit / bins;
-    std::string plot_line;
+    std::vector<std::string> series;
     long outside = 0;
     for (size_t m = 0; m < methods.size(); ++m) {
       std::vector<double> count(bins, 0);
@@ -144,15 +153,13 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
       std::vector<Point> points;
       for (int b = 0; b < bins; ++b) points.push_back({-limit + (b + 0.5) * width, count[b]});
       const std::string block = "h" + std::to_string(m);
-      DataBlock(block, points, s);
-      plot_line += (m ? ", " : "plot ") + std::string("$") + block +
-                   " using 1:2 with histeps lw 2 title " + Quoted(methods[m]);
+      series.push_back(Series(block, points, "histeps lw 2", methods[m], s));
     }
     output("error_histogram.png");
     s << "set title 'Signed error, q1-q3 pooled'\nset xlabel 'truth - estimate (deg)'\n"
       << "set ylabel 'joint estimates per bin'\nunset logscale\nset xrange [" << -limit << ":"
       << limit << "]\nset yrange [0:*]\n"
-      << (plot_line.empty() ? "plot 0 notitle" : plot_line) << "\n";
+      << PlotCommand(series, "plot 0 notitle") << "\n";
     std::snprintf(text, sizeof text,
                   "Signed error of q1-q3 pooled, %d bins of %.3g deg; %ld estimates beyond +-%.3g "
                   "deg not shown",
@@ -162,7 +169,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
 
   // |q1 error| against link 2's visible points (the paper's Fig 9), the threshold at 500.
   {
-    std::string plot_line;
+    std::vector<std::string> series;
     long outside = 0;
     for (size_t m = 0; m < methods.size(); ++m) {
       std::vector<Point> points;
@@ -173,9 +180,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
       }
       outside += beyond(points);
       const std::string block = "p" + std::to_string(m);
-      DataBlock(block, points, s);
-      plot_line += (m ? ", " : "plot ") + std::string("$") + block +
-                   " using 1:2 with points pt 7 ps 0.7 title " + Quoted(methods[m]);
+      series.push_back(Series(block, points, "points pt 7 ps 0.7", methods[m], s));
     }
     output("error_vs_link2_points.png");
     s << "set title 'q1 error against the points link 2 shows'\n"
@@ -184,7 +189,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
       << "set yrange [0:" << limit << "]\n"
       << "set arrow 1 from 500, graph 0 to 500, graph 1 nohead dt 2 lw 2\n"
       << "set label 1 'compensation below 500' at 500, graph 0.95 offset 1,0\n"
-      << (plot_line.empty() ? "plot 1 notitle" : plot_line) << "\n"
+      << PlotCommand(series, "plot 1 notitle") << "\n"
       << "unset arrow 1\nunset label 1\n";
     std::snprintf(text, sizeof text,
                   "|q1 error| against link 2's visible points (truth); the dashed line is the "
