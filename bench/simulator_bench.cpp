@@ -1,4 +1,5 @@
-// The simulator's speed: one Kinect v2 view, and a two-view paper-rig frame, with full noise.
+// The simulator's speed: one Kinect v2 view, and a two-view paper-rig frame (with and without an
+// operator), with full noise.
 //   build/cylpose_bench --benchmark_filter=BM_Render
 #include <benchmark/benchmark.h>
 
@@ -73,26 +74,35 @@ BENCHMARK(BM_RenderRays)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
-// A two-view paper-rig frame with an operator, full noise and truth; arg: threads.
-void BM_RenderFrame(benchmark::State& state) {
+// A two-view paper-rig frame, full noise and truth; arg: threads, and whether an operator stands
+// beside the arm (paper_table1 has none; occlusion scenarios do).
+void BM_RenderFrame(benchmark::State& state, bool with_operator) {
   SimulatorOptions options;
   options.threads = static_cast<int>(state.range(0));
   Simulator sim(Ur5(), PaperRig(), options);
   Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
   X_BF.translation() = Eigen::Vector3d(0.2, -0.8, -0.7);
-  const std::vector<Occluder> person = HumanOperator(X_BF);
+  const std::vector<Occluder> occluders =
+      with_operator ? HumanOperator(X_BF) : std::vector<Occluder>{};
   int frame = 0;
   RenderedFrame f;  // reused, as a streaming evaluation reuses it
   for (auto _ : state) {
-    sim.Render(frame, PaperPosture(frame), person, &f);
+    sim.Render(frame, PaperPosture(frame), occluders, &f);
     ++frame;
     benchmark::DoNotOptimize(f.truth.links[2].visible_points);
   }
   state.counters["frames_per_s"] =
       benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_RenderFrame)
+BENCHMARK_CAPTURE(BM_RenderFrame, paper_rig, false)
     ->Name("BM_Render/frame/paper_rig")
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RenderFrame, paper_rig_operator, true)
+    ->Name("BM_Render/frame/paper_rig_operator")
     ->Arg(1)
     ->Arg(2)
     ->ArgName("threads")

@@ -68,26 +68,72 @@ class CounterRng {
   std::uint64_t key_;
 };
 
+// Standard normal quantiles by table: the inverse CDF at p = k / 4096 (k = 1..4095), exact to
+// double precision (Acklam's approximation refined by Halley steps on erfc), interpolated
+// linearly in p. The error is below 4e-5 (tests check it against the exact inverse) wherever the
+// table is used, the central 1 - 2 / 128 of the probability; the two tails, where the quantile
+// curves too fast to interpolate, use InverseNormalCdf. A load and a multiply-add instead of a
+// rational function with a division: per-pixel noise is seven draws a pixel.
+class NormalTable {
+ public:
+  static constexpr int kBits = 12;
+  static constexpr int kSize = 1 << kBits;
+  static constexpr int kTailBins = kSize / 128;
+
+  NormalTable() {
+    values_[0] = values_[kSize] = 0;  // never read: the tails do not interpolate
+    for (int k = 1; k < kSize; ++k) values_[k] = static_cast<float>(ExactQuantile(1.0 * k / kSize));
+  }
+  // The quantile of p = (m + 0.5) / 2^23 for a 23-bit m.
+  float Quantile(std::uint32_t m) const {
+    const std::uint32_t bin = m >> (23 - kBits);
+    if (bin < kTailBins || bin >= kSize - kTailBins) {
+      return CounterRng::InverseNormalCdf((static_cast<float>(m) + 0.5f) * 0x1.0p-23f);
+    }
+    constexpr std::uint32_t kFracMask = (1u << (23 - kBits)) - 1;
+    const float f = (static_cast<float>(m & kFracMask) + 0.5f) * (1.0f / (1u << (23 - kBits)));
+    return values_[bin] + f * (values_[bin + 1] - values_[bin]);
+  }
+  static double ExactQuantile(double p) {
+    double x = CounterRng::InverseNormalCdf(static_cast<float>(p));
+    for (int i = 0; i < 3; ++i) {  // Halley on Phi(x) - p
+      const double e = 0.5 * std::erfc(-x / std::sqrt(2.0)) - p;
+      const double u = e * std::sqrt(2 * 3.14159265358979323846) * std::exp(x * x / 2);
+      x -= u / (1 + x * u / 2);
+    }
+    return x;
+  }
+
+ private:
+  float values_[kSize + 1];
+};
+inline const NormalTable kNormalTable;
+
 // The per-pixel generator of the renderer: one 64-bit key per pixel, then each draw k costs one
 // 32-bit finaliser (MurmurHash3's fmix32, a bijection with full avalanche) instead of two 64-bit
-// mixes. Statistically plenty for sensor noise; tests check its moments and tails.
+// mixes, and its normals come from the table. Statistically plenty for sensor noise; tests check
+// its moments and tails.
 class PixelRng {
  public:
   explicit PixelRng(std::uint64_t key)
       : lo_(static_cast<std::uint32_t>(key)), hi_(static_cast<std::uint32_t>(key >> 32)) {}
 
   float UniformF(std::uint32_t k) const {
+    return (static_cast<float>(Bits23(k)) + 0.5f) * 0x1.0p-23f;  // never 0 or 1
+  }
+  float Normal(std::uint32_t k) const { return kNormalTable.Quantile(Bits23(k)); }
+
+ private:
+  std::uint32_t Bits23(std::uint32_t k) const {
     std::uint32_t x = (lo_ + k * 0x9e3779b9u) ^ hi_;
     x ^= x >> 16;
     x *= 0x85ebca6bu;
     x ^= x >> 13;
     x *= 0xc2b2ae35u;
     x ^= x >> 16;
-    return (static_cast<float>(x >> 9) + 0.5f) * 0x1.0p-23f;  // 23 bits: never 0 or 1
+    return x >> 9;
   }
-  float Normal(std::uint32_t k) const { return CounterRng::InverseNormalCdf(UniformF(k)); }
 
- private:
   std::uint32_t lo_, hi_;
 };
 

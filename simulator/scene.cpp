@@ -1,9 +1,11 @@
 #include "simulator/scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include <embree3/rtcore.h>
 
@@ -48,9 +50,11 @@ Mesh CylinderMesh(double radius, double length, int segments) {
   return m;
 }
 
-Mesh SphereMesh(double radius, int around = 64, int up = 32) {
+// A UV sphere; with `upper_half_only`, the hemisphere z >= 0 (open at its rim).
+Mesh SphereMesh(double radius, int around = 64, int up = 32, bool upper_half_only = false) {
   Mesh m;
-  for (int j = 0; j <= up; ++j) {
+  const int rows = upper_half_only ? up / 2 : up;  // latitude bands from the north pole
+  for (int j = 0; j <= rows; ++j) {
     const double polar = kPi * j / up;
     for (int i = 0; i < around; ++i) {
       const double a = 2 * kPi * i / around;
@@ -59,7 +63,7 @@ Mesh SphereMesh(double radius, int around = 64, int up = 32) {
                               static_cast<float>(radius * std::cos(polar)));
     }
   }
-  for (int j = 0; j < up; ++j) {
+  for (int j = 0; j < rows; ++j) {
     for (int i = 0; i < around; ++i) {
       const int i1 = (i + 1) % around;
       const int a = j * around + i, b = j * around + i1;
@@ -87,11 +91,28 @@ Mesh BoxMesh(const Eigen::Vector3d& size) {
   return m;
 }
 
+// A tube closed by two hemispheres: no faces inside the solid, which would only slow the
+// traversal of every ray that meets it.
 Mesh CapsuleMesh(double radius, double length, int segments) {
-  Mesh m = CylinderMesh(radius, std::max(length, 1e-6), segments);
-  const Mesh sphere = SphereMesh(radius);
-  m.Append(sphere, Eigen::Vector3f(0, 0, static_cast<float>(length / 2)));
-  m.Append(sphere, Eigen::Vector3f(0, 0, static_cast<float>(-length / 2)));
+  Mesh m;
+  const float r = static_cast<float>(radius), h = static_cast<float>(std::max(length, 1e-6) / 2);
+  for (int i = 0; i < segments; ++i) {
+    const double a = 2 * kPi * i / segments;
+    const float x = r * static_cast<float>(std::cos(a)), y = r * static_cast<float>(std::sin(a));
+    m.vertices.emplace_back(x, y, -h);
+    m.vertices.emplace_back(x, y, h);
+  }
+  for (int i = 0; i < segments; ++i) {
+    const int j = (i + 1) % segments;
+    m.triangles.emplace_back(2 * i, 2 * j, 2 * j + 1);
+    m.triangles.emplace_back(2 * i, 2 * j + 1, 2 * i + 1);
+  }
+  // The hemispheres' rims have the tube's vertices, so the seams have no cracks.
+  Mesh top = SphereMesh(radius, segments, 32, true);
+  m.Append(top, Eigen::Vector3f(0, 0, h));
+  for (auto& v : top.vertices) v.z() = -v.z();  // the lower half: mirrored, winding reversed
+  for (auto& t : top.triangles) std::swap(t.y(), t.z());
+  m.Append(top, Eigen::Vector3f(0, 0, -h));
   return m;
 }
 
@@ -173,6 +194,7 @@ struct Scene::Impl {
   std::vector<Occluder> occluder_shapes;
   std::vector<int> object_of_world_id;          // world geometry id -> object
   std::vector<Eigen::Matrix3f> R_BG_of_object;  // to bring instanced normals into B
+  FloorPlane floor;
 
   Impl(const robots::KinematicModel& m, const SceneOptions& o) : model(&m), options(o) {
     // No "threads=N" here: Embree built on TBB turns it into a process-wide tbb::global_control,
@@ -223,15 +245,12 @@ struct Scene::Impl {
     return g;
   }
 
+  // The floor is a plane intersected analytically in Intersect, not Embree geometry: every ray
+  // of a camera looking down meets it, and as geometry its box would hold every ray inside the
+  // world's BVH. Out of the BVH, rays that miss the robot and occluders leave at the root.
   void AddFloor() {
-    Mesh quad;
-    const float z = static_cast<float>(options.floor_z_m), e = 50.0f;
-    quad.vertices = {{-e, -e, z}, {e, -e, z}, {e, e, z}, {-e, e, z}};
-    quad.triangles = {{0, 1, 2}, {0, 2, 3}};
-    RTCGeometry g = NewTriangles(quad);
-    const unsigned id = rtcAttachGeometry(world, g);
-    rtcReleaseGeometry(g);
-    MapWorldId(id, static_cast<int>(objects.size()));
+    floor.object = static_cast<int>(objects.size());
+    floor.z_m = static_cast<float>(options.floor_z_m);
     objects.push_back({kLabelFloor, options.floor_rgb.cast<float>()});
     R_BG_of_object.push_back(Eigen::Matrix3f::Identity());
   }
@@ -352,7 +371,7 @@ namespace {
 
 // Fills a 16-wide packet from rays [first, first + count).
 void FillPacket(const Eigen::Vector3f& origin, const Eigen::Vector3f* dirs, int count,
-                RTCRayHit16* rh, int* valid) {
+                const float* tfar, RTCRayHit16* rh, int* valid) {
   for (int k = 0; k < 16; ++k) {
     valid[k] = k < count ? -1 : 0;
     const Eigen::Vector3f d = k < count ? dirs[k] : Eigen::Vector3f::UnitZ();
@@ -363,7 +382,7 @@ void FillPacket(const Eigen::Vector3f& origin, const Eigen::Vector3f* dirs, int 
     rh->ray.dir_y[k] = d.y();
     rh->ray.dir_z[k] = d.z();
     rh->ray.tnear[k] = 0.0f;
-    rh->ray.tfar[k] = std::numeric_limits<float>::infinity();
+    rh->ray.tfar[k] = k < count && tfar ? tfar[k] : std::numeric_limits<float>::infinity();
     rh->ray.time[k] = 0.0f;
     rh->ray.mask[k] = ~0u;
     rh->ray.id[k] = static_cast<unsigned>(k);
@@ -377,20 +396,26 @@ void FillPacket(const Eigen::Vector3f& origin, const Eigen::Vector3f* dirs, int 
 
 namespace {
 
-// Casts the rays through `scene` in coherent 16-wide packets; `use(first, count, rh)` reads each
-// packet's results. (rtcOccluded16 would do for hit-or-miss, but hung on instanced scenes with
-// Embree 3.13.5 here, so both paths intersect.)
-template <typename Use>
+// Casts the rays through `scene` in coherent 16-wide packets, each ray ending at far(i) (a
+// callable, or nullptr for no limit); `use(first, count, rh)` reads each packet's results.
+// (rtcOccluded16 would do for hit-or-miss, but hung on instanced scenes with Embree 3.13.5 here, so
+// both paths intersect.)
+template <typename Far, typename Use>
 void CastPackets(RTCScene scene, const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B,
-                 int n, Use use) {
+                 int n, Far far, Use use) {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   alignas(64) RTCRayHit16 rh;
   alignas(64) int valid[16];
+  float tfar[16];
   for (int first = 0; first < n; first += 16) {
     const int count = std::min(16, n - first);
-    FillPacket(origin_B, dirs_B + first, count, &rh, valid);
+    if constexpr (!std::is_null_pointer_v<Far>) {
+      for (int k = 0; k < count; ++k) tfar[k] = far(first + k);
+    }
+    FillPacket(origin_B, dirs_B + first, count, std::is_null_pointer_v<Far> ? nullptr : tfar, &rh,
+               valid);
     rtcIntersect16(valid, scene, &context, &rh);
     use(first, count, rh);
   }
@@ -398,29 +423,36 @@ void CastPackets(RTCScene scene, const Eigen::Vector3f& origin_B, const Eigen::V
 
 }  // namespace
 
+const FloorPlane& Scene::floor() const { return impl_->floor; }
+
 void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
                       RayHit* hits) const {
-  CastPackets(impl_->world, origin_B, dirs_B, n, [&](int first, int count, const RTCRayHit16& rh) {
-    for (int k = 0; k < count; ++k) {
-      RayHit& out = hits[first + k];
-      if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
-        out = RayHit{};
-        continue;
-      }
-      const unsigned inst = rh.hit.instID[0][k];
-      const unsigned id = inst != RTC_INVALID_GEOMETRY_ID ? inst : rh.hit.geomID[k];
-      out.object = impl_->object_of_world_id[id];
-      out.t = rh.ray.tfar[k];
-      Eigen::Vector3f n_B(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
-      if (inst != RTC_INVALID_GEOMETRY_ID) {
-        // Ng comes back in the instanced shape's frame; the transform is rigid, so rotate it.
-        n_B = impl_->R_BG_of_object[out.object] * n_B;
-      }
-      n_B.normalize();
-      if (n_B.dot(dirs_B[first + k]) > 0) n_B = -n_B;
-      out.normal_B = n_B;
-    }
-  });
+  const Impl& impl = *impl_;
+  auto floor_t = [&](int i) { return impl.floor.T(origin_B, dirs_B[i]); };
+  CastPackets(impl.world, origin_B, dirs_B, n, floor_t,
+              [&](int first, int count, const RTCRayHit16& rh) {
+                for (int k = 0; k < count; ++k) {
+                  RayHit& out = hits[first + k];
+                  const Eigen::Vector3f& dir = dirs_B[first + k];
+                  if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {  // the floor, if anything
+                    out = impl.floor.HitAt(rh.ray.tfar[k], dir);
+                    continue;
+                  }
+                  const unsigned inst = rh.hit.instID[0][k];
+                  const unsigned id = inst != RTC_INVALID_GEOMETRY_ID ? inst : rh.hit.geomID[k];
+                  out.object = impl.object_of_world_id[id];
+                  out.t = rh.ray.tfar[k];
+                  Eigen::Vector3f n_B(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
+                  if (inst != RTC_INVALID_GEOMETRY_ID) {
+                    // Ng comes back in the instanced shape's frame; the transform is rigid, so
+                    // rotate it.
+                    n_B = impl.R_BG_of_object[out.object] * n_B;
+                  }
+                  n_B.normalize();
+                  if (n_B.dot(dir) > 0) n_B = -n_B;
+                  out.normal_B = n_B;
+                }
+              });
 }
 
 void Scene::IntersectLabelAlone(std::uint8_t label, const Eigen::Vector3f& origin_B,
@@ -430,20 +462,38 @@ void Scene::IntersectLabelAlone(std::uint8_t label, const Eigen::Vector3f& origi
     std::fill(hit, hit + n, false);
     return;
   }
-  CastPackets(alone, origin_B, dirs_B, n, [&](int first, int count, const RTCRayHit16& rh) {
-    for (int k = 0; k < count; ++k) hit[first + k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-  });
+  CastPackets(alone, origin_B, dirs_B, n, nullptr,
+              [&](int first, int count, const RTCRayHit16& rh) {
+                for (int k = 0; k < count; ++k)
+                  hit[first + k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+              });
 }
+
+namespace {
+
+void AppendCorners(const Eigen::AlignedBox3f& bounds_G, const Eigen::Isometry3d& X_BG,
+                   std::vector<Eigen::Vector3d>* corners) {
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3f corner = bounds_G.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c));
+    corners->push_back(X_BG * corner.cast<double>());
+  }
+}
+
+}  // namespace
 
 std::vector<Eigen::Vector3d> Scene::LabelBoundsCorners(std::uint8_t label) const {
   std::vector<Eigen::Vector3d> corners;
   for (const Impl::Instance& inst : impl_->robot) {
-    if (impl_->objects[inst.object].label != label) continue;
-    for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3f corner =
-          inst.bounds_G.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c));
-      corners.push_back(inst.X_BG * corner.cast<double>());
-    }
+    if (impl_->objects[inst.object].label == label)
+      AppendCorners(inst.bounds_G, inst.X_BG, &corners);
+  }
+  return corners;
+}
+
+std::vector<Eigen::Vector3d> Scene::ObjectBoundsCorners() const {
+  std::vector<Eigen::Vector3d> corners;
+  for (const auto* list : {&impl_->robot, &impl_->occluders}) {
+    for (const Impl::Instance& inst : *list) AppendCorners(inst.bounds_G, inst.X_BG, &corners);
   }
   return corners;
 }

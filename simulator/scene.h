@@ -6,7 +6,9 @@
 // chord error r (1 - cos(pi / 128)) is 0.022 mm at the UR5's largest radius, 0.074 m, well under
 // the 0.1 mm asked for), spheres as 64 x 32 UV spheres.
 
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -44,6 +46,36 @@ struct RayHit {
   Eigen::Vector3f normal_B{Eigen::Vector3f::Zero()};  // unit, facing the ray
 };
 
+// The floor: a 100 m square, a plane intersected analytically (Embree does not hold it).
+struct FloorPlane {
+  int object{-1};  // Scene::object() index; -1: the scene has no floor
+  float z_m{0};
+  static constexpr float kHalfSize = 50.0f;
+
+  // Embree's t of the ray's hit (origin + t dir), infinity if none.
+  float T(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir) const {
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    if (object < 0 || dir.z() == 0) return kInf;
+    const float t = (z_m - origin.z()) / dir.z();
+    if (!(t > 0)) return kInf;
+    const float x = origin.x() + t * dir.x(), y = origin.y() + t * dir.y();
+    return std::abs(x) <= kHalfSize && std::abs(y) <= kHalfSize ? t : kInf;
+  }
+  // The hit at t (from T, or a cast limited by it that met nothing closer).
+  RayHit HitAt(float t, const Eigen::Vector3f& dir) const {
+    RayHit hit;
+    if (t < std::numeric_limits<float>::infinity()) {
+      hit.object = object;
+      hit.t = t;
+      hit.normal_B = Eigen::Vector3f(0, 0, dir.z() > 0 ? -1.0f : 1.0f);
+    }
+    return hit;
+  }
+  RayHit Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir) const {
+    return HitAt(T(origin, dir), dir);
+  }
+};
+
 class Scene {
  public:
   struct Object {
@@ -75,6 +107,11 @@ class Scene {
   // Corners of the axis-aligned bounds (in B) of every object of `label` as currently posed;
   // empty when the label has no object.
   std::vector<Eigen::Vector3d> LabelBoundsCorners(std::uint8_t label) const;
+  // The same for every object but the floor (robot and occluders), eight corners each.
+  std::vector<Eigen::Vector3d> ObjectBoundsCorners() const;
+  // What Intersect returns for a ray that meets no object of ObjectBoundsCorners() is
+  // floor().Intersect(origin, dir): the floor or nothing.
+  const FloorPlane& floor() const;
 
  private:
   struct Impl;

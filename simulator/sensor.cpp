@@ -18,6 +18,11 @@
 namespace cylpose::simulator {
 namespace {
 
+// The rays a thread queues for Embree, reused across rows and calls.
+thread_local std::vector<int> scratch_cast;
+thread_local std::vector<Eigen::Vector3f> scratch_cast_dirs;
+thread_local std::vector<RayHit> scratch_cast_hits;
+
 // Draw indices within one pixel's stream; each is one uniform (and one normal made from it).
 enum Draw : std::uint64_t {
   kDrawLateralU = 0,
@@ -36,8 +41,11 @@ enum Draw : std::uint64_t {
 struct Scratch {
   CameraIntrinsics table_intrinsics;
   std::vector<Eigen::Vector2f> xy_centre;  // undistorted normalized pixel centres
+  Eigen::AlignedBox2f xy_extent;           // theirs, widened by a margin for jittered rays
   std::vector<Eigen::Vector3f> dir_B;      // camera rays (x/z, y/z, 1) rotated into B
   std::vector<RayHit> hits;
+  std::vector<float> cos_theta;            // of each hit, after the final cast
+  std::vector<Eigen::Vector2f> lateral_n;  // each pixel's two lateral normal draws
   std::vector<float> depth_m, before;
   std::vector<Eigen::Vector3f> alone_dirs;
 };
@@ -60,6 +68,12 @@ inline float AcosUnit(float x) {
   return std::sqrt(std::max(0.0f, 1.0f - x)) * p;
 }
 
+// LateralSigmaPx in float, for theta from AcosUnit (at most pi / 2).
+inline float LateralSigmaPxF(float theta) {
+  theta = std::min(theta, static_cast<float>(kMaxTheta));
+  return kLateralSigma0 + 0.035f * theta / (static_cast<float>(kPi / 2) - theta);
+}
+
 void RequireFiniteRange(double value, double lo, double hi, const std::string& source,
                         const char* field) {
   if (!(std::isfinite(value) && value >= lo && value <= hi)) {
@@ -67,6 +81,54 @@ void RequireFiniteRange(double value, double lo, double hi, const std::string& s
                      "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   }
 }
+
+// Which rays of a view may meet an object other than the floor: a grid over normalized camera
+// coordinates (x/z, y/z), a cell marked when the projection of some object's bounding box
+// overlaps it. A ray in an unmarked cell meets the floor or nothing, which FloorPlane answers
+// without Embree; in the paper rig that is over 90 % of a view. Conservative: a box
+// reaching behind the camera marks everything, and a ray outside the grid is always cast.
+class FrustumGrid {
+ public:
+  FrustumGrid(const std::vector<Eigen::Vector3d>& corners_B, const Eigen::Isometry3d& X_BC,
+              const Eigen::AlignedBox2f& extent) {
+    lo_ = extent.min();
+    const Eigen::Vector2f size = extent.sizes();
+    inv_cell_ = Eigen::Vector2f(kCells / size.x(), kCells / size.y());
+    marked_.assign(kCells * kCells, 0);
+    const Eigen::Isometry3d X_CB = X_BC.inverse();
+    for (size_t box = 0; box + 8 <= corners_B.size(); box += 8) {
+      Eigen::AlignedBox2f rect;
+      for (size_t c = box; c < box + 8; ++c) {
+        const Eigen::Vector3d p_C = X_CB * corners_B[c];
+        if (p_C.z() < 1e-3) {
+          std::fill(marked_.begin(), marked_.end(), 1);
+          return;
+        }
+        rect.extend(Eigen::Vector2f(static_cast<float>(p_C.x() / p_C.z()),
+                                    static_cast<float>(p_C.y() / p_C.z())));
+      }
+      const Eigen::Vector2f a = (rect.min() - lo_).cwiseProduct(inv_cell_);
+      const Eigen::Vector2f b = (rect.max() - lo_).cwiseProduct(inv_cell_);
+      const int x0 = std::max(0, static_cast<int>(std::floor(a.x())));
+      const int y0 = std::max(0, static_cast<int>(std::floor(a.y())));
+      const int x1 = std::min(kCells - 1, static_cast<int>(std::floor(b.x())));
+      const int y1 = std::min(kCells - 1, static_cast<int>(std::floor(b.y())));
+      for (int y = y0; y <= y1; ++y) {
+        for (int x = x0; x <= x1; ++x) marked_[y * kCells + x] = 1;
+      }
+    }
+  }
+  bool MayHitObject(float x, float y) const {
+    const float cx = (x - lo_.x()) * inv_cell_.x(), cy = (y - lo_.y()) * inv_cell_.y();
+    if (!(cx >= 0 && cy >= 0 && cx < kCells && cy < kCells)) return true;
+    return marked_[static_cast<int>(cy) * kCells + static_cast<int>(cx)] != 0;
+  }
+
+ private:
+  static constexpr int kCells = 128;
+  Eigen::Vector2f lo_, inv_cell_;
+  std::vector<std::uint8_t> marked_;
+};
 
 template <typename F>
 void ParallelRows(int rows, int threads, F body) {
@@ -212,6 +274,10 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
     for (int v = 0; v < H; ++v) {
       for (int u = 0; u < W; ++u) scratch.xy_centre[v * W + u] = K.Undistort(u, v).cast<float>();
     }
+    Eigen::AlignedBox2f extent;
+    for (const Eigen::Vector2f& xy : scratch.xy_centre) extent.extend(xy);
+    const Eigen::Vector2f margin = 0.1f * extent.sizes();
+    scratch.xy_extent = Eigen::AlignedBox2f(extent.min() - margin, extent.max() + margin);
     scratch.table_intrinsics = K;
   }
   const std::vector<Eigen::Vector2f>& xy_centre = scratch.xy_centre;
@@ -233,47 +299,69 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
 
   // 1. Rays (jittered by the lateral noise's theta-free part) and the cast. The incidence-
   // dependent part of the lateral sigma matters only near grazing incidence: those pixels are
-  // cast again with their full sigma (same normal draws: same direction of displacement).
+  // cast again with their full sigma (same normal draws: same direction of displacement). Rays
+  // the frustum grid clears meet only the floor and skip Embree.
   std::vector<Eigen::Vector3f>& dir_B = scratch.dir_B;
   std::vector<RayHit>& hits = scratch.hits;
+  std::vector<float>& cos_of = scratch.cos_theta;
   dir_B.resize(N);
   hits.resize(N);
+  cos_of.resize(N);
+  const FrustumGrid grid(scene.ObjectBoundsCorners(), X_BC, scratch.xy_extent);
+  auto cos_theta_of = [&](int i) {
+    return hits[i].object < 0
+               ? 1.0f
+               : std::clamp(-hits[i].normal_B.dot(dir_B[i]) / dir_B[i].norm(), 0.0f, 1.0f);
+  };
+  std::vector<Eigen::Vector2f>& lateral_n = scratch.lateral_n;
+  lateral_n.resize(N);
+  const FloorPlane floor = scene.floor();
   auto cast_rows = [&](int r0, int r1) {
-    std::vector<int> again;
-    std::vector<Eigen::Vector3f> again_dirs;
-    std::vector<RayHit> again_hits;
-    for (int v = r0; v < r1; ++v) {
-      for (int u = 0; u < W; ++u) {
-        const int i = v * W + u;
-        float du = 0, dv = 0;
-        if (noise.lateral) {
-          const PixelRng rng = rng_of(i);
-          du = kLateralSigma0 * rng.Normal(kDrawLateralU);
-          dv = kLateralSigma0 * rng.Normal(kDrawLateralV);
-        }
-        dir_B[i] = R_BC * ray_C(i, du, dv);
+    std::vector<int>& cast = scratch_cast;  // pixels whose rays go to Embree
+    std::vector<Eigen::Vector3f>& cast_dirs = scratch_cast_dirs;
+    std::vector<RayHit>& cast_hits = scratch_cast_hits;
+    // Pixel i's ray dir_B[i], whose normalized coordinates are xy, meets the floor (or nothing)
+    // now if the grid clears it, else is queued for Embree.
+    auto shoot = [&](int i, const Eigen::Vector2f& xy) {
+      if (grid.MayHitObject(xy.x(), xy.y())) {
+        cast.push_back(i);
+        cast_dirs.push_back(dir_B[i]);
+      } else {
+        hits[i] = floor.Intersect(origin_B, dir_B[i]);
       }
-      scene.Intersect(origin_B, &dir_B[v * W], W, &hits[v * W]);
-      if (!noise.lateral) continue;
-      again.clear();
-      again_dirs.clear();
-      for (int u = 0; u < W; ++u) {
-        const int i = v * W + u;
-        if (hits[i].object < 0) continue;
-        const float cos_theta =
-            std::clamp(-hits[i].normal_B.dot(dir_B[i]) / dir_B[i].norm(), -1.0f, 1.0f);
-        if (cos_theta >= kRecastCos) continue;
-        const float sigma = static_cast<float>(LateralSigmaPx(AcosUnit(cos_theta)));
+    };
+    auto flush = [&] {
+      cast_hits.resize(cast.size());
+      scene.Intersect(origin_B, cast_dirs.data(), static_cast<int>(cast.size()), cast_hits.data());
+      for (size_t k = 0; k < cast.size(); ++k) hits[cast[k]] = cast_hits[k];
+      cast.clear();
+      cast_dirs.clear();
+    };
+    const int i0 = r0 * W, i1 = r1 * W;
+    for (int i = i0; i < i1; ++i) {
+      Eigen::Vector2f n(0, 0);
+      if (noise.lateral) {
         const PixelRng rng = rng_of(i);
-        dir_B[i] =
-            R_BC * ray_C(i, sigma * rng.Normal(kDrawLateralU), sigma * rng.Normal(kDrawLateralV));
-        again.push_back(i);
-        again_dirs.push_back(dir_B[i]);
+        n = Eigen::Vector2f(rng.Normal(kDrawLateralU), rng.Normal(kDrawLateralV));
       }
-      again_hits.resize(again.size());
-      scene.Intersect(origin_B, again_dirs.data(), static_cast<int>(again.size()),
-                      again_hits.data());
-      for (size_t k = 0; k < again.size(); ++k) hits[again[k]] = again_hits[k];
+      lateral_n[i] = n;
+      const Eigen::Vector3f r = ray_C(i, kLateralSigma0 * n.x(), kLateralSigma0 * n.y());
+      dir_B[i] = R_BC * r;
+      shoot(i, r.head<2>());
+    }
+    flush();
+    for (int i = i0; i < i1; ++i) {
+      cos_of[i] = cos_theta_of(i);
+      if (!noise.lateral || hits[i].object < 0 || cos_of[i] >= kRecastCos) continue;
+      const float sigma = LateralSigmaPxF(AcosUnit(cos_of[i]));
+      const Eigen::Vector3f r = ray_C(i, sigma * lateral_n[i].x(), sigma * lateral_n[i].y());
+      dir_B[i] = R_BC * r;
+      shoot(i, r.head<2>());
+    }
+    flush();
+    if (!noise.lateral) return;
+    for (int i = i0; i < i1; ++i) {
+      if (cos_of[i] < kRecastCos) cos_of[i] = cos_theta_of(i);
     }
   };
   ParallelRows(H, threads, cast_rows);
@@ -297,7 +385,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
       const Scene::Object& object = scene.object(hit.object);
       out.label[i] = object.label;
       const PixelRng rng = rng_of(i);
-      const float cos_theta = std::clamp(-hit.normal_B.dot(dir_B[i]) / dir_B[i].norm(), 0.0f, 1.0f);
+      const float cos_theta = cos_of[i];
       const double theta = AcosUnit(cos_theta);
       // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
       const float lambert = std::max(0.0f, -hit.normal_B.dot(light_B));

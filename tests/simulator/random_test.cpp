@@ -1,5 +1,6 @@
 #include "simulator/random.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -69,6 +70,29 @@ TEST(PixelRng, NeighbouringDrawsAreUncorrelated) {
   // Correlation estimates have standard error 1 / sqrt(n) = 0.0022: 0.01 is 4.5 of them.
   EXPECT_NEAR(sum_xy / n, 0.0, 0.01);
   EXPECT_NEAR(sum_xz / n, 0.0, 0.01);
+}
+
+TEST(NormalTable, QuantilesMatchTheExactInverseCdf) {
+  // Every 7th of the 2^23 inputs, tails (formula) and table (interpolation) alike. The bound:
+  // linear interpolation errs by h^2 / 8 max |f''| per bin, at most 4e-5 at the table's outer
+  // bins; the float formula of the tails errs by up to 4e-4 at 5 sigma. Either is far below what
+  // sensor noise quantised to 1 mm or one colour level can show.
+  double worst_table = 0, worst_tail = 0;
+  for (std::uint32_t m = 0; m < (1u << 23); m += 7) {
+    const double p = (m + 0.5) * 0x1.0p-23;
+    const double error = std::abs(kNormalTable.Quantile(m) - NormalTable::ExactQuantile(p));
+    const std::uint32_t bin = m >> (23 - NormalTable::kBits);
+    const bool tail =
+        bin < NormalTable::kTailBins || bin >= NormalTable::kSize - NormalTable::kTailBins;
+    (tail ? worst_tail : worst_table) = std::max(tail ? worst_tail : worst_table, error);
+  }
+  EXPECT_LT(worst_table, 5e-5);
+  EXPECT_LT(worst_tail, 5e-4);
+  // Symmetric to float rounding, and monotone across a bin edge.
+  EXPECT_NEAR(kNormalTable.Quantile(1000000), -kNormalTable.Quantile((1u << 23) - 1 - 1000000),
+              1e-5);
+  const std::uint32_t edge = 1500u << (23 - NormalTable::kBits);
+  EXPECT_LT(kNormalTable.Quantile(edge - 1), kNormalTable.Quantile(edge));
 }
 
 TEST(CounterRng, DrawsDependOnlyOnTheirKeyAndIndex) {

@@ -12,6 +12,7 @@
 #include "core/units.h"
 #include "robots/kinematic_model.h"
 #include "robots/urdf.h"
+#include "simulator/occluder.h"
 #include "simulator/rig.h"
 #include "simulator/scene.h"
 
@@ -122,6 +123,51 @@ TEST(Sensor, CylinderSideOnHasThePinholeWidthAndItsPointsLieOnTheSurface) {
   EXPECT_LT(worst, 0.1e-3);
 }
 
+// A capsule (the operator's parts) tilted 60 degrees from the view axis, so that the camera sees
+// its tube and one end: every point lies on the surface (no crack at the seams lets a ray through
+// to the inside), and its nearest point is the end's apex.
+TEST(Sensor, CapsulePointsLieOnItsSurface) {
+  const double r = 0.08, length = 0.4, distance = 1.2;
+  Occluder capsule;
+  capsule.shape = OccluderShape::kCapsule;
+  capsule.radius_m = r;
+  capsule.length_m = length;
+  capsule.X_BO.linear() =
+      Eigen::AngleAxisd(DegToRad(30), Eigen::Vector3d::UnitX()).toRotationMatrix();
+  SceneOptions options;
+  options.floor = false;
+  const robots::KinematicModel robot = OneLinkRobot({});
+  Scene scene(robot, options);
+  scene.SetOccluders({capsule});
+  const SensorModel sensor = Clean();
+  // On -y looking at the centre: the axis is 60 degrees from the line of sight.
+  const Eigen::Isometry3d X_BC =
+      LookAt(Eigen::Vector3d(0, -distance, 0), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ());
+  const RenderedView view = RenderView(scene, sensor, X_BC, 1, 0, 0);
+  const Eigen::Vector3d a = capsule.X_BO * Eigen::Vector3d(0, 0, -length / 2);
+  const Eigen::Vector3d b = capsule.X_BO * Eigen::Vector3d(0, 0, length / 2);
+  double worst = 0;
+  int points = 0, on_end = 0, facing_away = 0;
+  for (int i = 0; i < sensor.intrinsics.num_pixels(); ++i) {
+    const pcl::PointXYZRGB& p = (*view.cloud)[i];
+    if (!std::isfinite(p.z)) continue;
+    const Eigen::Vector3d p_B = X_BC * Eigen::Vector3d(p.x, p.y, p.z);
+    const double s = std::clamp((p_B - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+    on_end += s == 0.0 || s == 1.0;
+    const Eigen::Vector3d outward = p_B - (a + s * (b - a));
+    worst = std::max(worst, std::abs(outward.norm() - r));
+    // A ray through a crack would meet the inside of the far wall, whose outward normal faces
+    // away from the camera; facets at the silhouette may turn away by a few degrees.
+    facing_away += outward.normalized().dot((X_BC.translation() - p_B).normalized()) < -0.05;
+    ++points;
+  }
+  EXPECT_GT(points, 5000);
+  EXPECT_GT(on_end, 500);
+  EXPECT_EQ(facing_away, 0);
+  // The ends' 32 latitude bands leave a chord error of r (1 - cos(pi / 32)) = 0.39 mm.
+  EXPECT_LT(worst, 0.4e-3);
+}
+
 // Noise-free, two cameras see the same surfaces: each point of camera 1 on the arm,
 // looked up in camera 2's depth image (bilinear, where camera 2 sees the same link at all four
 // neighbours), agrees with camera 2's depth.
@@ -193,6 +239,56 @@ TEST(Sensor, TwoCamerasNoiseFreeCloudsAgreeWhereTheyOverlap) {
   // Bilinear interpolation over a curved surface sampled every ~4 mm errs by ~0.03 mm, and near
   // silhouettes by more; 1 mm for 99 % of points is the bound with room for those.
   EXPECT_LT(p99, 1e-3);
+}
+
+// The renderer sends to Embree only the rays that may meet an object (a frustum grid of the
+// objects' projected boxes) and intersects the rest with the floor plane itself. That must be
+// exact: a noise-free render equals, pixel for pixel, a direct cast of every pixel-centre ray,
+// here with the arm, an operator beside it and the floor all in view.
+TEST(Sensor, CullingRaysThatMissEveryObjectChangesNoPixel) {
+  const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  Scene scene(robot);
+  Eigen::VectorXd q(6);
+  q << DegToRad(-30), DegToRad(-90), DegToRad(20), DegToRad(-90), 0, 0;
+  scene.SetPosture(q);
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+  X_BF.translation() = Eigen::Vector3d(0.2, -0.8, -0.7);
+  scene.SetOccluders(HumanOperator(X_BF));
+  const Rig rig = PaperRig(Clean());
+  for (const RigCamera& camera : rig.cameras) {
+    SensorModel sensor = camera.sensor;
+    sensor.min_range_m = 0;
+    sensor.max_range_m = 1e3;
+    const RenderedView view = RenderView(scene, sensor, camera.X_BC, 1, 0, 0);
+    const CameraIntrinsics& K = sensor.intrinsics;
+    std::vector<Eigen::Vector3f> dirs;
+    for (int v = 0; v < K.height_px; ++v) {
+      for (int u = 0; u < K.width_px; ++u) {
+        const Eigen::Vector2d xy = K.Undistort(u, v);
+        dirs.push_back(camera.X_BC.linear().cast<float>() *
+                       Eigen::Vector3f(static_cast<float>(xy.x()), static_cast<float>(xy.y()), 1));
+      }
+    }
+    std::vector<RayHit> hits(dirs.size());
+    scene.Intersect(camera.X_BC.translation().cast<float>(), dirs.data(),
+                    static_cast<int>(dirs.size()), hits.data());
+    int floor = 0, objects = 0, wrong = 0;
+    for (size_t i = 0; i < dirs.size(); ++i) {
+      const std::uint8_t label =
+          hits[i].object < 0 ? std::uint8_t{kLabelNothing} : scene.object(hits[i].object).label;
+      floor += label == kLabelFloor;
+      objects += label != kLabelFloor && label != kLabelNothing;
+      // Depth is stored in uint16 millimetres: nothing beyond 65.535 m (the far floor).
+      const float z = (*view.cloud)[i].z;
+      const bool returned = label != kLabelNothing && hits[i].t <= 65.535f;
+      const bool same = view.label[i] == label && (returned ? z == hits[i].t : !std::isfinite(z));
+      wrong += !same;
+    }
+    // Both kinds of ray are in the view in numbers, so both paths were taken.
+    EXPECT_GT(floor, 10000);
+    EXPECT_GT(objects, 10000);
+    EXPECT_EQ(wrong, 0) << camera.name;
+  }
 }
 
 // A scene with edges, dark links and grazing surfaces for the noise parts: the UR5 from camera 1.
