@@ -1,11 +1,16 @@
-// The estimator end to end on rendered paper-rig frames (Kinect v2 noise):
-//   build/cylpose_bench --benchmark_filter=BM_Estimate
-// Named BM_Estimate/<method>/<impl> (DESIGN.md section 5): impl fast (estimator/fast.h) or
-// pcl_reference (PCL's stock classes, as the paper's was), measured in the same run.
+// The estimator end to end and stage by stage on rendered paper-rig frames (Kinect v2 noise):
+//   build/cylpose_bench --benchmark_filter='BM_Estimate|BM_Stage'
+// Named BM_Estimate/<method>/<impl> (DESIGN.md section 5) and BM_Stage/<stage>/<impl>: impl fast
+// (estimator/fast.h) or pcl_reference (PCL's stock classes, as the paper's was), measured in the
+// same run.
 #include <benchmark/benchmark.h>
+
+#include <memory>
 
 #include "core/units.h"
 #include "estimator/estimator.h"
+#include "estimator/fast.h"
+#include "estimator/stages.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
 
@@ -80,6 +85,156 @@ BENCHMARK_CAPTURE(BM_Estimate, proposed_reference, Method::kProposed, Implementa
     ->Name("BM_Estimate/proposed/pcl_reference")
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
+
+// Each stage alone, on its real input: the same eight frames, the proposed method's options
+// (its adaptive normal neighbourhoods). Inputs are prepared before timing; counter points_per_s
+// counts the stage's input points (segment: every pixel of both views).
+struct ReferenceFrame {
+  Cloud::Ptr merged, cropped;
+  std::array<Cloud::Ptr, 3> clusters, filtered;
+  std::array<Normals::Ptr, 3> normals;
+  std::array<int, 3> k{};
+};
+const EstimatorOptions& Proposed(Implementation implementation) {
+  static const EstimatorOptions fast = EstimatorOptions::ForMethod(Method::kProposed);
+  static const EstimatorOptions reference =
+      EstimatorOptions::ForMethod(Method::kProposed, Implementation::kPclReference);
+  return implementation == Implementation::kFast ? fast : reference;
+}
+const std::vector<ReferenceFrame>& ReferenceFrames() {
+  static const std::vector<ReferenceFrame> frames = [] {
+    const EstimatorOptions& o = Proposed(Implementation::kPclReference);
+    std::vector<ReferenceFrame> out;
+    for (const Observation& observation : Frames()) {
+      ReferenceFrame f;
+      f.merged = MergeViews(observation);
+      f.cropped = CropToBox(*f.merged, o.crop_min_m, o.crop_max_m);
+      f.clusters = SegmentByColour(*f.cropped, o.colour);
+      for (int c = 0; c < 3; ++c) {
+        f.filtered[c] = RemoveStatisticalOutliers(*f.clusters[c], o.outlier_k, o.outlier_alpha);
+        f.k[c] = std::min<int>(
+            AdaptiveNeighbourCount(*f.filtered[c], o.expected_radius_m[c], o.patch_fraction,
+                                   o.adaptive_k_min, o.adaptive_k_max),
+            static_cast<int>(f.filtered[c]->size()) - 1);
+        f.normals[c] = EstimateNormals(*f.filtered[c], f.k[c]);
+      }
+      out.push_back(std::move(f));
+    }
+    return out;
+  }();
+  return frames;
+}
+// The fast stages, each frame segmented and filtered once (for the normals and fit stages).
+std::vector<std::unique_ptr<fast::Stages>>& FastFrames() {
+  static std::vector<std::unique_ptr<fast::Stages>> frames = [] {
+    const EstimatorOptions& o = Proposed(Implementation::kFast);
+    std::vector<std::unique_ptr<fast::Stages>> out;
+    for (const Observation& observation : Frames()) {
+      auto stages = std::make_unique<fast::Stages>();
+      stages->Segment(observation, o);
+      for (int c = 0; c < 3; ++c) {
+        stages->RemoveOutliers(c, o);
+        stages->EstimateNormals(c, fast::NormalNeighbours(stages->points(c), c, o));
+      }
+      out.push_back(std::move(stages));
+    }
+    return out;
+  }();
+  return frames;
+}
+
+enum class Stage { kSegment, kFilter, kNormals, kFit };
+
+void BM_Stage(benchmark::State& state, Stage stage, Implementation implementation) {
+  const std::vector<Observation>& frames = Frames();
+  const EstimatorOptions& o = Proposed(implementation);
+  const bool reference = implementation == Implementation::kPclReference;
+  if (reference) ReferenceFrames();
+  if (!reference) FastFrames();
+  fast::Stages scratch;  // the fast segment and filter stages' own, rebuilt every iteration
+  size_t i = 0;
+  double points = 0;
+  for (auto _ : state) {
+    const size_t f = i++ % frames.size();
+    if (reference) {
+      const ReferenceFrame& r = ReferenceFrames()[f];
+      switch (stage) {
+        case Stage::kSegment: {
+          const Cloud::Ptr merged = MergeViews(frames[f]);
+          const Cloud::Ptr cropped = CropToBox(*merged, o.crop_min_m, o.crop_max_m);
+          benchmark::DoNotOptimize(SegmentByColour(*cropped, o.colour));
+          for (const View& v : frames[f].views) points += v.cloud->size();
+          break;
+        }
+        case Stage::kFilter:
+          for (int c = 0; c < 3; ++c) {
+            benchmark::DoNotOptimize(
+                RemoveStatisticalOutliers(*r.clusters[c], o.outlier_k, o.outlier_alpha));
+            points += r.clusters[c]->size();
+          }
+          break;
+        case Stage::kNormals:
+          for (int c = 0; c < 3; ++c) {
+            benchmark::DoNotOptimize(EstimateNormals(*r.filtered[c], r.k[c]));
+            points += r.filtered[c]->size();
+          }
+          break;
+        case Stage::kFit:
+          for (int c = 0; c < 3; ++c) {
+            benchmark::DoNotOptimize(FitCylinder(*r.filtered[c], *r.normals[c], o).inliers);
+            points += r.filtered[c]->size();
+          }
+          break;
+      }
+      continue;
+    }
+    fast::Stages& prepared = *FastFrames()[f];
+    switch (stage) {
+      case Stage::kSegment:
+        scratch.Segment(frames[f], o);
+        for (const View& v : frames[f].views) points += v.cloud->size();
+        break;
+      case Stage::kFilter:
+        state.PauseTiming();
+        scratch.Segment(frames[f], o);
+        state.ResumeTiming();
+        for (int c = 0; c < 3; ++c) {
+          points += scratch.num_points(c);
+          scratch.RemoveOutliers(c, o);
+        }
+        break;
+      case Stage::kNormals:
+        // Recomputes the prepared frame's normals in place: the same input every time.
+        for (int c = 0; c < 3; ++c) {
+          prepared.EstimateNormals(c, fast::NormalNeighbours(prepared.points(c), c, o));
+          points += prepared.num_points(c);
+        }
+        break;
+      case Stage::kFit:
+        for (int c = 0; c < 3; ++c) {
+          benchmark::DoNotOptimize(
+              fast::FitCylinder(prepared.points(c), prepared.normals(c), o, 1 + c).inliers);
+          points += prepared.num_points(c);
+        }
+        break;
+    }
+  }
+  state.counters["points_per_s"] = benchmark::Counter(points, benchmark::Counter::kIsRate);
+}
+
+#define CYLPOSE_STAGE(stage, name)                                                           \
+  BENCHMARK_CAPTURE(BM_Stage, name##_fast, Stage::stage, Implementation::kFast)              \
+      ->Name("BM_Stage/" #name "/fast")                                                      \
+      ->UseRealTime()                                                                        \
+      ->Unit(benchmark::kMillisecond);                                                       \
+  BENCHMARK_CAPTURE(BM_Stage, name##_reference, Stage::stage, Implementation::kPclReference) \
+      ->Name("BM_Stage/" #name "/pcl_reference")                                             \
+      ->UseRealTime()                                                                        \
+      ->Unit(benchmark::kMillisecond)
+CYLPOSE_STAGE(kSegment, segment);
+CYLPOSE_STAGE(kFilter, filter);
+CYLPOSE_STAGE(kNormals, normals);
+CYLPOSE_STAGE(kFit, fit);
 
 }  // namespace
 }  // namespace cylpose::estimator

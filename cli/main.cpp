@@ -4,13 +4,17 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 
@@ -186,8 +190,11 @@ struct OverlayCandidate {
   std::string method;
 };
 
-// Streams simulator -> estimators -> scores: a frame's clouds are dropped once it is scored, so
-// memory grows only by one errors.csv row per frame and method.
+// Streams simulator -> estimators -> scores on `threads` workers, each with its own simulator
+// rendering and estimating whole frames on one thread (less waiting than splitting a frame).
+// A frame's clouds are dropped once it is scored, so memory grows only by one errors.csv row per
+// frame and method; rows are kept per frame and joined in frame order, so the output does not
+// depend on the thread count.
 int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
                 const std::string& methods_arg, int max_frames, int threads,
                 const std::string& shard_arg, const std::string& impl_arg) {
@@ -202,7 +209,7 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
   }
   const reports::Shard shard =
       shard_arg.empty() ? reports::Shard{} : reports::ParseShard(shard_arg, "--shard");
-  ScenarioSimulator run(scenario, threads, max_frames);
+  if (threads < 1) throw InputError("--threads", "", "must be >= 1");
 
   reports::Evaluation evaluation;
   evaluation.scenario = scenario.name;
@@ -216,35 +223,81 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
       std::cerr << "gate '" << g.name << "' not judged: --methods leaves out " << g.method << "\n";
     }
   }
+  const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
+  const int num_frames =
+      max_frames > 0 ? std::min(max_frames, scenario.num_frames()) : scenario.num_frames();
+  std::vector<int> frames;  // this shard's
+  for (int f = shard.index; f < num_frames; f += shard.count) frames.push_back(f);
+  const int total = static_cast<int>(frames.size());
+  const int workers = std::max(1, std::min(threads, total));
+
   cli::InstallInterruptHandlers();
-  OverlayCandidate overlay;
-  int total = 0;
-  for (int f = shard.index; f < run.frames; f += shard.count) ++total;
-  const Progress progress(total);
-  simulator::RenderedFrame frame;
-  for (int f = shard.index; f < run.frames; f += shard.count) {
-    progress.Update(evaluation.frames);
-    if (const int signal = cli::InterruptSignal(); signal != 0) {
-      std::cerr << "interrupted after " << evaluation.frames << " of " << total
-                << " frames; nothing written\n";
-      return ExitInterrupted(signal);
-    }
-    run.sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
-    const std::array<double, 3> truth = {RadToDeg(frame.truth.q_rad[0]),
-                                         RadToDeg(frame.truth.q_rad[1]),
-                                         RadToDeg(frame.truth.q_rad[2])};
-    const int link2 = frame.truth.links[2].visible_points;
-    for (size_t m = 0; m < methods.size(); ++m) {
-      const JointEstimate e = estimator::Estimate(frame.observation, options[m]);
-      evaluation.rows.push_back(
-          reports::MakeErrorRow(f, methods[m], truth, e, link2, scenario.swept_joint[f]));
-      if (m + 1 == methods.size() && (overlay.frame < 0 || link2 < overlay.link2_points)) {
-        overlay = {f, link2, frame.observation.views[0], e, truth, methods[m]};
+  std::vector<std::vector<reports::ErrorRow>> rows(frames.size());
+  std::vector<OverlayCandidate> overlays(workers);  // each worker's best
+  std::atomic<int> next{0}, done{0};
+  std::atomic<bool> stop{false};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto work = [&](int w) {
+    try {
+      simulator::Simulator sim(model, scenario.rig, ScenarioSimulator::Options(scenario, 1));
+      simulator::RenderedFrame frame;
+      OverlayCandidate& overlay = overlays[w];
+      for (int k = next++; k < total && !stop; k = next++) {
+        if (cli::InterruptSignal() != 0) break;
+        const int f = frames[k];
+        sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
+        const std::array<double, 3> truth = {RadToDeg(frame.truth.q_rad[0]),
+                                             RadToDeg(frame.truth.q_rad[1]),
+                                             RadToDeg(frame.truth.q_rad[2])};
+        const int link2 = frame.truth.links[2].visible_points;
+        for (size_t m = 0; m < methods.size(); ++m) {
+          const JointEstimate e = estimator::Estimate(frame.observation, options[m]);
+          rows[k].push_back(
+              reports::MakeErrorRow(f, methods[m], truth, e, link2, scenario.swept_joint[f]));
+          // Frames come to a worker in increasing order: a tie keeps the earlier one.
+          if (m + 1 == methods.size() && (overlay.frame < 0 || link2 < overlay.link2_points)) {
+            overlay = {f, link2, frame.observation.views[0], e, truth, methods[m]};
+          }
+        }
+        ++done;
       }
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      stop = true;
     }
-    ++evaluation.frames;
+  };
+  {
+    const Progress progress(total);
+    std::vector<std::thread> pool;
+    for (int w = 1; w < workers; ++w) pool.emplace_back(work, w);
+    std::thread first(work, 0);
+    while (done < total && !stop && cli::InterruptSignal() == 0) {
+      progress.Update(done);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    first.join();
+    for (std::thread& t : pool) t.join();
+    progress.Update(done);
   }
-  progress.Update(evaluation.frames);
+  if (failure) std::rethrow_exception(failure);
+  if (const int signal = cli::InterruptSignal(); signal != 0) {
+    std::cerr << "interrupted after " << done << " of " << total << " frames; nothing written\n";
+    return ExitInterrupted(signal);
+  }
+  for (std::vector<reports::ErrorRow>& r : rows) {
+    for (reports::ErrorRow& row : r) evaluation.rows.push_back(std::move(row));
+  }
+  evaluation.frames = total;
+  OverlayCandidate overlay;
+  for (OverlayCandidate& o : overlays) {
+    if (o.frame < 0) continue;
+    if (overlay.frame < 0 || o.link2_points < overlay.link2_points ||
+        (o.link2_points == overlay.link2_points && o.frame < overlay.frame)) {
+      overlay = std::move(o);
+    }
+  }
 
   std::filesystem::create_directories(out_dir);
   const std::filesystem::path overlay_path = std::filesystem::path(out_dir) / "overlay.png";
@@ -335,7 +388,8 @@ int main(int argc, char** argv) {
                        "Comma-separated methods (default: the scenario's)");
   evaluate->add_option("--frames", eval_frames, "Only the first N frames (0: all)")
       ->capture_default_str();
-  evaluate->add_option("--threads", eval_threads, "Threads for rendering")->capture_default_str();
+  evaluate->add_option("--threads", eval_threads, "Frames rendered and estimated in parallel")
+      ->capture_default_str();
   std::string eval_shard, eval_impl = "fast";
   evaluate->add_option("--impl", eval_impl, "fast or pcl_reference (PCL's stock classes)")
       ->capture_default_str();
@@ -360,7 +414,7 @@ int main(int argc, char** argv) {
   CLI::App* reproduce = app.add_subcommand(
       "reproduce",
       "Evaluate scenarios/paper_table1.yaml into reports/paper_table1/ and compare with the paper");
-  reproduce->add_option("--threads", reproduce_threads, "Threads for rendering")
+  reproduce->add_option("--threads", reproduce_threads, "Frames rendered and estimated in parallel")
       ->capture_default_str();
   try {
     app.parse(argc, argv);

@@ -49,6 +49,43 @@ struct Cluster {
   }
 };
 
+}  // namespace
+
+Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& c) {
+  // The characteristic polynomial p(x) = x^3 - a x^2 + b x - d has the eigenvalues as roots.
+  // Below the smallest root it is negative, increasing and concave, so Newton's method from 0
+  // (covariances are positive semi-definite) climbs to that root without overshooting.
+  const double a = c.trace();
+  const double b = c(0, 0) * c(1, 1) - c(0, 1) * c(0, 1) + c(0, 0) * c(2, 2) - c(0, 2) * c(0, 2) +
+                   c(1, 1) * c(2, 2) - c(1, 2) * c(1, 2);
+  const double d = c.determinant();
+  double x = 0;
+  for (int i = 0; i < 50; ++i) {
+    const double p = ((x - a) * x + b) * x - d, slope = (3 * x - 2 * a) * x + b;
+    if (!(slope > 0)) break;  // a double or triple root: the fallback below decides
+    const double step = p / slope;
+    x -= step;
+    if (std::abs(step) <= 1e-12 * a) break;
+  }
+  // The null vector of c - x I: the largest cross product of two of its rows.
+  const Eigen::Matrix3d m = c - x * Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d crosses[3] = {m.row(0).cross(m.row(1)), m.row(0).cross(m.row(2)),
+                                      m.row(1).cross(m.row(2))};
+  int best = 0;
+  for (int k = 1; k < 3; ++k) {
+    if (crosses[k].squaredNorm() > crosses[best].squaredNorm()) best = k;
+  }
+  // Rows nearly parallel: the two smallest eigenvalues (nearly) coincide and any vector of
+  // their plane would do; the general solver settles it.
+  if (!(crosses[best].norm() > 1e-6 * a * a)) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c);
+    return eig.eigenvectors().col(0);
+  }
+  return crosses[best].normalized();
+}
+
+namespace {
+
 // Per view, which cluster each pixel's point is in (-1: none) and its index there.
 struct Grid {
   int width{0}, height{0};
@@ -56,11 +93,12 @@ struct Grid {
   std::vector<std::int32_t> slot;
 };
 
-// Reused across frames (per thread): no allocation once warm.
-struct Scratch {
+// Reused across frames: no allocation once warm.
+struct Buffers {
   std::array<Cluster, 3> clusters;
   std::vector<Grid> grids;
   std::vector<float> distance;
+  std::vector<double> table;  // summed-area table of EstimateNormals
 };
 
 // ClassifyColour, with a cheap integer test first that rejects exactly the unsaturated and
@@ -105,7 +143,7 @@ int ForImageNeighbours(const Cluster& cluster, const std::vector<Grid>& grids, i
 }
 
 // Merge, crop and colour segmentation in one pass over every view's pixels.
-void Segment(const Observation& observation, const EstimatorOptions& o, Scratch& s) {
+void Segment(const Observation& observation, const EstimatorOptions& o, Buffers& s) {
   for (Cluster& c : s.clusters) c.Clear();
   s.grids.resize(observation.views.size());
   const Eigen::Vector3f lo = o.crop_min_m.cast<float>(), hi = o.crop_max_m.cast<float>();
@@ -142,7 +180,7 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Scratch&
 // StatisticalOutlierRemoval's rule (mean distance to k neighbours beyond the cluster's mean +
 // alpha sample standard deviations) with the k neighbours taken in the image. A point with no
 // neighbour at all is an outlier.
-void RemoveOutliers(int c, const EstimatorOptions& o, Scratch& s) {
+void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
   Cluster& cluster = s.clusters[c];
   const int n = static_cast<int>(cluster.p.size());
   if (n <= o.outlier_k) return;  // too few points to estimate the distribution: keep them
@@ -185,40 +223,86 @@ void RemoveOutliers(int c, const EstimatorOptions& o, Scratch& s) {
   cluster.pixel.resize(kept);
 }
 
-// Normals from the point and its k - 1 image neighbours (PCA, smallest eigenvector); NaN where
-// fewer than 3 points are at hand.
-void EstimateNormals(int c, int k, Scratch& s) {
+// Normals by PCA (smallest eigenvector) over the cluster's points in a square image window
+// around each point, (2h + 1)^2 pixels with (2h + 1)^2 closest to k: 7 x 7 for PCL's K = 50,
+// widened where it holds fewer points. The window's sums (count, coordinates, their products)
+// come from summed-area tables over the cluster's bounding box in each view, so a point costs
+// the same whatever k is. NaN where fewer than 3 points are at hand.
+void EstimateNormals(int c, int k, Buffers& s) {
   Cluster& cluster = s.clusters[c];
   const int n = static_cast<int>(cluster.p.size());
   cluster.normal.assign(n, Eigen::Vector3f(kNaN, kNaN, kNaN));
-  for (int i = 0; i < n; ++i) {
-    // Sums of the offsets from point i and of their products: centimetres, so float holds them
-    // to 1e-7 of their size over at most 113 neighbours.
-    float sx = 0, sy = 0, sz = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
-    const Eigen::Vector3f origin = cluster.p[i];
-    const Eigen::Vector3f* p = cluster.p.data();
-    const int found = ForImageNeighbours(cluster, s.grids, c, i, k - 1, [&](int j) {
-      const float x = p[j].x() - origin.x(), y = p[j].y() - origin.y(), z = p[j].z() - origin.z();
-      sx += x;
-      sy += y;
-      sz += z;
-      xx += x * x;
-      xy += x * y;
-      xz += x * z;
-      yy += y * y;
-      yz += y * z;
-      zz += z * z;
-    });
-    const int m = found + 1;  // with the point itself at d = 0
-    if (m < 3) continue;
-    const Eigen::Vector3f mean = Eigen::Vector3f(sx, sy, sz) / m;
-    Eigen::Matrix3f covariance;
-    covariance << xx, xy, xz, xy, yy, yz, xz, yz, zz;
-    covariance = covariance / m - mean * mean.transpose();
-    // Float, closed form, as PCL's own eigen33 for normals.
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> eig;
-    eig.computeDirect(covariance);
-    cluster.normal[i] = eig.eigenvectors().col(0);
+  const int h = std::max(1, static_cast<int>(std::lround((std::sqrt(k) - 1) / 2)));
+  const double full = (2.0 * h + 1) * (2 * h + 1);
+  constexpr int kChannels = 10;  // 1, x, y, z, xx, xy, xz, yy, yz, zz
+  constexpr int kMaxRadius = 6;
+  for (size_t v = 0; v < s.grids.size(); ++v) {
+    const Grid& grid = s.grids[v];
+    int u0 = grid.width, v0 = grid.height, u1 = -1, v1 = -1;
+    for (int i = 0; i < n; ++i) {
+      if (cluster.view[i] != static_cast<int>(v)) continue;
+      const int u = cluster.pixel[i] % grid.width, w = cluster.pixel[i] / grid.width;
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, w), v1 = std::max(v1, w);
+    }
+    if (u1 < 0) continue;
+    // Table row r, column q holds the sums over pixels [u0, u0 + q) x [v0, v0 + r): doubles, as
+    // the sums of squares grow with the box and the covariance is their small difference.
+    const int bw = u1 - u0 + 1, bh = v1 - v0 + 1, stride = (bw + 1) * kChannels;
+    s.table.assign(static_cast<size_t>(bh + 1) * stride, 0.0);
+    for (int r = 0; r < bh; ++r) {
+      double row[kChannels] = {};
+      const double* above = &s.table[static_cast<size_t>(r) * stride];
+      double* out = &s.table[static_cast<size_t>(r + 1) * stride];
+      for (int q = 0; q < bw; ++q) {
+        const int pixel = (v0 + r) * grid.width + u0 + q;
+        if (grid.label[pixel] == c) {
+          const Eigen::Vector3d p = cluster.p[grid.slot[pixel]].cast<double>();
+          const double values[kChannels] = {1,
+                                            p.x(),
+                                            p.y(),
+                                            p.z(),
+                                            p.x() * p.x(),
+                                            p.x() * p.y(),
+                                            p.x() * p.z(),
+                                            p.y() * p.y(),
+                                            p.y() * p.z(),
+                                            p.z() * p.z()};
+          for (int ch = 0; ch < kChannels; ++ch) row[ch] += values[ch];
+        }
+        for (int ch = 0; ch < kChannels; ++ch) {
+          out[(q + 1) * kChannels + ch] = above[(q + 1) * kChannels + ch] + row[ch];
+        }
+      }
+    }
+    const double* t = s.table.data();
+    auto window_sums = [&](int u, int w, int r, double* sum) {
+      const int qa = std::max(0, u - r), qb = std::min(bw, u + r + 1);
+      const int ra = std::max(0, w - r), rb = std::min(bh, w + r + 1);
+      for (int ch = 0; ch < kChannels; ++ch) {
+        sum[ch] = t[static_cast<size_t>(rb) * stride + qb * kChannels + ch] -
+                  t[static_cast<size_t>(ra) * stride + qb * kChannels + ch] -
+                  t[static_cast<size_t>(rb) * stride + qa * kChannels + ch] +
+                  t[static_cast<size_t>(ra) * stride + qa * kChannels + ch];
+      }
+    };
+    for (int i = 0; i < n; ++i) {
+      if (cluster.view[i] != static_cast<int>(v)) continue;
+      const int u = cluster.pixel[i] % grid.width - u0, w = cluster.pixel[i] / grid.width - v0;
+      // At the cluster's edges and holes the window holds fewer points: widen it, as a nearest-
+      // neighbour search reaches further, until it holds a full window's count (or reaches the
+      // radius of 6 pixels the neighbour searches stop at).
+      double sum[kChannels];
+      window_sums(u, w, h, sum);
+      for (int r = h + 1; r <= std::max(h, kMaxRadius) && sum[0] < full; ++r) {
+        window_sums(u, w, r, sum);
+      }
+      const double m = sum[0];
+      if (m < 3) continue;
+      const Eigen::Vector3d mean(sum[1] / m, sum[2] / m, sum[3] / m);
+      Eigen::Matrix3d second;
+      second << sum[4], sum[5], sum[6], sum[5], sum[7], sum[8], sum[6], sum[8], sum[9];
+      cluster.normal[i] = SmallestEigenvector(second / m - mean * mean.transpose()).cast<float>();
+    }
   }
 }
 
@@ -404,42 +488,65 @@ CylinderFit FitCylinder(const std::vector<Eigen::Vector3f>& points,
   return fit;
 }
 
+struct Stages::Scratch : Buffers {};
+Stages::Stages() : s_(std::make_unique<Scratch>()) {}
+Stages::~Stages() = default;
+void Stages::Segment(const Observation& observation, const EstimatorOptions& o) {
+  fast::Segment(observation, o, *s_);
+}
+void Stages::RemoveOutliers(int cluster, const EstimatorOptions& o) {
+  fast::RemoveOutliers(cluster, o, *s_);
+}
+void Stages::EstimateNormals(int cluster, int k) { fast::EstimateNormals(cluster, k, *s_); }
+int Stages::num_points(int cluster) const {
+  return static_cast<int>(s_->clusters.at(cluster).p.size());
+}
+const std::vector<Eigen::Vector3f>& Stages::points(int cluster) const {
+  return s_->clusters.at(cluster).p;
+}
+const std::vector<Eigen::Vector3f>& Stages::normals(int cluster) const {
+  return s_->clusters.at(cluster).normal;
+}
+
+int NormalNeighbours(const std::vector<Eigen::Vector3f>& points, int cluster,
+                     const EstimatorOptions& o) {
+  const int k = o.adaptive_normals
+                    ? AdaptiveNeighbourCount(points, o.expected_radius_m[cluster], o.patch_fraction,
+                                             o.adaptive_k_min, o.adaptive_k_max)
+                    : o.normal_k;
+  return std::min<int>(k, static_cast<int>(points.size()) - 1);
+}
+
 std::array<Eigen::Vector3d, 3> Measure(const Observation& observation, const EstimatorOptions& o,
                                        JointEstimate& out) {
-  thread_local Scratch s;
+  thread_local Stages stages;
   auto t = Clock::now();
-  Segment(observation, o, s);  // merge, crop and segmentation in one pass: all in segment_ms
+  stages.Segment(observation, o);  // merge, crop and segmentation in one pass: all in segment_ms
   out.times.segment_ms = MsSince(t);
 
   t = Clock::now();
   for (int c = 0; c < 3; ++c) {
-    out.cluster_points[c] = static_cast<int>(s.clusters[c].p.size());
-    if (o.outlier_removal) RemoveOutliers(c, o, s);
-    out.filtered_points[c] = static_cast<int>(s.clusters[c].p.size());
+    out.cluster_points[c] = stages.num_points(c);
+    if (o.outlier_removal) stages.RemoveOutliers(c, o);
+    out.filtered_points[c] = stages.num_points(c);
   }
   out.times.filter_ms = MsSince(t);
 
   t = Clock::now();
   for (int c = 0; c < 3; ++c) {
-    if (!ShouldFit(out, c, o)) continue;
-    const std::vector<Eigen::Vector3f>& p = s.clusters[c].p;
-    const int k = o.adaptive_normals
-                      ? AdaptiveNeighbourCount(p, o.expected_radius_m[c], o.patch_fraction,
-                                               o.adaptive_k_min, o.adaptive_k_max)
-                      : o.normal_k;
-    EstimateNormals(c, std::min<int>(k, static_cast<int>(p.size()) - 1), s);
+    if (ShouldFit(out, c, o)) stages.EstimateNormals(c, NormalNeighbours(stages.points(c), c, o));
   }
   out.times.normals_ms = MsSince(t);
 
   t = Clock::now();
   for (int c = 0; c < 3; ++c) {
     if (ShouldFit(out, c, o)) {
-      out.cylinders[c] = FitCylinder(s.clusters[c].p, s.clusters[c].normal, o, 1 + c);
+      out.cylinders[c] = FitCylinder(stages.points(c), stages.normals(c), o, 1 + c);
     }
   }
   out.times.fit_ms = MsSince(t);
   std::array<Eigen::Vector3d, 3> centre;
-  for (int c = 0; c < 3; ++c) centre[c] = Centroid(s.clusters[c].p);
+  for (int c = 0; c < 3; ++c) centre[c] = Centroid(stages.points(c));
   return centre;
 }
 

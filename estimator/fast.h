@@ -13,6 +13,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -36,6 +37,36 @@ inline bool ShouldFit(const JointEstimate& e, int cluster, const EstimatorOption
 
 namespace fast {
 
+// The stages one at a time on one frame's data, for the stage benchmarks; Measure runs them in
+// order: Segment, then per cluster RemoveOutliers, EstimateNormals and FitCylinder. Buffers are
+// kept across frames.
+class Stages {
+ public:
+  Stages();
+  ~Stages();
+  Stages(const Stages&) = delete;
+  Stages& operator=(const Stages&) = delete;
+
+  // Merge, crop and colour segmentation in one pass over every view's pixels.
+  void Segment(const Observation& observation, const EstimatorOptions& o);
+  // StatisticalOutlierRemoval's rule with neighbours in the image.
+  void RemoveOutliers(int cluster, const EstimatorOptions& o);
+  // PCA normals over an image window of about k points.
+  void EstimateNormals(int cluster, int k);
+  int num_points(int cluster) const;
+  const std::vector<Eigen::Vector3f>& points(int cluster) const;
+  const std::vector<Eigen::Vector3f>& normals(int cluster) const;
+
+ private:
+  struct Scratch;
+  std::unique_ptr<Scratch> s_;
+};
+
+// The normal neighbourhood's size for a cluster of `points`: the method's fixed k or its adaptive
+// one, at most the cluster's other points.
+int NormalNeighbours(const std::vector<Eigen::Vector3f>& points, int cluster,
+                     const EstimatorOptions& o);
+
 // Fills `out` up to the cylinder fits (cluster and filtered counts, cylinders, stage times) and
 // returns the filtered clusters' centres, as the reference does. Merge, crop and segmentation
 // are one pass, timed as segment_ms (merge_ms and crop_ms stay 0).
@@ -45,6 +76,12 @@ std::array<Eigen::Vector3d, 3> Measure(const Observation& observation, const Est
 // Whether every view's cloud is organized (width x height, height > 1): image-space
 // neighbourhoods need it. Unorganized clouds go to the reference implementation.
 bool Organized(const Observation& observation);
+
+// The unit eigenvector of a symmetric positive semi-definite 3 x 3 matrix's smallest eigenvalue
+// (the normal of a neighbourhood's covariance): the eigenvalue by Newton's method on the
+// characteristic polynomial, the vector from cross products, no trigonometry; Eigen's solver
+// where the two smallest eigenvalues nearly coincide.
+Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& covariance);
 
 // RANSAC + Gauss-Newton cylinder on points with normals (exposed for the tests and benchmarks).
 // Deterministic: the samples come from `seed`.

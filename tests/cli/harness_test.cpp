@@ -122,6 +122,33 @@ TEST(CliEvaluate, ShardsMergeIntoTheUnshardedEvaluation) {
   EXPECT_FALSE(fs::exists(dir / "m4"));
 }
 
+// Determinism: the thread count changes only the speed. render writes the same bytes; evaluate
+// the same rows, summary, overlay and plots (its workers take frames in any order; the rows are
+// joined in frame order).
+TEST(CliDeterminism, OneAndTwoThreadsGiveTheSameOutputs) {
+  const fs::path dir = TestDir();
+  for (const char* threads : {"1", "2"}) {
+    const std::string t = threads;
+    CommandResult r = Cylpose("render " + kSmoke + " --frames 3 --threads " + t + " --out " +
+                                  (dir / ("render" + t)).string(),
+                              dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = Cylpose("evaluate " + kSmoke + " --frames 6 --threads " + t + " --out " +
+                    (dir / ("evaluate" + t)).string(),
+                dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  EXPECT_TRUE(Files(dir / "render1") == Files(dir / "render2"));
+  EXPECT_EQ(WithoutTiming(nlohmann::json::parse(ReadFile(dir / "evaluate1/summary.json"))),
+            WithoutTiming(nlohmann::json::parse(ReadFile(dir / "evaluate2/summary.json"))));
+  EXPECT_EQ(WithoutMs(ReadCsv(dir / "evaluate1/errors.csv")),
+            WithoutMs(ReadCsv(dir / "evaluate2/errors.csv")));
+  for (const char* file :
+       {"overlay.png", "error_vs_q1.png", "error_histogram.png", "error_vs_link2_points.png"}) {
+    EXPECT_EQ(ReadFile(dir / "evaluate1" / file), ReadFile(dir / "evaluate2" / file)) << file;
+  }
+}
+
 // Starts build/cylpose with `args` in the background; stderr goes to `err`.
 pid_t Start(const std::vector<std::string>& args, const fs::path& err) {
   posix_spawn_file_actions_t actions;

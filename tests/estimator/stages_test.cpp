@@ -5,6 +5,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "core/units.h"
 #include "estimator/fast.h"
@@ -62,6 +63,31 @@ TEST(FitCylinder, RecoversTheAxisOfAHalfVisibleNoisyCylinder) {
 
 // The fast implementation's RANSAC + Gauss-Newton on the same points and normals: as accurate
 // as PCL's (the same bars), deterministic for a seed, and no cylinder from too little.
+TEST(SmallestEigenvector, AgreesWithEigensSolverOnCovariances) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Eigen::Matrix3d R = Eigen::Quaterniond(unit(rng), unit(rng), unit(rng), unit(rng))
+                                  .normalized()
+                                  .toRotationMatrix();
+    // Scales from a patch of millimetres to a metre; the smallest eigenvalue from exactly 0 (a
+    // noise-free plane) to half the middle one (a noisy patch), the gap that sets the accuracy.
+    const double scale = std::pow(10.0, -6 + 6 * (unit(rng) + 1) / 2);
+    const double l2 = scale, l1 = scale * (0.05 + 0.95 * (unit(rng) + 1) / 2);
+    const double l0 = trial % 10 == 0 ? 0.0 : l1 * 0.5 * (unit(rng) + 1) / 2;
+    const Eigen::Matrix3d c = R * Eigen::Vector3d(l0, l1, l2).asDiagonal() * R.transpose();
+    const Eigen::Vector3d n = fast::SmallestEigenvector(c);
+    ASSERT_NEAR(n.norm(), 1.0, 1e-12);
+    // The eigenvector is known to rounding over the gap: 1e-9 leaves a margin of about 100
+    // over double rounding at a gap of half the eigenvalue.
+    EXPECT_GT(std::abs(n.dot(R.col(0))), 1 - 1e-9) << "trial " << trial;
+  }
+  // Two smallest eigenvalues equal (points on a line): any unit vector orthogonal to the line.
+  const Eigen::Matrix3d line = Eigen::Vector3d(1e-4, 1e-4, 1.0).asDiagonal();
+  EXPECT_NEAR(fast::SmallestEigenvector(line).z(), 0.0, 1e-9);
+  EXPECT_NEAR(fast::SmallestEigenvector(line).norm(), 1.0, 1e-12);
+}
+
 TEST(FastFitCylinder, RecoversTheAxisAsPclDoesAndIsDeterministic) {
   std::mt19937_64 rng(42);
   const Eigen::Vector3d axis(-0.6, 0.3, 0.74);
