@@ -17,6 +17,7 @@
 #include <thread>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "cli/interrupt.h"
 #include "core/error.h"
@@ -26,6 +27,7 @@
 #include "estimator/estimator.h"
 #include "reports/csv.h"
 #include "reports/evaluation.h"
+#include "reports/journal.h"
 #include "reports/overlay.h"
 #include "reports/summary.h"
 #include "robots/urdf.h"
@@ -179,25 +181,37 @@ int Report(const reports::EvaluationResult& result) {
   return exit_code;
 }
 
-// The overlay's frame so far: camera 1 and the last method's estimate at the frame with the
-// fewest link 2 points (the earliest of those), as reports::OverlayFrame picks it.
-struct OverlayCandidate {
-  int frame{-1};
-  int link2_points{0};
-  View view;
-  JointEstimate estimate;
-  std::array<double, 3> truth{};
-  std::string method;
-};
+// What an evaluation run evaluates, for its journal: resuming must continue the same run.
+std::string Fingerprint(const scenarios::Scenario& scenario, int num_frames,
+                        const std::vector<std::string>& methods, const std::string& impl,
+                        const reports::Shard& shard) {
+  std::uint64_t hash = 1469598103934665603ULL;  // FNV-1a over the postures' bytes
+  for (int f = 0; f < num_frames; ++f) {
+    const Eigen::VectorXd& q = scenario.postures_rad[f];
+    const auto* bytes = reinterpret_cast<const unsigned char*>(q.data());
+    for (size_t i = 0; i < q.size() * sizeof(double); ++i)
+      hash = (hash ^ bytes[i]) * 1099511628211ULL;
+  }
+  nlohmann::json j;
+  j["scenario"] = scenario.name;
+  j["seed"] = scenario.seed;
+  j["frames"] = num_frames;
+  j["postures_fnv1a"] = hash;
+  j["methods"] = methods;
+  j["implementation"] = impl;
+  j["shard"] = std::to_string(shard.index) + "/" + std::to_string(shard.count);
+  return j.dump();
+}
 
 // Streams simulator -> estimators -> scores on `threads` workers, each with its own simulator
 // rendering and estimating whole frames on one thread (less waiting than splitting a frame).
 // A frame's clouds are dropped once it is scored, so memory grows only by one errors.csv row per
 // frame and method; rows are kept per frame and joined in frame order, so the output does not
-// depend on the thread count.
+// depend on the thread count. Finished frames go to a journal (reports/journal.h): interrupted,
+// the run exits 130/143 and --resume finishes it.
 int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
                 const std::string& methods_arg, int max_frames, int threads,
-                const std::string& shard_arg, const std::string& impl_arg) {
+                const std::string& shard_arg, const std::string& impl_arg, bool resume) {
   const scenarios::Scenario scenario = scenarios::LoadScenario(scenario_path);
   std::vector<std::string> methods =
       methods_arg.empty() ? scenario.methods : SplitComma(methods_arg);
@@ -229,23 +243,28 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
   std::vector<int> frames;  // this shard's
   for (int f = shard.index; f < num_frames; f += shard.count) frames.push_back(f);
   const int total = static_cast<int>(frames.size());
-  const int workers = std::max(1, std::min(threads, total));
+  reports::Journal journal(
+      out_dir, Fingerprint(scenario, num_frames, methods, evaluation.implementation, shard),
+      static_cast<int>(methods.size()), resume);
+  std::vector<int> todo;  // indices into frames
+  for (int k = 0; k < total; ++k) {
+    if (!journal.finished().count(frames[k])) todo.push_back(k);
+  }
+  const int workers = std::max(1, std::min(threads, static_cast<int>(todo.size())));
 
   cli::InstallInterruptHandlers();
   std::vector<std::vector<reports::ErrorRow>> rows(frames.size());
-  std::vector<OverlayCandidate> overlays(workers);  // each worker's best
-  std::atomic<int> next{0}, done{0};
+  std::atomic<int> next{0}, done{total - static_cast<int>(todo.size())};
   std::atomic<bool> stop{false};
   std::exception_ptr failure;
   std::mutex failure_mutex;
-  auto work = [&](int w) {
+  auto work = [&] {
     try {
       simulator::Simulator sim(model, scenario.rig, ScenarioSimulator::Options(scenario, 1));
       simulator::RenderedFrame frame;
-      OverlayCandidate& overlay = overlays[w];
-      for (int k = next++; k < total && !stop; k = next++) {
+      for (int t = next++; t < static_cast<int>(todo.size()) && !stop; t = next++) {
         if (cli::InterruptSignal() != 0) break;
-        const int f = frames[k];
+        const int k = todo[t], f = frames[k];
         sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
         const std::array<double, 3> truth = {RadToDeg(frame.truth.q_rad[0]),
                                              RadToDeg(frame.truth.q_rad[1]),
@@ -255,11 +274,8 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
           const JointEstimate e = estimator::Estimate(frame.observation, options[m]);
           rows[k].push_back(
               reports::MakeErrorRow(f, methods[m], truth, e, link2, scenario.swept_joint[f]));
-          // Frames come to a worker in increasing order: a tie keeps the earlier one.
-          if (m + 1 == methods.size() && (overlay.frame < 0 || link2 < overlay.link2_points)) {
-            overlay = {f, link2, frame.observation.views[0], e, truth, methods[m]};
-          }
         }
+        journal.Append(rows[k]);
         ++done;
       }
     } catch (...) {
@@ -271,45 +287,49 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
   {
     const Progress progress(total);
     std::vector<std::thread> pool;
-    for (int w = 1; w < workers; ++w) pool.emplace_back(work, w);
-    std::thread first(work, 0);
+    for (int w = 0; w < workers; ++w) pool.emplace_back(work);
     while (done < total && !stop && cli::InterruptSignal() == 0) {
       progress.Update(done);
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    first.join();
     for (std::thread& t : pool) t.join();
     progress.Update(done);
   }
   if (failure) std::rethrow_exception(failure);
   if (const int signal = cli::InterruptSignal(); signal != 0) {
-    std::cerr << "interrupted after " << done << " of " << total << " frames; nothing written\n";
+    std::cerr << "interrupted: " << done << " of " << total
+              << " frames finished; evaluate again with --resume to finish\n";
     return ExitInterrupted(signal);
   }
-  for (std::vector<reports::ErrorRow>& r : rows) {
-    for (reports::ErrorRow& row : r) evaluation.rows.push_back(std::move(row));
-  }
-  evaluation.frames = total;
-  OverlayCandidate overlay;
-  for (OverlayCandidate& o : overlays) {
-    if (o.frame < 0) continue;
-    if (overlay.frame < 0 || o.link2_points < overlay.link2_points ||
-        (o.link2_points == overlay.link2_points && o.frame < overlay.frame)) {
-      overlay = std::move(o);
+  for (int k = 0; k < total; ++k) {
+    const auto it = journal.finished().find(frames[k]);
+    for (const reports::ErrorRow& row : it != journal.finished().end() ? it->second : rows[k]) {
+      evaluation.rows.push_back(row);
     }
   }
+  evaluation.frames = total;
 
+  // The overlay's frame is rendered again (the same bytes: every draw comes from the seed).
   std::filesystem::create_directories(out_dir);
   const std::filesystem::path overlay_path = std::filesystem::path(out_dir) / "overlay.png";
   std::error_code ignored;
   std::filesystem::remove(overlay_path, ignored);
-  if (overlay.frame >= 0) {
-    const std::vector<std::uint8_t> png = reports::OverlayPng(
-        overlay.view, overlay.estimate, overlay.truth,
-        scenario.name + " frame " + std::to_string(overlay.frame) + ", " + overlay.method);
+  if (const int f = reports::OverlayFrame(evaluation.rows); f >= 0) {
+    simulator::Simulator sim(model, scenario.rig, ScenarioSimulator::Options(scenario, threads));
+    const simulator::RenderedFrame frame =
+        sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f));
+    const JointEstimate e = estimator::Estimate(frame.observation, options.back());
+    const std::array<double, 3> truth = {RadToDeg(frame.truth.q_rad[0]),
+                                         RadToDeg(frame.truth.q_rad[1]),
+                                         RadToDeg(frame.truth.q_rad[2])};
+    const std::vector<std::uint8_t> png =
+        reports::OverlayPng(frame.observation.views[0], e, truth,
+                            scenario.name + " frame " + std::to_string(f) + ", " + methods.back());
     if (!png.empty()) WriteFileAtomically(overlay_path, std::string(png.begin(), png.end()));
   }
-  return Report(reports::WriteEvaluation(out_dir, evaluation));
+  const int exit_code = Report(reports::WriteEvaluation(out_dir, evaluation));
+  journal.Remove();
+  return exit_code;
 }
 
 // Merges the output folders of `evaluate --shard i/N` for i = 0..N-1 into one.
@@ -391,6 +411,9 @@ int main(int argc, char** argv) {
   evaluate->add_option("--threads", eval_threads, "Frames rendered and estimated in parallel")
       ->capture_default_str();
   std::string eval_shard, eval_impl = "fast";
+  bool eval_resume = false;
+  evaluate->add_flag("--resume", eval_resume,
+                     "Finish an interrupted evaluation in --out without redoing its frames");
   evaluate->add_option("--impl", eval_impl, "fast or pcl_reference (PCL's stock classes)")
       ->capture_default_str();
   evaluate->add_option("--shard", eval_shard,
@@ -431,11 +454,11 @@ int main(int argc, char** argv) {
       const std::string root = CYLPOSE_SOURCE_DIR;
       return cylpose::RunEvaluate(root + "/scenarios/paper_table1.yaml",
                                   root + "/reports/paper_table1", "", 0, reproduce_threads, "",
-                                  "pcl_reference");
+                                  "pcl_reference", false);
     }
     if (*evaluate) {
       return cylpose::RunEvaluate(eval_scenario, eval_out, eval_methods, eval_frames, eval_threads,
-                                  eval_shard, eval_impl);
+                                  eval_shard, eval_impl, eval_resume);
     }
   } catch (const cylpose::InputError& e) {
     std::cerr << e.what() << "\n";

@@ -232,6 +232,75 @@ TEST(CliRender, InterruptedAndResumedGivesTheSameBytesAsOneRun) {
   }
 }
 
+// Lines in a file (0 when it does not exist).
+int LineCount(const fs::path& path) {
+  const std::string text = ReadFile(path);
+  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+}
+
+// Waits (up to a minute) until `path` has at least `lines` lines or the process has ended.
+void WaitForLines(const fs::path& path, int lines, pid_t pid) {
+  for (int i = 0; i < 6000 && LineCount(path) < lines; ++i) {
+    if (waitpid(pid, nullptr, WNOHANG) != 0) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+TEST(CliEvaluate, InterruptedAndResumedGivesTheUninterruptedEvaluation) {
+  const fs::path dir = TestDir();
+  const std::string frames = "10";
+  CommandResult one = Cylpose(
+      "evaluate " + kSmoke + " --frames " + frames + " --out " + (dir / "one").string(), dir);
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+
+  // SIGTERM after two frames (a header and 2 x 2 rows in the journal): exit 128 + 15, the
+  // finished frames kept, no evaluation written.
+  const fs::path part = dir / "part";
+  const fs::path journal = part / ".resume/errors.csv";
+  pid_t pid =
+      Start({"evaluate", kSmoke, "--frames", frames, "--threads", "1", "--out", part.string()},
+            dir / "err.txt");
+  WaitForLines(journal, 5, pid);
+  kill(pid, SIGTERM);
+  ASSERT_EQ(ExitCode(pid), 143) << ReadFile(dir / "err.txt");
+  EXPECT_THAT(ReadFile(dir / "err.txt"), HasSubstr("evaluate again with --resume to finish"));
+  EXPECT_FALSE(fs::exists(part / "summary.json"));
+  EXPECT_FALSE(fs::exists(part / "errors.csv"));
+  const int kept = LineCount(journal);
+  EXPECT_GE(kept, 5);
+  EXPECT_LT(kept, 21);
+
+  // Resuming another run's journal is refused, naming it.
+  CommandResult other = Cylpose("evaluate " + kSmoke + " --frames " + frames +
+                                    " --methods proposed --resume --out " + part.string(),
+                                dir);
+  EXPECT_EQ(other.exit_code, 2);
+  EXPECT_THAT(other.err, HasSubstr(".resume/run.json: an unfinished evaluation of something else"));
+
+  // SIGKILL in a resumed run, then a cut last line (as a kill in mid-write leaves it): the next
+  // resume drops what is not whole and finishes.
+  pid = Start({"evaluate", kSmoke, "--frames", frames, "--threads", "1", "--resume", "--out",
+               part.string()},
+              dir / "err.txt");
+  WaitForLines(journal, kept + 2, pid);
+  kill(pid, SIGKILL);
+  ExitCode(pid);
+  std::ofstream(journal, std::ios::app) << "9,proposed,12.5";
+  const auto journalled = ReadCsv(journal);  // its frame 0 rows, timing and all
+  const CommandResult resume = Cylpose(
+      "evaluate " + kSmoke + " --frames " + frames + " --resume --out " + part.string(), dir);
+  ASSERT_EQ(resume.exit_code, 0) << resume.err;
+  EXPECT_FALSE(fs::exists(part / ".resume"));
+  EXPECT_EQ(WithoutTiming(nlohmann::json::parse(ReadFile(dir / "one/summary.json"))),
+            WithoutTiming(nlohmann::json::parse(ReadFile(part / "summary.json"))));
+  EXPECT_EQ(WithoutMs(ReadCsv(dir / "one/errors.csv")), WithoutMs(ReadCsv(part / "errors.csv")));
+  EXPECT_EQ(ReadFile(dir / "one/overlay.png"), ReadFile(part / "overlay.png"));
+  // Finished frames are not evaluated again: frame 0's rows keep the journal's times (a new
+  // estimate would time differently).
+  EXPECT_EQ(ReadCsv(part / "errors.csv")[1], journalled[1]);
+  EXPECT_EQ(ReadCsv(part / "errors.csv")[2], journalled[2]);
+}
+
 TEST(CliEvaluate, EveryBadScenarioExitsTwoWithOneLineNamingIt) {
   const fs::path dir = TestDir();
   for (const testing::BadScenario& c : testing::BadScenarios()) {
