@@ -12,6 +12,17 @@ endif()
 
 option(CYLPOSE_WERROR "Fail the build on a warning in cylpose's own code" ON)
 option(CYLPOSE_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CYLPOSE_FUZZ "Build the libFuzzer targets in fuzz/ (clang; everything instrumented)" OFF)
+
+if(CYLPOSE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CYLPOSE_FUZZ needs clang (the fuzz preset sets it)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)  # as for CYLPOSE_SANITIZE, below
+endif()
 
 if(CYLPOSE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
@@ -60,6 +71,10 @@ add_subdirectory(cli)
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
+endif()
+
+if(CYLPOSE_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 option(CYLPOSE_BENCH "Build the Google Benchmark suites in bench/" ON)

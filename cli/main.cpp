@@ -67,8 +67,10 @@ class Progress {
   std::chrono::steady_clock::time_point start_;
 };
 
+// A frame whose clouds cannot be read is bad input (exit 2, nothing written), unless
+// `skip_bad_frames`: then it is named, skipped and counted (a recording's dropped frames).
 int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
-                const std::string& impl, const std::string& out_path) {
+                const std::string& impl, const std::string& out_path, bool skip_bad_frames) {
   const estimator::Method method = estimator::ParseMethod(method_name, "--method", "");
   const estimator::EstimatorOptions options = estimator::EstimatorOptions::ForMethod(
       method, estimator::ParseImplementation(impl, "--impl", ""));
@@ -82,7 +84,8 @@ int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
     Observation observation;
     try {
       observation = estimator::ReadFrame(dataset, frame);
-    } catch (const std::exception& error) {  // InputError, or anything a reader threw
+    } catch (const InputError& error) {
+      if (!skip_bad_frames) throw;
       std::cerr << error.what() << " (frame " << frame << " skipped)\n";
       ++skipped;
       continue;
@@ -385,6 +388,10 @@ int main(int argc, char** argv) {
   std::string impl = "fast";
   estimate->add_option("--impl", impl, "fast or pcl_reference (PCL's stock classes)")
       ->capture_default_str();
+  bool skip_bad_frames = false;
+  estimate->add_flag("--skip-bad-frames", skip_bad_frames,
+                     "Skip (and name) frames whose clouds are missing or unreadable instead of "
+                     "failing");
   std::string scenario, render_out;
   int frames = 0, threads = 2;
   CLI::App* render =
@@ -446,7 +453,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : cylpose::kExitBadInput;
   }
   try {
-    if (*estimate) return cylpose::RunEstimate(dataset, method, impl, out);
+    if (*estimate) return cylpose::RunEstimate(dataset, method, impl, out, skip_bad_frames);
     if (*render) return cylpose::RunRender(scenario, render_out, frames, threads, resume);
     if (*merge) return cylpose::RunMerge(merge_dirs, merge_out);
     if (*score) return cylpose::RunScore(score_dataset, score_estimates, score_method, score_out);

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -193,6 +194,8 @@ Observation ReadFrame(const Dataset& dataset, int frame) {
                            std::to_string(claimed) + " points claimed)");
     }
     int status = -1;
+    // PCL's reader prints its own complaint before returning an error; ours names the file.
+    pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
     try {
       status = reader.read(path.string(), *cloud);
     } catch (const std::exception& e) {  // PCL throws for some malformed files

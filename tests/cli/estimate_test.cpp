@@ -112,13 +112,19 @@ TEST(CliScore, ScoresAnEstimatesFileAgainstTheDatasetsTruth) {
   EXPECT_THAT(run.err, HasSubstr("bad2.csv:2: q1_est_deg: empty, but the status says measured"));
 }
 
-TEST(CliEstimate, AFrameWithAMissingCloudIsReportedAndSkipped) {
+TEST(CliEstimate, AFrameWithAMissingCloudFailsOrIsSkippedWhenAsked) {
   const fs::path dir = TestDir();
   RenderFive(dir / "data", estimator::Method::kOriginal);
   fs::remove(dir / "data/frames/000002/camera2.pcd");
-  const CommandResult run = Cylpose("estimate " + (dir / "data").string() +
-                                        " --method original --out " + (dir / "e.csv").string(),
-                                    dir);
+  CommandResult run = Cylpose("estimate " + (dir / "data").string() +
+                                  " --method original --out " + (dir / "e.csv").string(),
+                              dir);
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(run.err, HasSubstr("frames/000002/camera2.pcd: file not found"));
+  EXPECT_FALSE(fs::exists(dir / "e.csv"));
+  run = Cylpose("estimate " + (dir / "data").string() +
+                    " --method original --skip-bad-frames --out " + (dir / "e.csv").string(),
+                dir);
   EXPECT_EQ(run.exit_code, 0);
   EXPECT_THAT(run.err, HasSubstr("frames/000002/camera2.pcd: file not found (frame 2 skipped)"));
   EXPECT_EQ(ReadCsv(dir / "e.csv").size(), 5u);  // header and frames 0, 1, 3, 4
