@@ -106,6 +106,9 @@ void EstimatorOptions::Validate(const std::string& source) const {
     throw InputError(source, "compensation_min_points", "must be >= 0");
   }
   if (min_cluster_points < 3) throw InputError(source, "min_cluster_points", "must be >= 3");
+  if (max_cluster_points < min_cluster_points) {
+    throw InputError(source, "max_cluster_points", "must be >= min_cluster_points");
+  }
 }
 
 namespace {
@@ -124,6 +127,13 @@ std::array<Eigen::Vector3d, 3> MeasureWithPcl(const Observation& observation,
 
   t = Clock::now();
   std::array<Cloud::Ptr, 3> clusters = SegmentByColour(*cropped, o.colour);
+  for (Cloud::Ptr& cluster : clusters) {
+    const size_t stride = ThinningStride(cluster->size(), o.max_cluster_points);
+    if (stride == 1) continue;
+    auto thinned = std::make_shared<Cloud>();
+    for (size_t i = 0; i < cluster->size(); i += stride) thinned->push_back((*cluster)[i]);
+    cluster = thinned;
+  }
   out.times.segment_ms = MsSince(t);
 
   t = Clock::now();

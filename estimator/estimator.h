@@ -89,6 +89,10 @@ struct EstimatorOptions {
   int compensation_min_points{500};
   // A cluster with fewer points than this is not fitted at all.
   int min_cluster_points{20};
+  // A cluster with more is thinned to about this many by keeping every n-th point (in cloud
+  // order), which bounds the time and memory the later stages take on a hostile cloud. A Kinect
+  // v2 frame's clusters hold a few thousand points.
+  int max_cluster_points{100000};
 
   // The paper's two methods as presets (see estimator.cpp for what each reconstructs).
   static EstimatorOptions ForMethod(Method method,

@@ -175,6 +175,27 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
       cluster.pixel.push_back(static_cast<int>(i));
     }
   }
+  for (int c = 0; c < 3; ++c) {  // thinned as the reference thins, every stride-th point kept
+    Cluster& cluster = s.clusters[c];
+    const size_t stride = ThinningStride(cluster.p.size(), o.max_cluster_points);
+    if (stride == 1) continue;
+    size_t kept = 0;
+    for (size_t i = 0; i < cluster.p.size(); ++i) {
+      std::int8_t& label = s.grids[cluster.view[i]].label[cluster.pixel[i]];
+      if (i % stride != 0) {
+        label = -1;
+        continue;
+      }
+      s.grids[cluster.view[i]].slot[cluster.pixel[i]] = static_cast<std::int32_t>(kept);
+      cluster.p[kept] = cluster.p[i];
+      cluster.view[kept] = cluster.view[i];
+      cluster.pixel[kept] = cluster.pixel[i];
+      ++kept;
+    }
+    cluster.p.resize(kept);
+    cluster.view.resize(kept);
+    cluster.pixel.resize(kept);
+  }
 }
 
 // StatisticalOutlierRemoval's rule (mean distance to k neighbours beyond the cluster's mean +
@@ -228,7 +249,7 @@ void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
 // widened where it holds fewer points. The window's sums (count, coordinates, their products)
 // come from summed-area tables over the cluster's bounding box in each view, so a point costs
 // the same whatever k is. NaN where fewer than 3 points are at hand.
-void EstimateNormals(int c, int k, Buffers& s) {
+void EstimateNormals(int c, int k, Buffers& s, bool direct_sums = false) {
   Cluster& cluster = s.clusters[c];
   const int n = static_cast<int>(cluster.p.size());
   cluster.normal.assign(n, Eigen::Vector3f(kNaN, kNaN, kNaN));
@@ -238,39 +259,46 @@ void EstimateNormals(int c, int k, Buffers& s) {
   constexpr int kMaxRadius = 6;
   for (size_t v = 0; v < s.grids.size(); ++v) {
     const Grid& grid = s.grids[v];
-    int u0 = grid.width, v0 = grid.height, u1 = -1, v1 = -1;
+    int u0 = grid.width, v0 = grid.height, u1 = -1, v1 = -1, in_view = 0;
     for (int i = 0; i < n; ++i) {
       if (cluster.view[i] != static_cast<int>(v)) continue;
+      ++in_view;
       const int u = cluster.pixel[i] % grid.width, w = cluster.pixel[i] / grid.width;
       u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, w), v1 = std::max(v1, w);
     }
     if (u1 < 0) continue;
+    auto add_point = [&](int pixel, double* sum) {
+      const Eigen::Vector3d p = cluster.p[grid.slot[pixel]].cast<double>();
+      const double values[kChannels] = {1,
+                                        p.x(),
+                                        p.y(),
+                                        p.z(),
+                                        p.x() * p.x(),
+                                        p.x() * p.y(),
+                                        p.x() * p.z(),
+                                        p.y() * p.y(),
+                                        p.y() * p.z(),
+                                        p.z() * p.z()};
+      for (int ch = 0; ch < kChannels; ++ch) sum[ch] += values[ch];
+    };
     // Table row r, column q holds the sums over pixels [u0, u0 + q) x [v0, v0 + r): doubles, as
-    // the sums of squares grow with the box and the covariance is their small difference.
+    // the sums of squares grow with the box and the covariance is their small difference. A box
+    // far larger than its points (a thinned or scattered cluster) is summed window by window
+    // instead, so that the table's size stays bounded by the points'.
     const int bw = u1 - u0 + 1, bh = v1 - v0 + 1, stride = (bw + 1) * kChannels;
-    s.table.assign(static_cast<size_t>(bh + 1) * stride, 0.0);
-    for (int r = 0; r < bh; ++r) {
-      double row[kChannels] = {};
-      const double* above = &s.table[static_cast<size_t>(r) * stride];
-      double* out = &s.table[static_cast<size_t>(r + 1) * stride];
-      for (int q = 0; q < bw; ++q) {
-        const int pixel = (v0 + r) * grid.width + u0 + q;
-        if (grid.label[pixel] == c) {
-          const Eigen::Vector3d p = cluster.p[grid.slot[pixel]].cast<double>();
-          const double values[kChannels] = {1,
-                                            p.x(),
-                                            p.y(),
-                                            p.z(),
-                                            p.x() * p.x(),
-                                            p.x() * p.y(),
-                                            p.x() * p.z(),
-                                            p.y() * p.y(),
-                                            p.y() * p.z(),
-                                            p.z() * p.z()};
-          for (int ch = 0; ch < kChannels; ++ch) row[ch] += values[ch];
-        }
-        for (int ch = 0; ch < kChannels; ++ch) {
-          out[(q + 1) * kChannels + ch] = above[(q + 1) * kChannels + ch] + row[ch];
+    const bool dense = !direct_sums && static_cast<double>(bw) * bh <= 64.0 * in_view + 4096;
+    if (dense) {
+      s.table.assign(static_cast<size_t>(bh + 1) * stride, 0.0);
+      for (int r = 0; r < bh; ++r) {
+        double row[kChannels] = {};
+        const double* above = &s.table[static_cast<size_t>(r) * stride];
+        double* out = &s.table[static_cast<size_t>(r + 1) * stride];
+        for (int q = 0; q < bw; ++q) {
+          const int pixel = (v0 + r) * grid.width + u0 + q;
+          if (grid.label[pixel] == c) add_point(pixel, row);
+          for (int ch = 0; ch < kChannels; ++ch) {
+            out[(q + 1) * kChannels + ch] = above[(q + 1) * kChannels + ch] + row[ch];
+          }
         }
       }
     }
@@ -278,6 +306,16 @@ void EstimateNormals(int c, int k, Buffers& s) {
     auto window_sums = [&](int u, int w, int r, double* sum) {
       const int qa = std::max(0, u - r), qb = std::min(bw, u + r + 1);
       const int ra = std::max(0, w - r), rb = std::min(bh, w + r + 1);
+      if (!dense) {
+        std::fill(sum, sum + kChannels, 0.0);
+        for (int y = ra; y < rb; ++y) {
+          for (int x = qa; x < qb; ++x) {
+            const int pixel = (v0 + y) * grid.width + u0 + x;
+            if (grid.label[pixel] == c) add_point(pixel, sum);
+          }
+        }
+        return;
+      }
       for (int ch = 0; ch < kChannels; ++ch) {
         sum[ch] = t[static_cast<size_t>(rb) * stride + qb * kChannels + ch] -
                   t[static_cast<size_t>(ra) * stride + qb * kChannels + ch] -
@@ -497,7 +535,9 @@ void Stages::Segment(const Observation& observation, const EstimatorOptions& o) 
 void Stages::RemoveOutliers(int cluster, const EstimatorOptions& o) {
   fast::RemoveOutliers(cluster, o, *s_);
 }
-void Stages::EstimateNormals(int cluster, int k) { fast::EstimateNormals(cluster, k, *s_); }
+void Stages::EstimateNormals(int cluster, int k, bool direct_sums) {
+  fast::EstimateNormals(cluster, k, *s_, direct_sums);
+}
 int Stages::num_points(int cluster) const {
   return static_cast<int>(s_->clusters.at(cluster).p.size());
 }

@@ -51,8 +51,10 @@ class Stages {
   void Segment(const Observation& observation, const EstimatorOptions& o);
   // StatisticalOutlierRemoval's rule with neighbours in the image.
   void RemoveOutliers(int cluster, const EstimatorOptions& o);
-  // PCA normals over an image window of about k points.
-  void EstimateNormals(int cluster, int k);
+  // PCA normals over an image window of about k points. The windows' sums come from a
+  // summed-area table unless the cluster is sparse in its image box, or `direct_sums` (the
+  // tests' reference for the table).
+  void EstimateNormals(int cluster, int k, bool direct_sums = false);
   int num_points(int cluster) const;
   const std::vector<Eigen::Vector3f>& points(int cluster) const;
   const std::vector<Eigen::Vector3f>& normals(int cluster) const;

@@ -91,6 +91,12 @@ int AdaptiveNeighbourCount(const Points& points, double radius_m, double patch_f
   return std::clamp(static_cast<int>(std::lround(density * patch)), k_min, k_max);
 }
 
+// Keeping every stride-th point of n leaves at most `max` (EstimatorOptions::max_cluster_points).
+inline size_t ThinningStride(size_t n, int max) {
+  const auto m = static_cast<size_t>(max);
+  return n <= m ? 1 : (n + m - 1) / m;
+}
+
 // RANSAC cylinder through PCL's SACSegmentationFromNormals; invalid when no model is found.
 CylinderFit FitCylinder(const Cloud& cloud, const Normals& normals,
                         const EstimatorOptions& options);

@@ -2,7 +2,9 @@
 #include "estimator/estimator.h"
 
 #include <cmath>
+#include <limits>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 #include <pcl/point_cloud.h>
@@ -276,6 +278,113 @@ TEST(Estimator, DegenerateObservationsGiveUnmeasurableJoints) {
   Observation repeated;
   repeated.views.push_back(CloudView(identical));
   ExpectAllUnmeasurable(repeated, "identical points");
+}
+
+// Every joint is either unmeasurable (NaN) or measured with a finite angle in (-180, 180].
+void ExpectUnmeasurableOrFinite(const JointEstimate& e, const std::string& what) {
+  for (int j = 0; j < 3; ++j) {
+    if (e.status[j] == JointStatus::kUnmeasurable) {
+      EXPECT_TRUE(std::isnan(e.q_deg[j])) << what << " q" << j + 1;
+    } else {
+      EXPECT_TRUE(std::isfinite(e.q_deg[j]) && std::abs(e.q_deg[j]) <= 180)
+          << what << " q" << j + 1;
+    }
+  }
+}
+
+// A blue (link 2's paint) cylinder of n points, radius 6 cm along B's x at z = 0.3: inside
+// the workspace crop. Organized as width x (n / width) when `width` > 0.
+std::shared_ptr<CloudXYZRGB> BlueCylinder(size_t n, unsigned width) {
+  auto cloud = std::make_shared<CloudXYZRGB>();
+  cloud->resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double a = 2 * kPi * static_cast<double>(i % 997) / 997;
+    pcl::PointXYZRGB& p = (*cloud)[i];
+    p.x = static_cast<float>(-0.2 + 0.4 * static_cast<double>(i) / static_cast<double>(n));
+    p.y = static_cast<float>(0.06 * std::cos(a));
+    p.z = static_cast<float>(0.3 + 0.06 * std::sin(a));
+    p.r = 25;
+    p.g = 56;
+    p.b = 204;
+  }
+  if (width > 0) {
+    cloud->width = width;
+    cloud->height = static_cast<unsigned>(n / width);
+    cloud->is_dense = false;
+  }
+  return cloud;
+}
+
+// Hostile clouds (issue 7): the estimator never throws or crashes, answers within bounded time
+// and memory (clusters are thinned to max_cluster_points), and what it cannot determine is
+// unmeasurable. No timing is asserted; a hang would trip ctest's timeout.
+TEST(Estimator, HostileCloudsGiveUnmeasurableJointsOrFiniteAngles) {
+  // Far away (1e30 m) and infinite points: outside any crop box.
+  for (const float value : {1e30f, std::numeric_limits<float>::infinity()}) {
+    auto far = BlueCylinder(512 * 424, 512);
+    for (pcl::PointXYZRGB& p : *far) p.x = p.y = p.z = value;
+    Observation o;
+    o.views.push_back(CloudView(far));
+    ExpectAllUnmeasurable(o, value > 1e31f ? "infinite points" : "points at 1e30 m");
+  }
+  // Clusters of two and three points, each colour.
+  auto few = std::make_shared<CloudXYZRGB>();
+  const std::uint8_t colours[3][3] = {{25, 56, 204}, {204, 25, 25}, {30, 166, 51}};
+  for (int c = 0; c < 3; ++c) {
+    for (int k = 0; k < 2 + (c % 2); ++k) {
+      pcl::PointXYZRGB p;
+      p.x = 0.1f * c + 0.01f * k;
+      p.y = -0.1f;
+      p.z = 0.3f;
+      p.r = colours[c][0];
+      p.g = colours[c][1];
+      p.b = colours[c][2];
+      few->push_back(p);
+    }
+  }
+  Observation tiny;
+  tiny.views.push_back(CloudView(few));
+  ExpectAllUnmeasurable(tiny, "clusters of 2-3 points");
+  // One colour only, ten million points, organized (the fast stages, both methods) and not
+  // (the reference; one method, as PCL copies ten million points three times over): link 3
+  // and the wrist are missing, so q3 cannot be determined.
+  for (const unsigned width : {4000u, 0u}) {
+    Observation o;
+    o.views.push_back(CloudView(BlueCylinder(10000000, width)));
+    for (Method method : {Method::kOriginal, Method::kProposed}) {
+      if (width == 0 && method == Method::kOriginal) continue;
+      JointEstimate e;
+      ASSERT_NO_THROW(e = Estimate(o, EstimatorOptions::ForMethod(method)));
+      const std::string what = std::string("10 million blue points, ") +
+                               (width ? "organized, " : "unorganized, ") + ToString(method);
+      ExpectUnmeasurableOrFinite(e, what);
+      EXPECT_EQ(e.status[2], JointStatus::kUnmeasurable) << what;
+      EXPECT_LE(e.cluster_points[0], 100000) << what << ": thinned";
+    }
+  }
+}
+
+// Thinning (max_cluster_points) keeps every n-th point; the fast stages then see clusters far
+// sparser than their image boxes and sum the normals' windows point by point. On noise-free
+// frames thinned to 300 points a cluster the angles must still come out: within 1 degree (the
+// unthinned answer is within 0.01; 300 points of a 6 cm cylinder still pin its axis).
+TEST(Estimator, ThinnedClustersStillGiveTheAngles) {
+  simulator::SensorModel sensor = simulator::KinectV2Sensor();
+  sensor.noise = simulator::NoiseOptions::None();
+  simulator::Simulator sim(Ur5(), simulator::PaperRig(sensor), simulator::SimulatorOptions{});
+  const Eigen::VectorXd q = Posture(30, -70, 40);
+  const simulator::RenderedFrame frame = sim.Render(0, q);
+  for (Implementation impl : kImplementations) {
+    EstimatorOptions o = EstimatorOptions::ForMethod(Method::kProposed, impl);
+    o.max_cluster_points = 300;
+    const JointEstimate e = Estimate(frame.observation, o);
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_LE(e.cluster_points[j], 300) << ToString(impl);
+      ASSERT_NE(e.status[j], JointStatus::kUnmeasurable) << ToString(impl) << " q" << j + 1;
+      EXPECT_NEAR(WrappedErrorDeg(RadToDeg(q[j]), e.q_deg[j]), 0, 1.0)
+          << ToString(impl) << " q" << j + 1;
+    }
+  }
 }
 
 // With the Kinect v2's noise the proposed method must do at least as well as the original.

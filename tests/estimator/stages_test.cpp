@@ -1,6 +1,7 @@
 // Each estimator stage on inputs whose answer is known.
 #include "estimator/stages.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -86,6 +87,42 @@ TEST(SmallestEigenvector, AgreesWithEigensSolverOnCovariances) {
   const Eigen::Matrix3d line = Eigen::Vector3d(1e-4, 1e-4, 1.0).asDiagonal();
   EXPECT_NEAR(fast::SmallestEigenvector(line).z(), 0.0, 1e-9);
   EXPECT_NEAR(fast::SmallestEigenvector(line).norm(), 1.0, 1e-12);
+}
+
+// The fast normals' window sums by summed-area table equal the sums taken point by point (the
+// path a cluster sparse in its image box takes), and the normals are the surface's: on a
+// noise-free frame, perpendicular to link 2's axis for most points (the caps' are not).
+TEST(FastStages, NormalsByTableEqualDirectSumsAndArePerpendicularToTheAxis) {
+  const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  simulator::SensorModel sensor = simulator::KinectV2Sensor();
+  sensor.noise = simulator::NoiseOptions::None();
+  simulator::Simulator sim(robot, simulator::PaperRig(sensor), simulator::SimulatorOptions{});
+  Eigen::VectorXd q(6);
+  q << DegToRad(30), DegToRad(-70), DegToRad(40), DegToRad(-90), 0, 0;
+  const simulator::RenderedFrame frame = sim.Render(0, q);
+  // The upper arm's cylinder runs along its link frame's z.
+  const Eigen::Vector3d axis =
+      robot.LinkPoses(q)[robot.LinkIndex("upper_arm_link")].linear().col(2);
+  fast::Stages stages;
+  stages.Segment(frame.observation, EstimatorOptions::ForMethod(Method::kProposed));
+  ASSERT_GE(stages.num_points(0), 500);
+  stages.EstimateNormals(0, 50, /*direct_sums=*/true);
+  const std::vector<Eigen::Vector3f> direct = stages.normals(0);
+  stages.EstimateNormals(0, 50);
+  const std::vector<Eigen::Vector3f>& table = stages.normals(0);
+  std::vector<double> dots;
+  for (size_t i = 0; i < table.size(); ++i) {
+    ASSERT_EQ(table[i].allFinite(), direct[i].allFinite()) << i;
+    if (!table[i].allFinite()) continue;
+    // Sums in double either way; the difference of large prefix sums costs a few digits, far
+    // below float's resolution of the normals.
+    EXPECT_GT(std::abs(table[i].dot(direct[i])), 1 - 1e-6) << i;
+    dots.push_back(std::abs(table[i].cast<double>().dot(axis)));
+  }
+  std::sort(dots.begin(), dots.end());
+  // Noise-free points of a 128-facet cylinder: the median normal within 3 degrees of
+  // perpendicular (cos 87 deg = 0.052).
+  EXPECT_LT(dots[dots.size() / 2], 0.052);
 }
 
 TEST(FastFitCylinder, RecoversTheAxisAsPclDoesAndIsDeterministic) {
