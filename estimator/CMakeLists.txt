@@ -1,5 +1,5 @@
 cylpose_library(estimator
-  SOURCES estimator.cpp stages.cpp fast.cpp dataset.cpp
+  SOURCES estimator.cpp stages.cpp fast.cpp dataset.cpp pcd.cpp
   PUBLIC cylpose::core
   PRIVATE ${PCL_LIBRARIES} nlohmann_json::nlohmann_json)
 # PCL's headers for the sources and for the stage tests that include estimator/stages.h.

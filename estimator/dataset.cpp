@@ -7,53 +7,19 @@
 #include <set>
 #include <sstream>
 
-#include <pcl/console/print.h>
-#include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <nlohmann/json.hpp>
 
 #include "core/dataset_layout.h"
 #include "core/error.h"
+#include "estimator/pcd.h"
 
 namespace cylpose::estimator {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-struct PcdSize {
-  std::uint64_t width{0}, height{0};
-};
-
-// WIDTH and HEIGHT from a PCD header, with the checks PCL's own reader skips.
-PcdSize ReadPcdSize(const fs::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) throw InputError(path.string(), "", "cannot open");
-  PcdSize size;
-  bool have_width = false, have_height = false;
-  std::string line;
-  for (int n = 0; n < 64 && std::getline(file, line); ++n) {
-    std::istringstream words(line);
-    std::string key;
-    words >> key;
-    if (key == "WIDTH" || key == "HEIGHT") {
-      long long value = -1;
-      if (!(words >> value) || value < 0) {
-        throw InputError(path.string(), key, "must be a whole number >= 0");
-      }
-      (key == "WIDTH" ? size.width : size.height) = static_cast<std::uint64_t>(value);
-      (key == "WIDTH" ? have_width : have_height) = true;
-    }
-    if (key == "DATA") {
-      if (!have_width || !have_height) {
-        throw InputError(path.string(), "header", "WIDTH or HEIGHT missing before DATA");
-      }
-      return size;
-    }
-  }
-  throw InputError(path.string(), "header", "not a PCD header (no DATA line)");
-}
 
 const json& Field(const json& object, const char* key, const std::string& source,
                   const std::string& where) {
@@ -174,10 +140,9 @@ Observation ReadFrame(const Dataset& dataset, int frame) {
     std::error_code error;
     if (!fs::is_regular_file(path, error)) throw InputError(path.string(), "", "file not found");
     auto cloud = std::make_shared<CloudXYZRGB>();
-    pcl::PCDReader reader;
-    // Check the header ourselves first: PCL's reader allocates whatever point count a header
-    // claims before it looks at the data.
-    const PcdSize header = ReadPcdSize(path);
+    // The header first, checked against the camera before any point is read (estimator/pcd.h:
+    // PCL's reader allocates whatever a header claims, and crashes on some malformed ones).
+    const PcdHeader header = ReadPcdHeader(path);
     // Organized at the camera's size, as we write them; or, from another recorder, unorganized
     // (height 1) with no more points than the camera has pixels.
     const std::uint64_t claimed = header.width * header.height;
@@ -193,15 +158,7 @@ Observation ReadFrame(const Dataset& dataset, int frame) {
                            std::to_string(camera.intrinsics.height_px) + " (" +
                            std::to_string(claimed) + " points claimed)");
     }
-    int status = -1;
-    // PCL's reader prints its own complaint before returning an error; ours names the file.
-    pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-    try {
-      status = reader.read(path.string(), *cloud);
-    } catch (const std::exception& e) {  // PCL throws for some malformed files
-      throw InputError(path.string(), "DATA", std::string("cannot read the points: ") + e.what());
-    }
-    if (status != 0) throw InputError(path.string(), "DATA", "cannot read the points");
+    ReadPcdPoints(path, header, cloud.get());
     View view;
     view.camera_name = camera.name;
     view.intrinsics = camera.intrinsics;

@@ -10,8 +10,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   const std::string xml(reinterpret_cast<const char*>(data), size);
   try {
-    const cylpose::robots::KinematicModel model(
-        cylpose::robots::ParseUrdfString(xml, "fuzz.urdf"));
+    const cylpose::robots::KinematicModel model(cylpose::robots::ParseUrdfString(xml, "fuzz.urdf"));
     (void)model.num_joints();
   } catch (const cylpose::InputError&) {
   }

@@ -34,6 +34,7 @@ class Reader {
                   const std::set<std::string>& allowed) const {
     if (!node.IsMap()) Fail(node, field, "must be a map");
     for (const auto& kv : node) {
+      if (!kv.first.IsScalar()) Fail(kv.first, field, "keys must be plain names");
       const std::string key = kv.first.as<std::string>();
       if (!allowed.count(key)) {
         std::string list;
@@ -415,7 +416,13 @@ Scenario LoadScenario(const fs::path& path) {
   s.source = path;
   s.robot_urdf = robots::ShippedUrdfPath("ur5");
   s.rig = simulator::PaperRig();
-  ApplyFile(path, 0, &s);
+  try {
+    ApplyFile(path, 0, &s);
+  } catch (const YAML::Exception& e) {
+    // A conversion the checks above did not foresee (found by fuzz/fuzz_scenario): still bad
+    // input, with yaml-cpp's line.
+    throw InputError(path.string() + ":" + std::to_string(e.mark.line + 1), "", e.msg);
+  }
   if (s.name.empty()) s.name = path.stem().string();
   if (s.postures_rad.empty()) throw InputError(path.string(), "postures", "no postures given");
   s.rig.Validate(path.string());

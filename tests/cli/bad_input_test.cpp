@@ -27,9 +27,14 @@ const char* kCameras = R"({"cameras": [{"name": "c", "width_px": 4, "height_px":
   "X_BC": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]}]})";
 
 std::string Pcd(const std::string& width, const std::string& height, const std::string& data) {
+  std::string points = "12";
+  if (width.find('-') == std::string::npos && height.find('-') == std::string::npos) {
+    points = std::to_string(std::stoull(width) * std::stoull(height));
+  }
   return "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z rgb\n"
          "SIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH " +
-         width + "\nHEIGHT " + height + "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 12\nDATA " + data;
+         width + "\nHEIGHT " + height + "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + points + "\nDATA " +
+         data;
 }
 std::string AsciiPoints(int n) {
   std::string s;

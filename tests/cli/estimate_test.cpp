@@ -116,8 +116,8 @@ TEST(CliEstimate, AFrameWithAMissingCloudFailsOrIsSkippedWhenAsked) {
   const fs::path dir = TestDir();
   RenderFive(dir / "data", estimator::Method::kOriginal);
   fs::remove(dir / "data/frames/000002/camera2.pcd");
-  CommandResult run = Cylpose("estimate " + (dir / "data").string() +
-                                  " --method original --out " + (dir / "e.csv").string(),
+  CommandResult run = Cylpose("estimate " + (dir / "data").string() + " --method original --out " +
+                                  (dir / "e.csv").string(),
                               dir);
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.err, HasSubstr("frames/000002/camera2.pcd: file not found"));

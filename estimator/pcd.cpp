@@ -1,0 +1,275 @@
+#include "estimator/pcd.h"
+
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <pcl/io/lzf.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include "core/error.h"
+
+namespace cylpose::estimator {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr std::uint64_t kMaxPoints = std::uint64_t{1} << 31;  // as PCL's int indices
+constexpr int kMaxFields = 256;
+
+std::uint64_t WholeNumber(const std::string& word, const std::string& source,
+                          const std::string& key) {
+  if (word.empty() || word.size() > 19 ||
+      word.find_first_not_of("0123456789") != std::string::npos) {
+    throw InputError(source, key, "must be a whole number >= 0");
+  }
+  return std::stoull(word);
+}
+
+std::uint64_t WholeNumber(std::istringstream& words, const std::string& source,
+                          const std::string& key) {
+  std::string word;
+  words >> word;
+  return WholeNumber(word, source, key);
+}
+
+// Where x, y, z and the colour sit in a point (bytes), from the fields.
+struct Layout {
+  std::uint64_t point_step{0};
+  int x{-1}, y{-1}, z{-1}, colour{-1};  // field indices
+  std::vector<std::uint64_t> offset;    // each field's byte offset within a point
+};
+
+Layout MakeLayout(const PcdHeader& h, const std::string& source) {
+  Layout l;
+  for (size_t f = 0; f < h.fields.size(); ++f) {
+    const PcdField& field = h.fields[f];
+    l.offset.push_back(l.point_step);
+    l.point_step += static_cast<std::uint64_t>(field.size) * field.count;
+    const bool xyz = field.name == "x" || field.name == "y" || field.name == "z";
+    if (xyz) {
+      if (field.type != 'F' || field.size != 4 || field.count != 1) {
+        throw InputError(source, "FIELDS", "'" + field.name + "' must be one 4-byte float (F 4 1)");
+      }
+      (field.name == "x" ? l.x : field.name == "y" ? l.y : l.z) = static_cast<int>(f);
+    }
+    if ((field.name == "rgb" || field.name == "rgba") && field.size == 4 && field.count == 1) {
+      l.colour = static_cast<int>(f);
+    }
+  }
+  if (l.x < 0 || l.y < 0 || l.z < 0) throw InputError(source, "FIELDS", "must include x, y and z");
+  return l;
+}
+
+void SetColour(std::uint32_t bits, pcl::PointXYZRGB* p) {
+  p->r = static_cast<std::uint8_t>((bits >> 16) & 0xff);
+  p->g = static_cast<std::uint8_t>((bits >> 8) & 0xff);
+  p->b = static_cast<std::uint8_t>(bits & 0xff);
+}
+
+}  // namespace
+
+PcdHeader ReadPcdHeader(const fs::path& path) {
+  const std::string source = path.string();
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw InputError(source, "", "cannot open");
+  PcdHeader h;
+  std::vector<int> sizes, counts;
+  std::vector<char> types;
+  bool have_width = false, have_height = false, have_points = false;
+  std::string line;
+  for (int n = 0; n < 64 && std::getline(file, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (key == "VERSION" || key == "VIEWPOINT") continue;
+    if (key == "FIELDS") {
+      for (std::string name; words >> name;) {
+        if (static_cast<int>(h.fields.size()) == kMaxFields)
+          throw InputError(source, key, "more than 256 fields");
+        h.fields.push_back({name});
+      }
+      if (h.fields.empty()) throw InputError(source, key, "no fields");
+    } else if (key == "SIZE" || key == "COUNT") {
+      std::vector<int>& out = key == "SIZE" ? sizes : counts;
+      for (std::string word; words >> word;) {
+        const std::uint64_t v = WholeNumber(word, source, key);
+        if (key == "SIZE" && v != 1 && v != 2 && v != 4 && v != 8)
+          throw InputError(source, key, "sizes must be 1, 2, 4 or 8");
+        if (key == "COUNT" && (v < 1 || v > 4096))
+          throw InputError(source, key, "counts must be 1 to 4096");
+        out.push_back(static_cast<int>(v));
+      }
+    } else if (key == "TYPE") {
+      for (std::string t; words >> t;) {
+        if (t != "F" && t != "U" && t != "I")
+          throw InputError(source, key, "types must be F, U or I");
+        types.push_back(t[0]);
+      }
+    } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
+      const std::uint64_t v = WholeNumber(words, source, key);
+      if (key == "WIDTH") h.width = v, have_width = true;
+      if (key == "HEIGHT") h.height = v, have_height = true;
+      if (key == "POINTS") h.points = v, have_points = true;
+    } else if (key == "DATA") {
+      words >> h.data;
+      if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed")
+        throw InputError(source, key, "must be ascii, binary or binary_compressed");
+      if (!have_width || !have_height)
+        throw InputError(source, "header", "WIDTH or HEIGHT missing before DATA");
+      const std::size_t nf = h.fields.size();
+      if (nf == 0) throw InputError(source, "FIELDS", "missing");
+      if (sizes.size() != nf) throw InputError(source, "SIZE", "must give one size per field");
+      if (types.size() != nf) throw InputError(source, "TYPE", "must give one type per field");
+      if (counts.empty()) counts.assign(nf, 1);
+      if (counts.size() != nf) throw InputError(source, "COUNT", "must give one count per field");
+      for (std::size_t f = 0; f < nf; ++f) {
+        h.fields[f].size = sizes[f];
+        h.fields[f].type = types[f];
+        h.fields[f].count = counts[f];
+      }
+      if (h.width > kMaxPoints || h.height > kMaxPoints || h.width * h.height > kMaxPoints)
+        throw InputError(source, "WIDTH/HEIGHT", "more than 2^31 points");
+      if (!have_points) h.points = h.width * h.height;
+      if (h.points != h.width * h.height)
+        throw InputError(source, "POINTS", "must be WIDTH x HEIGHT");
+      const std::streamoff at = file.tellg();
+      if (at < 0) throw InputError(source, "DATA", "no data after the header");
+      h.data_offset = static_cast<std::uint64_t>(at);
+      MakeLayout(h, source);  // checks x, y, z
+      return h;
+    } else {
+      throw InputError(source, "header", "unknown line '" + line.substr(0, 40) + "'");
+    }
+  }
+  throw InputError(source, "header", "not a PCD header (no DATA line)");
+}
+
+void ReadPcdPoints(const fs::path& path, const PcdHeader& h, CloudXYZRGB* cloud) {
+  const std::string source = path.string();
+  const Layout l = MakeLayout(h, source);
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw InputError(source, "", "cannot open");
+  std::error_code error;
+  const std::uint64_t file_size = fs::file_size(path, error);
+  if (error || file_size < h.data_offset) throw InputError(source, "DATA", "cannot size the file");
+  const std::uint64_t available = file_size - h.data_offset;
+  file.seekg(static_cast<std::streamoff>(h.data_offset));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  cloud->clear();
+  cloud->resize(h.points);
+  cloud->width = static_cast<std::uint32_t>(h.width);
+  cloud->height = static_cast<std::uint32_t>(h.height);
+  cloud->is_dense = false;
+
+  if (h.data == "ascii") {
+    std::string line;
+    for (std::uint64_t i = 0; i < h.points; ++i) {
+      if (!std::getline(file, line)) {
+        throw InputError(
+            source, "DATA",
+            "ends after " + std::to_string(i) + " of " + std::to_string(h.points) + " points");
+      }
+      std::istringstream words(line);
+      pcl::PointXYZRGB& p = (*cloud)[i];
+      p.x = p.y = p.z = nan;
+      for (size_t f = 0; f < h.fields.size(); ++f) {
+        for (int k = 0; k < h.fields[f].count; ++k) {
+          std::string word;
+          if (!(words >> word)) {
+            throw InputError(source, "DATA", "point " + std::to_string(i) + " has too few values");
+          }
+          const bool is_xyz = static_cast<int>(f) == l.x || static_cast<int>(f) == l.y ||
+                              static_cast<int>(f) == l.z;
+          if (!is_xyz && static_cast<int>(f) != l.colour) continue;
+          char* end = nullptr;
+          if (is_xyz) {
+            const float v = std::strtof(word.c_str(), &end);
+            if (end == word.c_str() || *end != '\0') {
+              throw InputError(
+                  source, "DATA",
+                  "point " + std::to_string(i) + ": '" + word.substr(0, 20) + "' is not a number");
+            }
+            (static_cast<int>(f) == l.x ? p.x : static_cast<int>(f) == l.y ? p.y : p.z) = v;
+          } else {
+            std::uint32_t bits = 0;
+            if (h.fields[f].type == 'F') {
+              const float v = std::strtof(word.c_str(), &end);
+              std::memcpy(&bits, &v, 4);
+            } else {
+              bits = static_cast<std::uint32_t>(std::strtoull(word.c_str(), &end, 10));
+            }
+            if (end == word.c_str() || *end != '\0') {
+              throw InputError(
+                  source, "DATA",
+                  "point " + std::to_string(i) + ": '" + word.substr(0, 20) + "' is not a colour");
+            }
+            SetColour(bits, &p);
+          }
+        }
+      }
+    }
+    return;
+  }
+
+  const std::uint64_t bytes = h.points * l.point_step;
+  std::vector<char> raw;
+  bool soa = false;  // binary_compressed stores each field's values together
+  if (h.data == "binary") {
+    if (available < bytes) {
+      throw InputError(source, "DATA",
+                       "holds " + std::to_string(available) + " bytes, the header needs " +
+                           std::to_string(bytes));
+    }
+    raw.resize(bytes);
+    file.read(raw.data(), static_cast<std::streamsize>(bytes));
+  } else {
+    std::uint32_t sizes[2] = {0, 0};  // compressed, uncompressed
+    if (available < 8 || !file.read(reinterpret_cast<char*>(sizes), 8)) {
+      throw InputError(source, "DATA", "binary_compressed without its sizes");
+    }
+    if (sizes[1] != bytes) {
+      throw InputError(source, "DATA",
+                       "uncompresses to " + std::to_string(sizes[1]) + " bytes, the header needs " +
+                           std::to_string(bytes));
+    }
+    if (sizes[0] > available - 8) {
+      throw InputError(source, "DATA", "compressed size beyond the end of the file");
+    }
+    std::vector<char> packed(sizes[0]);
+    file.read(packed.data(), static_cast<std::streamsize>(packed.size()));
+    raw.resize(bytes);
+    if (bytes > 0 &&
+        pcl::lzfDecompress(packed.data(), sizes[0], raw.data(), sizes[1]) != sizes[1]) {
+      throw InputError(source, "DATA", "does not decompress");
+    }
+    soa = true;
+  }
+  if (!file) throw InputError(source, "DATA", "cannot read the points");
+  // Byte position of field f's value for point i.
+  std::vector<std::uint64_t> soa_start(h.fields.size(), 0);
+  for (size_t f = 1; f < h.fields.size(); ++f) {
+    soa_start[f] = soa_start[f - 1] + h.points * h.fields[f - 1].size * h.fields[f - 1].count;
+  }
+  auto at = [&](std::uint64_t i, int f) -> const char* {
+    return raw.data() + (soa ? soa_start[f] + i * h.fields[f].size * h.fields[f].count
+                             : i * l.point_step + l.offset[f]);
+  };
+  for (std::uint64_t i = 0; i < h.points; ++i) {
+    pcl::PointXYZRGB& p = (*cloud)[i];
+    std::memcpy(&p.x, at(i, l.x), 4);
+    std::memcpy(&p.y, at(i, l.y), 4);
+    std::memcpy(&p.z, at(i, l.z), 4);
+    p.r = p.g = p.b = 0;
+    if (l.colour >= 0) {
+      std::uint32_t bits = 0;
+      std::memcpy(&bits, at(i, l.colour), 4);
+      SetColour(bits, &p);
+    }
+  }
+}
+
+}  // namespace cylpose::estimator
