@@ -1,6 +1,7 @@
 #include "core/files.h"
 
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace cylpose {
@@ -14,6 +15,13 @@ void WriteFileAtomically(const std::filesystem::path& path, const std::string& t
     if (!file) throw std::runtime_error(temp.string() + ": cannot write");
   }
   std::filesystem::rename(temp, path);
+}
+
+std::string ReadFileBytes(const std::filesystem::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
 }
 
 }  // namespace cylpose

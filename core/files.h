@@ -1,5 +1,5 @@
 #pragma once
-// Writing output files so that a reader never sees half of one.
+// Writing output files so that a reader never sees half of one, and reading one whole.
 
 #include <filesystem>
 #include <string>
@@ -9,5 +9,8 @@ namespace cylpose {
 // Writes `text` to `path` atomically: a temporary file "<path>.tmp" in the same folder, then a
 // rename. Throws std::runtime_error naming the file when it cannot be written.
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& text);
+
+// The file's bytes; empty when it cannot be read.
+std::string ReadFileBytes(const std::filesystem::path& path);
 
 }  // namespace cylpose

@@ -36,11 +36,22 @@ const std::vector<Offset>& Spiral() {
   return offsets;
 }
 
+// Per view, which cluster each pixel's point is in (-1: none) and its index there.
+struct Grid {
+  int width{0}, height{0};
+  std::vector<std::int8_t> label;
+  std::vector<std::int32_t> slot;
+};
+
 // One cluster's points in B, and where each came from.
 struct Cluster {
   std::vector<Eigen::Vector3f> p;
   std::vector<int> view, pixel;
   std::vector<Eigen::Vector3f> normal;
+  // Keeps the points i for which keep(i), in order, and takes the others out of their view's
+  // grid (label -1); the kept ones' grid slots follow them.
+  template <typename Keep>
+  void Compact(std::vector<Grid>& grids, Keep keep);
   void Clear() {
     p.clear();
     view.clear();
@@ -86,12 +97,25 @@ Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& c) {
 
 namespace {
 
-// Per view, which cluster each pixel's point is in (-1: none) and its index there.
-struct Grid {
-  int width{0}, height{0};
-  std::vector<std::int8_t> label;
-  std::vector<std::int32_t> slot;
-};
+template <typename Keep>
+void Cluster::Compact(std::vector<Grid>& grids, Keep keep) {
+  size_t kept = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    Grid& grid = grids[view[i]];
+    if (!keep(i)) {
+      grid.label[pixel[i]] = -1;
+      continue;
+    }
+    grid.slot[pixel[i]] = static_cast<std::int32_t>(kept);
+    p[kept] = p[i];
+    view[kept] = view[i];
+    pixel[kept] = pixel[i];
+    ++kept;
+  }
+  p.resize(kept);
+  view.resize(kept);
+  pixel.resize(kept);
+}
 
 // Reused across frames: no allocation once warm.
 struct Buffers {
@@ -178,23 +202,7 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
   for (int c = 0; c < 3; ++c) {  // thinned as the reference thins, every stride-th point kept
     Cluster& cluster = s.clusters[c];
     const size_t stride = ThinningStride(cluster.p.size(), o.max_cluster_points);
-    if (stride == 1) continue;
-    size_t kept = 0;
-    for (size_t i = 0; i < cluster.p.size(); ++i) {
-      std::int8_t& label = s.grids[cluster.view[i]].label[cluster.pixel[i]];
-      if (i % stride != 0) {
-        label = -1;
-        continue;
-      }
-      s.grids[cluster.view[i]].slot[cluster.pixel[i]] = static_cast<std::int32_t>(kept);
-      cluster.p[kept] = cluster.p[i];
-      cluster.view[kept] = cluster.view[i];
-      cluster.pixel[kept] = cluster.pixel[i];
-      ++kept;
-    }
-    cluster.p.resize(kept);
-    cluster.view.resize(kept);
-    cluster.pixel.resize(kept);
+    if (stride > 1) cluster.Compact(s.grids, [&](size_t i) { return i % stride == 0; });
   }
 }
 
@@ -226,22 +234,7 @@ void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
     const double variance = std::max(0.0, (sum_sq - sum * sum / finite) / (finite - 1));
     threshold = mean + o.outlier_alpha * std::sqrt(variance);
   }
-  int kept = 0;
-  for (int i = 0; i < n; ++i) {
-    Grid& grid = s.grids[cluster.view[i]];
-    if (!(s.distance[i] <= threshold)) {
-      grid.label[cluster.pixel[i]] = -1;
-      continue;
-    }
-    grid.slot[cluster.pixel[i]] = kept;
-    cluster.p[kept] = cluster.p[i];
-    cluster.view[kept] = cluster.view[i];
-    cluster.pixel[kept] = cluster.pixel[i];
-    ++kept;
-  }
-  cluster.p.resize(kept);
-  cluster.view.resize(kept);
-  cluster.pixel.resize(kept);
+  cluster.Compact(s.grids, [&](size_t i) { return s.distance[i] <= threshold; });
 }
 
 // Normals by PCA (smallest eigenvector) over the cluster's points in a square image window

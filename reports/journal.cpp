@@ -7,16 +7,6 @@
 
 namespace cylpose::reports {
 namespace fs = std::filesystem;
-namespace {
-
-std::string ReadAll(const fs::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  std::ostringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
-
-}  // namespace
 
 Journal::Journal(const fs::path& out_dir, const std::string& fingerprint, int num_methods,
                  bool resume)
@@ -24,14 +14,14 @@ Journal::Journal(const fs::path& out_dir, const std::string& fingerprint, int nu
   const fs::path run = dir_ / "run.json", errors = dir_ / "errors.csv";
   std::error_code error;
   if (resume && fs::exists(run, error)) {
-    const std::string old = ReadAll(run);
+    const std::string old = ReadFileBytes(run);
     if (old != fingerprint + "\n") {
       throw InputError(run.string(), "",
                        "an unfinished evaluation of something else (" + old.substr(0, 200) +
                            "); evaluate without --resume to start this one afresh");
     }
     // Keep whole lines only: a kill can leave the last one cut.
-    std::string text = ReadAll(errors);
+    std::string text = ReadFileBytes(errors);
     text.resize(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);
     if (!text.empty()) {
       WriteFileAtomically(errors, text);

@@ -34,7 +34,39 @@ std::mutex& ParseMutex() {
   return mutex;
 }
 
+// Where `text` stops being well-formed UTF-8 (or holds a NUL), or npos. TinyXML, under urdfdom,
+// trusts a UTF-8 lead byte's length and reads past the end of the document when the bytes that
+// should follow are not there (found by fuzz/fuzz_urdf): such a document is refused first.
+size_t FirstInvalidUtf8(const std::string& text) {
+  const auto* s = reinterpret_cast<const unsigned char*>(text.data());
+  const size_t n = text.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned char c = s[i];
+    if (c == 0) return i;
+    int follow = 0;
+    if (c < 0x80) {
+      follow = 0;
+    } else if (c >= 0xc2 && c <= 0xdf) {
+      follow = 1;
+    } else if (c >= 0xe0 && c <= 0xef) {
+      follow = 2;
+    } else if (c >= 0xf0 && c <= 0xf4) {
+      follow = 3;
+    } else {
+      return i;
+    }
+    for (int k = 1; k <= follow; ++k) {
+      if (i + k >= n || (s[i + k] & 0xc0) != 0x80) return i;
+    }
+    i += 1 + follow;
+  }
+  return std::string::npos;
+}
+
 urdf::ModelInterfaceSharedPtr ParseWithUrdfdom(const std::string& xml, const std::string& source) {
+  if (const size_t at = FirstInvalidUtf8(xml); at != std::string::npos) {
+    throw InputError(source, "robot", "not UTF-8 text (byte " + std::to_string(at) + ")");
+  }
   CollectingHandler handler;
   urdf::ModelInterfaceSharedPtr model;
   {

@@ -53,17 +53,6 @@ std::string CamerasJson(const Rig& rig) {
   return root.dump(2) + "\n";
 }
 
-namespace {
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  std::ostringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
-
-}  // namespace
-
 DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int joint_count,
                              Mode mode)
     : dir_(dir), rig_(nominal_rig), joint_count_(joint_count) {
@@ -75,7 +64,7 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int jo
                      "already holds a dataset; --resume completes it, or remove it first");
   }
   if (exists) {
-    if (ReadText(dir_ / "cameras.json") != cameras) {
+    if (ReadFileBytes(dir_ / "cameras.json") != cameras) {
       throw InputError((dir_ / "cameras.json").string(), "",
                        "is not the scenario's rig; not resuming into another dataset");
     }

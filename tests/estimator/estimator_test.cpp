@@ -240,6 +240,19 @@ void ExpectAllUnmeasurable(const Observation& observation, const char* what) {
   }
 }
 
+// A point in cluster c's paint (links 2, 3 and 5: blue, red, green) at (x, -0.1, 0.3).
+pcl::PointXYZRGB PaintedPoint(int c, float x) {
+  const std::uint8_t colours[3][3] = {{25, 56, 204}, {204, 25, 25}, {30, 166, 51}};
+  pcl::PointXYZRGB p;
+  p.x = x;
+  p.y = -0.1f;
+  p.z = 0.3f;
+  p.r = colours[c][0];
+  p.g = colours[c][1];
+  p.b = colours[c][2];
+  return p;
+}
+
 View CloudView(std::shared_ptr<CloudXYZRGB> cloud) {
   View v;
   v.camera_name = "c";
@@ -258,17 +271,7 @@ TEST(Estimator, DegenerateObservationsGiveUnmeasurableJoints) {
   all_nan.views.push_back(CloudView(nan_cloud));
   ExpectAllUnmeasurable(all_nan, "all-NaN clouds");
   auto singles = std::make_shared<CloudXYZRGB>();
-  const std::uint8_t colours[3][3] = {{25, 56, 204}, {204, 25, 25}, {30, 166, 51}};
-  for (int c = 0; c < 3; ++c) {
-    pcl::PointXYZRGB p;
-    p.x = 0.1f * c;
-    p.y = -0.1f;
-    p.z = 0.3f;
-    p.r = colours[c][0];
-    p.g = colours[c][1];
-    p.b = colours[c][2];
-    singles->push_back(p);
-  }
+  for (int c = 0; c < 3; ++c) singles->push_back(PaintedPoint(c, 0.1f * c));
   Observation one_point_each;
   one_point_each.views.push_back(CloudView(singles));
   ExpectAllUnmeasurable(one_point_each, "one point per cluster");
@@ -329,18 +332,8 @@ TEST(Estimator, HostileCloudsGiveUnmeasurableJointsOrFiniteAngles) {
   }
   // Clusters of two and three points, each colour.
   auto few = std::make_shared<CloudXYZRGB>();
-  const std::uint8_t colours[3][3] = {{25, 56, 204}, {204, 25, 25}, {30, 166, 51}};
   for (int c = 0; c < 3; ++c) {
-    for (int k = 0; k < 2 + (c % 2); ++k) {
-      pcl::PointXYZRGB p;
-      p.x = 0.1f * c + 0.01f * k;
-      p.y = -0.1f;
-      p.z = 0.3f;
-      p.r = colours[c][0];
-      p.g = colours[c][1];
-      p.b = colours[c][2];
-      few->push_back(p);
-    }
+    for (int k = 0; k < 2 + (c % 2); ++k) few->push_back(PaintedPoint(c, 0.1f * c + 0.01f * k));
   }
   Observation tiny;
   tiny.views.push_back(CloudView(few));

@@ -93,6 +93,20 @@ TEST(UrdfErrors, MalformedXmlNamesTheSource) {
   EXPECT_GT(message.size(), std::string("broken.urdf: robot: ").size());  // says what is wrong
 }
 
+// Bytes that are not UTF-8 are refused before TinyXML sees them (it read past the end of such a
+// document; fuzz/fuzz_urdf); UTF-8 itself, here in a comment and a name, is fine.
+TEST(UrdfErrors, TextThatIsNotUtf8IsRefusedWithItsPosition) {
+  const std::string robot = "<robot name=\"r\"><link name=\"a\"/></robot>";
+  EXPECT_EQ(ErrorOf([&] { ParseUrdfString(robot + "\xf0\xff", "bytes.urdf"); }),
+            "bytes.urdf: robot: not UTF-8 text (byte " + std::to_string(robot.size()) + ")");
+  EXPECT_THAT(ErrorOf([&] { ParseUrdfString(robot + std::string(1, '\0'), "nul.urdf"); }),
+              HasSubstr("not UTF-8 text"));
+  EXPECT_THAT(ErrorOf([&] { ParseUrdfString(robot + "\xe2\x82", "cut.urdf"); }),
+              HasSubstr("not UTF-8 text"));
+  EXPECT_NO_THROW(
+      ParseUrdfString("<robot name=\"r\xc3\xa9\"><!-- \xe2\x82\xac --><link name=\"a\"/></robot>"));
+}
+
 TEST(UrdfErrors, MalformedXmlInAFileNamesTheFile) {
   const fs::path path = TestDir() / "bad.urdf";
   WriteFile(path, "this is not xml <<<");
