@@ -105,7 +105,10 @@ int PaperLinkFromName(const std::string& name, const std::string& source,
     throw InputError(source, element,
                      "visual name '" + name + "' must be paper_link_<N> or paper_link_<N>_<text>");
   }
-  const int number = std::stoi(name.substr(kPrefix.size(), end - kPrefix.size()));
+  // At most two digits are read: a longer number is out of range anyway (and std::stoi would
+  // throw on one beyond int; found by fuzz/fuzz_urdf).
+  const std::string digits = name.substr(kPrefix.size(), end - kPrefix.size());
+  const int number = digits.size() > 2 ? 99 : std::stoi(digits);
   if (number < 1 || number > 8) {
     throw InputError(source, element,
                      "visual name '" + name + "': paper link number must be 1 to 8");

@@ -107,6 +107,17 @@ TEST(UrdfErrors, TextThatIsNotUtf8IsRefusedWithItsPosition) {
       ParseUrdfString("<robot name=\"r\xc3\xa9\"><!-- \xe2\x82\xac --><link name=\"a\"/></robot>"));
 }
 
+TEST(UrdfErrors, PaperLinkNumberOutOfRangeEvenBeyondAnInt) {
+  for (const char* number : {"9", "0", "99999999999999999999"}) {
+    const std::string xml =
+        std::string("<robot name=\"r\"><link name=\"a\"><visual name=\"paper_link_") + number +
+        "\"><geometry><box size=\"1 1 1\"/></geometry></visual></link></robot>";
+    EXPECT_THAT(ErrorOf([&] { ParseUrdfString(xml, "n.urdf"); }),
+                HasSubstr("paper link number must be 1 to 8"))
+        << number;
+  }
+}
+
 TEST(UrdfErrors, MalformedXmlInAFileNamesTheFile) {
   const fs::path path = TestDir() / "bad.urdf";
   WriteFile(path, "this is not xml <<<");
