@@ -67,6 +67,14 @@ urdf::ModelInterfaceSharedPtr ParseWithUrdfdom(const std::string& xml, const std
   if (const size_t at = FirstInvalidUtf8(xml); at != std::string::npos) {
     throw InputError(source, "robot", "not UTF-8 text (byte " + std::to_string(at) + ")");
   }
+  // urdfdom 3.0 hands parts of a malformed document to printf as the format string, so a '%'
+  // there reads arguments that are not there (found by fuzz/fuzz_urdf): refused, since no URDF
+  // we need has one.
+  if (const size_t at = xml.find('%'); at != std::string::npos) {
+    throw InputError(source, "robot",
+                     "'%' at byte " + std::to_string(at) +
+                         " (not supported: urdfdom would pass it to printf as a format)");
+  }
   CollectingHandler handler;
   urdf::ModelInterfaceSharedPtr model;
   {

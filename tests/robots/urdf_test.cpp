@@ -107,6 +107,17 @@ TEST(UrdfErrors, TextThatIsNotUtf8IsRefusedWithItsPosition) {
       ParseUrdfString("<robot name=\"r\xc3\xa9\"><!-- \xe2\x82\xac --><link name=\"a\"/></robot>"));
 }
 
+// urdfdom logs parts of a malformed document through printf as the format: a '%' is refused
+// before it gets there (fuzz/fuzz_urdf found "%s" in a broken cylinder crash it).
+TEST(UrdfErrors, APercentSignIsRefusedBeforeUrdfdomFormatsIt) {
+  const std::string xml =
+      "<robot name=\"r\"><link name=\"a\"><visual><geometry>"
+      "<cylinder radius=\"\" length=\"%s%s\"/></geometry></visual></link></robot>";
+  EXPECT_EQ(ErrorOf([&] { ParseUrdfString(xml, "p.urdf"); }),
+            "p.urdf: robot: '%' at byte " + std::to_string(xml.find('%')) +
+                " (not supported: urdfdom would pass it to printf as a format)");
+}
+
 TEST(UrdfErrors, PaperLinkNumberOutOfRangeEvenBeyondAnInt) {
   for (const char* number : {"9", "0", "99999999999999999999"}) {
     const std::string xml =
