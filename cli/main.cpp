@@ -184,6 +184,12 @@ int Report(const reports::EvaluationResult& result) {
   return exit_code;
 }
 
+// A rendered frame's true q1-q3 in degrees, as errors.csv and the overlay give them.
+std::array<double, 3> TruthDeg(const simulator::RenderedFrame& frame) {
+  return {RadToDeg(frame.truth.q_rad[0]), RadToDeg(frame.truth.q_rad[1]),
+          RadToDeg(frame.truth.q_rad[2])};
+}
+
 // What an evaluation run evaluates, for its journal: resuming must continue the same run.
 std::string Fingerprint(const scenarios::Scenario& scenario, int num_frames,
                         const std::vector<std::string>& methods, const std::string& impl,
@@ -269,9 +275,7 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
         if (cli::InterruptSignal() != 0) break;
         const int k = todo[t], f = frames[k];
         sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
-        const std::array<double, 3> truth = {RadToDeg(frame.truth.q_rad[0]),
-                                             RadToDeg(frame.truth.q_rad[1]),
-                                             RadToDeg(frame.truth.q_rad[2])};
+        const std::array<double, 3> truth = TruthDeg(frame);
         const int link2 = frame.truth.links[2].visible_points;
         for (size_t m = 0; m < methods.size(); ++m) {
           const JointEstimate e = estimator::Estimate(frame.observation, options[m]);
@@ -322,9 +326,7 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
     const simulator::RenderedFrame frame =
         sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f));
     const JointEstimate e = estimator::Estimate(frame.observation, options.back());
-    const std::array<double, 3> truth = {RadToDeg(frame.truth.q_rad[0]),
-                                         RadToDeg(frame.truth.q_rad[1]),
-                                         RadToDeg(frame.truth.q_rad[2])};
+    const std::array<double, 3> truth = TruthDeg(frame);
     const std::vector<std::uint8_t> png =
         reports::OverlayPng(frame.observation.views[0], e, truth,
                             scenario.name + " frame " + std::to_string(f) + ", " + methods.back());
