@@ -10,6 +10,7 @@
 #include "core/units.h"
 #include "estimator/estimator.h"
 #include "estimator/fast.h"
+#include "estimator/model_fit.h"
 #include "estimator/stages.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
@@ -17,13 +18,17 @@
 namespace cylpose::estimator {
 namespace {
 
+const robots::KinematicModel& Robot() {
+  static const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  return robot;
+}
+
 // Eight paper postures (two from each sweep and the rest pose), rendered once.
 const std::vector<Observation>& Frames() {
   static const std::vector<Observation> frames = [] {
-    const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
     simulator::SimulatorOptions options;
     options.seed = 1;
-    simulator::Simulator sim(robot, simulator::PaperRig(), options);
+    simulator::Simulator sim(Robot(), simulator::PaperRig(), options);
     const double postures[8][3] = {{-60, -90, 0}, {0, -90, 0},   {45, -90, 0}, {0, -150, 0},
                                    {0, -30, 0},   {0, -90, -60}, {0, -90, 45}, {80, -90, 0}};
     std::vector<Observation> out;
@@ -40,12 +45,12 @@ const std::vector<Observation>& Frames() {
 
 void BM_Estimate(benchmark::State& state, Method method, Implementation implementation) {
   const std::vector<Observation>& frames = Frames();
-  const EstimatorOptions options = EstimatorOptions::ForMethod(method, implementation);
+  const MethodEstimator estimator(method, implementation, &Robot());
   size_t i = 0;
   StageTimes sum;
   double points = 0;
   for (auto _ : state) {
-    const JointEstimate e = Estimate(frames[i++ % frames.size()], options);
+    const JointEstimate e = estimator.Estimate(frames[i++ % frames.size()]);
     benchmark::DoNotOptimize(e.q_deg[0]);
     sum.merge_ms += e.times.merge_ms;
     sum.crop_ms += e.times.crop_ms;
@@ -53,6 +58,7 @@ void BM_Estimate(benchmark::State& state, Method method, Implementation implemen
     sum.filter_ms += e.times.filter_ms;
     sum.normals_ms += e.times.normals_ms;
     sum.fit_ms += e.times.fit_ms;
+    sum.model_ms += e.times.model_ms;
     points += e.cluster_points[0] + e.cluster_points[1] + e.cluster_points[2];
   }
   state.counters["frames_per_s"] =
@@ -67,6 +73,7 @@ void BM_Estimate(benchmark::State& state, Method method, Implementation implemen
   state.counters["filter_ms"] = mean(sum.filter_ms);
   state.counters["normals_ms"] = mean(sum.normals_ms);
   state.counters["fit_ms"] = mean(sum.fit_ms);
+  if (method == Method::kModelFit) state.counters["model_ms"] = mean(sum.model_ms);
   state.counters["cluster_points"] = mean(points);
 }
 BENCHMARK_CAPTURE(BM_Estimate, original_fast, Method::kOriginal, Implementation::kFast)
@@ -83,6 +90,11 @@ BENCHMARK_CAPTURE(BM_Estimate, proposed_fast, Method::kProposed, Implementation:
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Estimate, proposed_reference, Method::kProposed, Implementation::kPclReference)
     ->Name("BM_Estimate/proposed/pcl_reference")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+// model_fit starts from proposed by the same implementation; model_ms is its own part.
+BENCHMARK_CAPTURE(BM_Estimate, model_fit_fast, Method::kModelFit, Implementation::kFast)
+    ->Name("BM_Estimate/model_fit/fast")
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

@@ -25,6 +25,7 @@
 #include "core/units.h"
 #include "estimator/dataset.h"
 #include "estimator/estimator.h"
+#include "estimator/model_fit.h"
 #include "reports/csv.h"
 #include "reports/evaluation.h"
 #include "reports/journal.h"
@@ -69,14 +70,23 @@ class Progress {
 
 // A frame whose clouds cannot be read is bad input (exit 2, nothing written), unless
 // `skip_bad_frames`: then it is named, skipped and counted (a recording's dropped frames).
+// model_fit reads the robot from `robot_urdf` (the shipped UR5 when empty).
 int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
-                const std::string& impl, const std::string& out_path, bool skip_bad_frames) {
+                const std::string& impl, const std::string& out_path, bool skip_bad_frames,
+                const std::string& robot_urdf) {
   const estimator::Method method = estimator::ParseMethod(method_name, "--method", "");
-  const estimator::EstimatorOptions options = estimator::EstimatorOptions::ForMethod(
-      method, estimator::ParseImplementation(impl, "--impl", ""));
+  std::unique_ptr<robots::KinematicModel> model;
+  if (method == estimator::Method::kModelFit) {
+    model = std::make_unique<robots::KinematicModel>(robots::ParseUrdfFile(
+        robot_urdf.empty() ? robots::ShippedUrdfPath("ur5") : std::filesystem::path(robot_urdf)));
+  }
+  const estimator::MethodEstimator estimator(
+      method, estimator::ParseImplementation(impl, "--impl", ""), model.get());
   const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir);
   std::ostringstream csv;
-  csv << reports::EstimatesCsvHeader() << "\n";
+  csv << reports::EstimatesCsvHeader(method == estimator::Method::kModelFit ? kMaxJoints
+                                                                            : kPaperJoints)
+      << "\n";
   int skipped = 0, done = 0;
   const Progress progress(static_cast<int>(dataset.frames.size()));
   for (int frame : dataset.frames) {
@@ -90,7 +100,7 @@ int RunEstimate(const std::string& dataset_dir, const std::string& method_name,
       ++skipped;
       continue;
     }
-    const JointEstimate e = estimator::Estimate(observation, options);
+    const JointEstimate e = estimator.Estimate(observation);
     csv << reports::EstimatesCsvRow(frame, e) << "\n";
   }
   progress.Update(done);
@@ -184,10 +194,13 @@ int Report(const reports::EvaluationResult& result) {
   return exit_code;
 }
 
-// A rendered frame's true q1-q3 in degrees, as errors.csv and the overlay give them.
-std::array<double, 3> TruthDeg(const simulator::RenderedFrame& frame) {
-  return {RadToDeg(frame.truth.q_rad[0]), RadToDeg(frame.truth.q_rad[1]),
-          RadToDeg(frame.truth.q_rad[2])};
+// A rendered frame's true q1-q6 in degrees, as errors.csv and the overlay give them.
+JointDeg TruthDeg(const simulator::RenderedFrame& frame) {
+  JointDeg truth = kNoJointDeg;
+  for (int j = 0; j < kMaxJoints && j < frame.truth.q_rad.size(); ++j) {
+    truth[j] = RadToDeg(frame.truth.q_rad[j]);
+  }
+  return truth;
 }
 
 // What an evaluation run evaluates, for its journal: resuming must continue the same run.
@@ -225,10 +238,10 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
   std::vector<std::string> methods =
       methods_arg.empty() ? scenario.methods : SplitComma(methods_arg);
   const estimator::Implementation impl = estimator::ParseImplementation(impl_arg, "--impl", "");
-  std::vector<estimator::EstimatorOptions> options;
+  const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
+  std::vector<estimator::MethodEstimator> estimators;
   for (const std::string& m : methods) {
-    options.push_back(
-        estimator::EstimatorOptions::ForMethod(estimator::ParseMethod(m, "--methods", ""), impl));
+    estimators.emplace_back(estimator::ParseMethod(m, "--methods", ""), impl, &model);
   }
   const reports::Shard shard =
       shard_arg.empty() ? reports::Shard{} : reports::ParseShard(shard_arg, "--shard");
@@ -246,7 +259,6 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
       std::cerr << "gate '" << g.name << "' not judged: --methods leaves out " << g.method << "\n";
     }
   }
-  const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
   const int num_frames =
       max_frames > 0 ? std::min(max_frames, scenario.num_frames()) : scenario.num_frames();
   std::vector<int> frames;  // this shard's
@@ -275,10 +287,10 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
         if (cli::InterruptSignal() != 0) break;
         const int k = todo[t], f = frames[k];
         sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f), &frame);
-        const std::array<double, 3> truth = TruthDeg(frame);
+        const JointDeg truth = TruthDeg(frame);
         const int link2 = frame.truth.links[2].visible_points;
         for (size_t m = 0; m < methods.size(); ++m) {
-          const JointEstimate e = estimator::Estimate(frame.observation, options[m]);
+          const JointEstimate e = estimators[m].Estimate(frame.observation);
           rows[k].push_back(
               reports::MakeErrorRow(f, methods[m], truth, e, link2, scenario.swept_joint[f]));
         }
@@ -325,8 +337,8 @@ int RunEvaluate(const std::string& scenario_path, const std::string& out_dir,
     simulator::Simulator sim(model, scenario.rig, ScenarioSimulator::Options(scenario, threads));
     const simulator::RenderedFrame frame =
         sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f));
-    const JointEstimate e = estimator::Estimate(frame.observation, options.back());
-    const std::array<double, 3> truth = TruthDeg(frame);
+    const JointEstimate e = estimators.back().Estimate(frame.observation);
+    const JointDeg truth = TruthDeg(frame);
     const std::vector<std::uint8_t> png =
         reports::OverlayPng(frame.observation.views[0], e, truth,
                             scenario.name + " frame " + std::to_string(f) + ", " + methods.back());
@@ -383,9 +395,15 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::string dataset, method = "proposed", out = "estimates.csv";
   CLI::App* estimate = app.add_subcommand(
-      "estimate", "Estimate q1-q3 for every frame of a dataset directory (rendered or recorded)");
+      "estimate",
+      "Estimate q1-q3 (model_fit: q1-q6) for every frame of a dataset directory (rendered or "
+      "recorded)");
   estimate->add_option("DATASET", dataset, "Dataset directory (cameras.json, frames/)")->required();
-  estimate->add_option("--method", method, "original or proposed")->capture_default_str();
+  estimate->add_option("--method", method, "original, proposed or model_fit")
+      ->capture_default_str();
+  std::string robot_urdf;
+  estimate->add_option("--robot", robot_urdf,
+                       "URDF of the robot model_fit fits (default: the shipped UR5)");
   estimate->add_option("--out", out, "Where to write the estimates CSV")->capture_default_str();
   std::string impl = "fast";
   estimate->add_option("--impl", impl, "fast or pcl_reference (PCL's stock classes)")
@@ -455,7 +473,8 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : cylpose::kExitBadInput;
   }
   try {
-    if (*estimate) return cylpose::RunEstimate(dataset, method, impl, out, skip_bad_frames);
+    if (*estimate)
+      return cylpose::RunEstimate(dataset, method, impl, out, skip_bad_frames, robot_urdf);
     if (*render) return cylpose::RunRender(scenario, render_out, frames, threads, resume);
     if (*merge) return cylpose::RunMerge(merge_dirs, merge_out);
     if (*score) return cylpose::RunScore(score_dataset, score_estimates, score_method, score_out);

@@ -1,8 +1,8 @@
 #pragma once
-// What a posture estimator returns for one frame: the paper's three joints (q1-q3, UR
-// controller angles in degrees), how each was obtained, and enough of the intermediate results
-// to see why. An estimator that cannot determine a joint says so (kUnmeasurable, q NaN); it
-// never returns a silent guess.
+// What a posture estimator returns for one frame: joint angles q1-q6 (UR controller angles in
+// degrees; the paper's methods estimate q1-q3 only), how each was obtained, and enough of the
+// intermediate results to see why. An estimator that cannot determine a joint says so
+// (kUnmeasurable, q NaN); it never returns a silent guess.
 
 #include <array>
 #include <limits>
@@ -33,13 +33,27 @@ struct CylinderFit {
 struct StageTimes {
   double merge_ms{0}, crop_ms{0}, segment_ms{0}, filter_ms{0}, normals_ms{0}, fit_ms{0},
       angles_ms{0}, total_ms{0};
+  double model_ms{0};  // model_fit: its own points, wrist search and fit, after its start
 };
 
+// q1..q6; the paper's methods estimate the first three.
+constexpr int kMaxJoints = 6;
+constexpr int kPaperJoints = 3;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Joint angles in degrees, q1..q6; NaN where there is no value.
+using JointDeg = std::array<double, kMaxJoints>;
+constexpr JointDeg kNoJointDeg{kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};
+
 struct JointEstimate {
-  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  std::array<double, 3> q_deg{kNaN, kNaN, kNaN};  // NaN exactly when unmeasurable
-  std::array<JointStatus, 3> status{JointStatus::kUnmeasurable, JointStatus::kUnmeasurable,
-                                    JointStatus::kUnmeasurable};
+  // Joints q1..q<num_joints> are the method's; the rest stay unmeasurable and are not scored.
+  int num_joints{kPaperJoints};
+  JointDeg q_deg{kNoJointDeg};  // NaN exactly when unmeasurable
+  std::array<JointStatus, kMaxJoints> status{
+      JointStatus::kUnmeasurable, JointStatus::kUnmeasurable, JointStatus::kUnmeasurable,
+      JointStatus::kUnmeasurable, JointStatus::kUnmeasurable, JointStatus::kUnmeasurable};
+  // One standard deviation of each measured joint's estimate, where the method gives one
+  // (model_fit: from the fit's covariance); NaN otherwise.
+  JointDeg sigma_deg{kNoJointDeg};
   // Clusters of paper links 2, 3, 5 (index 0, 1, 2): points before and after outlier removal.
   std::array<int, 3> cluster_points{};
   std::array<int, 3> filtered_points{};

@@ -1,6 +1,7 @@
 #include "estimator/estimator.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "core/error.h"
 #include "core/units.h"
@@ -31,11 +32,21 @@ double Q3FromAxes(const Eigen::Vector3d& z1, const Eigen::Vector3d& d3, const Ei
 Method ParseMethod(const std::string& name, const std::string& source, const std::string& field) {
   if (name == "original") return Method::kOriginal;
   if (name == "proposed") return Method::kProposed;
-  throw InputError(source, field, "unknown method '" + name + "' (original or proposed)");
+  if (name == "model_fit") return Method::kModelFit;
+  throw InputError(source, field,
+                   "unknown method '" + name + "' (original, proposed or model_fit)");
 }
 
 const char* ToString(Method method) {
-  return method == Method::kOriginal ? "original" : "proposed";
+  switch (method) {
+    case Method::kOriginal:
+      return "original";
+    case Method::kProposed:
+      return "proposed";
+    case Method::kModelFit:
+      return "model_fit";
+  }
+  return "?";
 }
 
 Implementation ParseImplementation(const std::string& name, const std::string& source,
@@ -172,6 +183,9 @@ std::array<Eigen::Vector3d, 3> MeasureWithPcl(const Observation& observation,
 
 JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o) {
   o.Validate("estimator options");
+  if (o.method == Method::kModelFit) {
+    throw std::invalid_argument("Estimate: model_fit needs the robot model (ModelFit)");
+  }
   JointEstimate out;
   const auto start = Clock::now();
   const std::array<Eigen::Vector3d, 3> centre =

@@ -24,7 +24,9 @@
 
 namespace cylpose::estimator {
 
-enum class Method { kOriginal, kProposed };
+// model_fit (estimator/model_fit.h) fits the robot model and needs it: it runs through ModelFit
+// or MethodEstimator, not Estimate().
+enum class Method { kOriginal, kProposed, kModelFit };
 
 // How the stages run (DESIGN.md section 5's <impl>):
 //   kFast          image-space neighbourhoods on each organized view, own RANSAC and
@@ -38,7 +40,7 @@ enum class Implementation { kFast, kPclReference };
 Implementation ParseImplementation(const std::string& name, const std::string& source,
                                    const std::string& field);
 const char* ToString(Implementation implementation);
-// "original" or "proposed"; InputError(source, field, ...) otherwise.
+// "original", "proposed" or "model_fit"; InputError(source, field, ...) otherwise.
 Method ParseMethod(const std::string& name, const std::string& source, const std::string& field);
 const char* ToString(Method method);
 

@@ -43,10 +43,16 @@ class Table {
   }
 
   int Column(const std::string& name) const {
+    const int column = OptionalColumn(name);
+    if (column < 0) throw InputError(path_ + ":1", name, "column missing");
+    return column;
+  }
+  // -1 when there is no such column.
+  int OptionalColumn(const std::string& name) const {
     for (size_t i = 0; i < header_.size(); ++i) {
       if (header_[i] == name) return static_cast<int>(i);
     }
-    throw InputError(path_ + ":1", name, "column missing");
+    return -1;
   }
 
   struct Row {
@@ -89,15 +95,21 @@ class Table {
 
 }  // namespace
 
-std::map<int, std::array<double, 3>> ReadTruth(const std::filesystem::path& path) {
+std::map<int, JointDeg> ReadTruth(const std::filesystem::path& path) {
   const Table t(path);
   const int frame = t.Column("frame");
-  const int q[3] = {t.Column("q1_deg"), t.Column("q2_deg"), t.Column("q3_deg")};
-  std::map<int, std::array<double, 3>> out;
+  std::array<int, kMaxJoints> q;
+  for (int j = 0; j < kMaxJoints; ++j) {
+    const std::string name = "q" + std::to_string(j + 1) + "_deg";
+    q[j] = j < kPaperJoints ? t.Column(name) : t.OptionalColumn(name);
+  }
+  std::map<int, JointDeg> out;
   for (const auto& row : t.rows()) {
     const int f = t.Frame(row, frame);
-    std::array<double, 3> truth;
-    for (int j = 0; j < 3; ++j) truth[j] = t.Number(row, q[j]);
+    JointDeg truth = kNoJointDeg;
+    for (int j = 0; j < kMaxJoints; ++j) {
+      if (q[j] >= 0) truth[j] = t.Number(row, q[j]);
+    }
     if (!out.emplace(f, truth).second)
       t.Fail(row, "frame", "frame " + std::to_string(f) + " twice");
   }
@@ -106,34 +118,48 @@ std::map<int, std::array<double, 3>> ReadTruth(const std::filesystem::path& path
 
 namespace {
 
-// The estimate columns qN_est_deg, qN_status and ms of a row of estimates.csv or errors.csv.
+// The estimate columns qN_est_deg, qN_status, ms and qN_sigma_deg of a row of estimates.csv or
+// errors.csv; q4..q6 and the sigmas are optional.
 struct EstimateColumns {
   explicit EstimateColumns(const Table& t) {
-    for (int j = 0; j < 3; ++j) {
-      q[j] = t.Column("q" + std::to_string(j + 1) + "_est_deg");
-      status[j] = t.Column("q" + std::to_string(j + 1) + "_status");
+    for (int j = 0; j < kMaxJoints; ++j) {
+      const std::string n = "q" + std::to_string(j + 1);
+      q[j] = j < kPaperJoints ? t.Column(n + "_est_deg") : t.OptionalColumn(n + "_est_deg");
+      status[j] = j < kPaperJoints ? t.Column(n + "_status") : t.OptionalColumn(n + "_status");
+      if ((q[j] < 0) != (status[j] < 0)) {
+        t.Column(q[j] < 0 ? n + "_est_deg" : n + "_status");  // throws, naming the missing one
+      }
+      sigma[j] = t.OptionalColumn(n + "_sigma_deg");
     }
     ms = t.Column("ms");
   }
   JointEstimate Read(const Table& t, const Table::Row& row) const;
-  int q[3], status[3], ms;
+  std::array<int, kMaxJoints> q, status, sigma;
+  int ms;
 };
 
 JointEstimate EstimateColumns::Read(const Table& t, const Table::Row& row) const {
   JointEstimate e;
-  for (int j = 0; j < 3; ++j) {
+  for (int j = 0; j < kMaxJoints; ++j) {
+    if (q[j] < 0) continue;
     const std::string& s = row.fields[status[j]];
-    const std::string column = "q" + std::to_string(j + 1) + "_status";
-    if (!ParseJointStatus(s, &e.status[j])) {
-      t.Fail(row, column, "'" + s + "' is not measured, compensated or unmeasurable");
-    }
     const bool empty = row.fields[q[j]].empty();
+    const std::string n = "q" + std::to_string(j + 1);
+    if (j >= kPaperJoints && s.empty() && empty) continue;  // not estimated by this method
+    if (!ParseJointStatus(s, &e.status[j])) {
+      t.Fail(row, n + "_status", "'" + s + "' is not measured, compensated or unmeasurable");
+    }
     if (empty != (e.status[j] == JointStatus::kUnmeasurable)) {
       t.Fail(
-          row, "q" + std::to_string(j + 1) + "_est_deg",
+          row, n + "_est_deg",
           empty ? "empty, but the status says " + s : "a number, but the status says unmeasurable");
     }
     if (!empty) e.q_deg[j] = t.Number(row, q[j]);
+    if (j >= kPaperJoints) e.num_joints = kMaxJoints;
+    if (sigma[j] >= 0 && !row.fields[sigma[j]].empty()) {
+      e.sigma_deg[j] = t.Number(row, sigma[j]);
+      if (e.sigma_deg[j] < 0) t.Fail(row, n + "_sigma_deg", "must be >= 0");
+    }
   }
   e.times.total_ms = t.Number(row, ms);
   return e;
@@ -153,6 +179,31 @@ std::string Fixed(double value, int decimals) {
   return text;
 }
 
+// ",q<first>_<suffix>,...,q<last>_<suffix>" (joints numbered from 1).
+std::string JointColumns(int first, int last, const std::string& suffix) {
+  std::string out;
+  for (int j = first; j <= last; ++j) out += ",q" + std::to_string(j) + "_" + suffix;
+  return out;
+}
+
+// Joints [first, last)'s estimate fields, then their status fields; both empty for a joint the
+// method does not estimate.
+std::string EstimateFields(const JointEstimate& e, int first, int last) {
+  std::string q, status;
+  for (int j = first; j < last; ++j) {
+    const bool estimated = j < e.num_joints;
+    q += "," + (estimated ? Fixed(e.q_deg[j], 6) : "");
+    status += std::string(",") + (estimated ? ToString(e.status[j]) : "");
+  }
+  return q + status;
+}
+
+std::string SigmaFields(const JointEstimate& e) {
+  std::string out;
+  for (double s : e.sigma_deg) out += "," + Fixed(s, 6);
+  return out;
+}
+
 }  // namespace
 
 std::map<int, JointEstimate> ReadEstimates(const std::filesystem::path& path) {
@@ -168,30 +219,42 @@ std::map<int, JointEstimate> ReadEstimates(const std::filesystem::path& path) {
   return out;
 }
 
-std::string EstimatesCsvHeader() {
-  return "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms,"
-         "link2_points,link3_points,link5_points";
+std::string EstimatesCsvHeader(int num_joints) {
+  std::string h =
+      "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms,"
+      "link2_points,link3_points,link5_points";
+  if (num_joints > kPaperJoints) {
+    h += JointColumns(4, kMaxJoints, "est_deg") + JointColumns(4, kMaxJoints, "status") +
+         JointColumns(1, kMaxJoints, "sigma_deg");
+  }
+  return h;
 }
 
 std::string EstimatesCsvRow(int frame, const JointEstimate& e) {
-  std::string line = std::to_string(frame);
-  for (double q : e.q_deg) line += "," + Fixed(q, 6);
-  for (JointStatus s : e.status) line += std::string(",") + ToString(s);
+  std::string line = std::to_string(frame) + EstimateFields(e, 0, kPaperJoints);
   line += "," + Fixed(e.times.total_ms, 3);
   for (int points : e.filtered_points) line += "," + std::to_string(points);
+  if (e.num_joints > kPaperJoints) {
+    line += EstimateFields(e, kPaperJoints, kMaxJoints) + SigmaFields(e);
+  }
   return line;
 }
 
-ErrorRow MakeErrorRow(int frame, const std::string& method, const std::array<double, 3>& truth,
+ErrorRow MakeErrorRow(int frame, const std::string& method, const JointDeg& truth,
                       const JointEstimate& estimate, int link2_visible_points, int swept_joint) {
   ErrorRow row;
   row.frame = frame;
   row.method = method;
-  for (int j = 0; j < 3; ++j) {
-    row.truth_deg[j] = AsWritten(truth[j], 6);
+  row.estimate.num_joints = estimate.num_joints;
+  for (int j = 0; j < kMaxJoints; ++j) {
+    row.truth_deg[j] = std::isfinite(truth[j]) ? AsWritten(truth[j], 6) : kNaN;
+    if (j >= estimate.num_joints) continue;
     row.estimate.status[j] = estimate.status[j];
     if (estimate.status[j] != JointStatus::kUnmeasurable) {
       row.estimate.q_deg[j] = AsWritten(estimate.q_deg[j], 6);
+    }
+    if (std::isfinite(estimate.sigma_deg[j])) {
+      row.estimate.sigma_deg[j] = AsWritten(estimate.sigma_deg[j], 6);
     }
   }
   row.estimate.times.total_ms = AsWritten(estimate.times.total_ms, 3);
@@ -202,16 +265,19 @@ ErrorRow MakeErrorRow(int frame, const std::string& method, const std::array<dou
 
 std::string ErrorsCsvHeader() {
   return "frame,method,q1_true_deg,q2_true_deg,q3_true_deg,q1_est_deg,q2_est_deg,q3_est_deg,"
-         "q1_status,q2_status,q3_status,ms,link2_visible_points,swept_joint";
+         "q1_status,q2_status,q3_status,ms,link2_visible_points,swept_joint" +
+         JointColumns(4, kMaxJoints, "true_deg") + JointColumns(4, kMaxJoints, "est_deg") +
+         JointColumns(4, kMaxJoints, "status") + JointColumns(1, kMaxJoints, "sigma_deg");
 }
 
 std::string ErrorsCsvRow(const ErrorRow& r) {
   std::string line = std::to_string(r.frame) + "," + r.method;
-  for (double t : r.truth_deg) line += "," + Fixed(t, 6);
-  for (double q : r.estimate.q_deg) line += "," + Fixed(q, 6);
-  for (JointStatus s : r.estimate.status) line += std::string(",") + ToString(s);
+  for (int j = 0; j < kPaperJoints; ++j) line += "," + Fixed(r.truth_deg[j], 6);
+  line += EstimateFields(r.estimate, 0, kPaperJoints);
   line += "," + Fixed(r.estimate.times.total_ms, 3) + "," + std::to_string(r.link2_visible_points) +
           "," + std::to_string(r.swept_joint);
+  for (int j = kPaperJoints; j < kMaxJoints; ++j) line += "," + Fixed(r.truth_deg[j], 6);
+  line += EstimateFields(r.estimate, kPaperJoints, kMaxJoints) + SigmaFields(r.estimate);
   return line;
 }
 
@@ -219,8 +285,11 @@ std::vector<ErrorRow> ReadErrors(const std::filesystem::path& path) {
   const Table t(path);
   const int frame = t.Column("frame"), method = t.Column("method");
   const int link2 = t.Column("link2_visible_points"), swept = t.Column("swept_joint");
-  int truth[3];
-  for (int j = 0; j < 3; ++j) truth[j] = t.Column("q" + std::to_string(j + 1) + "_true_deg");
+  std::array<int, kMaxJoints> truth;
+  for (int j = 0; j < kMaxJoints; ++j) {
+    const std::string name = "q" + std::to_string(j + 1) + "_true_deg";
+    truth[j] = j < kPaperJoints ? t.Column(name) : t.OptionalColumn(name);
+  }
   const EstimateColumns columns(t);
   std::vector<ErrorRow> out;
   for (const auto& row : t.rows()) {
@@ -228,7 +297,13 @@ std::vector<ErrorRow> ReadErrors(const std::filesystem::path& path) {
     r.frame = t.Frame(row, frame);
     r.method = row.fields[method];
     if (r.method.empty()) t.Fail(row, "method", "empty");
-    for (int j = 0; j < 3; ++j) r.truth_deg[j] = t.Number(row, truth[j]);
+    r.truth_deg = kNoJointDeg;
+    for (int j = 0; j < kMaxJoints; ++j) {
+      // q4..q6's truth may be empty: a recording that knows only the paper's joints.
+      if (truth[j] >= 0 && !(j >= kPaperJoints && row.fields[truth[j]].empty())) {
+        r.truth_deg[j] = t.Number(row, truth[j]);
+      }
+    }
     r.estimate = columns.Read(t, row);
     r.link2_visible_points = t.Frame(row, link2);  // a count: the same rule as a frame number
     const double s = t.Number(row, swept);

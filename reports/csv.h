@@ -13,24 +13,29 @@
 
 namespace cylpose::reports {
 
-// frame -> (q1, q2, q3) truth in degrees, from frames.csv.
-std::map<int, std::array<double, 3>> ReadTruth(const std::filesystem::path& frames_csv);
+// frame -> (q1 .. q6) truth in degrees, from frames.csv; q4-q6 NaN when their columns are
+// missing (a recording that knows only the paper's joints).
+std::map<int, JointDeg> ReadTruth(const std::filesystem::path& frames_csv);
 
-// frame -> estimate (q_deg, status, times.total_ms), from estimates.csv. An empty angle must
-// come with status unmeasurable; a number with measured or compensated.
+// frame -> estimate (q_deg, status, times.total_ms, and sigma_deg where given), from
+// estimates.csv. An empty angle must come with status unmeasurable; a number with measured or
+// compensated. Columns q4..q6 are optional: present (with a status) for six-joint methods,
+// whose num_joints is then 6; a row may leave both of a joint's fields empty (not estimated).
 std::map<int, JointEstimate> ReadEstimates(const std::filesystem::path& estimates_csv);
 
-// estimates.csv (DESIGN.md section 5, then each cluster's points after filtering): the header
-// line and one frame's row, each without the newline; an unmeasurable joint is an empty field.
-std::string EstimatesCsvHeader();
+// estimates.csv (DESIGN.md section 5, then each cluster's points after filtering; for a method
+// of more joints, then q4..q6's estimate and status; then each joint's sigma_deg): the header
+// line for a method of `num_joints` joints and one frame's row, each without the newline; an
+// unmeasurable joint is an empty field.
+std::string EstimatesCsvHeader(int num_joints = kPaperJoints);
 std::string EstimatesCsvRow(int frame, const JointEstimate& estimate);
 
 // One row of errors.csv: one frame as one method saw it.
 struct ErrorRow {
   int frame{0};
   std::string method;
-  std::array<double, 3> truth_deg{};
-  JointEstimate estimate;  // q_deg, status and times.total_ms are what the row holds
+  JointDeg truth_deg{};
+  JointEstimate estimate;  // num_joints, q_deg, status, sigma_deg and times.total_ms
   int link2_visible_points{0};
   int swept_joint{0};  // the joint the scenario's sweep moves at this frame, 0 outside sweeps
 };
@@ -38,10 +43,12 @@ struct ErrorRow {
 // A row with its numbers rounded as errors.csv writes them (angles to 1e-6 degrees, ms to
 // 1e-3), so that a summary of rows read back from errors.csv (a merge of shards) equals the
 // summary of the rows as evaluated.
-ErrorRow MakeErrorRow(int frame, const std::string& method, const std::array<double, 3>& truth,
+ErrorRow MakeErrorRow(int frame, const std::string& method, const JointDeg& truth,
                       const JointEstimate& estimate, int link2_visible_points, int swept_joint);
 
-// errors.csv (DESIGN.md section 5): the header line and one row, each without the newline.
+// errors.csv (DESIGN.md section 5; then q4..q6's truth, estimate and status, empty for methods
+// of the paper's three joints; then each joint's sigma_deg): the header line and one row, each
+// without the newline.
 std::string ErrorsCsvHeader();
 std::string ErrorsCsvRow(const ErrorRow& row);
 

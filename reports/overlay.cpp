@@ -10,8 +10,7 @@
 namespace cylpose::reports {
 
 std::vector<std::uint8_t> OverlayPng(const View& view, const JointEstimate& estimate,
-                                     const std::array<double, 3>& truth_deg,
-                                     const std::string& caption) {
+                                     const JointDeg& truth_deg, const std::string& caption) {
   const CameraIntrinsics& k = view.intrinsics;
   const int W = k.width_px, H = k.height_px;
   if (view.rgb.size() != static_cast<size_t>(3) * W * H) return {};
@@ -44,7 +43,7 @@ std::vector<std::uint8_t> OverlayPng(const View& view, const JointEstimate& esti
   char text[160];
   cv::putText(image, caption, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1,
               cv::LINE_AA);
-  for (int j = 0; j < 3; ++j) {
+  for (int j = 0; j < estimate.num_joints; ++j) {
     if (estimate.status[j] == JointStatus::kUnmeasurable) {
       std::snprintf(text, sizeof text, "q%d unmeasurable (true %.2f)", j + 1, truth_deg[j]);
     } else {

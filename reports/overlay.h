@@ -15,7 +15,6 @@ namespace cylpose::reports {
 
 // PNG bytes; empty when the view has no colour image.
 std::vector<std::uint8_t> OverlayPng(const View& view, const JointEstimate& estimate,
-                                     const std::array<double, 3>& truth_deg,
-                                     const std::string& caption);
+                                     const JointDeg& truth_deg, const std::string& caption);
 
 }  // namespace cylpose::reports

@@ -42,6 +42,7 @@ ErrorStats ScoreJoint(const std::vector<double>& truth, const std::vector<double
     sum_abs += std::abs(e);
     sum_sq += e * e;
     s.max_abs_deg = std::max(s.max_abs_deg, std::abs(e));
+    if (std::abs(e) > 5) ++s.over_5_deg;
   }
   s.mean_deg = sum / n;
   s.mae_deg = sum_abs / n;

@@ -22,6 +22,7 @@ struct ErrorStats {
   int measured{0};
   int compensated{0};
   int unmeasurable{0};
+  int over_5_deg{0};  // scored joints with |e| > 5 degrees: gross errors
 
   int scored() const { return measured + compensated; }
 };

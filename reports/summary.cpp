@@ -11,8 +11,9 @@
 namespace cylpose::reports {
 using nlohmann::ordered_json;
 
-void MethodResults::Add(const std::array<double, 3>& truth, const JointEstimate& e) {
-  for (int j = 0; j < 3; ++j) {
+void MethodResults::Add(const JointDeg& truth, const JointEstimate& e) {
+  num_joints = std::max(num_joints, e.num_joints);
+  for (int j = 0; j < kMaxJoints; ++j) {
     truth_deg[j].push_back(truth[j]);
     estimate_deg[j].push_back(e.q_deg[j]);
     status[j].push_back(e.status[j]);
@@ -20,17 +21,30 @@ void MethodResults::Add(const std::array<double, 3>& truth, const JointEstimate&
   ms.push_back(e.times.total_ms);
 }
 
-MethodSummary Summarize(const MethodResults& r) {
-  MethodSummary s;
+namespace {
+
+// Joints [first, last) pooled.
+ErrorStats Pooled(const MethodResults& r, int first, int last) {
   std::vector<double> truth, estimate;
   std::vector<JointStatus> status;
-  for (int j = 0; j < 3; ++j) {
-    s.joints[j] = ScoreJoint(r.truth_deg[j], r.estimate_deg[j], r.status[j]);
+  for (int j = first; j < last; ++j) {
     truth.insert(truth.end(), r.truth_deg[j].begin(), r.truth_deg[j].end());
     estimate.insert(estimate.end(), r.estimate_deg[j].begin(), r.estimate_deg[j].end());
     status.insert(status.end(), r.status[j].begin(), r.status[j].end());
   }
-  s.all = ScoreJoint(truth, estimate, status);
+  return ScoreJoint(truth, estimate, status);
+}
+
+}  // namespace
+
+MethodSummary Summarize(const MethodResults& r) {
+  MethodSummary s;
+  s.num_joints = r.num_joints;
+  for (int j = 0; j < r.num_joints; ++j) {
+    s.joints[j] = ScoreJoint(r.truth_deg[j], r.estimate_deg[j], r.status[j]);
+  }
+  s.all = Pooled(r, 0, kPaperJoints);
+  if (r.num_joints > kPaperJoints) s.wrist = Pooled(r, kPaperJoints, r.num_joints);
   if (!r.ms.empty()) {
     const double total = std::accumulate(r.ms.begin(), r.ms.end(), 0.0);
     s.frames_per_second = total > 0 ? 1000.0 * static_cast<double>(r.ms.size()) / total : 0;
@@ -73,6 +87,7 @@ ordered_json StatsJson(const ErrorStats& s) {
   j["measured"] = s.measured;
   j["compensated"] = s.compensated;
   j["unmeasurable"] = s.unmeasurable;
+  j["over_5_deg"] = s.over_5_deg;
   return j;
 }
 
@@ -88,16 +103,22 @@ double MetricValue(const MethodSummary& s, const std::string& metric, const std:
   if (scope == "q1") stats = &s.joints[0];
   if (scope == "q2") stats = &s.joints[1];
   if (scope == "q3") stats = &s.joints[2];
+  for (int j = kPaperJoints; j < s.num_joints; ++j) {
+    if (scope == "q" + std::to_string(j + 1)) stats = &s.joints[j];
+  }
   if (scope == "all") stats = &s.all;
+  if (scope == "wrist" && s.num_joints > kPaperJoints) stats = &s.wrist;
   if (stats != nullptr) {
     const ordered_json j = StatsJson(*stats);
     if (j.contains(key)) return j.at(key).get<double>();
   }
-  throw InputError("gate '" + gate + "'", "metric",
-                   "unknown metric '" + metric +
-                       "' (q1|q2|q3|all.<mean_deg|mae_deg|std_deg|rmse_deg|max_abs_deg|"
-                       "p95_abs_deg|measured|compensated|unmeasurable>, frames_per_second, "
-                       "ms_per_frame_median)");
+  throw InputError(
+      "gate '" + gate + "'", "metric",
+      "unknown metric '" + metric +
+          "' (q1..q3|all, and q4..q6|wrist for six-joint methods, "
+          ".<mean_deg|mae_deg|std_deg|rmse_deg|max_abs_deg|"
+          "p95_abs_deg|measured|compensated|unmeasurable|over_5_deg>, frames_per_second, "
+          "ms_per_frame_median)");
 }
 
 std::vector<GateResult> EvaluateGates(const std::vector<scenarios::Gate>& gates,
@@ -137,8 +158,12 @@ std::string SummaryJson(const std::string& scenario, int frames,
     joints["q1"] = StatsJson(s.joints[0]);
     joints["q2"] = StatsJson(s.joints[1]);
     joints["q3"] = StatsJson(s.joints[2]);
+    for (int j = kPaperJoints; j < s.num_joints; ++j) {
+      joints["q" + std::to_string(j + 1)] = StatsJson(s.joints[j]);
+    }
     m["joints"] = joints;
     m["all"] = StatsJson(s.all);
+    if (s.num_joints > kPaperJoints) m["wrist"] = StatsJson(s.wrist);
     m["frames_per_second"] = s.frames_per_second;
     m["ms_per_frame_median"] = s.ms_per_frame_median;
     methods[name] = m;
@@ -190,13 +215,17 @@ std::string ReportMarkdown(const std::string& scenario, int frames,
         "| joint | mean | MAE | std | RMSE | max abs | p95 abs | measured | compensated | "
         "unmeasurable |\n";
     md += "|---|---|---|---|---|---|---|---|---|---|\n";
-    const char* names[4] = {"q1", "q2", "q3", "all"};
-    for (int j = 0; j < 4; ++j) {
-      const ErrorStats& e = j < 3 ? s.joints[j] : s.all;
+    std::vector<std::pair<std::string, const ErrorStats*>> table;
+    for (int j = 0; j < s.num_joints; ++j)
+      table.push_back({"q" + std::to_string(j + 1), &s.joints[j]});
+    table.insert(table.begin() + kPaperJoints, {"all", &s.all});
+    if (s.num_joints > kPaperJoints) table.push_back({"wrist", &s.wrist});
+    for (const auto& [row_name, stats] : table) {
+      const ErrorStats& e = *stats;
       std::snprintf(line, sizeof line,
-                    "| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %d | %d | %d |\n", names[j],
-                    e.mean_deg, e.mae_deg, e.std_deg, e.rmse_deg, e.max_abs_deg, e.p95_abs_deg,
-                    e.measured, e.compensated, e.unmeasurable);
+                    "| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %d | %d | %d |\n",
+                    row_name.c_str(), e.mean_deg, e.mae_deg, e.std_deg, e.rmse_deg, e.max_abs_deg,
+                    e.p95_abs_deg, e.measured, e.compensated, e.unmeasurable);
       md += line;
     }
     md += "\n";
@@ -215,6 +244,22 @@ std::string ReportMarkdown(const std::string& scenario, int frames,
         "| speed, original -> proposed | %.1f -> %.1f frames/s | about 6 -> 5 frames/s |\n\n",
         b.frames_per_second, c.frames_per_second);
     md += line;
+  }
+  if (summaries.count("proposed") && summaries.count("model_fit")) {
+    const MethodSummary& p = summaries.at("proposed");
+    const MethodSummary& m = summaries.at("model_fit");
+    md +=
+        "## model_fit against proposed\n\n| joint | proposed MAE | model_fit MAE | ratio |\n"
+        "|---|---|---|---|\n";
+    for (int j = 0; j <= kPaperJoints; ++j) {
+      const ErrorStats& a = j < kPaperJoints ? p.joints[j] : p.all;
+      const ErrorStats& b = j < kPaperJoints ? m.joints[j] : m.all;
+      const std::string name = j < kPaperJoints ? "q" + std::to_string(j + 1) : "all";
+      std::snprintf(line, sizeof line, "| %s | %.3f | %.3f | %.2fx |\n", name.c_str(), a.mae_deg,
+                    b.mae_deg, b.mae_deg > 0 ? a.mae_deg / b.mae_deg : 0.0);
+      md += line;
+    }
+    md += "\n";
   }
   if (!gates.empty()) {
     md +=

@@ -17,16 +17,19 @@ namespace cylpose::reports {
 
 // What one method produced over the frames, in frame order.
 struct MethodResults {
-  std::array<std::vector<double>, 3> truth_deg, estimate_deg;
-  std::array<std::vector<JointStatus>, 3> status;
+  int num_joints{kPaperJoints};  // the most any added estimate had
+  std::array<std::vector<double>, kMaxJoints> truth_deg, estimate_deg;
+  std::array<std::vector<JointStatus>, kMaxJoints> status;
   std::vector<double> ms;  // estimator time per frame
 
-  void Add(const std::array<double, 3>& truth, const JointEstimate& estimate);
+  void Add(const JointDeg& truth, const JointEstimate& estimate);
 };
 
 struct MethodSummary {
-  std::array<ErrorStats, 3> joints;
-  ErrorStats all;  // pooled over q1-q3
+  int num_joints{kPaperJoints};  // joints q1..q<num_joints> are scored
+  std::array<ErrorStats, kMaxJoints> joints;
+  ErrorStats all;    // pooled over q1-q3, the paper's joints: comparable across methods
+  ErrorStats wrist;  // pooled over q4-q6, for methods of six joints
   double frames_per_second{0};
   double ms_per_frame_median{0};
 };
@@ -52,7 +55,7 @@ struct GateResult {
   bool passed{false};
 };
 
-// A gate's metric: "q1.mae_deg" ... "q3.<key>", "all.<key>", "frames_per_second",
+// A gate's metric: "q1.mae_deg" ... "q6.<key>", "all.<key>", "wrist.<key>", "frames_per_second",
 // "ms_per_frame_median"; keys as in summary.json. InputError naming the gate otherwise.
 double MetricValue(const MethodSummary& summary, const std::string& metric,
                    const std::string& gate);
@@ -60,7 +63,8 @@ double MetricValue(const MethodSummary& summary, const std::string& metric,
 std::vector<GateResult> EvaluateGates(const std::vector<scenarios::Gate>& gates,
                                       const std::map<std::string, MethodSummary>& summaries);
 
-// summary.json, with the comparison of "original" (baseline) and "proposed" when both ran, and
+// summary.json (q4-q6 and "wrist" only for methods of six joints), with the comparison of
+// "original" (baseline) and "proposed" when both ran, and
 // "shard": {"index", "count"} when `shard` is one of several, and "implementation" (fast or
 // pcl_reference) when given.
 std::string SummaryJson(const std::string& scenario, int frames,

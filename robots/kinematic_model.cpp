@@ -139,6 +139,29 @@ std::vector<Eigen::Isometry3d> KinematicModel::LinkPoses(const Eigen::VectorXd& 
   return X_BL;
 }
 
+bool KinematicModel::MovedBy(int link, int joint) const {
+  for (int l = link; l > 0; l = links_.at(l).parent) {
+    if (links_[l].q_index == joint) return true;
+  }
+  return false;
+}
+
+void KinematicModel::JointAxes(const std::vector<Eigen::Isometry3d>& X_BL,
+                               std::vector<Eigen::Vector3d>* axis_B,
+                               std::vector<Eigen::Vector3d>* origin_B) const {
+  if (X_BL.size() != links_.size())
+    throw std::invalid_argument("JointAxes: need one pose per link");
+  axis_B->assign(num_joints(), Eigen::Vector3d::Zero());
+  origin_B->assign(num_joints(), Eigen::Vector3d::Zero());
+  for (size_t i = 1; i < links_.size(); ++i) {
+    const int j = links_[i].q_index;
+    if (j < 0) continue;
+    // The child frame is the joint frame rotated about the axis, which that rotation keeps.
+    (*axis_B)[j] = X_BL[i].linear() * links_[i].axis;
+    (*origin_B)[j] = X_BL[i].translation();
+  }
+}
+
 std::vector<PosedVisual> KinematicModel::PosedVisuals(const Eigen::VectorXd& q_rad) const {
   return PosedVisuals(LinkPoses(q_rad));
 }

@@ -54,6 +54,15 @@ class KinematicModel {
 
   const std::vector<ModelVisual>& visuals() const { return visuals_; }
 
+  // Whether movable joint `joint` (joint order) moves link `link`: the link is the joint's child
+  // or below it.
+  bool MovedBy(int link, int joint) const;
+  // The axis of every movable joint in B, unit, and a point on it, from link poses computed by
+  // LinkPoses(): the derivative of a point p fixed to a link that joint j moves is
+  // axis_B[j] x (p - origin_B[j]) per radian.
+  void JointAxes(const std::vector<Eigen::Isometry3d>& X_BL, std::vector<Eigen::Vector3d>* axis_B,
+                 std::vector<Eigen::Vector3d>* origin_B) const;
+
   // Throws InputError (source: the model's name) when q has the wrong size or a non-finite entry.
   void CheckJointVector(const Eigen::VectorXd& q_rad) const;
 

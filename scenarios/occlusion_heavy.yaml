@@ -9,4 +9,4 @@ scene:
     path: [[-0.5, -0.55, 0], [0.4, -0.55, 0], [-0.3, -0.6, 0], [0.5, -0.5, 0], [-0.4, -0.55, 0]]
 postures:
   - random: {count: 200, seed: 11, min_deg: [-90, -180, -90, -90, 0, 0], max_deg: [90, 0, 90, -90, 0, 0]}
-methods: [original, proposed]
+methods: [original, proposed, model_fit]

@@ -10,4 +10,4 @@ postures:
   - sweep: {joint: 1, from_deg: -90, to_deg: 90, step_deg: 1, rest_deg: [0, -90, 0, -90, 0, 0]}
   - sweep: {joint: 2, from_deg: -180, to_deg: 0, step_deg: 1, rest_deg: [0, -90, 0, -90, 0, 0]}
   - sweep: {joint: 3, from_deg: -90, to_deg: 90, step_deg: 1, rest_deg: [0, -90, 0, -90, 0, 0]}
-methods: [original, proposed]
+methods: [original, proposed, model_fit]

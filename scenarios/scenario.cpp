@@ -401,7 +401,7 @@ void ApplyFile(const fs::path& path, int depth, Scenario* s) {
       try {
         estimator::ParseMethod(name, "", "");
       } catch (const InputError&) {
-        r.Fail(m[i], field, "unknown method '" + name + "' (original or proposed)");
+        r.Fail(m[i], field, "unknown method '" + name + "' (original, proposed or model_fit)");
       }
       s->methods.push_back(name);
     }

@@ -8,7 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include "core/units.h"
+#include "estimator/dataset.h"
 #include "estimator/estimator.h"
+#include "estimator/model_fit.h"
 #include "robots/urdf.h"
 #include "simulator/dataset_writer.h"
 #include "simulator/simulator.h"
@@ -74,6 +76,59 @@ TEST(CliEstimate, AgreesWithTheInMemoryEstimateOfTheSameFrames) {
   }
 }
 
+// model_fit through the command line: its six joints and sigmas in estimates.csv, the same as in
+// memory, and `score` reading them back into q4..q6 and "wrist".
+TEST(CliEstimate, ModelFitWritesSixJointsAndScoreReadsThem) {
+  const fs::path dir = TestDir();
+  RenderFive(dir / "data", estimator::Method::kProposed);
+  CommandResult run = Cylpose("estimate " + (dir / "data").string() + " --method model_fit --out " +
+                                  (dir / "estimates.csv").string(),
+                              dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto rows = ReadCsv(dir / "estimates.csv");
+  ASSERT_EQ(rows.size(), 6u);
+  const std::vector<std::string> tail(rows[0].begin() + 11, rows[0].end());
+  EXPECT_THAT(
+      tail, ::testing::ElementsAre("q4_est_deg", "q5_est_deg", "q6_est_deg", "q4_status",
+                                   "q5_status", "q6_status", "q1_sigma_deg", "q2_sigma_deg",
+                                   "q3_sigma_deg", "q4_sigma_deg", "q5_sigma_deg", "q6_sigma_deg"));
+  // The in-memory fit of the frames as read back from the dataset.
+  static const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  const estimator::MethodEstimator fit(estimator::Method::kModelFit,
+                                       estimator::Implementation::kFast, &robot);
+  const estimator::Dataset dataset = estimator::OpenDataset(dir / "data");
+  for (int f = 0; f < 5; ++f) {
+    const JointEstimate e = fit.Estimate(estimator::ReadFrame(dataset, f));
+    const auto& row = rows[f + 1];
+    for (int j = 0; j < 6; ++j) {
+      const int q_column = j < 3 ? 1 + j : 11 + (j - 3),
+                status_column = j < 3 ? 4 + j : 14 + (j - 3);
+      EXPECT_EQ(row[status_column], ToString(e.status[j])) << "frame " << f << " q" << j + 1;
+      if (e.status[j] == JointStatus::kUnmeasurable) {
+        EXPECT_EQ(row[q_column], "");
+        EXPECT_EQ(row[17 + j], "");
+      } else {
+        EXPECT_NEAR(std::stod(row[q_column]), e.q_deg[j], 1e-6);  // same input, 6 decimals
+        EXPECT_NEAR(std::stod(row[17 + j]), e.sigma_deg[j], 1e-6);
+      }
+    }
+    EXPECT_EQ(row[16], "unmeasurable");  // q6: the wrist-3 cylinder turns about its own axis
+  }
+  run = Cylpose("score " + (dir / "data").string() + " " + (dir / "estimates.csv").string() +
+                    " --method model_fit --out " + (dir / "score").string(),
+                dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::ifstream file(dir / "score/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(file);
+  const auto& m = j["methods"]["model_fit"];
+  ASSERT_TRUE(m["joints"].contains("q5"));
+  EXPECT_EQ(m["joints"]["q6"]["unmeasurable"].get<int>(), 5);
+  EXPECT_TRUE(m.contains("wrist"));
+  // Kinect v2 noise on five frames: the fit is within a few tenths of a degree on q1-q3 (its
+  // paper_table1 MAE is 0.02-0.04); 0.5 allows for a bad frame without hiding a broken fit.
+  EXPECT_LT(m["all"]["mae_deg"].get<double>(), 0.5);
+}
+
 TEST(CliScore, ScoresAnEstimatesFileAgainstTheDatasetsTruth) {
   const fs::path dir = TestDir();
   const std::vector<JointEstimate> expected =
@@ -90,7 +145,9 @@ TEST(CliScore, ScoresAnEstimatesFileAgainstTheDatasetsTruth) {
   const nlohmann::json j = nlohmann::json::parse(file);
   int scored = 0, unmeasurable = 0;
   for (const JointEstimate& e : expected) {
-    for (JointStatus s : e.status) (s == JointStatus::kUnmeasurable ? unmeasurable : scored) += 1;
+    for (int k = 0; k < e.num_joints; ++k) {
+      (e.status[k] == JointStatus::kUnmeasurable ? unmeasurable : scored) += 1;
+    }
   }
   const auto& all = j["methods"]["proposed"]["all"];
   EXPECT_EQ(all["measured"].get<int>() + all["compensated"].get<int>(), scored);
@@ -190,7 +247,7 @@ TEST(CliEvaluate, WritesASummaryWithFiniteNumbersAndExitsOneWhenAGateFails) {
     EXPECT_GT(j["methods"][m]["frames_per_second"].get<double>(), 0);
   }
   EXPECT_LT(j["methods"]["proposed"]["all"]["mae_deg"].get<double>(), 5);
-  EXPECT_EQ(ReadCsv(dir / "out/errors.csv").size(), 1u + 4 * 2);
+  EXPECT_EQ(ReadCsv(dir / "out/errors.csv").size(), 1u + 4 * 3);  // original, proposed, model_fit
 }
 
 }  // namespace

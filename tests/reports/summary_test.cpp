@@ -13,8 +13,12 @@ namespace {
 JointEstimate Estimate(double q1, double q2, double q3, double ms,
                        JointStatus s1 = JointStatus::kMeasured) {
   JointEstimate e;
-  e.q_deg = {q1, q2, q3};
-  e.status = {s1, JointStatus::kMeasured, JointStatus::kMeasured};
+  // Element by element: a braced list of three would set q4-q6 to 0 and "measured".
+  e.q_deg[0] = q1;
+  e.q_deg[1] = q2;
+  e.q_deg[2] = q3;
+  e.status[0] = s1;
+  e.status[1] = e.status[2] = JointStatus::kMeasured;
   if (s1 == JointStatus::kUnmeasurable) e.q_deg[0] = std::nan("");
   e.times.total_ms = ms;
   return e;

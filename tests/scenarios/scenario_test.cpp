@@ -31,7 +31,7 @@ TEST(Scenario, PaperTableOneHasTheThreeSweeps) {
   EXPECT_NEAR(RadToDeg(s.postures_rad[542][2]), 90, 1e-12);
   EXPECT_NEAR(RadToDeg(s.postures_rad[542][1]), -90, 1e-12);  // the rest pose
   ASSERT_EQ(s.rig.cameras.size(), 2u);
-  EXPECT_EQ(s.methods, (std::vector<std::string>{"original", "proposed"}));
+  EXPECT_EQ(s.methods, (std::vector<std::string>{"original", "proposed", "model_fit"}));
   EXPECT_TRUE(s.OccludersAt(0).empty());
 }
 
@@ -54,7 +54,7 @@ TEST(Scenario, AVariantIncludesAndOverridesInAFewLines) {
 TEST(Scenario, SmokeHasAnOperatorWalkingPast) {
   const Scenario s = LoadScenario(kShipped / "smoke.yaml");
   EXPECT_EQ(s.num_frames(), 20);
-  EXPECT_EQ(s.gates.size(), 4u);
+  EXPECT_EQ(s.gates.size(), 7u);  // four on proposed, three on model_fit
   const auto first = s.OccludersAt(0), last = s.OccludersAt(19);
   ASSERT_FALSE(first.empty());
   // The torso goes from x = -0.9 to x = 0.9 over the frames.
