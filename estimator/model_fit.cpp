@@ -137,6 +137,7 @@ struct Workspace {
   std::vector<FitPoint> points;
   std::vector<int> visual;
   std::array<int, 4> paired{};  // by the last Pair(), per paint
+  std::vector<double> scratch;
   Residuals r;
 };
 
@@ -631,6 +632,26 @@ struct ModelFit::Impl {
       if (rejected) *rejected = true;
       return out;
     }
+    // The distances, in noise sigmas, spread as the noise model says when the model explains
+    // the cloud; much wider, the views disagree (a calibration error) or the model is not the
+    // robot, and positions through the chain would turn that into angle errors of degrees.
+    if (n > 0) {
+      std::vector<double>& e = w->scratch;
+      e.resize(n);
+      for (int i = 0; i < n; ++i) e[i] = std::abs(r.d[i] / r.sigma[i]);
+      std::nth_element(e.begin(), e.begin() + n / 2, e.end());
+      const double spread = 1.4826 * e[n / 2];
+      if (spread > options.max_spread_sigmas) {
+        char text[160];
+        std::snprintf(text, sizeof text,
+                      "the points lie %.2f noise sigmas from the model (robust spread; at most "
+                      "%.2f): the views disagree with each other or with the model",
+                      spread, options.max_spread_sigmas);
+        out.note = text;
+        if (rejected) *rejected = true;
+        return out;
+      }
+    }
     for (int j = 0; j < kJoints; ++j) {
       const double sigma_deg = RadToDeg(sigma_rad[j]);
       if (informative[j] >= options.min_informative_points && sigma_deg <= options.max_sigma_deg) {
@@ -679,6 +700,7 @@ void ModelFitOptions::Validate(const std::string& source) const {
   if (wrist_steps < 2) throw InputError(source, "wrist_steps", "must be >= 2");
   if (min_informative_points < 1)
     throw InputError(source, "min_informative_points", "must be >= 1");
+  positive(max_spread_sigmas, "max_spread_sigmas");
   if (!(min_paired_fraction >= 0 && min_paired_fraction <= 1)) {
     throw InputError(source, "min_paired_fraction", "must be in [0, 1]");
   }

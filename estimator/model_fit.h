@@ -75,6 +75,9 @@ struct ModelFitOptions {
   // Of each paint's points, at least this fraction must lie within the last gate of their link
   // for anything to be measured.
   double min_paired_fraction{0.6};
+  // The robust spread (1.4826 x median) of the paired points' distances in noise sigmas must
+  // stay below this for anything to be measured.
+  double max_spread_sigmas{2.0};
 
   void Validate(const std::string& source) const;
 };
