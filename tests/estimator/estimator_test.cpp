@@ -23,13 +23,7 @@ namespace {
 
 using cylpose::testing::Posture;
 using cylpose::testing::Ur5;
-
-double WrappedErrorDeg(double truth, double estimate) {
-  double e = std::fmod(truth - estimate, 360.0);
-  if (e > 180) e -= 360;
-  if (e <= -180) e += 360;
-  return e;
-}
+using cylpose::testing::WrappedErrorDeg;
 
 // Axes straight from FK give back the joint angles: the formulas' signs and zeroes are the
 // URDF's.

@@ -18,13 +18,7 @@ namespace cylpose::estimator {
 namespace {
 
 using cylpose::testing::Ur5;
-
-double WrappedErrorDeg(double truth, double estimate) {
-  double e = std::fmod(truth - estimate, 360.0);
-  if (e > 180) e -= 360;
-  if (e <= -180) e += 360;
-  return e;
-}
+using cylpose::testing::WrappedErrorDeg;
 
 Eigen::VectorXd RandomPosture(std::mt19937_64& rng) {
   // q2 keeps the upper arm above the pedestal's top, q3 keeps the forearm off the upper arm.
