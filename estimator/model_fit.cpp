@@ -510,7 +510,7 @@ struct ModelFit::Impl {
                               bool* ambiguous) const {
     *ambiguous = false;
     if (starts.size() < 2) return starts.front();
-    const std::vector<FitPoint> near = w->near;  // Fit reuses the workspace's pairing buffers
+    const std::vector<FitPoint>& near = w->near;  // Fit writes only the pairing buffers
     std::array<bool, kJoints> wrist{};
     wrist[3] = wrist[4] = true;
     std::vector<std::pair<double, Eigen::VectorXd>> fits;
