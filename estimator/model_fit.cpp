@@ -306,6 +306,22 @@ struct ModelFit::Impl {
     unpainted.clear();
     const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(
         model.LinkPoses(Eigen::VectorXd::Zero(kJoints)));  // static visuals: any posture
+    // Memory stays bounded on a hostile cloud (millions of points in the box): past 2 x 64
+    // times a paint's quota, every other point kept is dropped and only every (doubled)
+    // stride-th one taken, which still samples the cloud evenly. A Kinect frame never gets there.
+    std::array<size_t, 4> stride{1, 1, 1, 1}, seen{};
+    auto keep = [&](std::vector<FitPoint>* v, int paint, const FitPoint& p) {
+      if (seen[paint]++ % stride[paint] != 0) return;
+      v->push_back(p);
+      const size_t bound =
+          64 * static_cast<size_t>(paint == kUnpainted ? 4 * options.max_unpainted_points
+                                                       : options.max_points_per_paint);
+      if (v->size() < 2 * bound) return;
+      size_t k = 0;
+      for (size_t i = 0; i < v->size(); i += 2) (*v)[k++] = (*v)[i];
+      v->resize(k);
+      stride[paint] *= 2;
+    };
     for (const View& view : observation.views) {
       if (!view.cloud) continue;
       const Eigen::Matrix3f R = view.X_BC.linear().cast<float>();
@@ -316,7 +332,8 @@ struct ModelFit::Impl {
         const Eigen::Vector3f p_B = R * p.getVector3fMap() + t;
         if (!InBox(p_B, lo, hi)) continue;
         const int paint = PaintClass(ClassifyColour(p.r, p.g, p.b, o.colour));
-        (paint == kUnpainted ? unpainted : by[paint]).push_back({p_B.cast<double>(), eye, paint});
+        keep(paint == kUnpainted ? &unpainted : &by[paint], paint,
+             {p_B.cast<double>(), eye, paint});
       }
     }
     // Most unpainted points are the pedestal's: thin them to a few times the quota before the

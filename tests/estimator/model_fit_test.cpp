@@ -4,6 +4,9 @@
 #include <cmath>
 #include <random>
 
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -189,6 +192,39 @@ TEST(ModelFit, AnEmptyObservationMeasuresNothingAndSaysWhy) {
     EXPECT_TRUE(std::isnan(e.q_deg[j]));
   }
   EXPECT_THAT(e.note, ::testing::HasSubstr("no start"));
+}
+
+// Ten million blue points in the workspace (one colour: links 3 and 5 are missing), fitted from
+// the rest posture: no throw, bounded memory (the points are decimated as they are collected),
+// and nothing it cannot determine comes back measured: q3 needs link 5 or the wrist.
+TEST(ModelFit, AHostileCloudIsFittedInBoundedMemory) {
+  auto cloud = std::make_shared<CloudXYZRGB>();
+  cloud->resize(10000000);
+  for (size_t i = 0; i < cloud->size(); ++i) {
+    const double a = 2 * kPi * static_cast<double>(i % 997) / 997;
+    pcl::PointXYZRGB& p = (*cloud)[i];
+    p.x = static_cast<float>(-0.2 + 0.4 * static_cast<double>(i) / 1e7);
+    p.y = static_cast<float>(0.06 * std::cos(a));
+    p.z = static_cast<float>(0.3 + 0.06 * std::sin(a));
+    p.r = 25;
+    p.g = 56;
+    p.b = 204;
+  }
+  Observation o;
+  View view;
+  view.cloud = cloud;
+  o.views.push_back(view);
+  const ModelFit fit(Ur5());
+  JointEstimate e;
+  ASSERT_NO_THROW(e = fit.FitFrom(o, cylpose::testing::Posture(0, -90, 0)));
+  for (int j = 0; j < 6; ++j) {
+    if (e.status[j] == JointStatus::kUnmeasurable) {
+      EXPECT_TRUE(std::isnan(e.q_deg[j]));
+    } else {
+      EXPECT_TRUE(std::isfinite(e.q_deg[j]));
+    }
+  }
+  EXPECT_EQ(e.status[2], JointStatus::kUnmeasurable) << e.note;
 }
 
 TEST(ModelFit, RefusesAModelWithoutSixJointsAndBadOptions) {
