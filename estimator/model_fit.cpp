@@ -727,8 +727,6 @@ ModelFit::ModelFit(const robots::KinematicModel& model, ModelFitOptions options)
     : impl_(std::make_unique<Impl>(model, std::move(options))) {}
 ModelFit::~ModelFit() = default;
 
-const ModelFitOptions& ModelFit::options() const { return impl_->options; }
-
 void ModelFit::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::vector<int>& visual,
                          const Eigen::VectorXd& q_rad, Eigen::VectorXd* distance_m,
                          Eigen::MatrixXd* jacobian) const {

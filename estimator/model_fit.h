@@ -90,8 +90,6 @@ class ModelFit {
   ModelFit(const ModelFit&) = delete;
   ModelFit& operator=(const ModelFit&) = delete;
 
-  const ModelFitOptions& options() const;
-
   // The start, then the fit. Never throws for a bad cloud.
   JointEstimate Estimate(const Observation& observation) const;
   // The fit alone from q0 (radians, six joints; clamped to the limits first).

@@ -16,6 +16,7 @@
 #include "estimator/stages.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
+#include "tests/support/paper_rig.h"
 #include "tests/support/ur5.h"
 
 namespace cylpose::estimator {
@@ -65,12 +66,7 @@ std::vector<Trial> RunRandomPostures(bool noise, int count, std::uint64_t seed,
   const Implementation other = implementation == Implementation::kFast
                                    ? Implementation::kPclReference
                                    : Implementation::kFast;
-  simulator::SensorModel sensor = simulator::KinectV2Sensor();
-  if (!noise) sensor.noise = simulator::NoiseOptions::None();
-  simulator::SimulatorOptions options;
-  options.seed = seed;
-  options.threads = 2;
-  simulator::Simulator sim(Ur5(), simulator::PaperRig(sensor), options);
+  simulator::Simulator sim = cylpose::testing::PaperRigSimulator(noise, seed);
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> q1(-90, 90), q2(-180, 0), q3(-90, 90);
   std::vector<Trial> trials;

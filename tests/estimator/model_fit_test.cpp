@@ -15,6 +15,7 @@
 #include "robots/kinematic_model.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
+#include "tests/support/paper_rig.h"
 #include "tests/support/ur5.h"
 
 namespace cylpose::estimator {
@@ -77,12 +78,7 @@ struct Rendered {
 };
 
 std::vector<Rendered> RenderRandom(int count, std::uint64_t seed, bool noise) {
-  simulator::SensorModel sensor = simulator::KinectV2Sensor();
-  if (!noise) sensor.noise = simulator::NoiseOptions::None();
-  simulator::SimulatorOptions options;
-  options.seed = seed;
-  options.threads = 2;
-  simulator::Simulator sim(Ur5(), simulator::PaperRig(sensor), options);
+  simulator::Simulator sim = cylpose::testing::PaperRigSimulator(noise, seed);
   std::mt19937_64 rng(seed);
   std::vector<Rendered> out;
   for (int f = 0; f < count; ++f) {
@@ -160,11 +156,8 @@ TEST(ModelFit, StaysWithinTheJointLimits) {
   }
   const robots::KinematicModel narrow(description);
   const ModelFit fit(narrow);
-  simulator::SimulatorOptions options;
-  options.threads = 2;
-  simulator::SensorModel sensor = simulator::KinectV2Sensor();
-  sensor.noise = simulator::NoiseOptions::None();
-  simulator::Simulator sim(Ur5(), simulator::PaperRig(sensor), options);
+  simulator::Simulator sim =
+      cylpose::testing::PaperRigSimulator(false, simulator::SimulatorOptions{}.seed);
   for (const double truth_deg : {10.0, 35.0}) {
     Eigen::VectorXd q(6);
     q << DegToRad(truth_deg), DegToRad(-90), DegToRad(30), DegToRad(-90), 0, 0;
