@@ -3,3 +3,6 @@ cylpose_library(simulator
   PUBLIC cylpose::core cylpose::robots
   PRIVATE embree TBB::tbb ${PCL_LIBRARIES} opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
 target_include_directories(cylpose_simulator SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+# The renderer's per-pixel loops vectorize only when sqrt need not set errno and the compiler may
+# evaluate both sides of a select; neither changes a result.
+target_compile_options(cylpose_simulator PRIVATE -fno-math-errno -fno-trapping-math)

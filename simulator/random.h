@@ -81,18 +81,27 @@ class NormalTable {
   static constexpr int kTailBins = kSize / 128;
 
   NormalTable() {
-    values_[0] = values_[kSize] = 0;  // never read: the tails do not interpolate
-    for (int k = 1; k < kSize; ++k) values_[k] = static_cast<float>(ExactQuantile(1.0 * k / kSize));
+    float values[kSize + 1] = {};  // [0] and [kSize] never read: the tails do not interpolate
+    for (int k = 1; k < kSize; ++k) values[k] = static_cast<float>(ExactQuantile(1.0 * k / kSize));
+    for (int k = 0; k < kSize; ++k) bins_[k] = {values[k], values[k + 1] - values[k]};
   }
   // The quantile of p = (m + 0.5) / 2^23 for a 23-bit m.
   float Quantile(std::uint32_t m) const {
+    if (IsTail(m)) return CounterRng::InverseNormalCdf((static_cast<float>(m) + 0.5f) * 0x1.0p-23f);
+    return Interpolate(m);
+  }
+  static bool IsTail(std::uint32_t m) {
+    // bin < kTailBins or bin >= kSize - kTailBins, in one unsigned comparison.
     const std::uint32_t bin = m >> (23 - kBits);
-    if (bin < kTailBins || bin >= kSize - kTailBins) {
-      return CounterRng::InverseNormalCdf((static_cast<float>(m) + 0.5f) * 0x1.0p-23f);
-    }
+    return bin - kTailBins >= static_cast<std::uint32_t>(kSize - 2 * kTailBins);
+  }
+  // Quantile(m) where !IsTail(m); a finite value without meaning in the tails. Branch-free, for
+  // loops over many draws.
+  float Interpolate(std::uint32_t m) const {
     constexpr std::uint32_t kFracMask = (1u << (23 - kBits)) - 1;
+    const Bin& bin = bins_[m >> (23 - kBits)];
     const float f = (static_cast<float>(m & kFracMask) + 0.5f) * (1.0f / (1u << (23 - kBits)));
-    return values_[bin] + f * (values_[bin + 1] - values_[bin]);
+    return bin.value + f * bin.delta;
   }
   static double ExactQuantile(double p) {
     double x = CounterRng::InverseNormalCdf(static_cast<float>(p));
@@ -105,7 +114,10 @@ class NormalTable {
   }
 
  private:
-  float values_[kSize + 1];
+  struct Bin {
+    float value, delta;  // the quantile at the bin's left edge, and its rise across the bin
+  };
+  Bin bins_[kSize];
 };
 inline const NormalTable kNormalTable;
 
@@ -118,14 +130,12 @@ class PixelRng {
   explicit PixelRng(std::uint64_t key)
       : lo_(static_cast<std::uint32_t>(key)), hi_(static_cast<std::uint32_t>(key >> 32)) {}
 
-  float UniformF(std::uint32_t k) const {
-    return (static_cast<float>(Bits23(k)) + 0.5f) * 0x1.0p-23f;  // never 0 or 1
-  }
-  float Normal(std::uint32_t k) const { return kNormalTable.Quantile(Bits23(k)); }
+  float UniformF(std::uint32_t k) const { return UniformOfBits(Bits23(lo_, hi_, k)); }
+  float Normal(std::uint32_t k) const { return kNormalTable.Quantile(Bits23(lo_, hi_, k)); }
 
- private:
-  std::uint32_t Bits23(std::uint32_t k) const {
-    std::uint32_t x = (lo_ + k * 0x9e3779b9u) ^ hi_;
+  // Draw k of the generator whose key has halves (lo, hi): for loops over many pixels' keys.
+  static std::uint32_t Bits23(std::uint32_t lo, std::uint32_t hi, std::uint32_t k) {
+    std::uint32_t x = (lo + k * 0x9e3779b9u) ^ hi;
     x ^= x >> 16;
     x *= 0x85ebca6bu;
     x ^= x >> 13;
@@ -133,7 +143,11 @@ class PixelRng {
     x ^= x >> 16;
     return x >> 9;
   }
+  static float UniformOfBits(std::uint32_t m) {
+    return (static_cast<float>(m) + 0.5f) * 0x1.0p-23f;  // never 0 or 1
+  }
 
+ private:
   std::uint32_t lo_, hi_;
 };
 

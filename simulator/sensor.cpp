@@ -18,13 +18,8 @@
 namespace cylpose::simulator {
 namespace {
 
-// The rays a thread queues for Embree, reused across rows and calls.
-thread_local std::vector<int> scratch_cast;
-thread_local std::vector<Eigen::Vector3f> scratch_cast_dirs;
-thread_local std::vector<RayHit> scratch_cast_hits;
-
 // Draw indices within one pixel's stream; each is one uniform (and one normal made from it).
-enum Draw : std::uint64_t {
+enum Draw : std::uint32_t {
   kDrawLateralU = 0,
   kDrawLateralV = 1,
   kDrawAxial = 2,
@@ -36,18 +31,57 @@ enum Draw : std::uint64_t {
   kDrawFlyingMix = 8,
 };
 
-// Scratch buffers reused across calls on the same thread: allocating (and page-faulting) a few
+// The pixel-centre table of one intrinsics, kept per thread: undistorted normalized coordinates.
+struct CentreTable {
+  CameraIntrinsics intrinsics;
+  std::vector<float> x, y;
+  Eigen::AlignedBox2f extent;  // theirs, widened by a margin for jittered rays
+};
+
+// Rows are rendered a chunk at a time, every per-pixel quantity of the chunk in its own array
+// (structure of arrays): the loops over them vectorize and the chunk stays in cache between
+// passes. Reused across chunks and calls on one thread: allocating (and page-faulting) a few
 // megabytes per view cost more than the ray casting.
-struct Scratch {
-  CameraIntrinsics table_intrinsics;
-  std::vector<Eigen::Vector2f> xy_centre;  // undistorted normalized pixel centres
-  Eigen::AlignedBox2f xy_extent;           // theirs, widened by a margin for jittered rays
-  std::vector<Eigen::Vector3f> dir_B;      // camera rays (x/z, y/z, 1) rotated into B
-  std::vector<RayHit> hits;
-  std::vector<float> cos_theta;            // of each hit, after the final cast
-  std::vector<Eigen::Vector2f> lateral_n;  // each pixel's two lateral normal draws
-  std::vector<float> depth_m, before;
+constexpr int kChunkRows = 4;
+struct Chunk {
+  std::vector<std::uint32_t> lo, hi, bits;  // each pixel's key halves; one draw's bits
+  std::vector<std::uint8_t> r8, g8, b8;     // colour
+  std::vector<float> nu, nv;                // lateral normal draws
+  std::vector<float> x, y;                  // the ray's normalized camera coordinates
+  std::vector<float> dx, dy, dz;            // and its direction in B
+  std::vector<int> object;                  // hit: Scene::object() index, -1 nothing
+  std::vector<float> t, nx, ny, nz;         // hit: Embree's t (the z-depth) and unit normal
+  std::vector<float> cos_theta;             // of the incidence
+  std::vector<float> sigma;                 // the lateral sigma each ray was cast with, px
+  std::vector<int> floor_object;            // a second pass's floor hits
+  std::vector<float> floor_t, nx2, ny2, floor_nz;
+  std::vector<float> ar, ag, ab, albedo;                   // the hit object's albedos
+  std::vector<float> g_axial, g_amplitude, g_r, g_g, g_b;  // normal draws
+  std::vector<int> cast, recast;                           // pixels queued for Embree
+  std::vector<Eigen::Vector3f> cast_dirs;
+  std::vector<RayHit> cast_hits;
   std::vector<Eigen::Vector3f> alone_dirs;
+  std::unique_ptr<bool[]> alone_hit;
+  size_t alone_capacity{0};
+
+  void Resize(int n) {
+    for (auto* v : {&lo, &hi, &bits}) v->resize(n);
+    for (auto* v : {&r8, &g8, &b8}) v->resize(n);
+    for (auto* v : {&nu, &nv, &x,         &y,       &dx,          &dy,  &dz,  &t,        &nx,
+                    &ny, &nz, &cos_theta, &sigma,   &floor_t,     &nx2, &ny2, &floor_nz, &ar,
+                    &ag, &ab, &albedo,    &g_axial, &g_amplitude, &g_r, &g_g, &g_b}) {
+      v->resize(n);
+    }
+    object.resize(n);
+    floor_object.resize(n);
+  }
+  bool* AloneHit(size_t n) {
+    if (n > alone_capacity) {
+      alone_capacity = std::max(n, 2 * alone_capacity);
+      alone_hit.reset(new bool[alone_capacity]);
+    }
+    return alone_hit.get();
+  }
 };
 
 constexpr double kMaxTheta = kPi / 2 - 1e-3;  // keeps theta / (pi/2 - theta) finite
@@ -72,6 +106,215 @@ inline float AcosUnit(float x) {
 inline float LateralSigmaPxF(float theta) {
   theta = std::min(theta, static_cast<float>(kMaxTheta));
   return kLateralSigma0 + 0.035f * theta / (static_cast<float>(kPi / 2) - theta);
+}
+
+// AxialSigmaM with the model fixed, inline for the per-pixel loops.
+template <AxialNoise kModel>
+inline double AxialSigmaOf(double z, double theta) {
+  theta = std::min(std::abs(theta), kMaxTheta);
+  const double t = theta * theta / ((kPi / 2 - theta) * (kPi / 2 - theta));
+  if constexpr (kModel == AxialNoise::kKinectV2) {  // Fankhauser et al. 2015, in mm
+    return 1e-3 * (1.5 - 0.5 * z + 0.3 * z * z + 0.1 * z * std::sqrt(z) * t);
+  } else if constexpr (kModel == AxialNoise::kKinectV1) {  // Nguyen, Izadi, Lovell 2012, in m
+    return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4) + 0.0001 / std::sqrt(z) * t;
+  } else {
+    return 0;
+  }
+}
+
+// a . b in Eigen's order for 3-vectors, a0 b0 + (a1 b1 + a2 b2): the loops below give the bytes
+// the Eigen expressions they replace gave.
+inline float Dot3(float a0, float a1, float a2, float b0, float b1, float b2) {
+  return a0 * b0 + (a1 * b1 + a2 * b2);
+}
+
+// The per-pixel kernels below are compiled twice, for AVX2 and for the baseline, and the loader
+// picks one for the CPU. Neither enables FMA contraction, so both give the same bytes.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define CYLPOSE_PIXEL_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define CYLPOSE_PIXEL_KERNEL
+#endif
+
+// out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j]: the
+// table's interpolation for all in one branch-free loop, then the rare tail draws.
+CYLPOSE_PIXEL_KERNEL void NormalsOf(const Chunk& c, std::uint32_t k, int n,
+                                    std::uint32_t* __restrict bits, float* __restrict out) {
+  const std::uint32_t* __restrict lo = c.lo.data();
+  const std::uint32_t* __restrict hi = c.hi.data();
+  for (int j = 0; j < n; ++j) bits[j] = PixelRng::Bits23(lo[j], hi[j], k);
+  for (int j = 0; j < n; ++j) out[j] = kNormalTable.Interpolate(bits[j]);
+  // About one draw in 64 is in a tail: blocks of 16 without one are skipped in one test.
+  constexpr int kBlock = 16;
+  for (int j0 = 0; j0 < n; j0 += kBlock) {
+    const int j1 = std::min(n, j0 + kBlock);
+    bool any = false;
+    for (int j = j0; j < j1; ++j) any |= NormalTable::IsTail(bits[j]);
+    if (!any) continue;
+    for (int j = j0; j < j1; ++j) {
+      if (NormalTable::IsTail(bits[j])) out[j] = kNormalTable.Quantile(bits[j]);
+    }
+  }
+}
+
+// The per-pixel kernels of a chunk: plain loops over arrays, written so the compiler vectorizes
+// them (no branches, no aliasing).
+
+// Normalized coordinates of the rays through pixel centres (xc, yc) displaced by sigma (nu, nv)
+// pixels, for a camera without distortion (where the displacement is exact).
+CYLPOSE_PIXEL_KERNEL void DisplaceRays(int n, const float* __restrict xc,
+                                       const float* __restrict yc, const float* __restrict sigma,
+                                       const float* __restrict nu, const float* __restrict nv,
+                                       float inv_fx, float inv_fy, float* __restrict x,
+                                       float* __restrict y) {
+  for (int j = 0; j < n; ++j) {
+    x[j] = xc[j] + sigma[j] * nu[j] * inv_fx;
+    y[j] = yc[j] + sigma[j] * nv[j] * inv_fy;
+  }
+}
+
+// d = R (x, y, 1), in Eigen's order of the products' sums.
+CYLPOSE_PIXEL_KERNEL void RotateRays(int n, const Eigen::Matrix3f& R, const float* __restrict x,
+                                     const float* __restrict y, float* __restrict dx,
+                                     float* __restrict dy, float* __restrict dz) {
+  const float r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2);
+  const float r10 = R(1, 0), r11 = R(1, 1), r12 = R(1, 2);
+  const float r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+  for (int j = 0; j < n; ++j) {
+    dx[j] = r00 * x[j] + (r01 * y[j] + r02);
+    dy[j] = r10 * x[j] + (r11 * y[j] + r12);
+    dz[j] = r20 * x[j] + (r21 * y[j] + r22);
+  }
+}
+
+// FloorPlane::Intersect of each ray: what it hits if the grid clears it.
+CYLPOSE_PIXEL_KERNEL void FloorHits(int n, const FloorPlane& floor, const Eigen::Vector3f& origin,
+                                    const float* __restrict dx, const float* __restrict dy,
+                                    const float* __restrict dz, int* __restrict object,
+                                    float* __restrict t, float* __restrict nx, float* __restrict ny,
+                                    float* __restrict nz) {
+  const float inf = std::numeric_limits<float>::infinity();
+  const int floor_object = floor.object;
+  const bool has_floor = floor_object >= 0;
+  const float rise = floor.z_m - origin.z(), ox = origin.x(), oy = origin.y();
+  for (int j = 0; j < n; ++j) {
+    const float tf = rise / dz[j];  // +-inf or NaN where dz = 0: no hit
+    const float hx = ox + tf * dx[j], hy = oy + tf * dy[j];
+    const bool hit = has_floor & (tf > 0) & (tf < inf) & (std::abs(hx) <= FloorPlane::kHalfSize) &
+                     (std::abs(hy) <= FloorPlane::kHalfSize);
+    object[j] = hit ? floor_object : -1;
+    t[j] = hit ? tf : 0.0f;
+    nx[j] = 0;
+    ny[j] = 0;
+    const float up = dz[j] > 0 ? -1.0f : 1.0f;  // facing the ray
+    nz[j] = hit ? up : 0.0f;
+  }
+}
+
+// cos(theta) of each hit (1 where nothing was hit), clamped to [0, 1].
+CYLPOSE_PIXEL_KERNEL void Incidence(int n, const int* __restrict object, const float* __restrict nx,
+                                    const float* __restrict ny, const float* __restrict nz,
+                                    const float* __restrict dx, const float* __restrict dy,
+                                    const float* __restrict dz, float* __restrict cos_theta) {
+  for (int j = 0; j < n; ++j) {
+    const float dot = Dot3(nx[j], ny[j], nz[j], dx[j], dy[j], dz[j]);
+    const float norm = std::sqrt(Dot3(dx[j], dy[j], dz[j], dx[j], dy[j], dz[j]));
+    // std::clamp(-dot / norm, 0, 1), written as max then min.
+    const float c = std::min(std::max(-dot / norm, 0.0f), 1.0f);
+    cos_theta[j] = object[j] < 0 ? 1.0f : c;
+  }
+}
+
+// Lambertian shading of each hit's albedo (ar, ag, ab) under one directional light plus
+// ambient, with Gaussian noise (g, sigma in 8-bit levels); black where nothing was hit.
+CYLPOSE_PIXEL_KERNEL void ShadeColours(int n, const int* __restrict object,
+                                       const float* __restrict nx, const float* __restrict ny,
+                                       const float* __restrict nz, const Eigen::Vector3f& light,
+                                       double ambient, double diffuse, const float* __restrict ar,
+                                       const float* __restrict ag, const float* __restrict ab,
+                                       double sigma, const float* __restrict gr,
+                                       const float* __restrict gg, const float* __restrict gb,
+                                       std::uint8_t* __restrict r8, std::uint8_t* __restrict g8,
+                                       std::uint8_t* __restrict b8) {
+  const float lx = light.x(), ly = light.y(), lz = light.z();
+  for (int j = 0; j < n; ++j) {
+    const float lambert = std::max(0.0f, -Dot3(nx[j], ny[j], nz[j], lx, ly, lz));
+    const float shade = static_cast<float>(ambient + diffuse * lambert);
+    // std::clamp(level + 0.5, 0, 255), written as max then min.
+    const double r = std::min(std::max(255.0 * ar[j] * shade + sigma * gr[j] + 0.5, 0.0), 255.0);
+    const double g = std::min(std::max(255.0 * ag[j] * shade + sigma * gg[j] + 0.5, 0.0), 255.0);
+    const double b = std::min(std::max(255.0 * ab[j] * shade + sigma * gb[j] + 0.5, 0.0), 255.0);
+    const bool hit = object[j] >= 0;
+    r8[j] = hit ? static_cast<std::uint8_t>(r) : 0;
+    g8[j] = hit ? static_cast<std::uint8_t>(g) : 0;
+    b8[j] = hit ? static_cast<std::uint8_t>(b) : 0;
+  }
+}
+
+// Each hit's depth with a return: in range, its amplitude albedo cos(theta) / z^2 (with
+// relative noise g_amplitude) at least the threshold, plus axial noise (g_axial times the
+// model's sigma); 0 where there is none.
+template <AxialNoise kModel>
+CYLPOSE_PIXEL_KERNEL void NoisyDepths(int n, const int* __restrict object,
+                                      const float* __restrict t, const float* __restrict cos_theta,
+                                      const float* __restrict albedo,
+                                      const float* __restrict g_amplitude,
+                                      const float* __restrict g_axial, double min_range,
+                                      double max_range, double amplitude_noise,
+                                      double amplitude_threshold, double axial_scale,
+                                      float* __restrict depth) {
+  for (int j = 0; j < n; ++j) {
+    const double z_hit = t[j];  // the ray's z component is 1
+    bool returned = (object[j] >= 0) & (z_hit >= min_range) & (z_hit <= max_range);
+    const double z = returned ? z_hit : 1.0;  // keeps the arithmetic below finite
+    const double amplitude = static_cast<double>(albedo[j]) * cos_theta[j] / (z * z) *
+                             (1.0 + amplitude_noise * g_amplitude[j]);
+    returned = returned & !(amplitude < amplitude_threshold);
+    double z_noisy = z;
+    if constexpr (kModel != AxialNoise::kNone) {
+      const double theta = AcosUnit(cos_theta[j]);
+      z_noisy += axial_scale * AxialSigmaOf<kModel>(z, theta) * g_axial[j];
+    }
+    depth[j] = returned ? static_cast<float>(std::max(z_noisy, 1e-3)) : 0.0f;
+  }
+}
+
+// Flying-pixel candidates of one row of depths (0: no return), given with a zero on each side
+// (`padded`, w + 2 long) and the rows above and below (zeros beyond the image): each pixel's
+// largest jump to a 4-neighbour with a return (tested left, right, up, down; the first of equal
+// jumps wins), that neighbour's depth, and whether the pixel has a return and the jump exceeds
+// `edge`.
+CYLPOSE_PIXEL_KERNEL void DepthJumps(int w, const float* __restrict padded,
+                                     const float* __restrict up, const float* __restrict down,
+                                     float edge, float* __restrict other,
+                                     std::uint8_t* __restrict candidate) {
+  for (int u = 0; u < w; ++u) {
+    const float centre = padded[u + 1];
+    const float neighbours[4] = {padded[u], padded[u + 2], up[u], down[u]};
+    float jump = 0, depth = 0;
+    for (const float d : neighbours) {
+      const float a = std::abs(d - centre);
+      const bool take = (d != 0) & (a > jump);
+      jump = take ? a : jump;
+      depth = take ? d : depth;
+    }
+    other[u] = depth;
+    candidate[u] = (centre != 0) & (jump > edge);
+  }
+}
+
+// Depth to millimetres: z (0 or less: no return) rounded to whole millimetres when `quantise`
+// (round half up: z >= 0), and 0 mm where the rounded depth is none or beyond 65.535 m.
+CYLPOSE_PIXEL_KERNEL void MillimetreDepths(int w, const double* __restrict z, bool quantise,
+                                           double* __restrict z_out, std::uint16_t* __restrict mm) {
+  for (int u = 0; u < w; ++u) {
+    const double capped = z[u] < 66.0 ? z[u] : 66.0;  // beyond any depth a uint16 holds
+    const int rounded = static_cast<int>(capped * 1000.0 + 0.5);
+    const double zq = quantise ? rounded / 1000.0 : z[u];
+    const bool valid = (zq > 0) & (zq <= 65.535);
+    z_out[u] = zq;
+    mm[u] = valid ? static_cast<std::uint16_t>(rounded) : 0;
+  }
 }
 
 void RequireFiniteRange(double value, double lo, double hi, const std::string& source,
@@ -228,15 +471,13 @@ SensorModel SensorByName(const std::string& name, const std::string& source,
 }
 
 double AxialSigmaM(AxialNoise model, double z, double theta) {
-  theta = std::min(std::abs(theta), kMaxTheta);
-  const double t = theta * theta / ((kPi / 2 - theta) * (kPi / 2 - theta));
   switch (model) {
     case AxialNoise::kNone:
       return 0;
-    case AxialNoise::kKinectV2:  // Fankhauser et al. 2015, in mm
-      return 1e-3 * (1.5 - 0.5 * z + 0.3 * z * z + 0.1 * z * std::sqrt(z) * t);
-    case AxialNoise::kKinectV1:  // Nguyen, Izadi, Lovell 2012, in m
-      return 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4) + 0.0001 / std::sqrt(z) * t;
+    case AxialNoise::kKinectV2:
+      return AxialSigmaOf<AxialNoise::kKinectV2>(z, theta);
+    case AxialNoise::kKinectV1:
+      return AxialSigmaOf<AxialNoise::kKinectV1>(z, theta);
   }
   return 0;
 }
@@ -264,241 +505,56 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   const Eigen::Vector3f origin_B = X_BC.translation().cast<float>();
   const std::uint64_t view_key =
       StreamKey(seed, static_cast<std::uint64_t>(frame), static_cast<std::uint64_t>(camera));
-  auto rng_of = [&](int pixel) {
-    return PixelRng(Mix64(view_key ^ static_cast<std::uint64_t>(pixel)));
-  };
+
   // Normalized coordinates of every pixel centre, computed once per thread and intrinsics.
-  thread_local Scratch scratch;
-  if (!(scratch.table_intrinsics == K) || scratch.xy_centre.size() != static_cast<size_t>(N)) {
-    scratch.xy_centre.resize(N);
-    for (int v = 0; v < H; ++v) {
-      for (int u = 0; u < W; ++u) scratch.xy_centre[v * W + u] = K.Undistort(u, v).cast<float>();
-    }
+  thread_local CentreTable centre_table;
+  if (!(centre_table.intrinsics == K) || centre_table.x.size() != static_cast<size_t>(N)) {
+    centre_table.x.resize(N);
+    centre_table.y.resize(N);
     Eigen::AlignedBox2f extent;
-    for (const Eigen::Vector2f& xy : scratch.xy_centre) extent.extend(xy);
+    for (int v = 0; v < H; ++v) {
+      for (int u = 0; u < W; ++u) {
+        const Eigen::Vector2f xy = K.Undistort(u, v).cast<float>();
+        centre_table.x[v * W + u] = xy.x();
+        centre_table.y[v * W + u] = xy.y();
+        extent.extend(xy);
+      }
+    }
     const Eigen::Vector2f margin = 0.1f * extent.sizes();
-    scratch.xy_extent = Eigen::AlignedBox2f(extent.min() - margin, extent.max() + margin);
-    scratch.table_intrinsics = K;
+    centre_table.extent = Eigen::AlignedBox2f(extent.min() - margin, extent.max() + margin);
+    centre_table.intrinsics = K;
   }
-  const std::vector<Eigen::Vector2f>& xy_centre = scratch.xy_centre;
+  const CentreTable& centre = centre_table;
   const bool distorted = K.HasDistortion();
   const float inv_fx = static_cast<float>(1 / K.fx_px), inv_fy = static_cast<float>(1 / K.fy_px);
-  // The ray (x/z, y/z, 1) through pixel i displaced by (du, dv) pixels: not unit length, so a
-  // hit's t is its z-depth. Without distortion the displacement is exact in normalized
-  // coordinates; with it, the full undistortion runs.
-  auto ray_C = [&](int i, float du, float dv) -> Eigen::Vector3f {
-    Eigen::Vector2f xy = xy_centre[i];
-    if (du != 0 || dv != 0) {
-      xy = distorted ? K.Undistort(i % W + du, i / W + dv).cast<float>()
-                     : Eigen::Vector2f(xy.x() + du * inv_fx, xy.y() + dv * inv_fy);
-    }
-    return Eigen::Vector3f(xy.x(), xy.y(), 1.0f);
-  };
   // sigma_L(theta) exceeds its theta-free part by 0.05 px where cos(theta) < this.
   const float kRecastCos = static_cast<float>(std::cos(0.05 / (0.035 + 0.05) * (kPi / 2)));
-
-  // 1. Rays (jittered by the lateral noise's theta-free part) and the cast. The incidence-
-  // dependent part of the lateral sigma matters only near grazing incidence: those pixels are
-  // cast again with their full sigma (same normal draws: same direction of displacement). Rays
-  // the frustum grid clears meet only the floor and skip Embree.
-  std::vector<Eigen::Vector3f>& dir_B = scratch.dir_B;
-  std::vector<RayHit>& hits = scratch.hits;
-  std::vector<float>& cos_of = scratch.cos_theta;
-  dir_B.resize(N);
-  hits.resize(N);
-  cos_of.resize(N);
-  const FrustumGrid grid(scene.ObjectBoundsCorners(), X_BC, scratch.xy_extent);
-  auto cos_theta_of = [&](int i) {
-    return hits[i].object < 0
-               ? 1.0f
-               : std::clamp(-hits[i].normal_B.dot(dir_B[i]) / dir_B[i].norm(), 0.0f, 1.0f);
-  };
-  std::vector<Eigen::Vector2f>& lateral_n = scratch.lateral_n;
-  lateral_n.resize(N);
+  const FrustumGrid grid(scene.ObjectBoundsCorners(), X_BC, centre.extent);
   const FloorPlane floor = scene.floor();
-  auto cast_rows = [&](int r0, int r1) {
-    std::vector<int>& cast = scratch_cast;  // pixels whose rays go to Embree
-    std::vector<Eigen::Vector3f>& cast_dirs = scratch_cast_dirs;
-    std::vector<RayHit>& cast_hits = scratch_cast_hits;
-    // Pixel i's ray dir_B[i], whose normalized coordinates are xy, meets the floor (or nothing)
-    // now if the grid clears it, else is queued for Embree.
-    auto shoot = [&](int i, const Eigen::Vector2f& xy) {
-      if (grid.MayHitObject(xy.x(), xy.y())) {
-        cast.push_back(i);
-        cast_dirs.push_back(dir_B[i]);
-      } else {
-        hits[i] = floor.Intersect(origin_B, dir_B[i]);
-      }
-    };
-    auto flush = [&] {
-      cast_hits.resize(cast.size());
-      scene.Intersect(origin_B, cast_dirs.data(), static_cast<int>(cast.size()), cast_hits.data());
-      for (size_t k = 0; k < cast.size(); ++k) hits[cast[k]] = cast_hits[k];
-      cast.clear();
-      cast_dirs.clear();
-    };
-    const int i0 = r0 * W, i1 = r1 * W;
-    for (int i = i0; i < i1; ++i) {
-      Eigen::Vector2f n(0, 0);
-      if (noise.lateral) {
-        const PixelRng rng = rng_of(i);
-        n = Eigen::Vector2f(rng.Normal(kDrawLateralU), rng.Normal(kDrawLateralV));
-      }
-      lateral_n[i] = n;
-      const Eigen::Vector3f r = ray_C(i, kLateralSigma0 * n.x(), kLateralSigma0 * n.y());
-      dir_B[i] = R_BC * r;
-      shoot(i, r.head<2>());
-    }
-    flush();
-    for (int i = i0; i < i1; ++i) {
-      cos_of[i] = cos_theta_of(i);
-      if (!noise.lateral || hits[i].object < 0 || cos_of[i] >= kRecastCos) continue;
-      const float sigma = LateralSigmaPxF(AcosUnit(cos_of[i]));
-      const Eigen::Vector3f r = ray_C(i, sigma * lateral_n[i].x(), sigma * lateral_n[i].y());
-      dir_B[i] = R_BC * r;
-      shoot(i, r.head<2>());
-    }
-    flush();
-    if (!noise.lateral) return;
-    for (int i = i0; i < i1; ++i) {
-      if (cos_of[i] < kRecastCos) cos_of[i] = cos_theta_of(i);
-    }
-  };
-  ParallelRows(H, threads, cast_rows);
-
-  // 2. Per pixel: range, dropout, axial noise, colour.
-  // Every pixel of every buffer is written below, so reused buffers need no clearing.
-  out.depth_mm.resize(N);
-  out.rgb.resize(3 * N);
-  out.label.resize(N);
-  std::vector<float>& depth_m = scratch.depth_m;  // 0: no return
-  depth_m.assign(N, 0.0f);
   const Eigen::Vector3f light_B = sensor.light_direction_B.normalized().cast<float>();
-  auto shade_rows = [&](int r0, int r1) {
-    for (int i = r0 * W; i < r1 * W; ++i) {
-      const RayHit& hit = hits[i];
-      if (hit.object < 0) {
-        out.label[i] = kLabelNothing;
-        out.rgb[3 * i] = out.rgb[3 * i + 1] = out.rgb[3 * i + 2] = 0;
-        continue;
-      }
-      const Scene::Object& object = scene.object(hit.object);
-      out.label[i] = object.label;
-      const PixelRng rng = rng_of(i);
-      const float cos_theta = cos_of[i];
-      const double theta = AcosUnit(cos_theta);
-      // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
-      const float lambert = std::max(0.0f, -hit.normal_B.dot(light_B));
-      const float shade = static_cast<float>(sensor.ambient + sensor.diffuse * lambert);
-      for (int c = 0; c < 3; ++c) {
-        double level = 255.0 * object.rgb[c] * shade;
-        if (noise.colour_sigma > 0) level += noise.colour_sigma * rng.Normal(kDrawColourR + c);
-        out.rgb[3 * i + c] = static_cast<std::uint8_t>(std::clamp(level + 0.5, 0.0, 255.0));
-      }
-      const double z = hit.t;  // the ray's z component is 1
-      if (z < sensor.min_range_m || z > sensor.max_range_m) continue;
-      if (noise.dropouts) {
-        // Infrared albedo approximated by the mean of the visible albedo.
-        const double albedo = object.rgb.mean();
-        double amplitude = albedo * cos_theta / (z * z);
-        amplitude *= 1.0 + noise.amplitude_noise * rng.Normal(kDrawAmplitude);
-        if (amplitude < noise.amplitude_threshold) continue;
-      }
-      double z_noisy = z;
-      if (noise.axial != AxialNoise::kNone) {
-        z_noisy += noise.axial_scale * AxialSigmaM(noise.axial, z, theta) * rng.Normal(kDrawAxial);
-      }
-      depth_m[i] = static_cast<float>(std::max(z_noisy, 1e-3));
-    }
+
+  // What shading needs of each object, at index + 1 (0: nothing hit).
+  struct Material {
+    std::uint8_t label{kLabelNothing};
+    Eigen::Vector3f rgb{Eigen::Vector3f::Zero()};
+    float albedo{0};  // infrared, approximated by the mean of the visible albedo
   };
-  ParallelRows(H, threads, shade_rows);
-
-  // 3. Flying pixels: an edge pixel's return mixes its depth with its neighbour's across the
-  // edge. Reads the depths before mixing, so the result does not depend on visiting order.
-  if (noise.flying_pixels && noise.flying_probability > 0) {
-    std::vector<float>& before = scratch.before;
-    before = depth_m;
-    ParallelRows(H, threads, [&](int r0, int r1) {
-      for (int v = r0; v < r1; ++v) {
-        for (int u = 0; u < W; ++u) {
-          const int i = v * W + u;
-          if (before[i] == 0) continue;
-          float other = 0, jump = 0;
-          const int neighbours[4][2] = {{u - 1, v}, {u + 1, v}, {u, v - 1}, {u, v + 1}};
-          for (const auto& n : neighbours) {
-            if (n[0] < 0 || n[0] >= W || n[1] < 0 || n[1] >= H) continue;
-            const float d = before[n[1] * W + n[0]];
-            if (d != 0 && std::abs(d - before[i]) > jump) {
-              jump = std::abs(d - before[i]);
-              other = d;
-            }
-          }
-          if (jump <= noise.flying_edge_m) continue;
-          const PixelRng rng = rng_of(i);
-          if (rng.UniformF(kDrawFlyingChance) >= noise.flying_probability) continue;
-          depth_m[i] = before[i] + rng.UniformF(kDrawFlyingMix) * (other - before[i]);
-        }
-      }
-    });
+  std::vector<Material> materials(scene.num_objects() + 1);
+  for (int o = 0; o < scene.num_objects(); ++o) {
+    const Scene::Object& object = scene.object(o);
+    materials[o + 1] = {object.label, object.rgb, object.rgb.mean()};
   }
 
-  // 4. Quantisation, the cloud (from the depth image and the pixel-centre rays, as a real
-  // driver computes it), counts.
-  // A cloud nobody else holds is reused: a fresh one costs thousands of page faults.
-  if (!out.cloud || out.cloud.use_count() > 1 || out.cloud->width != static_cast<unsigned>(W) ||
-      out.cloud->height != static_cast<unsigned>(H)) {
-    out.cloud = std::make_shared<CloudXYZRGB>(W, H);
-  }
-  CloudXYZRGB* cloud = out.cloud.get();
-  cloud->is_dense = false;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  std::array<std::atomic<int>, kNumLabels> labelled{}, visible{};
-  auto cloud_rows = [&](int r0, int r1) {
-    std::array<int, kNumLabels> labelled_here{}, visible_here{};
-    for (int v = r0; v < r1; ++v) {
-      for (int u = 0; u < W; ++u) {
-        const int i = v * W + u;
-        pcl::PointXYZRGB& p = (*cloud)[i];
-        p.r = out.rgb[3 * i];
-        p.g = out.rgb[3 * i + 1];
-        p.b = out.rgb[3 * i + 2];
-        double z = depth_m[i];
-        if (z > 0 && noise.quantise) {
-          if (sensor.quantisation == DepthQuantisation::kDisparity) {
-            const double fb = K.fx_px * sensor.disparity_baseline_m;
-            const double step = sensor.disparity_step_px;
-            z = fb / (std::round(fb / z / step) * step);
-          }
-          z = std::round(z * 1000.0) / 1000.0;
-        }
-        ++labelled_here[out.label[i]];
-        if (!(z > 0) || z > 65.535) {
-          p.x = p.y = p.z = nan;
-          out.depth_mm[i] = 0;
-          continue;
-        }
-        ++visible_here[out.label[i]];
-        out.depth_mm[i] = static_cast<std::uint16_t>(std::lround(z * 1000.0));
-        const Eigen::Vector2f& xy = xy_centre[i];
-        p.x = static_cast<float>(xy.x() * z);
-        p.y = static_cast<float>(xy.y() * z);
-        p.z = static_cast<float>(z);
-      }
-    }
-    for (int l = 0; l < kNumLabels; ++l) {  // integer sums: the same in any order
-      labelled[l] += labelled_here[l];
-      visible[l] += visible_here[l];
-    }
+  // What each paper link would cover alone: the same rays, inside the link's projected bounds,
+  // against the link alone. A ray that hit the link in the full scene hits it alone; one that
+  // hit nothing misses it; one that hit the floor misses it when the link is on the camera's
+  // side of the floor (the cast stopped at the floor with nothing before it). Only the rest are
+  // cast.
+  struct AloneBox {
+    int link, u0, u1, v0, v1;
+    bool floor_hides_nothing;
   };
-  ParallelRows(H, threads, cloud_rows);
-  for (int l = 0; l < kNumLabels; ++l) {
-    out.labelled_pixels[l] = labelled[l];
-    out.visible_points[l] = visible[l];
-    out.alone_pixels[l] = 0;
-  }
-
-  // 5. What each paper link would cover alone: the same rays, only inside the link's projected
-  // bounds, against the link alone.
+  std::vector<AloneBox> alone_boxes;
   for (int link = 1; link <= 8; ++link) {
     const std::vector<Eigen::Vector3d> corners =
         scene.LabelBoundsCorners(static_cast<std::uint8_t>(link));
@@ -506,12 +562,13 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
     int u0 = 0, u1 = W - 1, v0 = 0, v1 = H - 1;
     bool in_front = true;
     Eigen::Vector2d lo(1e30, 1e30), hi(-1e30, -1e30);
+    double z_lo = 1e30, z_hi = -1e30;
     for (const Eigen::Vector3d& p_B : corners) {
+      z_lo = std::min(z_lo, p_B.z());
+      z_hi = std::max(z_hi, p_B.z());
       const Eigen::Vector3d p_C = X_BC.inverse() * p_B;
-      if (p_C.z() < 1e-3) {
-        in_front = false;
-        break;
-      }
+      if (p_C.z() < 1e-3) in_front = false;
+      if (!in_front) continue;
       const Eigen::Vector2d uv = K.Project(p_C);
       lo = lo.cwiseMin(uv);
       hi = hi.cwiseMax(uv);
@@ -524,20 +581,294 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
       v1 = std::min(H - 1, static_cast<int>(std::ceil(hi.y())) + 8);
     }
     if (u0 > u1 || v0 > v1) continue;
-    // A ray that hit the link in the full scene hits it alone: only the others need casting.
-    std::vector<Eigen::Vector3f>& dirs = scratch.alone_dirs;
-    dirs.clear();
-    for (int v = v0; v <= v1; ++v) {
-      for (int u = u0; u <= u1; ++u) {
-        if (out.label[v * W + u] != link) dirs.push_back(dir_B[v * W + u]);
+    const double camera_z = origin_B.z(), floor_z = floor.z_m;
+    const bool same_side =
+        (camera_z > floor_z && z_lo > floor_z) || (camera_z < floor_z && z_hi < floor_z);
+    alone_boxes.push_back({link, u0, u1, v0, v1, same_side});
+  }
+
+  // 1. Per chunk of rows: rays (jittered by the lateral noise's theta-free part) and the cast;
+  // the incidence-dependent part of the lateral sigma matters only near grazing incidence: those
+  // pixels are cast again with their full sigma (same normal draws: same direction of
+  // displacement). Rays the frustum grid clears meet only the floor and skip Embree. Then range,
+  // dropout, axial noise and colour; then the rays for the links alone.
+  // Every pixel of every buffer is written below, so reused buffers need no clearing.
+  out.depth_mm.resize(N);
+  out.rgb.resize(3 * N);
+  out.label.resize(N);
+  thread_local std::vector<float> depth_buffer;  // before flying pixels; 0: no return
+  std::vector<float>& depth_m = depth_buffer;
+  depth_m.resize(N);
+  std::array<std::atomic<int>, 9> alone_cast_hits{};
+  const double axial_scale = noise.axial_scale, amplitude_noise = noise.amplitude_noise;
+  const double colour_sigma = noise.colour_sigma;
+  const double min_range = sensor.min_range_m, max_range = sensor.max_range_m;
+
+  auto render_rows = [&](int r0, int r1) {
+    thread_local Chunk chunk;
+    Chunk& c = chunk;
+    if (c.lo.size() < static_cast<size_t>(kChunkRows * W)) c.Resize(kChunkRows * W);
+    std::array<int, 9> alone_here{};
+    for (int v0 = r0; v0 < r1; v0 += kChunkRows) {
+      const int v1 = std::min(r1, v0 + kChunkRows);
+      const int base = v0 * W, n = (v1 - v0) * W;
+      const float* xc = centre.x.data() + base;
+      const float* yc = centre.y.data() + base;
+      for (int j = 0; j < n; ++j) {
+        const std::uint64_t key = Mix64(view_key ^ static_cast<std::uint64_t>(base + j));
+        c.lo[j] = static_cast<std::uint32_t>(key);
+        c.hi[j] = static_cast<std::uint32_t>(key >> 32);
+      }
+      if (noise.lateral) {
+        NormalsOf(c, kDrawLateralU, n, c.bits.data(), c.nu.data());
+        NormalsOf(c, kDrawLateralV, n, c.bits.data(), c.nv.data());
+      } else {
+        std::fill_n(c.nu.begin(), n, 0.0f);
+        std::fill_n(c.nv.begin(), n, 0.0f);
+      }
+      // The rays (x/z, y/z, 1) through the pixels displaced by sigma (nu, nv) pixels: not unit
+      // length, so a hit's t is its z-depth. Without distortion the displacement is exact in
+      // normalized coordinates; with it, the full undistortion runs. Then the floor, for the
+      // pixels of the pass (all, then the recast ones); the grid sends those it does not clear
+      // to Embree.
+      auto aim_and_shoot = [&](bool first) {
+        if (distorted) {
+          for (int j = 0; j < n; ++j) {
+            const float du = c.sigma[j] * c.nu[j], dv = c.sigma[j] * c.nv[j];
+            Eigen::Vector2f xy(xc[j], yc[j]);
+            if (du != 0 || dv != 0) {
+              const int i = base + j;
+              xy = K.Undistort(i % W + du, i / W + dv).cast<float>();
+            }
+            c.x[j] = xy.x();
+            c.y[j] = xy.y();
+          }
+        } else {
+          DisplaceRays(n, xc, yc, c.sigma.data(), c.nu.data(), c.nv.data(), inv_fx, inv_fy,
+                       c.x.data(), c.y.data());
+        }
+        RotateRays(n, R_BC, c.x.data(), c.y.data(), c.dx.data(), c.dy.data(), c.dz.data());
+        if (first) {
+          FloorHits(n, floor, origin_B, c.dx.data(), c.dy.data(), c.dz.data(), c.object.data(),
+                    c.t.data(), c.nx.data(), c.ny.data(), c.nz.data());
+          for (int j = 0; j < n; ++j) {
+            if (grid.MayHitObject(c.x[j], c.y[j])) {
+              c.cast.push_back(j);
+              c.cast_dirs.emplace_back(c.dx[j], c.dy[j], c.dz[j]);
+            }
+          }
+        } else {  // only the recast pixels take their new hits
+          FloorHits(n, floor, origin_B, c.dx.data(), c.dy.data(), c.dz.data(),
+                    c.floor_object.data(), c.floor_t.data(), c.nx2.data(), c.ny2.data(),
+                    c.floor_nz.data());
+          for (int j : c.recast) {
+            if (grid.MayHitObject(c.x[j], c.y[j])) {
+              c.cast.push_back(j);
+              c.cast_dirs.emplace_back(c.dx[j], c.dy[j], c.dz[j]);
+            } else {
+              c.object[j] = c.floor_object[j];
+              c.t[j] = c.floor_t[j];
+              c.nx[j] = c.ny[j] = 0;
+              c.nz[j] = c.floor_nz[j];
+            }
+          }
+        }
+        c.cast_hits.resize(c.cast.size());
+        scene.Intersect(origin_B, c.cast_dirs.data(), static_cast<int>(c.cast.size()),
+                        c.cast_hits.data());
+        for (size_t k = 0; k < c.cast.size(); ++k) {
+          const int j = c.cast[k];
+          const RayHit& hit = c.cast_hits[k];
+          c.object[j] = hit.object;
+          c.t[j] = hit.t;
+          c.nx[j] = hit.normal_B.x();
+          c.ny[j] = hit.normal_B.y();
+          c.nz[j] = hit.normal_B.z();
+        }
+        c.cast.clear();
+        c.cast_dirs.clear();
+        Incidence(n, c.object.data(), c.nx.data(), c.ny.data(), c.nz.data(), c.dx.data(),
+                  c.dy.data(), c.dz.data(), c.cos_theta.data());
+      };
+      std::fill_n(c.sigma.begin(), n, kLateralSigma0);
+      aim_and_shoot(true);
+      if (noise.lateral) {
+        // Grazing hits again with their full sigma.
+        c.recast.clear();
+        for (int j = 0; j < n; ++j) {
+          const bool again = c.object[j] >= 0 && c.cos_theta[j] < kRecastCos;
+          c.sigma[j] = again ? LateralSigmaPxF(AcosUnit(c.cos_theta[j])) : kLateralSigma0;
+          if (again) c.recast.push_back(j);
+        }
+        if (!c.recast.empty()) aim_and_shoot(false);
+      }
+
+      // Range, dropout, axial noise, colour.
+      if (colour_sigma > 0) {
+        NormalsOf(c, kDrawColourR, n, c.bits.data(), c.g_r.data());
+        NormalsOf(c, kDrawColourG, n, c.bits.data(), c.g_g.data());
+        NormalsOf(c, kDrawColourB, n, c.bits.data(), c.g_b.data());
+      }
+      if (noise.dropouts) NormalsOf(c, kDrawAmplitude, n, c.bits.data(), c.g_amplitude.data());
+      if (noise.axial != AxialNoise::kNone) {
+        NormalsOf(c, kDrawAxial, n, c.bits.data(), c.g_axial.data());
+      }
+      std::uint8_t* label = out.label.data() + base;
+      for (int j = 0; j < n; ++j) {
+        const Material& m = materials[c.object[j] + 1];
+        label[j] = m.label;
+        c.ar[j] = m.rgb.x();
+        c.ag[j] = m.rgb.y();
+        c.ab[j] = m.rgb.z();
+        c.albedo[j] = m.albedo;
+      }
+      // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
+      ShadeColours(n, c.object.data(), c.nx.data(), c.ny.data(), c.nz.data(), light_B,
+                   sensor.ambient, sensor.diffuse, c.ar.data(), c.ag.data(), c.ab.data(),
+                   colour_sigma, c.g_r.data(), c.g_g.data(), c.g_b.data(), c.r8.data(), c.g8.data(),
+                   c.b8.data());
+      std::uint8_t* rgb = out.rgb.data() + 3 * base;
+      for (int j = 0; j < n; ++j) {
+        rgb[3 * j] = c.r8[j];
+        rgb[3 * j + 1] = c.g8[j];
+        rgb[3 * j + 2] = c.b8[j];
+      }
+      const double threshold =
+          noise.dropouts ? noise.amplitude_threshold : -std::numeric_limits<double>::infinity();
+      auto depths = [&](auto model) {
+        NoisyDepths<decltype(model)::value>(n, c.object.data(), c.t.data(), c.cos_theta.data(),
+                                            c.albedo.data(), c.g_amplitude.data(), c.g_axial.data(),
+                                            min_range, max_range, amplitude_noise, threshold,
+                                            axial_scale, depth_m.data() + base);
+      };
+      switch (noise.axial) {
+        case AxialNoise::kNone:
+          depths(std::integral_constant<AxialNoise, AxialNoise::kNone>());
+          break;
+        case AxialNoise::kKinectV2:
+          depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV2>());
+          break;
+        case AxialNoise::kKinectV1:
+          depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV1>());
+          break;
+      }
+
+      for (const AloneBox& box : alone_boxes) {
+        const int va = std::max(v0, box.v0), vb = std::min(v1 - 1, box.v1);
+        if (va > vb) continue;
+        c.alone_dirs.clear();
+        for (int v = va; v <= vb; ++v) {
+          for (int u = box.u0; u <= box.u1; ++u) {
+            const int j = (v - v0) * W + u;
+            const std::uint8_t l = label[j];
+            if (l == box.link || l == kLabelNothing ||
+                (l == kLabelFloor && box.floor_hides_nothing)) {
+              continue;
+            }
+            c.alone_dirs.emplace_back(c.dx[j], c.dy[j], c.dz[j]);
+          }
+        }
+        if (c.alone_dirs.empty()) continue;
+        bool* hit = c.AloneHit(c.alone_dirs.size());
+        scene.IntersectLabelAlone(static_cast<std::uint8_t>(box.link), origin_B,
+                                  c.alone_dirs.data(), static_cast<int>(c.alone_dirs.size()), hit);
+        alone_here[box.link] += static_cast<int>(std::count(hit, hit + c.alone_dirs.size(), true));
       }
     }
-    std::unique_ptr<bool[]> covered(new bool[dirs.size()]);
-    scene.IntersectLabelAlone(static_cast<std::uint8_t>(link), origin_B, dirs.data(),
-                              static_cast<int>(dirs.size()), covered.get());
-    out.alone_pixels[link] =
-        out.labelled_pixels[link] +
-        static_cast<int>(std::count(covered.get(), covered.get() + dirs.size(), true));
+    for (int l = 0; l < 9; ++l) alone_cast_hits[l] += alone_here[l];  // integer sums
+  };
+  ParallelRows(H, threads, render_rows);
+
+  // 2. Flying pixels: an edge pixel's return mixes its depth with its neighbour's across the
+  // edge (reading the depths before mixing, so the result does not depend on visiting order);
+  // quantisation; the cloud (from the depth image and the pixel-centre rays, as a real driver
+  // computes it); counts.
+  // A cloud nobody else holds is reused: a fresh one costs thousands of page faults.
+  if (!out.cloud || out.cloud.use_count() > 1 || out.cloud->width != static_cast<unsigned>(W) ||
+      out.cloud->height != static_cast<unsigned>(H)) {
+    out.cloud = std::make_shared<CloudXYZRGB>(W, H);
+  }
+  CloudXYZRGB* cloud = out.cloud.get();
+  cloud->is_dense = false;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const bool flying = noise.flying_pixels && noise.flying_probability > 0;
+  // jump > flying_edge_m (a double) as a float comparison: the largest float not above it.
+  float edge = static_cast<float>(noise.flying_edge_m);
+  if (edge > noise.flying_edge_m)
+    edge = std::nextafter(edge, -std::numeric_limits<float>::infinity());
+  std::array<std::atomic<int>, kNumLabels> labelled{}, visible{};
+  auto finish_rows = [&](int r0, int r1) {
+    thread_local std::vector<float> padded, other, zeros;
+    thread_local std::vector<double> z, zq;
+    thread_local std::vector<std::uint8_t> candidate;
+    padded.assign(W + 2, 0.0f);
+    zeros.assign(W, 0.0f);
+    other.resize(W);
+    candidate.resize(W);
+    z.resize(W);
+    zq.resize(W);
+    // Four histograms, by column: consecutive pixels mostly share a label.
+    std::array<std::array<int, kNumLabels>, 4> labelled_here{}, visible_here{};
+    for (int v = r0; v < r1; ++v) {
+      const float* row = depth_m.data() + v * W;
+      for (int u = 0; u < W; ++u) z[u] = row[u];
+      if (flying) {
+        std::copy(row, row + W, padded.begin() + 1);
+        DepthJumps(W, padded.data(), v > 0 ? row - W : zeros.data(),
+                   v + 1 < H ? row + W : zeros.data(), edge, other.data(), candidate.data());
+        for (int u = 0; u < W; ++u) {
+          if (!candidate[u]) continue;
+          const PixelRng rng(Mix64(view_key ^ static_cast<std::uint64_t>(v * W + u)));
+          if (rng.UniformF(kDrawFlyingChance) < noise.flying_probability) {
+            z[u] = row[u] + rng.UniformF(kDrawFlyingMix) * (other[u] - row[u]);
+          }
+        }
+      }
+      if (noise.quantise && sensor.quantisation == DepthQuantisation::kDisparity) {
+        const double fb = K.fx_px * sensor.disparity_baseline_m;
+        const double step = sensor.disparity_step_px;
+        for (int u = 0; u < W; ++u) {
+          if (z[u] > 0) z[u] = fb / (std::round(fb / z[u] / step) * step);
+        }
+      }
+      std::uint16_t* mm = out.depth_mm.data() + v * W;
+      MillimetreDepths(W, z.data(), noise.quantise, zq.data(), mm);
+      const std::uint8_t* label = out.label.data() + v * W;
+      const std::uint8_t* rgb = out.rgb.data() + 3 * v * W;
+      pcl::PointXYZRGB* points = cloud->points.data() + v * W;
+      const float* xc = centre.x.data() + v * W;
+      const float* yc = centre.y.data() + v * W;
+      for (int u = 0; u < W; ++u) {
+        pcl::PointXYZRGB& p = points[u];
+        p.r = rgb[3 * u];
+        p.g = rgb[3 * u + 1];
+        p.b = rgb[3 * u + 2];
+        ++labelled_here[u & 3][label[u]];
+        if (!(zq[u] > 0 && zq[u] <= 65.535)) {  // as MillimetreDepths decided
+          p.x = p.y = p.z = nan;
+          continue;
+        }
+        ++visible_here[u & 3][label[u]];
+        p.x = static_cast<float>(xc[u] * zq[u]);
+        p.y = static_cast<float>(yc[u] * zq[u]);
+        p.z = static_cast<float>(zq[u]);
+      }
+    }
+    for (int l = 0; l < kNumLabels; ++l) {  // integer sums: the same in any order
+      for (int k = 0; k < 4; ++k) {
+        labelled[l] += labelled_here[k][l];
+        visible[l] += visible_here[k][l];
+      }
+    }
+  };
+  ParallelRows(H, threads, finish_rows);
+  for (int l = 0; l < kNumLabels; ++l) {
+    out.labelled_pixels[l] = labelled[l];
+    out.visible_points[l] = visible[l];
+    out.alone_pixels[l] = 0;
+  }
+  for (const AloneBox& box : alone_boxes) {
+    out.alone_pixels[box.link] = out.labelled_pixels[box.link] + alone_cast_hits[box.link];
   }
 }
 
