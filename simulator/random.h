@@ -68,41 +68,50 @@ class CounterRng {
   std::uint64_t key_;
 };
 
-// Standard normal quantiles by table: the inverse CDF at p = k / 4096 (k = 1..4095), exact to
-// double precision (Acklam's approximation refined by Halley steps on erfc), interpolated
-// linearly in p. The error is below 4e-5 (tests check it against the exact inverse) wherever the
-// table is used, the central 1 - 2 / 128 of the probability; the two tails, where the quantile
-// curves too fast to interpolate, use InverseNormalCdf. A load and a multiply-add instead of a
-// rational function with a division: per-pixel noise is seven draws a pixel.
+// Standard normal quantiles of a 23-bit input m, the quantile of p = (m + 0.5) / 2^23, by table:
+// a load and a multiply-add instead of a rational function with a division and, in the tails, a
+// logarithm (per-pixel noise is seven draws a pixel). By symmetry only p < 1/2 is tabulated, at
+// three resolutions so that linear interpolation in p stays within 4e-5 of the exact quantile
+// (tests check every input): bins of 2^11 inputs where p >= 2^-7, of 2^5 inputs down to 2^-12,
+// and below that (one draw in 2^11) the exact quantile of every input. Values are exact to double
+// precision (Acklam's approximation refined by Halley steps on erfc). Branch-free, so loops over
+// many draws vectorize.
 class NormalTable {
  public:
-  static constexpr int kBits = 12;
-  static constexpr int kSize = 1 << kBits;
-  static constexpr int kTailBins = kSize / 128;
-
   NormalTable() {
-    float values[kSize + 1] = {};  // [0] and [kSize] never read: the tails do not interpolate
-    for (int k = 1; k < kSize; ++k) values[k] = static_cast<float>(ExactQuantile(1.0 * k / kSize));
-    for (int k = 0; k < kSize; ++k) bins_[k] = {values[k], values[k + 1] - values[k]};
+    auto set_bin = [&](std::uint32_t index, double p_lo, double p_hi) {
+      const float lo = static_cast<float>(ExactQuantile(p_lo));
+      bins_[index] = {lo, static_cast<float>(ExactQuantile(p_hi)) - lo};
+    };
+    for (std::uint32_t k = kCoarseFirst; k < kHalf >> kCoarseShift; ++k) {
+      set_bin(k, std::ldexp(k, kCoarseShift - 23), std::ldexp(k + 1, kCoarseShift - 23));
+    }
+    for (std::uint32_t k = kFineStart >> kFineShift; k < kCoarseStart >> kFineShift; ++k) {
+      set_bin(kFineBase + k, std::ldexp(k, kFineShift - 23), std::ldexp(k + 1, kFineShift - 23));
+    }
+    for (std::uint32_t m = 0; m < kFineStart; ++m) {
+      bins_[kDeepBase + m] = {static_cast<float>(ExactQuantile((m + 0.5) * 0x1.0p-23)), 0.0f};
+    }
   }
-  // The quantile of p = (m + 0.5) / 2^23 for a 23-bit m.
+
   float Quantile(std::uint32_t m) const {
-    if (IsTail(m)) return CounterRng::InverseNormalCdf((static_cast<float>(m) + 0.5f) * 0x1.0p-23f);
-    return Interpolate(m);
+    const std::uint32_t upper = m >> 22;  // p > 1/2: the negated quantile of 1 - p
+    const std::uint32_t mf = upper != 0 ? m ^ (2 * kHalf - 1) : m;
+    const bool deep = mf < kFineStart, fine = mf < kCoarseStart;
+    const std::uint32_t coarse_index = mf >> kCoarseShift;
+    const std::uint32_t fine_index = kFineBase + (mf >> kFineShift);
+    const std::uint32_t index = deep ? kDeepBase + mf : fine ? fine_index : coarse_index;
+    // Where in its bin, in (0, 1); deep entries have no rise.
+    const float coarse_f = (static_cast<float>(mf & ((1u << kCoarseShift) - 1)) + 0.5f) *
+                           (1.0f / (1u << kCoarseShift));
+    const float fine_f =
+        (static_cast<float>(mf & ((1u << kFineShift) - 1)) + 0.5f) * (1.0f / (1u << kFineShift));
+    const float f = fine ? fine_f : coarse_f;
+    const Bin& bin = bins_[index];
+    const float q = bin.value + f * bin.delta;
+    return upper != 0 ? -q : q;
   }
-  static bool IsTail(std::uint32_t m) {
-    // bin < kTailBins or bin >= kSize - kTailBins, in one unsigned comparison.
-    const std::uint32_t bin = m >> (23 - kBits);
-    return bin - kTailBins >= static_cast<std::uint32_t>(kSize - 2 * kTailBins);
-  }
-  // Quantile(m) where !IsTail(m); a finite value without meaning in the tails. Branch-free, for
-  // loops over many draws.
-  float Interpolate(std::uint32_t m) const {
-    constexpr std::uint32_t kFracMask = (1u << (23 - kBits)) - 1;
-    const Bin& bin = bins_[m >> (23 - kBits)];
-    const float f = (static_cast<float>(m & kFracMask) + 0.5f) * (1.0f / (1u << (23 - kBits)));
-    return bin.value + f * bin.delta;
-  }
+
   static double ExactQuantile(double p) {
     double x = CounterRng::InverseNormalCdf(static_cast<float>(p));
     for (int i = 0; i < 3; ++i) {  // Halley on Phi(x) - p
@@ -113,11 +122,23 @@ class NormalTable {
     return x;
   }
 
+  // The layout, for tests: inputs of the lower half below kFineStart are deep, below
+  // kCoarseStart fine, the rest coarse.
+  static constexpr std::uint32_t kHalf = 1u << 22;
+  static constexpr int kCoarseShift = 11, kFineShift = 5;
+  static constexpr std::uint32_t kFineStart = 1u << 11;    // p = 2^-12
+  static constexpr std::uint32_t kCoarseStart = 1u << 16;  // p = 2^-7
+
  private:
+  static constexpr std::uint32_t kCoarseFirst = kCoarseStart >> kCoarseShift;
+  // Coarse bins at their own index (kCoarseFirst..2047), then the fine ones, then the deep.
+  static constexpr std::uint32_t kFineBase = (kHalf >> kCoarseShift) - (kFineStart >> kFineShift);
+  static constexpr std::uint32_t kDeepBase = kFineBase + (kCoarseStart >> kFineShift);
+  static constexpr std::uint32_t kNumBins = kDeepBase + kFineStart;
   struct Bin {
     float value, delta;  // the quantile at the bin's left edge, and its rise across the bin
   };
-  Bin bins_[kSize];
+  Bin bins_[kNumBins] = {};
 };
 inline const NormalTable kNormalTable;
 

@@ -55,9 +55,10 @@ struct Chunk {
   std::vector<float> sigma;                 // the lateral sigma each ray was cast with, px
   std::vector<int> floor_object;            // a second pass's floor hits
   std::vector<float> floor_t, nx2, ny2, floor_nz;
-  std::vector<float> ar, ag, ab, albedo;                   // the hit object's albedos
   std::vector<float> g_axial, g_amplitude, g_r, g_g, g_b;  // normal draws
   std::vector<int> cast, recast;                           // pixels queued for Embree
+  std::vector<int> cell;                                   // of the frustum grid
+  std::vector<std::uint8_t> grazing;
   std::vector<Eigen::Vector3f> cast_dirs;
   std::vector<RayHit> cast_hits;
   std::vector<Eigen::Vector3f> alone_dirs;
@@ -67,13 +68,15 @@ struct Chunk {
   void Resize(int n) {
     for (auto* v : {&lo, &hi, &bits}) v->resize(n);
     for (auto* v : {&r8, &g8, &b8}) v->resize(n);
-    for (auto* v : {&nu, &nv, &x,         &y,       &dx,          &dy,  &dz,  &t,        &nx,
-                    &ny, &nz, &cos_theta, &sigma,   &floor_t,     &nx2, &ny2, &floor_nz, &ar,
-                    &ag, &ab, &albedo,    &g_axial, &g_amplitude, &g_r, &g_g, &g_b}) {
+    for (auto* v : {&nu,       &nv,      &x,           &y,         &dx,    &dy,      &dz,  &t,
+                    &nx,       &ny,      &nz,          &cos_theta, &sigma, &floor_t, &nx2, &ny2,
+                    &floor_nz, &g_axial, &g_amplitude, &g_r,       &g_g,   &g_b}) {
       v->resize(n);
     }
-    object.resize(n);
-    floor_object.resize(n);
+    for (auto* v : {&object, &floor_object, &cast, &recast, &cell}) v->resize(n);
+    grazing.resize(n);
+    cast_dirs.resize(n);
+    cast_hits.resize(n);
   }
   bool* AloneHit(size_t n) {
     if (n > alone_capacity) {
@@ -136,25 +139,12 @@ inline float Dot3(float a0, float a1, float a2, float b0, float b1, float b2) {
 #define CYLPOSE_PIXEL_KERNEL
 #endif
 
-// out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j]: the
-// table's interpolation for all in one branch-free loop, then the rare tail draws.
-CYLPOSE_PIXEL_KERNEL void NormalsOf(const Chunk& c, std::uint32_t k, int n,
+// out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j].
+CYLPOSE_PIXEL_KERNEL void NormalsOf(const std::uint32_t* __restrict lo,
+                                    const std::uint32_t* __restrict hi, std::uint32_t k, int n,
                                     std::uint32_t* __restrict bits, float* __restrict out) {
-  const std::uint32_t* __restrict lo = c.lo.data();
-  const std::uint32_t* __restrict hi = c.hi.data();
   for (int j = 0; j < n; ++j) bits[j] = PixelRng::Bits23(lo[j], hi[j], k);
-  for (int j = 0; j < n; ++j) out[j] = kNormalTable.Interpolate(bits[j]);
-  // About one draw in 64 is in a tail: blocks of 16 without one are skipped in one test.
-  constexpr int kBlock = 16;
-  for (int j0 = 0; j0 < n; j0 += kBlock) {
-    const int j1 = std::min(n, j0 + kBlock);
-    bool any = false;
-    for (int j = j0; j < j1; ++j) any |= NormalTable::IsTail(bits[j]);
-    if (!any) continue;
-    for (int j = j0; j < j1; ++j) {
-      if (NormalTable::IsTail(bits[j])) out[j] = kNormalTable.Quantile(bits[j]);
-    }
-  }
+  for (int j = 0; j < n; ++j) out[j] = kNormalTable.Quantile(bits[j]);
 }
 
 // The per-pixel kernels of a chunk: plain loops over arrays, written so the compiler vectorizes
@@ -225,8 +215,9 @@ CYLPOSE_PIXEL_KERNEL void Incidence(int n, const int* __restrict object, const f
   }
 }
 
-// Lambertian shading of each hit's albedo (ar, ag, ab) under one directional light plus
-// ambient, with Gaussian noise (g, sigma in 8-bit levels); black where nothing was hit.
+// Lambertian shading of each hit's albedo (ar, ag, ab of the object, indexed by object + 1) under
+// one directional light plus ambient, with Gaussian noise (g, sigma in 8-bit levels); black where
+// nothing was hit.
 CYLPOSE_PIXEL_KERNEL void ShadeColours(int n, const int* __restrict object,
                                        const float* __restrict nx, const float* __restrict ny,
                                        const float* __restrict nz, const Eigen::Vector3f& light,
@@ -240,10 +231,11 @@ CYLPOSE_PIXEL_KERNEL void ShadeColours(int n, const int* __restrict object,
   for (int j = 0; j < n; ++j) {
     const float lambert = std::max(0.0f, -Dot3(nx[j], ny[j], nz[j], lx, ly, lz));
     const float shade = static_cast<float>(ambient + diffuse * lambert);
+    const int o = object[j] + 1;
     // std::clamp(level + 0.5, 0, 255), written as max then min.
-    const double r = std::min(std::max(255.0 * ar[j] * shade + sigma * gr[j] + 0.5, 0.0), 255.0);
-    const double g = std::min(std::max(255.0 * ag[j] * shade + sigma * gg[j] + 0.5, 0.0), 255.0);
-    const double b = std::min(std::max(255.0 * ab[j] * shade + sigma * gb[j] + 0.5, 0.0), 255.0);
+    const double r = std::min(std::max(255.0 * ar[o] * shade + sigma * gr[j] + 0.5, 0.0), 255.0);
+    const double g = std::min(std::max(255.0 * ag[o] * shade + sigma * gg[j] + 0.5, 0.0), 255.0);
+    const double b = std::min(std::max(255.0 * ab[o] * shade + sigma * gb[j] + 0.5, 0.0), 255.0);
     const bool hit = object[j] >= 0;
     r8[j] = hit ? static_cast<std::uint8_t>(r) : 0;
     g8[j] = hit ? static_cast<std::uint8_t>(g) : 0;
@@ -251,7 +243,8 @@ CYLPOSE_PIXEL_KERNEL void ShadeColours(int n, const int* __restrict object,
   }
 }
 
-// Each hit's depth with a return: in range, its amplitude albedo cos(theta) / z^2 (with
+// Each hit's depth with a return: in range, its amplitude albedo cos(theta) / z^2 (the
+// object's albedo, indexed by object + 1; with
 // relative noise g_amplitude) at least the threshold, plus axial noise (g_axial times the
 // model's sigma); 0 where there is none.
 template <AxialNoise kModel>
@@ -267,7 +260,7 @@ CYLPOSE_PIXEL_KERNEL void NoisyDepths(int n, const int* __restrict object,
     const double z_hit = t[j];  // the ray's z component is 1
     bool returned = (object[j] >= 0) & (z_hit >= min_range) & (z_hit <= max_range);
     const double z = returned ? z_hit : 1.0;  // keeps the arithmetic below finite
-    const double amplitude = static_cast<double>(albedo[j]) * cos_theta[j] / (z * z) *
+    const double amplitude = static_cast<double>(albedo[object[j] + 1]) * cos_theta[j] / (z * z) *
                              (1.0 + amplitude_noise * g_amplitude[j]);
     returned = returned & !(amplitude < amplitude_threshold);
     double z_noisy = z;
@@ -303,17 +296,55 @@ CYLPOSE_PIXEL_KERNEL void DepthJumps(int w, const float* __restrict padded,
   }
 }
 
-// Depth to millimetres: z (0 or less: no return) rounded to whole millimetres when `quantise`
-// (round half up: z >= 0), and 0 mm where the rounded depth is none or beyond 65.535 m.
+// Depth to millimetres and points: z (0 or less: no return) rounded to whole millimetres when
+// `quantise` (round half up: z >= 0); 0 mm and a NaN point where the rounded depth is none or
+// beyond 65.535 m, else the point z (xc, yc, 1) of the pixel-centre ray, as a driver computes it.
 CYLPOSE_PIXEL_KERNEL void MillimetreDepths(int w, const double* __restrict z, bool quantise,
-                                           double* __restrict z_out, std::uint16_t* __restrict mm) {
+                                           const float* __restrict xc, const float* __restrict yc,
+                                           std::uint16_t* __restrict mm, float* __restrict px,
+                                           float* __restrict py, float* __restrict pz,
+                                           std::uint8_t* __restrict valid) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int u = 0; u < w; ++u) {
     const double capped = z[u] < 66.0 ? z[u] : 66.0;  // beyond any depth a uint16 holds
     const int rounded = static_cast<int>(capped * 1000.0 + 0.5);
     const double zq = quantise ? rounded / 1000.0 : z[u];
-    const bool valid = (zq > 0) & (zq <= 65.535);
-    z_out[u] = zq;
-    mm[u] = valid ? static_cast<std::uint16_t>(rounded) : 0;
+    const bool ok = (zq > 0) & (zq <= 65.535);
+    mm[u] = ok ? static_cast<std::uint16_t>(rounded) : 0;
+    px[u] = ok ? static_cast<float>(xc[u] * zq) : nan;
+    py[u] = ok ? static_cast<float>(yc[u] * zq) : nan;
+    pz[u] = ok ? static_cast<float>(zq) : nan;
+    valid[u] = ok;
+  }
+}
+
+// The cell of a kCells x kCells grid over normalized coordinates (x - lo) * inv_cell that each ray
+// falls in, or kCells^2 for rays outside it.
+CYLPOSE_PIXEL_KERNEL void GridCells(int n, const float* __restrict x, const float* __restrict y,
+                                    float lo_x, float lo_y, float inv_x, float inv_y, int cells,
+                                    int* __restrict cell) {
+  const float top = static_cast<float>(cells);
+  for (int j = 0; j < n; ++j) {
+    const float cx = (x[j] - lo_x) * inv_x, cy = (y[j] - lo_y) * inv_y;
+    const bool inside = (cx >= 0) & (cy >= 0) & (cx < top) & (cy < top);
+    // Clamped before converting (NaN to 0): only inside cells are used.
+    const int ix = static_cast<int>(std::min(std::max(0.0f, cx), top - 1));
+    const int iy = static_cast<int>(std::min(std::max(0.0f, cy), top - 1));
+    cell[j] = inside ? iy * cells + ix : cells * cells;
+  }
+}
+
+// The lateral sigma of each grazing hit (cos(theta) below recast_cos) and whether it is one;
+// sigma0 elsewhere.
+CYLPOSE_PIXEL_KERNEL void GrazingSigmas(int n, const int* __restrict object,
+                                        const float* __restrict cos_theta, float recast_cos,
+                                        float sigma0, float* __restrict sigma,
+                                        std::uint8_t* __restrict grazing) {
+  for (int j = 0; j < n; ++j) {
+    const bool again = (object[j] >= 0) & (cos_theta[j] < recast_cos);
+    const float full = LateralSigmaPxF(AcosUnit(cos_theta[j]));
+    sigma[j] = again ? full : sigma0;
+    grazing[j] = again;
   }
 }
 
@@ -337,7 +368,8 @@ class FrustumGrid {
     lo_ = extent.min();
     const Eigen::Vector2f size = extent.sizes();
     inv_cell_ = Eigen::Vector2f(kCells / size.x(), kCells / size.y());
-    marked_.assign(kCells * kCells, 0);
+    marked_.assign(kCells * kCells + 1, 0);
+    marked_.back() = 1;  // outside the grid
     const Eigen::Isometry3d X_CB = X_BC.inverse();
     for (size_t box = 0; box + 8 <= corners_B.size(); box += 8) {
       Eigen::AlignedBox2f rect;
@@ -361,11 +393,12 @@ class FrustumGrid {
       }
     }
   }
-  bool MayHitObject(float x, float y) const {
-    const float cx = (x - lo_.x()) * inv_cell_.x(), cy = (y - lo_.y()) * inv_cell_.y();
-    if (!(cx >= 0 && cy >= 0 && cx < kCells && cy < kCells)) return true;
-    return marked_[static_cast<int>(cy) * kCells + static_cast<int>(cx)] != 0;
+  // The cell of each ray of normalized coordinates (x, y); MayHitObject(cell) tells whether a ray
+  // in it may meet an object (one outside the grid always may).
+  void Cells(int n, const float* x, const float* y, int* cell) const {
+    GridCells(n, x, y, lo_.x(), lo_.y(), inv_cell_.x(), inv_cell_.y(), kCells, cell);
   }
+  bool MayHitObject(int cell) const { return marked_[cell] != 0; }
 
  private:
   static constexpr int kCells = 128;
@@ -534,15 +567,19 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   const Eigen::Vector3f light_B = sensor.light_direction_B.normalized().cast<float>();
 
   // What shading needs of each object, at index + 1 (0: nothing hit).
-  struct Material {
-    std::uint8_t label{kLabelNothing};
-    Eigen::Vector3f rgb{Eigen::Vector3f::Zero()};
-    float albedo{0};  // infrared, approximated by the mean of the visible albedo
-  };
-  std::vector<Material> materials(scene.num_objects() + 1);
+  // What shading needs of each object, at index + 1 (0: nothing hit).
+  const int num_materials = scene.num_objects() + 1;
+  std::vector<std::uint8_t> label_of(num_materials, kLabelNothing);
+  // Albedo, and the infrared albedo approximated by the mean of the visible one.
+  std::vector<float> red_of(num_materials), green_of(num_materials), blue_of(num_materials),
+      albedo_of(num_materials);
   for (int o = 0; o < scene.num_objects(); ++o) {
     const Scene::Object& object = scene.object(o);
-    materials[o + 1] = {object.label, object.rgb, object.rgb.mean()};
+    label_of[o + 1] = object.label;
+    red_of[o + 1] = object.rgb.x();
+    green_of[o + 1] = object.rgb.y();
+    blue_of[o + 1] = object.rgb.z();
+    albedo_of[o + 1] = object.rgb.mean();
   }
 
   // What each paper link would cover alone: the same rays, inside the link's projected bounds,
@@ -596,6 +633,13 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   out.depth_mm.resize(N);
   out.rgb.resize(3 * N);
   out.label.resize(N);
+  // A cloud nobody else holds is reused: a fresh one costs thousands of page faults.
+  if (!out.cloud || out.cloud.use_count() > 1 || out.cloud->width != static_cast<unsigned>(W) ||
+      out.cloud->height != static_cast<unsigned>(H)) {
+    out.cloud = std::make_shared<CloudXYZRGB>(W, H);
+  }
+  CloudXYZRGB* cloud = out.cloud.get();
+  cloud->is_dense = false;
   thread_local std::vector<float> depth_buffer;  // before flying pixels; 0: no return
   std::vector<float>& depth_m = depth_buffer;
   depth_m.resize(N);
@@ -620,8 +664,8 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
         c.hi[j] = static_cast<std::uint32_t>(key >> 32);
       }
       if (noise.lateral) {
-        NormalsOf(c, kDrawLateralU, n, c.bits.data(), c.nu.data());
-        NormalsOf(c, kDrawLateralV, n, c.bits.data(), c.nv.data());
+        NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralU, n, c.bits.data(), c.nu.data());
+        NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralV, n, c.bits.data(), c.nv.data());
       } else {
         std::fill_n(c.nu.begin(), n, 0.0f);
         std::fill_n(c.nv.begin(), n, 0.0f);
@@ -631,7 +675,9 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
       // normalized coordinates; with it, the full undistortion runs. Then the floor, for the
       // pixels of the pass (all, then the recast ones); the grid sends those it does not clear
       // to Embree.
+      int num_recast = 0;
       auto aim_and_shoot = [&](bool first) {
+        int num_cast = 0;
         if (distorted) {
           for (int j = 0; j < n; ++j) {
             const float du = c.sigma[j] * c.nu[j], dv = c.sigma[j] * c.nv[j];
@@ -651,20 +697,20 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
         if (first) {
           FloorHits(n, floor, origin_B, c.dx.data(), c.dy.data(), c.dz.data(), c.object.data(),
                     c.t.data(), c.nx.data(), c.ny.data(), c.nz.data());
+          grid.Cells(n, c.x.data(), c.y.data(), c.cell.data());
           for (int j = 0; j < n; ++j) {
-            if (grid.MayHitObject(c.x[j], c.y[j])) {
-              c.cast.push_back(j);
-              c.cast_dirs.emplace_back(c.dx[j], c.dy[j], c.dz[j]);
-            }
+            c.cast[num_cast] = j;  // kept when the cell is marked
+            num_cast += grid.MayHitObject(c.cell[j]);
           }
         } else {  // only the recast pixels take their new hits
           FloorHits(n, floor, origin_B, c.dx.data(), c.dy.data(), c.dz.data(),
                     c.floor_object.data(), c.floor_t.data(), c.nx2.data(), c.ny2.data(),
                     c.floor_nz.data());
-          for (int j : c.recast) {
-            if (grid.MayHitObject(c.x[j], c.y[j])) {
-              c.cast.push_back(j);
-              c.cast_dirs.emplace_back(c.dx[j], c.dy[j], c.dz[j]);
+          grid.Cells(n, c.x.data(), c.y.data(), c.cell.data());
+          for (int k = 0; k < num_recast; ++k) {
+            const int j = c.recast[k];
+            if (grid.MayHitObject(c.cell[j])) {
+              c.cast[num_cast++] = j;
             } else {
               c.object[j] = c.floor_object[j];
               c.t[j] = c.floor_t[j];
@@ -673,10 +719,12 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
             }
           }
         }
-        c.cast_hits.resize(c.cast.size());
-        scene.Intersect(origin_B, c.cast_dirs.data(), static_cast<int>(c.cast.size()),
-                        c.cast_hits.data());
-        for (size_t k = 0; k < c.cast.size(); ++k) {
+        for (int k = 0; k < num_cast; ++k) {
+          const int j = c.cast[k];
+          c.cast_dirs[k] = Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]);
+        }
+        scene.Intersect(origin_B, c.cast_dirs.data(), num_cast, c.cast_hits.data());
+        for (int k = 0; k < num_cast; ++k) {
           const int j = c.cast[k];
           const RayHit& hit = c.cast_hits[k];
           c.object[j] = hit.object;
@@ -685,8 +733,6 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
           c.ny[j] = hit.normal_B.y();
           c.nz[j] = hit.normal_B.z();
         }
-        c.cast.clear();
-        c.cast_dirs.clear();
         Incidence(n, c.object.data(), c.nx.data(), c.ny.data(), c.nz.data(), c.dx.data(),
                   c.dy.data(), c.dz.data(), c.cos_theta.data());
       };
@@ -694,64 +740,84 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
       aim_and_shoot(true);
       if (noise.lateral) {
         // Grazing hits again with their full sigma.
-        c.recast.clear();
+        GrazingSigmas(n, c.object.data(), c.cos_theta.data(), kRecastCos, kLateralSigma0,
+                      c.sigma.data(), c.grazing.data());
         for (int j = 0; j < n; ++j) {
-          const bool again = c.object[j] >= 0 && c.cos_theta[j] < kRecastCos;
-          c.sigma[j] = again ? LateralSigmaPxF(AcosUnit(c.cos_theta[j])) : kLateralSigma0;
-          if (again) c.recast.push_back(j);
+          c.recast[num_recast] = j;  // kept when grazing
+          num_recast += c.grazing[j];
         }
-        if (!c.recast.empty()) aim_and_shoot(false);
+        if (num_recast > 0) aim_and_shoot(false);
       }
 
-      // Range, dropout, axial noise, colour.
-      if (colour_sigma > 0) {
-        NormalsOf(c, kDrawColourR, n, c.bits.data(), c.g_r.data());
-        NormalsOf(c, kDrawColourG, n, c.bits.data(), c.g_g.data());
-        NormalsOf(c, kDrawColourB, n, c.bits.data(), c.g_b.data());
-      }
-      if (noise.dropouts) NormalsOf(c, kDrawAmplitude, n, c.bits.data(), c.g_amplitude.data());
-      if (noise.axial != AxialNoise::kNone) {
-        NormalsOf(c, kDrawAxial, n, c.bits.data(), c.g_axial.data());
-      }
+      // Range, dropout, axial noise, colour, over the spans of blocks with a hit: much of a view
+      // is sky, whose pixels keep the defaults (no label, black, no return).
       std::uint8_t* label = out.label.data() + base;
-      for (int j = 0; j < n; ++j) {
-        const Material& m = materials[c.object[j] + 1];
-        label[j] = m.label;
-        c.ar[j] = m.rgb.x();
-        c.ag[j] = m.rgb.y();
-        c.ab[j] = m.rgb.z();
-        c.albedo[j] = m.albedo;
-      }
-      // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
-      ShadeColours(n, c.object.data(), c.nx.data(), c.ny.data(), c.nz.data(), light_B,
-                   sensor.ambient, sensor.diffuse, c.ar.data(), c.ag.data(), c.ab.data(),
-                   colour_sigma, c.g_r.data(), c.g_g.data(), c.g_b.data(), c.r8.data(), c.g8.data(),
-                   c.b8.data());
       std::uint8_t* rgb = out.rgb.data() + 3 * base;
-      for (int j = 0; j < n; ++j) {
-        rgb[3 * j] = c.r8[j];
-        rgb[3 * j + 1] = c.g8[j];
-        rgb[3 * j + 2] = c.b8[j];
-      }
+      pcl::PointXYZRGB* points = cloud->points.data() + base;
+      float* depth = depth_m.data() + base;
       const double threshold =
           noise.dropouts ? noise.amplitude_threshold : -std::numeric_limits<double>::infinity();
-      auto depths = [&](auto model) {
-        NoisyDepths<decltype(model)::value>(n, c.object.data(), c.t.data(), c.cos_theta.data(),
-                                            c.albedo.data(), c.g_amplitude.data(), c.g_axial.data(),
-                                            min_range, max_range, amplitude_noise, threshold,
-                                            axial_scale, depth_m.data() + base);
+      auto shade = [&](int j0, int j1) {
+        const int m = j1 - j0;
+        auto normals = [&](std::uint32_t k, std::vector<float>& g) {
+          NormalsOf(c.lo.data() + j0, c.hi.data() + j0, k, m, c.bits.data(), g.data() + j0);
+        };
+        if (colour_sigma > 0) {
+          normals(kDrawColourR, c.g_r);
+          normals(kDrawColourG, c.g_g);
+          normals(kDrawColourB, c.g_b);
+        }
+        if (noise.dropouts) normals(kDrawAmplitude, c.g_amplitude);
+        if (noise.axial != AxialNoise::kNone) normals(kDrawAxial, c.g_axial);
+        for (int j = j0; j < j1; ++j) label[j] = label_of[c.object[j] + 1];
+        // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
+        ShadeColours(m, c.object.data() + j0, c.nx.data() + j0, c.ny.data() + j0, c.nz.data() + j0,
+                     light_B, sensor.ambient, sensor.diffuse, red_of.data(), green_of.data(),
+                     blue_of.data(), colour_sigma, c.g_r.data() + j0, c.g_g.data() + j0,
+                     c.g_b.data() + j0, c.r8.data() + j0, c.g8.data() + j0, c.b8.data() + j0);
+        for (int j = j0; j < j1; ++j) {
+          rgb[3 * j] = c.r8[j];
+          rgb[3 * j + 1] = c.g8[j];
+          rgb[3 * j + 2] = c.b8[j];
+          points[j].rgba = 0xff000000u | static_cast<std::uint32_t>(c.r8[j]) << 16 |
+                           static_cast<std::uint32_t>(c.g8[j]) << 8 | c.b8[j];
+        }
+        auto depths = [&](auto model) {
+          NoisyDepths<decltype(model)::value>(
+              m, c.object.data() + j0, c.t.data() + j0, c.cos_theta.data() + j0, albedo_of.data(),
+              c.g_amplitude.data() + j0, c.g_axial.data() + j0, min_range, max_range,
+              amplitude_noise, threshold, axial_scale, depth + j0);
+        };
+        switch (noise.axial) {
+          case AxialNoise::kNone:
+            depths(std::integral_constant<AxialNoise, AxialNoise::kNone>());
+            break;
+          case AxialNoise::kKinectV2:
+            depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV2>());
+            break;
+          case AxialNoise::kKinectV1:
+            depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV1>());
+            break;
+        }
       };
-      switch (noise.axial) {
-        case AxialNoise::kNone:
-          depths(std::integral_constant<AxialNoise, AxialNoise::kNone>());
-          break;
-        case AxialNoise::kKinectV2:
-          depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV2>());
-          break;
-        case AxialNoise::kKinectV1:
-          depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV1>());
-          break;
+      auto sky = [&](int j0, int j1) {
+        std::fill(label + j0, label + j1, kLabelNothing);
+        std::fill(rgb + 3 * j0, rgb + 3 * j1, 0);
+        std::fill(depth + j0, depth + j1, 0.0f);
+        for (int j = j0; j < j1; ++j) points[j].rgba = 0xff000000u;
+      };
+      constexpr int kBlock = 64;
+      int span = 0;  // start of the run of blocks with hits being collected
+      for (int b0 = 0; b0 < n; b0 += kBlock) {
+        const int b1 = std::min(n, b0 + kBlock);
+        int hits = 0;
+        for (int j = b0; j < b1; ++j) hits += c.object[j] >= 0;
+        if (hits > 0) continue;
+        if (span < b0) shade(span, b0);
+        sky(b0, b1);
+        span = b1;
       }
+      if (span < n) shade(span, n);
 
       for (const AloneBox& box : alone_boxes) {
         const int va = std::max(v0, box.v0), vb = std::min(v1 - 1, box.v1);
@@ -783,14 +849,6 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   // edge (reading the depths before mixing, so the result does not depend on visiting order);
   // quantisation; the cloud (from the depth image and the pixel-centre rays, as a real driver
   // computes it); counts.
-  // A cloud nobody else holds is reused: a fresh one costs thousands of page faults.
-  if (!out.cloud || out.cloud.use_count() > 1 || out.cloud->width != static_cast<unsigned>(W) ||
-      out.cloud->height != static_cast<unsigned>(H)) {
-    out.cloud = std::make_shared<CloudXYZRGB>(W, H);
-  }
-  CloudXYZRGB* cloud = out.cloud.get();
-  cloud->is_dense = false;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
   const bool flying = noise.flying_pixels && noise.flying_probability > 0;
   // jump > flying_edge_m (a double) as a float comparison: the largest float not above it.
   float edge = static_cast<float>(noise.flying_edge_m);
@@ -799,14 +857,16 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   std::array<std::atomic<int>, kNumLabels> labelled{}, visible{};
   auto finish_rows = [&](int r0, int r1) {
     thread_local std::vector<float> padded, other, zeros;
-    thread_local std::vector<double> z, zq;
-    thread_local std::vector<std::uint8_t> candidate;
+    thread_local std::vector<float> px, py, pz;
+    thread_local std::vector<double> z;
+    thread_local std::vector<std::uint8_t> candidate, valid;
     padded.assign(W + 2, 0.0f);
     zeros.assign(W, 0.0f);
     other.resize(W);
+    for (auto* b : {&px, &py, &pz}) b->resize(W);
     candidate.resize(W);
+    valid.resize(W);
     z.resize(W);
-    zq.resize(W);
     // Four histograms, by column: consecutive pixels mostly share a label.
     std::array<std::array<int, kNumLabels>, 4> labelled_here{}, visible_here{};
     for (int v = r0; v < r1; ++v) {
@@ -817,6 +877,14 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
         DepthJumps(W, padded.data(), v > 0 ? row - W : zeros.data(),
                    v + 1 < H ? row + W : zeros.data(), edge, other.data(), candidate.data());
         for (int u = 0; u < W; ++u) {
+          if ((u & 15) == 0 && u + 16 <= W) {  // most blocks of 16 have no edge
+            std::uint32_t any = 0;
+            for (int k = u; k < u + 16; ++k) any |= candidate[k];
+            if (any == 0) {
+              u += 15;
+              continue;
+            }
+          }
           if (!candidate[u]) continue;
           const PixelRng rng(Mix64(view_key ^ static_cast<std::uint64_t>(v * W + u)));
           if (rng.UniformF(kDrawFlyingChance) < noise.flying_probability) {
@@ -831,27 +899,17 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
           if (z[u] > 0) z[u] = fb / (std::round(fb / z[u] / step) * step);
         }
       }
-      std::uint16_t* mm = out.depth_mm.data() + v * W;
-      MillimetreDepths(W, z.data(), noise.quantise, zq.data(), mm);
+      MillimetreDepths(W, z.data(), noise.quantise, centre.x.data() + v * W,
+                       centre.y.data() + v * W, out.depth_mm.data() + v * W, px.data(), py.data(),
+                       pz.data(), valid.data());
       const std::uint8_t* label = out.label.data() + v * W;
-      const std::uint8_t* rgb = out.rgb.data() + 3 * v * W;
       pcl::PointXYZRGB* points = cloud->points.data() + v * W;
-      const float* xc = centre.x.data() + v * W;
-      const float* yc = centre.y.data() + v * W;
       for (int u = 0; u < W; ++u) {
-        pcl::PointXYZRGB& p = points[u];
-        p.r = rgb[3 * u];
-        p.g = rgb[3 * u + 1];
-        p.b = rgb[3 * u + 2];
+        points[u].x = px[u];
+        points[u].y = py[u];
+        points[u].z = pz[u];
         ++labelled_here[u & 3][label[u]];
-        if (!(zq[u] > 0 && zq[u] <= 65.535)) {  // as MillimetreDepths decided
-          p.x = p.y = p.z = nan;
-          continue;
-        }
-        ++visible_here[u & 3][label[u]];
-        p.x = static_cast<float>(xc[u] * zq[u]);
-        p.y = static_cast<float>(yc[u] * zq[u]);
-        p.z = static_cast<float>(zq[u]);
+        visible_here[u & 3][label[u]] += valid[u];
       }
     }
     for (int l = 0; l < kNumLabels; ++l) {  // integer sums: the same in any order

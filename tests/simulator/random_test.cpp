@@ -73,26 +73,31 @@ TEST(PixelRng, NeighbouringDrawsAreUncorrelated) {
 }
 
 TEST(NormalTable, QuantilesMatchTheExactInverseCdf) {
-  // Every 7th of the 2^23 inputs, tails (formula) and table (interpolation) alike. The bound:
-  // linear interpolation errs by h^2 / 8 max |f''| per bin, at most 4e-5 at the table's outer
-  // bins; the float formula of the tails errs by up to 4e-4 at 5 sigma. Either is far below what
-  // sensor noise quantised to 1 mm or one colour level can show.
-  double worst_table = 0, worst_tail = 0;
-  for (std::uint32_t m = 0; m < (1u << 23); m += 7) {
+  // Every 3rd of the 2^23 inputs, and every input of the deep tails. The bound: linear
+  // interpolation errs by h^2 / 8 max |f''| per bin, at most 4e-5 at the coarse bins' outer end
+  // (p = 2^-7) and 8e-6 at the fine bins' (p = 2^-12); the deep entries are exact but for float
+  // rounding. Either is far below what sensor noise quantised to 1 mm or one colour level can show.
+  double worst = 0;
+  auto check = [&](std::uint32_t m) {
     const double p = (m + 0.5) * 0x1.0p-23;
-    const double error = std::abs(kNormalTable.Quantile(m) - NormalTable::ExactQuantile(p));
-    const std::uint32_t bin = m >> (23 - NormalTable::kBits);
-    const bool tail =
-        bin < NormalTable::kTailBins || bin >= NormalTable::kSize - NormalTable::kTailBins;
-    (tail ? worst_tail : worst_table) = std::max(tail ? worst_tail : worst_table, error);
+    worst = std::max(worst, std::abs(kNormalTable.Quantile(m) - NormalTable::ExactQuantile(p)));
+  };
+  for (std::uint32_t m = 0; m < (1u << 23); m += 3) check(m);
+  for (std::uint32_t m = 0; m < NormalTable::kFineStart; ++m) {
+    check(m);
+    check((1u << 23) - 1 - m);
   }
-  EXPECT_LT(worst_table, 5e-5);
-  EXPECT_LT(worst_tail, 5e-4);
-  // Symmetric to float rounding, and monotone across a bin edge.
-  EXPECT_NEAR(kNormalTable.Quantile(1000000), -kNormalTable.Quantile((1u << 23) - 1 - 1000000),
-              1e-5);
-  const std::uint32_t edge = 1500u << (23 - NormalTable::kBits);
-  EXPECT_LT(kNormalTable.Quantile(edge - 1), kNormalTable.Quantile(edge));
+  EXPECT_LT(worst, 5e-5);
+  // The extremes reach 5.3 sigma, as the 23-bit input's resolution allows.
+  EXPECT_NEAR(kNormalTable.Quantile(0), -5.29, 0.01);
+  // Exactly symmetric, and monotone across every change of resolution and bin edge.
+  float previous = -std::numeric_limits<float>::infinity();
+  for (std::uint32_t m = 0; m < (1u << 23); ++m) {
+    const float q = kNormalTable.Quantile(m);
+    ASSERT_EQ(q, -kNormalTable.Quantile((1u << 23) - 1 - m)) << m;
+    ASSERT_LE(previous, q) << m;
+    previous = q;
+  }
 }
 
 TEST(CounterRng, DrawsDependOnlyOnTheirKeyAndIndex) {
