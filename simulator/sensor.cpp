@@ -49,6 +49,7 @@ struct Chunk {
   std::vector<float> nu, nv;                // lateral normal draws
   std::vector<float> x, y;                  // the ray's normalized camera coordinates
   std::vector<float> dx, dy, dz;            // and its direction in B
+  std::vector<float> ax, ay, az;            // the directions of the whole chunk
   std::vector<int> object;                  // hit: Scene::object() index, -1 nothing
   std::vector<float> t, nx, ny, nz;         // hit: Embree's t (the z-depth) and unit normal
   std::vector<float> cos_theta;             // of the incidence
@@ -73,6 +74,7 @@ struct Chunk {
                     &floor_nz, &g_axial, &g_amplitude, &g_r,       &g_g,   &g_b}) {
       v->resize(n);
     }
+    for (auto* v : {&ax, &ay, &az}) v->resize(n);
     for (auto* v : {&object, &floor_object, &cast, &recast, &cell}) v->resize(n);
     grazing.resize(n);
     cast_dirs.resize(n);
@@ -392,6 +394,31 @@ class FrustumGrid {
         for (int x = x0; x <= x1; ++x) marked_[y * kCells + x] = 1;
       }
     }
+    // Summed-area table of the marks, for ClearOver.
+    sums_.assign((kCells + 1) * (kCells + 1), 0);
+    for (int y = 0; y < kCells; ++y) {
+      for (int x = 0; x < kCells; ++x) {
+        sums_[(y + 1) * (kCells + 1) + x + 1] =
+            marked_[y * kCells + x] + sums_[y * (kCells + 1) + x + 1] +
+            sums_[(y + 1) * (kCells + 1) + x] - sums_[y * (kCells + 1) + x];
+      }
+    }
+    clear_ = true;
+  }
+  // Whether no ray of normalized coordinates in [x_lo, x_hi] x [y_lo, y_hi] can meet an object:
+  // the rectangle is inside the grid, a cell from its edge, and no cell it touches, or a
+  // neighbour of one (for the rays' float rounding), is marked.
+  bool ClearOver(double x_lo, double y_lo, double x_hi, double y_hi) const {
+    if (!clear_) return false;  // a box behind the camera marked everything
+    const double ax = (x_lo - lo_.x()) * inv_cell_.x(), ay = (y_lo - lo_.y()) * inv_cell_.y();
+    const double bx = (x_hi - lo_.x()) * inv_cell_.x(), by = (y_hi - lo_.y()) * inv_cell_.y();
+    if (!(ax >= 1 && ay >= 1 && bx < kCells - 1 && by < kCells - 1)) return false;
+    const int x0 = static_cast<int>(ax) - 1, y0 = static_cast<int>(ay) - 1;
+    const int x1 = static_cast<int>(bx) + 2, y1 = static_cast<int>(by) + 2;  // exclusive
+    const int row = kCells + 1;
+    return sums_[y1 * row + x1] - sums_[y0 * row + x1] - sums_[y1 * row + x0] +
+               sums_[y0 * row + x0] ==
+           0;
   }
   // The cell of each ray of normalized coordinates (x, y); MayHitObject(cell) tells whether a ray
   // in it may meet an object (one outside the grid always may).
@@ -404,6 +431,8 @@ class FrustumGrid {
   static constexpr int kCells = 128;
   Eigen::Vector2f lo_, inv_cell_;
   std::vector<std::uint8_t> marked_;
+  std::vector<int> sums_;
+  bool clear_{false};
 };
 
 template <typename F>
@@ -648,6 +677,41 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   const double colour_sigma = noise.colour_sigma;
   const double min_range = sensor.min_range_m, max_range = sensor.max_range_m;
 
+  // Blocks of a row whose rays, however the lateral noise displaces them (by under 4.3 px:
+  // 0.8 px times the normal table's 5.3 sigma), meet nothing: no object's projected box is near
+  // and they point away from the floor. They skip every pass (sky, in most views' upper half).
+  constexpr int kSkyBlock = 64;
+  const int blocks_per_row = (W + kSkyBlock - 1) / kSkyBlock;
+  std::vector<std::uint8_t> surely_sky(H * blocks_per_row, 0);
+  if (!distorted) {
+    const Eigen::Matrix3d& R = X_BC.linear();
+    const float rise = floor.z_m - origin_B.z();  // as FloorHits computes it
+    constexpr double kMargin = 5.0;               // px
+    for (int v = 0; v < H; ++v) {
+      for (int b = 0; b < blocks_per_row; ++b) {
+        const double u_lo = b * kSkyBlock - kMargin;
+        const double u_hi = std::min(W, (b + 1) * kSkyBlock) - 1 + kMargin;
+        const double x_lo = (u_lo - K.cx_px) / K.fx_px, x_hi = (u_hi - K.cx_px) / K.fx_px;
+        const double y_lo = (v - kMargin - K.cy_px) / K.fy_px;
+        const double y_hi = (v + kMargin - K.cy_px) / K.fy_px;
+        // dz is linear in (x, y): its extremes over the block are at the corners. With the
+        // camera above the floor a ray meets it only pointing down (dz < 0), and below it only
+        // pointing up; a margin covers the rays' float rounding.
+        bool floor_clear = floor.object < 0 || rise == 0;
+        if (!floor_clear) {
+          floor_clear = true;
+          for (const double x : {x_lo, x_hi}) {
+            for (const double y : {y_lo, y_hi}) {
+              const double dz = R(2, 0) * x + R(2, 1) * y + R(2, 2);
+              floor_clear = floor_clear && (rise < 0 ? dz > 1e-6 : dz < -1e-6);
+            }
+          }
+        }
+        surely_sky[v * blocks_per_row + b] = floor_clear && grid.ClearOver(x_lo, y_lo, x_hi, y_hi);
+      }
+    }
+  }
+
   auto render_rows = [&](int r0, int r1) {
     thread_local Chunk chunk;
     Chunk& c = chunk;
@@ -655,170 +719,200 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
     std::array<int, 9> alone_here{};
     for (int v0 = r0; v0 < r1; v0 += kChunkRows) {
       const int v1 = std::min(r1, v0 + kChunkRows);
-      const int base = v0 * W, n = (v1 - v0) * W;
-      const float* xc = centre.x.data() + base;
-      const float* yc = centre.y.data() + base;
-      for (int j = 0; j < n; ++j) {
-        const std::uint64_t key = Mix64(view_key ^ static_cast<std::uint64_t>(base + j));
-        c.lo[j] = static_cast<std::uint32_t>(key);
-        c.hi[j] = static_cast<std::uint32_t>(key >> 32);
-      }
-      if (noise.lateral) {
-        NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralU, n, c.bits.data(), c.nu.data());
-        NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralV, n, c.bits.data(), c.nv.data());
-      } else {
-        std::fill_n(c.nu.begin(), n, 0.0f);
-        std::fill_n(c.nv.begin(), n, 0.0f);
-      }
-      // The rays (x/z, y/z, 1) through the pixels displaced by sigma (nu, nv) pixels: not unit
-      // length, so a hit's t is its z-depth. Without distortion the displacement is exact in
-      // normalized coordinates; with it, the full undistortion runs. Then the floor, for the
-      // pixels of the pass (all, then the recast ones); the grid sends those it does not clear
-      // to Embree.
-      int num_recast = 0;
-      auto aim_and_shoot = [&](bool first) {
-        int num_cast = 0;
-        if (distorted) {
-          for (int j = 0; j < n; ++j) {
-            const float du = c.sigma[j] * c.nu[j], dv = c.sigma[j] * c.nv[j];
-            Eigen::Vector2f xy(xc[j], yc[j]);
-            if (du != 0 || dv != 0) {
-              const int i = base + j;
-              xy = K.Undistort(i % W + du, i / W + dv).cast<float>();
-            }
-            c.x[j] = xy.x();
-            c.y[j] = xy.y();
-          }
-        } else {
-          DisplaceRays(n, xc, yc, c.sigma.data(), c.nu.data(), c.nv.data(), inv_fx, inv_fy,
-                       c.x.data(), c.y.data());
-        }
-        RotateRays(n, R_BC, c.x.data(), c.y.data(), c.dx.data(), c.dy.data(), c.dz.data());
-        if (first) {
-          FloorHits(n, floor, origin_B, c.dx.data(), c.dy.data(), c.dz.data(), c.object.data(),
-                    c.t.data(), c.nx.data(), c.ny.data(), c.nz.data());
-          grid.Cells(n, c.x.data(), c.y.data(), c.cell.data());
-          for (int j = 0; j < n; ++j) {
-            c.cast[num_cast] = j;  // kept when the cell is marked
-            num_cast += grid.MayHitObject(c.cell[j]);
-          }
-        } else {  // only the recast pixels take their new hits
-          FloorHits(n, floor, origin_B, c.dx.data(), c.dy.data(), c.dz.data(),
-                    c.floor_object.data(), c.floor_t.data(), c.nx2.data(), c.ny2.data(),
-                    c.floor_nz.data());
-          grid.Cells(n, c.x.data(), c.y.data(), c.cell.data());
-          for (int k = 0; k < num_recast; ++k) {
-            const int j = c.recast[k];
-            if (grid.MayHitObject(c.cell[j])) {
-              c.cast[num_cast++] = j;
-            } else {
-              c.object[j] = c.floor_object[j];
-              c.t[j] = c.floor_t[j];
-              c.nx[j] = c.ny[j] = 0;
-              c.nz[j] = c.floor_nz[j];
-            }
-          }
-        }
-        for (int k = 0; k < num_cast; ++k) {
-          const int j = c.cast[k];
-          c.cast_dirs[k] = Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]);
-        }
-        scene.Intersect(origin_B, c.cast_dirs.data(), num_cast, c.cast_hits.data());
-        for (int k = 0; k < num_cast; ++k) {
-          const int j = c.cast[k];
-          const RayHit& hit = c.cast_hits[k];
-          c.object[j] = hit.object;
-          c.t[j] = hit.t;
-          c.nx[j] = hit.normal_B.x();
-          c.ny[j] = hit.normal_B.y();
-          c.nz[j] = hit.normal_B.z();
-        }
-        Incidence(n, c.object.data(), c.nx.data(), c.ny.data(), c.nz.data(), c.dx.data(),
-                  c.dy.data(), c.dz.data(), c.cos_theta.data());
-      };
-      std::fill_n(c.sigma.begin(), n, kLateralSigma0);
-      aim_and_shoot(true);
-      if (noise.lateral) {
-        // Grazing hits again with their full sigma.
-        GrazingSigmas(n, c.object.data(), c.cos_theta.data(), kRecastCos, kLateralSigma0,
-                      c.sigma.data(), c.grazing.data());
+      const int chunk_base = v0 * W, chunk_n = (v1 - v0) * W;
+      // Every pass over pixels [chunk_base + s0, chunk_base + s1) of the chunk.
+      auto run = [&](int s0, int s1) {
+        const int base = chunk_base + s0, n = s1 - s0;
+        const float* xc = centre.x.data() + base;
+        const float* yc = centre.y.data() + base;
         for (int j = 0; j < n; ++j) {
-          c.recast[num_recast] = j;  // kept when grazing
-          num_recast += c.grazing[j];
+          const std::uint64_t key = Mix64(view_key ^ static_cast<std::uint64_t>(base + j));
+          c.lo[j] = static_cast<std::uint32_t>(key);
+          c.hi[j] = static_cast<std::uint32_t>(key >> 32);
         }
-        if (num_recast > 0) aim_and_shoot(false);
-      }
-
-      // Range, dropout, axial noise, colour, over the spans of blocks with a hit: much of a view
-      // is sky, whose pixels keep the defaults (no label, black, no return).
-      std::uint8_t* label = out.label.data() + base;
-      std::uint8_t* rgb = out.rgb.data() + 3 * base;
-      pcl::PointXYZRGB* points = cloud->points.data() + base;
-      float* depth = depth_m.data() + base;
-      const double threshold =
-          noise.dropouts ? noise.amplitude_threshold : -std::numeric_limits<double>::infinity();
-      auto shade = [&](int j0, int j1) {
-        const int m = j1 - j0;
-        auto normals = [&](std::uint32_t k, std::vector<float>& g) {
-          NormalsOf(c.lo.data() + j0, c.hi.data() + j0, k, m, c.bits.data(), g.data() + j0);
+        if (noise.lateral) {
+          NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralU, n, c.bits.data(), c.nu.data());
+          NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralV, n, c.bits.data(), c.nv.data());
+        } else {
+          std::fill_n(c.nu.begin(), n, 0.0f);
+          std::fill_n(c.nv.begin(), n, 0.0f);
+        }
+        // The rays (x/z, y/z, 1) through the pixels displaced by sigma (nu, nv) pixels: not unit
+        // length, so a hit's t is its z-depth. Without distortion the displacement is exact in
+        // normalized coordinates; with it, the full undistortion runs. Then the floor, for the
+        // pixels of the pass (all, then the recast ones); the grid sends those it does not clear
+        // to Embree.
+        int num_recast = 0;
+        auto aim_and_shoot = [&](bool first) {
+          int num_cast = 0;
+          if (distorted) {
+            for (int j = 0; j < n; ++j) {
+              const float du = c.sigma[j] * c.nu[j], dv = c.sigma[j] * c.nv[j];
+              Eigen::Vector2f xy(xc[j], yc[j]);
+              if (du != 0 || dv != 0) {
+                const int i = base + j;
+                xy = K.Undistort(i % W + du, i / W + dv).cast<float>();
+              }
+              c.x[j] = xy.x();
+              c.y[j] = xy.y();
+            }
+          } else {
+            DisplaceRays(n, xc, yc, c.sigma.data(), c.nu.data(), c.nv.data(), inv_fx, inv_fy,
+                         c.x.data(), c.y.data());
+          }
+          RotateRays(n, R_BC, c.x.data(), c.y.data(), c.dx.data(), c.dy.data(), c.dz.data());
+          if (first) {
+            FloorHits(n, floor, origin_B, c.dx.data(), c.dy.data(), c.dz.data(), c.object.data(),
+                      c.t.data(), c.nx.data(), c.ny.data(), c.nz.data());
+            grid.Cells(n, c.x.data(), c.y.data(), c.cell.data());
+            for (int j = 0; j < n; ++j) {
+              c.cast[num_cast] = j;  // kept when the cell is marked
+              num_cast += grid.MayHitObject(c.cell[j]);
+            }
+          } else {  // only the recast pixels take their new hits
+            FloorHits(n, floor, origin_B, c.dx.data(), c.dy.data(), c.dz.data(),
+                      c.floor_object.data(), c.floor_t.data(), c.nx2.data(), c.ny2.data(),
+                      c.floor_nz.data());
+            grid.Cells(n, c.x.data(), c.y.data(), c.cell.data());
+            for (int k = 0; k < num_recast; ++k) {
+              const int j = c.recast[k];
+              if (grid.MayHitObject(c.cell[j])) {
+                c.cast[num_cast++] = j;
+              } else {
+                c.object[j] = c.floor_object[j];
+                c.t[j] = c.floor_t[j];
+                c.nx[j] = c.ny[j] = 0;
+                c.nz[j] = c.floor_nz[j];
+              }
+            }
+          }
+          for (int k = 0; k < num_cast; ++k) {
+            const int j = c.cast[k];
+            c.cast_dirs[k] = Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]);
+          }
+          scene.Intersect(origin_B, c.cast_dirs.data(), num_cast, c.cast_hits.data());
+          for (int k = 0; k < num_cast; ++k) {
+            const int j = c.cast[k];
+            const RayHit& hit = c.cast_hits[k];
+            c.object[j] = hit.object;
+            c.t[j] = hit.t;
+            c.nx[j] = hit.normal_B.x();
+            c.ny[j] = hit.normal_B.y();
+            c.nz[j] = hit.normal_B.z();
+          }
+          Incidence(n, c.object.data(), c.nx.data(), c.ny.data(), c.nz.data(), c.dx.data(),
+                    c.dy.data(), c.dz.data(), c.cos_theta.data());
         };
-        if (colour_sigma > 0) {
-          normals(kDrawColourR, c.g_r);
-          normals(kDrawColourG, c.g_g);
-          normals(kDrawColourB, c.g_b);
+        std::fill_n(c.sigma.begin(), n, kLateralSigma0);
+        aim_and_shoot(true);
+        if (noise.lateral) {
+          // Grazing hits again with their full sigma.
+          GrazingSigmas(n, c.object.data(), c.cos_theta.data(), kRecastCos, kLateralSigma0,
+                        c.sigma.data(), c.grazing.data());
+          for (int j = 0; j < n; ++j) {
+            c.recast[num_recast] = j;  // kept when grazing
+            num_recast += c.grazing[j];
+          }
+          if (num_recast > 0) aim_and_shoot(false);
         }
-        if (noise.dropouts) normals(kDrawAmplitude, c.g_amplitude);
-        if (noise.axial != AxialNoise::kNone) normals(kDrawAxial, c.g_axial);
-        for (int j = j0; j < j1; ++j) label[j] = label_of[c.object[j] + 1];
-        // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
-        ShadeColours(m, c.object.data() + j0, c.nx.data() + j0, c.ny.data() + j0, c.nz.data() + j0,
-                     light_B, sensor.ambient, sensor.diffuse, red_of.data(), green_of.data(),
-                     blue_of.data(), colour_sigma, c.g_r.data() + j0, c.g_g.data() + j0,
-                     c.g_b.data() + j0, c.r8.data() + j0, c.g8.data() + j0, c.b8.data() + j0);
-        for (int j = j0; j < j1; ++j) {
-          rgb[3 * j] = c.r8[j];
-          rgb[3 * j + 1] = c.g8[j];
-          rgb[3 * j + 2] = c.b8[j];
-          points[j].rgba = 0xff000000u | static_cast<std::uint32_t>(c.r8[j]) << 16 |
-                           static_cast<std::uint32_t>(c.g8[j]) << 8 | c.b8[j];
-        }
-        auto depths = [&](auto model) {
-          NoisyDepths<decltype(model)::value>(
-              m, c.object.data() + j0, c.t.data() + j0, c.cos_theta.data() + j0, albedo_of.data(),
-              c.g_amplitude.data() + j0, c.g_axial.data() + j0, min_range, max_range,
-              amplitude_noise, threshold, axial_scale, depth + j0);
-        };
-        switch (noise.axial) {
-          case AxialNoise::kNone:
-            depths(std::integral_constant<AxialNoise, AxialNoise::kNone>());
-            break;
-          case AxialNoise::kKinectV2:
-            depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV2>());
-            break;
-          case AxialNoise::kKinectV1:
-            depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV1>());
-            break;
-        }
-      };
-      auto sky = [&](int j0, int j1) {
-        std::fill(label + j0, label + j1, kLabelNothing);
-        std::fill(rgb + 3 * j0, rgb + 3 * j1, 0);
-        std::fill(depth + j0, depth + j1, 0.0f);
-        for (int j = j0; j < j1; ++j) points[j].rgba = 0xff000000u;
-      };
-      constexpr int kBlock = 64;
-      int span = 0;  // start of the run of blocks with hits being collected
-      for (int b0 = 0; b0 < n; b0 += kBlock) {
-        const int b1 = std::min(n, b0 + kBlock);
-        int hits = 0;
-        for (int j = b0; j < b1; ++j) hits += c.object[j] >= 0;
-        if (hits > 0) continue;
-        if (span < b0) shade(span, b0);
-        sky(b0, b1);
-        span = b1;
-      }
-      if (span < n) shade(span, n);
 
+        // Range, dropout, axial noise, colour, over the spans of blocks with a hit: much of a view
+        // is sky, whose pixels keep the defaults (no label, black, no return).
+        std::uint8_t* label = out.label.data() + base;
+        std::uint8_t* rgb = out.rgb.data() + 3 * base;
+        pcl::PointXYZRGB* points = cloud->points.data() + base;
+        float* depth = depth_m.data() + base;
+        const double threshold =
+            noise.dropouts ? noise.amplitude_threshold : -std::numeric_limits<double>::infinity();
+        auto shade = [&](int j0, int j1) {
+          const int m = j1 - j0;
+          auto normals = [&](std::uint32_t k, std::vector<float>& g) {
+            NormalsOf(c.lo.data() + j0, c.hi.data() + j0, k, m, c.bits.data(), g.data() + j0);
+          };
+          if (colour_sigma > 0) {
+            normals(kDrawColourR, c.g_r);
+            normals(kDrawColourG, c.g_g);
+            normals(kDrawColourB, c.g_b);
+          }
+          if (noise.dropouts) normals(kDrawAmplitude, c.g_amplitude);
+          if (noise.axial != AxialNoise::kNone) normals(kDrawAxial, c.g_axial);
+          for (int j = j0; j < j1; ++j) label[j] = label_of[c.object[j] + 1];
+          // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
+          ShadeColours(m, c.object.data() + j0, c.nx.data() + j0, c.ny.data() + j0,
+                       c.nz.data() + j0, light_B, sensor.ambient, sensor.diffuse, red_of.data(),
+                       green_of.data(), blue_of.data(), colour_sigma, c.g_r.data() + j0,
+                       c.g_g.data() + j0, c.g_b.data() + j0, c.r8.data() + j0, c.g8.data() + j0,
+                       c.b8.data() + j0);
+          for (int j = j0; j < j1; ++j) {
+            rgb[3 * j] = c.r8[j];
+            rgb[3 * j + 1] = c.g8[j];
+            rgb[3 * j + 2] = c.b8[j];
+            points[j].rgba = 0xff000000u | static_cast<std::uint32_t>(c.r8[j]) << 16 |
+                             static_cast<std::uint32_t>(c.g8[j]) << 8 | c.b8[j];
+          }
+          auto depths = [&](auto model) {
+            NoisyDepths<decltype(model)::value>(
+                m, c.object.data() + j0, c.t.data() + j0, c.cos_theta.data() + j0, albedo_of.data(),
+                c.g_amplitude.data() + j0, c.g_axial.data() + j0, min_range, max_range,
+                amplitude_noise, threshold, axial_scale, depth + j0);
+          };
+          switch (noise.axial) {
+            case AxialNoise::kNone:
+              depths(std::integral_constant<AxialNoise, AxialNoise::kNone>());
+              break;
+            case AxialNoise::kKinectV2:
+              depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV2>());
+              break;
+            case AxialNoise::kKinectV1:
+              depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV1>());
+              break;
+          }
+        };
+        auto sky = [&](int j0, int j1) {
+          std::fill(label + j0, label + j1, kLabelNothing);
+          std::fill(rgb + 3 * j0, rgb + 3 * j1, 0);
+          std::fill(depth + j0, depth + j1, 0.0f);
+          for (int j = j0; j < j1; ++j) points[j].rgba = 0xff000000u;
+        };
+        constexpr int kBlock = 64;
+        int span = 0;  // start of the run of blocks with hits being collected
+        for (int b0 = 0; b0 < n; b0 += kBlock) {
+          const int b1 = std::min(n, b0 + kBlock);
+          int hits = 0;
+          for (int j = b0; j < b1; ++j) hits += c.object[j] >= 0;
+          if (hits > 0) continue;
+          if (span < b0) shade(span, b0);
+          sky(b0, b1);
+          span = b1;
+        }
+        if (span < n) shade(span, n);
+
+        // The rays' directions, for the link-alone pass below.
+        std::copy_n(c.dx.begin(), n, c.ax.begin() + s0);
+        std::copy_n(c.dy.begin(), n, c.ay.begin() + s0);
+        std::copy_n(c.dz.begin(), n, c.az.begin() + s0);
+      };
+      int span = -1;  // start of the run of blocks that need the passes
+      for (int v = v0; v < v1; ++v) {
+        for (int b = 0; b < blocks_per_row; ++b) {
+          const int j0 = (v - v0) * W + b * kSkyBlock;
+          const int j1 = j0 + std::min(kSkyBlock, W - b * kSkyBlock);
+          if (!surely_sky[v * blocks_per_row + b]) {
+            if (span < 0) span = j0;
+            continue;
+          }
+          if (span >= 0) run(span, j0);
+          span = -1;
+          const int i0 = chunk_base + j0, i1 = chunk_base + j1;
+          std::fill(out.label.begin() + i0, out.label.begin() + i1, kLabelNothing);
+          std::fill(out.rgb.begin() + 3 * i0, out.rgb.begin() + 3 * i1, 0);
+          std::fill(depth_m.begin() + i0, depth_m.begin() + i1, 0.0f);
+          for (int i = i0; i < i1; ++i) cloud->points[i].rgba = 0xff000000u;
+        }
+      }
+      if (span >= 0) run(span, chunk_n);
+
+      const std::uint8_t* label = out.label.data() + chunk_base;
       for (const AloneBox& box : alone_boxes) {
         const int va = std::max(v0, box.v0), vb = std::min(v1 - 1, box.v1);
         if (va > vb) continue;
@@ -831,7 +925,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
                 (l == kLabelFloor && box.floor_hides_nothing)) {
               continue;
             }
-            c.alone_dirs.emplace_back(c.dx[j], c.dy[j], c.dz[j]);
+            c.alone_dirs.emplace_back(c.ax[j], c.ay[j], c.az[j]);
           }
         }
         if (c.alone_dirs.empty()) continue;

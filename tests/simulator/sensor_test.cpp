@@ -242,9 +242,10 @@ TEST(Sensor, TwoCamerasNoiseFreeCloudsAgreeWhereTheyOverlap) {
 }
 
 // The renderer sends to Embree only the rays that may meet an object (a frustum grid of the
-// objects' projected boxes) and intersects the rest with the floor plane itself. That must be
-// exact: a noise-free render equals, pixel for pixel, a direct cast of every pixel-centre ray,
-// here with the arm, an operator beside it and the floor all in view.
+// objects' projected boxes), intersects the rest with the floor plane itself, and skips blocks of
+// sky (rays that can meet neither) altogether. That must be exact: a noise-free render equals,
+// pixel for pixel, a direct cast of every pixel-centre ray, here with the arm, an operator beside
+// it, the floor and the sky all in view.
 TEST(Sensor, CullingRaysThatMissEveryObjectChangesNoPixel) {
   const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
   Scene scene(robot);
@@ -272,21 +273,23 @@ TEST(Sensor, CullingRaysThatMissEveryObjectChangesNoPixel) {
     std::vector<RayHit> hits(dirs.size());
     scene.Intersect(camera.X_BC.translation().cast<float>(), dirs.data(),
                     static_cast<int>(dirs.size()), hits.data());
-    int floor = 0, objects = 0, wrong = 0;
+    int floor = 0, objects = 0, sky = 0, wrong = 0;
     for (size_t i = 0; i < dirs.size(); ++i) {
       const std::uint8_t label =
           hits[i].object < 0 ? std::uint8_t{kLabelNothing} : scene.object(hits[i].object).label;
       floor += label == kLabelFloor;
       objects += label != kLabelFloor && label != kLabelNothing;
+      sky += label == kLabelNothing;
       // Depth is stored in uint16 millimetres: nothing beyond 65.535 m (the far floor).
       const float z = (*view.cloud)[i].z;
       const bool returned = label != kLabelNothing && hits[i].t <= 65.535f;
       const bool same = view.label[i] == label && (returned ? z == hits[i].t : !std::isfinite(z));
       wrong += !same;
     }
-    // Both kinds of ray are in the view in numbers, so both paths were taken.
+    // Every kind of ray is in the view in numbers, so every path was taken.
     EXPECT_GT(floor, 10000);
     EXPECT_GT(objects, 10000);
+    EXPECT_GT(sky, 10000);
     EXPECT_EQ(wrong, 0) << camera.name;
   }
 }
