@@ -365,8 +365,10 @@ void RequireFiniteRange(double value, double lo, double hi, const std::string& s
 // reaching behind the camera marks everything, and a ray outside the grid is always cast.
 class FrustumGrid {
  public:
-  FrustumGrid(const std::vector<Eigen::Vector3d>& corners_B, const Eigen::Isometry3d& X_BC,
-              const Eigen::AlignedBox2f& extent) {
+  // Kept per thread and reset per view: its tables, allocated afresh each view, cost page faults.
+  void Reset(const std::vector<Eigen::Vector3d>& corners_B, const Eigen::Isometry3d& X_BC,
+             const Eigen::AlignedBox2f& extent) {
+    clear_ = false;
     lo_ = extent.min();
     const Eigen::Vector2f size = extent.sizes();
     inv_cell_ = Eigen::Vector2f(kCells / size.x(), kCells / size.y());
@@ -591,7 +593,9 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   const float inv_fx = static_cast<float>(1 / K.fx_px), inv_fy = static_cast<float>(1 / K.fy_px);
   // sigma_L(theta) exceeds its theta-free part by 0.05 px where cos(theta) < this.
   const float kRecastCos = static_cast<float>(std::cos(0.05 / (0.035 + 0.05) * (kPi / 2)));
-  const FrustumGrid grid(scene.ObjectBoundsCorners(), X_BC, centre.extent);
+  thread_local FrustumGrid grid_storage;
+  grid_storage.Reset(scene.ObjectBoundsCorners(), X_BC, centre.extent);
+  const FrustumGrid& grid = grid_storage;
   const FloorPlane floor = scene.floor();
   const Eigen::Vector3f light_B = sensor.light_direction_B.normalized().cast<float>();
 
