@@ -141,6 +141,12 @@ inline float Dot3(float a0, float a1, float a2, float b0, float b1, float b2) {
 #define CYLPOSE_PIXEL_KERNEL
 #endif
 
+// a && b && ... without the short circuit, whose branches would keep the loops from vectorizing.
+template <typename... Bools>
+constexpr bool AllOf(Bools... b) {
+  return (static_cast<unsigned>(b) & ...) != 0;
+}
+
 // out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j].
 CYLPOSE_PIXEL_KERNEL void NormalsOf(const std::uint32_t* __restrict lo,
                                     const std::uint32_t* __restrict hi, std::uint32_t k, int n,
@@ -192,8 +198,8 @@ CYLPOSE_PIXEL_KERNEL void FloorHits(int n, const FloorPlane& floor, const Eigen:
   for (int j = 0; j < n; ++j) {
     const float tf = rise / dz[j];  // +-inf or NaN where dz = 0: no hit
     const float hx = ox + tf * dx[j], hy = oy + tf * dy[j];
-    const bool hit = has_floor & (tf > 0) & (tf < inf) & (std::abs(hx) <= FloorPlane::kHalfSize) &
-                     (std::abs(hy) <= FloorPlane::kHalfSize);
+    const bool hit = AllOf(has_floor, tf > 0, tf < inf, std::abs(hx) <= FloorPlane::kHalfSize,
+                           std::abs(hy) <= FloorPlane::kHalfSize);
     object[j] = hit ? floor_object : -1;
     t[j] = hit ? tf : 0.0f;
     nx[j] = 0;
@@ -250,7 +256,29 @@ CYLPOSE_PIXEL_KERNEL void ShadeColours(int n, const int* __restrict object,
 // relative noise g_amplitude) at least the threshold, plus axial noise (g_axial times the
 // model's sigma); 0 where there is none.
 template <AxialNoise kModel>
-CYLPOSE_PIXEL_KERNEL void NoisyDepths(int n, const int* __restrict object,
+__attribute__((always_inline)) inline void NoisyDepthsOf(
+    int n, const int* __restrict object, const float* __restrict t,
+    const float* __restrict cos_theta, const float* __restrict albedo,
+    const float* __restrict g_amplitude, const float* __restrict g_axial, double min_range,
+    double max_range, double amplitude_noise, double amplitude_threshold, double axial_scale,
+    float* __restrict depth) {
+  for (int j = 0; j < n; ++j) {
+    const double z_hit = t[j];  // the ray's z component is 1
+    bool returned = AllOf(object[j] >= 0, z_hit >= min_range, z_hit <= max_range);
+    const double z = returned ? z_hit : 1.0;  // keeps the arithmetic below finite
+    const double amplitude = static_cast<double>(albedo[object[j] + 1]) * cos_theta[j] / (z * z) *
+                             (1.0 + amplitude_noise * g_amplitude[j]);
+    returned = AllOf(returned, !(amplitude < amplitude_threshold));
+    double z_noisy = z;
+    if constexpr (kModel != AxialNoise::kNone) {
+      const double theta = AcosUnit(cos_theta[j]);
+      z_noisy += axial_scale * AxialSigmaOf<kModel>(z, theta) * g_axial[j];
+    }
+    depth[j] = returned ? static_cast<float>(std::max(z_noisy, 1e-3)) : 0.0f;
+  }
+}
+// NoisyDepthsOf for the sensor's axial noise model (a template cannot be cloned for AVX2).
+CYLPOSE_PIXEL_KERNEL void NoisyDepths(AxialNoise model, int n, const int* __restrict object,
                                       const float* __restrict t, const float* __restrict cos_theta,
                                       const float* __restrict albedo,
                                       const float* __restrict g_amplitude,
@@ -258,19 +286,19 @@ CYLPOSE_PIXEL_KERNEL void NoisyDepths(int n, const int* __restrict object,
                                       double max_range, double amplitude_noise,
                                       double amplitude_threshold, double axial_scale,
                                       float* __restrict depth) {
-  for (int j = 0; j < n; ++j) {
-    const double z_hit = t[j];  // the ray's z component is 1
-    bool returned = (object[j] >= 0) & (z_hit >= min_range) & (z_hit <= max_range);
-    const double z = returned ? z_hit : 1.0;  // keeps the arithmetic below finite
-    const double amplitude = static_cast<double>(albedo[object[j] + 1]) * cos_theta[j] / (z * z) *
-                             (1.0 + amplitude_noise * g_amplitude[j]);
-    returned = returned & !(amplitude < amplitude_threshold);
-    double z_noisy = z;
-    if constexpr (kModel != AxialNoise::kNone) {
-      const double theta = AcosUnit(cos_theta[j]);
-      z_noisy += axial_scale * AxialSigmaOf<kModel>(z, theta) * g_axial[j];
-    }
-    depth[j] = returned ? static_cast<float>(std::max(z_noisy, 1e-3)) : 0.0f;
+  switch (model) {
+    case AxialNoise::kNone:
+      return NoisyDepthsOf<AxialNoise::kNone>(n, object, t, cos_theta, albedo, g_amplitude, g_axial,
+                                              min_range, max_range, amplitude_noise,
+                                              amplitude_threshold, axial_scale, depth);
+    case AxialNoise::kKinectV2:
+      return NoisyDepthsOf<AxialNoise::kKinectV2>(n, object, t, cos_theta, albedo, g_amplitude,
+                                                  g_axial, min_range, max_range, amplitude_noise,
+                                                  amplitude_threshold, axial_scale, depth);
+    case AxialNoise::kKinectV1:
+      return NoisyDepthsOf<AxialNoise::kKinectV1>(n, object, t, cos_theta, albedo, g_amplitude,
+                                                  g_axial, min_range, max_range, amplitude_noise,
+                                                  amplitude_threshold, axial_scale, depth);
   }
 }
 
@@ -289,12 +317,12 @@ CYLPOSE_PIXEL_KERNEL void DepthJumps(int w, const float* __restrict padded,
     float jump = 0, depth = 0;
     for (const float d : neighbours) {
       const float a = std::abs(d - centre);
-      const bool take = (d != 0) & (a > jump);
+      const bool take = AllOf(d != 0, a > jump);
       jump = take ? a : jump;
       depth = take ? d : depth;
     }
     other[u] = depth;
-    candidate[u] = (centre != 0) & (jump > edge);
+    candidate[u] = AllOf(centre != 0, jump > edge);
   }
 }
 
@@ -311,7 +339,7 @@ CYLPOSE_PIXEL_KERNEL void MillimetreDepths(int w, const double* __restrict z, bo
     const double capped = z[u] < 66.0 ? z[u] : 66.0;  // beyond any depth a uint16 holds
     const int rounded = static_cast<int>(capped * 1000.0 + 0.5);
     const double zq = quantise ? rounded / 1000.0 : z[u];
-    const bool ok = (zq > 0) & (zq <= 65.535);
+    const bool ok = AllOf(zq > 0, zq <= 65.535);
     mm[u] = ok ? static_cast<std::uint16_t>(rounded) : 0;
     px[u] = ok ? static_cast<float>(xc[u] * zq) : nan;
     py[u] = ok ? static_cast<float>(yc[u] * zq) : nan;
@@ -328,7 +356,7 @@ CYLPOSE_PIXEL_KERNEL void GridCells(int n, const float* __restrict x, const floa
   const float top = static_cast<float>(cells);
   for (int j = 0; j < n; ++j) {
     const float cx = (x[j] - lo_x) * inv_x, cy = (y[j] - lo_y) * inv_y;
-    const bool inside = (cx >= 0) & (cy >= 0) & (cx < top) & (cy < top);
+    const bool inside = AllOf(cx >= 0, cy >= 0, cx < top, cy < top);
     // Clamped before converting (NaN to 0): only inside cells are used.
     const int ix = static_cast<int>(std::min(std::max(0.0f, cx), top - 1));
     const int iy = static_cast<int>(std::min(std::max(0.0f, cy), top - 1));
@@ -343,7 +371,7 @@ CYLPOSE_PIXEL_KERNEL void GrazingSigmas(int n, const int* __restrict object,
                                         float sigma0, float* __restrict sigma,
                                         std::uint8_t* __restrict grazing) {
   for (int j = 0; j < n; ++j) {
-    const bool again = (object[j] >= 0) & (cos_theta[j] < recast_cos);
+    const bool again = AllOf(object[j] >= 0, cos_theta[j] < recast_cos);
     const float full = LateralSigmaPxF(AcosUnit(cos_theta[j]));
     sigma[j] = again ? full : sigma0;
     grazing[j] = again;
@@ -854,23 +882,10 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
             points[j].rgba = 0xff000000u | static_cast<std::uint32_t>(c.r8[j]) << 16 |
                              static_cast<std::uint32_t>(c.g8[j]) << 8 | c.b8[j];
           }
-          auto depths = [&](auto model) {
-            NoisyDepths<decltype(model)::value>(
-                m, c.object.data() + j0, c.t.data() + j0, c.cos_theta.data() + j0, albedo_of.data(),
-                c.g_amplitude.data() + j0, c.g_axial.data() + j0, min_range, max_range,
-                amplitude_noise, threshold, axial_scale, depth + j0);
-          };
-          switch (noise.axial) {
-            case AxialNoise::kNone:
-              depths(std::integral_constant<AxialNoise, AxialNoise::kNone>());
-              break;
-            case AxialNoise::kKinectV2:
-              depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV2>());
-              break;
-            case AxialNoise::kKinectV1:
-              depths(std::integral_constant<AxialNoise, AxialNoise::kKinectV1>());
-              break;
-          }
+          NoisyDepths(noise.axial, m, c.object.data() + j0, c.t.data() + j0,
+                      c.cos_theta.data() + j0, albedo_of.data(), c.g_amplitude.data() + j0,
+                      c.g_axial.data() + j0, min_range, max_range, amplitude_noise, threshold,
+                      axial_scale, depth + j0);
         };
         auto sky = [&](int j0, int j1) {
           std::fill(label + j0, label + j1, kLabelNothing);
