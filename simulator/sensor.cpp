@@ -628,7 +628,6 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   const Eigen::Vector3f light_B = sensor.light_direction_B.normalized().cast<float>();
 
   // What shading needs of each object, at index + 1 (0: nothing hit).
-  // What shading needs of each object, at index + 1 (0: nothing hit).
   const int num_materials = scene.num_objects() + 1;
   std::vector<std::uint8_t> label_of(num_materials, kLabelNothing);
   // Albedo, and the infrared albedo approximated by the mean of the visible one.
