@@ -55,7 +55,7 @@ struct Chunk {
   std::vector<float> cos_theta;             // of the incidence
   std::vector<float> sigma;                 // the lateral sigma each ray was cast with, px
   std::vector<int> floor_object;            // a second pass's floor hits
-  std::vector<float> floor_t, nx2, ny2, floor_nz;
+  std::vector<float> floor_t, floor_nz;
   std::vector<float> g_axial, g_amplitude, g_r, g_g, g_b;  // normal draws
   std::vector<int> cast, recast;                           // pixels queued for Embree
   std::vector<int> cell;                                   // of the frustum grid
@@ -69,9 +69,9 @@ struct Chunk {
   void Resize(int n) {
     for (auto* v : {&lo, &hi, &bits}) v->resize(n);
     for (auto* v : {&r8, &g8, &b8}) v->resize(n);
-    for (auto* v : {&nu,       &nv,      &x,           &y,         &dx,    &dy,      &dz,  &t,
-                    &nx,       &ny,      &nz,          &cos_theta, &sigma, &floor_t, &nx2, &ny2,
-                    &floor_nz, &g_axial, &g_amplitude, &g_r,       &g_g,   &g_b}) {
+    for (auto* v :
+         {&nu, &nv,        &x,     &y,       &dx,       &dy,      &dz,          &t,   &nx,  &ny,
+          &nz, &cos_theta, &sigma, &floor_t, &floor_nz, &g_axial, &g_amplitude, &g_r, &g_g, &g_b}) {
       v->resize(n);
     }
     for (auto* v : {&ax, &ay, &az}) v->resize(n);
@@ -185,12 +185,12 @@ CYLPOSE_PIXEL_KERNEL void RotateRays(int n, const Eigen::Matrix3f& R, const floa
   }
 }
 
-// FloorPlane::Intersect of each ray: what it hits if the grid clears it.
+// FloorPlane::Intersect of each ray: what it hits if the grid clears it. The normal's x and y
+// are 0 (the floor's, or none).
 CYLPOSE_PIXEL_KERNEL void FloorHits(int n, const FloorPlane& floor, const Eigen::Vector3f& origin,
                                     const float* __restrict dx, const float* __restrict dy,
                                     const float* __restrict dz, int* __restrict object,
-                                    float* __restrict t, float* __restrict nx, float* __restrict ny,
-                                    float* __restrict nz) {
+                                    float* __restrict t, float* __restrict nz) {
   const float inf = std::numeric_limits<float>::infinity();
   const int floor_object = floor.object;
   const bool has_floor = floor_object >= 0;
@@ -202,8 +202,6 @@ CYLPOSE_PIXEL_KERNEL void FloorHits(int n, const FloorPlane& floor, const Eigen:
                            std::abs(hy) <= FloorPlane::kHalfSize);
     object[j] = hit ? floor_object : -1;
     t[j] = hit ? tf : 0.0f;
-    nx[j] = 0;
-    ny[j] = 0;
     const float up = dz[j] > 0 ? -1.0f : 1.0f;  // facing the ray
     nz[j] = hit ? up : 0.0f;
   }
@@ -794,7 +792,9 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
           RotateRays(n, R_BC, c.x.data(), c.y.data(), c.dx.data(), c.dy.data(), c.dz.data());
           if (first) {
             FloorHits(n, floor, origin_B, c.dx.data(), c.dy.data(), c.dz.data(), c.object.data(),
-                      c.t.data(), c.nx.data(), c.ny.data(), c.nz.data());
+                      c.t.data(), c.nz.data());
+            std::fill_n(c.nx.begin(), n, 0.0f);
+            std::fill_n(c.ny.begin(), n, 0.0f);
             grid.Cells(n, c.x.data(), c.y.data(), c.cell.data());
             for (int j = 0; j < n; ++j) {
               c.cast[num_cast] = j;  // kept when the cell is marked
@@ -802,8 +802,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
             }
           } else {  // only the recast pixels take their new hits
             FloorHits(n, floor, origin_B, c.dx.data(), c.dy.data(), c.dz.data(),
-                      c.floor_object.data(), c.floor_t.data(), c.nx2.data(), c.ny2.data(),
-                      c.floor_nz.data());
+                      c.floor_object.data(), c.floor_t.data(), c.floor_nz.data());
             grid.Cells(n, c.x.data(), c.y.data(), c.cell.data());
             for (int k = 0; k < num_recast; ++k) {
               const int j = c.recast[k];
