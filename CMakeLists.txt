@@ -3,7 +3,7 @@ cmake_minimum_required(VERSION 3.22)
 project(cylpose VERSION 0.1.0 DESCRIPTION "Posture measurement benchmark for articulated manipulators"
         LANGUAGES C CXX)
 
-set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -40,6 +40,11 @@ endif()
 add_library(cylpose_warnings INTERFACE)
 target_compile_options(cylpose_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${CYLPOSE_WERROR}>:-Werror>)
+# GCC 12 under C++20 at -O3 warns that std::string's operator+ (a literal + a string) may
+# overlap its own buffer: a false positive in libstdc++'s inlined code (GCC bug 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(cylpose_warnings INTERFACE -Wno-restrict)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(urdfdom REQUIRED)
@@ -64,8 +69,9 @@ add_subdirectory(core)
 add_subdirectory(robots)
 add_subdirectory(simulator)
 add_subdirectory(estimator)
-add_subdirectory(scenarios)
 add_subdirectory(reports)
+add_subdirectory(scenarios)
+add_subdirectory(harness)
 add_subdirectory(cli)
 
 include(CTest)

@@ -1,7 +1,6 @@
 find_package(CLI11 REQUIRED)
-add_executable(cylpose main.cpp interrupt.cpp)
-target_link_libraries(cylpose PRIVATE cylpose::reports cylpose::scenarios cylpose::estimator cylpose::simulator CLI11::CLI11 nlohmann_json::nlohmann_json
-                      cylpose_warnings)
+add_executable(cylpose main.cpp)
+target_link_libraries(cylpose PRIVATE cylpose::harness CLI11::CLI11 cylpose_warnings)
 # The contract: build/cylpose.
 set_target_properties(cylpose PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 # `cylpose reproduce` reads the shipped scenario and writes the committed report in this tree.

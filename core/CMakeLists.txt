@@ -1,2 +1,2 @@
-cylpose_library(core SOURCES error.cpp camera.cpp joint_estimate.cpp dataset_layout.cpp files.cpp
+cylpose_library(core SOURCES error.cpp camera.cpp joint_estimate.cpp dataset_paths.cpp files.cpp
   PUBLIC Eigen3::Eigen)

@@ -11,7 +11,7 @@
 #include <pcl/point_types.h>
 #include <nlohmann/json.hpp>
 
-#include "core/dataset_layout.h"
+#include "core/dataset_paths.h"
 #include "core/error.h"
 #include "estimator/pcd.h"
 
@@ -52,7 +52,8 @@ int Integer(const json& object, const char* key, const std::string& source,
 Dataset OpenDataset(const fs::path& dir) {
   Dataset dataset;
   dataset.dir = dir;
-  const fs::path path = dir / "cameras.json";
+  const DatasetPaths paths(dir);
+  const fs::path path = paths.cameras_json();
   const std::string source = path.string();
   std::error_code error;
   if (!fs::is_directory(dir, error)) throw InputError(dir.string(), "", "not a dataset directory");
@@ -117,15 +118,12 @@ Dataset OpenDataset(const fs::path& dir) {
     dataset.cameras.push_back(camera);
   }
   // Frames: the folders frames/NNNNNN (digits only; temporary ".tmp" folders are not frames).
-  const fs::path frames_dir = dir / "frames";
-  if (fs::is_directory(frames_dir, error)) {
-    for (const auto& entry : fs::directory_iterator(frames_dir)) {
-      const std::string name = entry.path().filename().string();
-      if (!entry.is_directory() || name.empty() || name.size() > 9 ||
-          !std::all_of(name.begin(), name.end(), [](char ch) { return ch >= '0' && ch <= '9'; })) {
-        continue;
+  if (fs::is_directory(paths.frames_dir(), error)) {
+    for (const auto& entry : fs::directory_iterator(paths.frames_dir())) {
+      int frame = 0;
+      if (entry.is_directory() && ParseFrameFolderName(entry.path().filename().string(), &frame)) {
+        dataset.frames.push_back(frame);
       }
-      dataset.frames.push_back(std::stoi(name));
     }
   }
   std::sort(dataset.frames.begin(), dataset.frames.end());
@@ -133,10 +131,10 @@ Dataset OpenDataset(const fs::path& dir) {
 }
 
 Observation ReadFrame(const Dataset& dataset, int frame) {
-  const std::string folder = FrameFolderName(frame);
+  const DatasetPaths paths(dataset.dir);
   Observation observation;
   for (const DatasetCamera& camera : dataset.cameras) {
-    const fs::path path = dataset.dir / "frames" / folder / (camera.name + ".pcd");
+    const fs::path path = paths.cloud(frame, camera.name);
     std::error_code error;
     if (!fs::is_regular_file(path, error)) throw InputError(path.string(), "", "file not found");
     auto cloud = std::make_shared<CloudXYZRGB>();

@@ -7,6 +7,7 @@
 #include "core/units.h"
 #include "estimator/angles.h"
 #include "estimator/fast.h"
+#include "estimator/model_fit.h"
 #include "estimator/stages.h"
 
 namespace cylpose::estimator {
@@ -276,6 +277,20 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
                                                          " points, too few to fit");
   }
   return out;
+}
+
+MethodEstimator::MethodEstimator(Method method, Implementation implementation,
+                                 const robots::KinematicModel* model, const std::string& source)
+    : options_(EstimatorOptions::ForMethod(method, implementation)) {
+  if (method != Method::kModelFit) return;
+  if (!model) throw InputError(source, "", "model_fit needs the robot model");
+  ModelFitOptions o;
+  o.start = EstimatorOptions::ForMethod(Method::kProposed, implementation);
+  fit_ = std::make_shared<const ModelFit>(*model, o);
+}
+
+JointEstimate MethodEstimator::Estimate(const Observation& observation) const {
+  return fit_ ? fit_->Estimate(observation) : estimator::Estimate(observation, options_);
 }
 
 }  // namespace cylpose::estimator

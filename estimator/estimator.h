@@ -15,6 +15,7 @@
 //   q2 = atan2((e_out x d3) . z1, e_out . d3), d3 = link 3's axis, shoulder -> elbow;
 //   q3 = atan2((d3 x d5) . z1, d3 . d5),        d5 = link 5's axis, elbow -> wrist 1.
 
+#include <memory>
 #include <string>
 
 #include <Eigen/Core>
@@ -22,10 +23,16 @@
 #include "core/joint_estimate.h"
 #include "core/observation.h"
 
+namespace cylpose::robots {
+class KinematicModel;
+}
+
 namespace cylpose::estimator {
 
-// model_fit (estimator/model_fit.h) fits the robot model and needs it: it runs through ModelFit
-// or MethodEstimator, not Estimate().
+class ModelFit;
+
+// model_fit (estimator/model_fit.h) fits the robot model and needs it: it runs through
+// MethodEstimator (below) or ModelFit, not Estimate().
 enum class Method { kOriginal, kProposed, kModelFit };
 
 // How the stages run (DESIGN.md section 5's <impl>):
@@ -105,5 +112,20 @@ struct EstimatorOptions {
 // Never throws for a bad cloud: joints it cannot determine come back kUnmeasurable, with a
 // note. Throws InputError only for invalid options.
 JointEstimate Estimate(const Observation& observation, const EstimatorOptions& options);
+
+// The one entry point of every method: the paper's methods need only their options; model_fit
+// needs the robot model (`model` may be null for the others and must outlive the estimator).
+// Estimate is const and safe to call from several threads at once.
+class MethodEstimator {
+ public:
+  // InputError naming `source` when model_fit has no model.
+  MethodEstimator(Method method, Implementation implementation, const robots::KinematicModel* model,
+                  const std::string& source = "--method");
+  JointEstimate Estimate(const Observation& observation) const;
+
+ private:
+  EstimatorOptions options_;
+  std::shared_ptr<const ModelFit> fit_;
+};
 
 }  // namespace cylpose::estimator

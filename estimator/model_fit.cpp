@@ -812,18 +812,4 @@ JointEstimate ModelFit::Estimate(const Observation& observation) const {
   return out;
 }
 
-MethodEstimator::MethodEstimator(Method method, Implementation implementation,
-                                 const robots::KinematicModel* model, const std::string& source)
-    : options_(EstimatorOptions::ForMethod(method, implementation)) {
-  if (method != Method::kModelFit) return;
-  if (!model) throw InputError(source, "", "model_fit needs the robot model");
-  ModelFitOptions o;
-  o.start = EstimatorOptions::ForMethod(Method::kProposed, implementation);
-  fit_ = std::make_shared<const ModelFit>(*model, o);
-}
-
-JointEstimate MethodEstimator::Estimate(const Observation& observation) const {
-  return fit_ ? fit_->Estimate(observation) : estimator::Estimate(observation, options_);
-}
-
 }  // namespace cylpose::estimator

@@ -106,18 +106,5 @@ class ModelFit {
   std::unique_ptr<Impl> impl_;
 };
 
-// Any method behind one call: the paper's methods need only their options; model_fit needs the
-// robot model (`model` may be null for the others and must outlive the estimator).
-class MethodEstimator {
- public:
-  // InputError naming `source` when model_fit has no model.
-  MethodEstimator(Method method, Implementation implementation, const robots::KinematicModel* model,
-                  const std::string& source = "--method");
-  JointEstimate Estimate(const Observation& observation) const;
-
- private:
-  EstimatorOptions options_;
-  std::shared_ptr<const ModelFit> fit_;
-};
 
 }  // namespace cylpose::estimator

@@ -3,12 +3,13 @@
 #include <algorithm>
 #include <fstream>
 #include <set>
-#include <tuple>
 
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/files.h"
+#include "reports/report_markdown.h"
+#include "reports/summary_json.h"
 
 namespace cylpose::reports {
 namespace fs = std::filesystem;
@@ -18,7 +19,7 @@ struct ShardFolder {
   std::string scenario;
   std::string implementation;
   Shard shard;
-  std::vector<scenarios::Gate> gates;
+  std::vector<Gate> gates;
 };
 
 // summary.json of a shard: its scenario, shard and gate definitions.
@@ -41,7 +42,7 @@ ShardFolder ReadShardSummary(const fs::path& path) {
       out.shard.count = j.at("shard").at("count").get<int>();
     }
     for (const auto& g : j.at("gates")) {
-      scenarios::Gate gate;
+      Gate gate;
       gate.name = g.at("name").get<std::string>();
       gate.method = g.at("method").get<std::string>();
       gate.metric = g.at("metric").get<std::string>();
@@ -56,17 +57,6 @@ ShardFolder ReadShardSummary(const fs::path& path) {
     throw InputError(name, "shard", "index must be 0 to count - 1");
   }
   return out;
-}
-
-bool SameGates(const std::vector<scenarios::Gate>& a, const std::vector<scenarios::Gate>& b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i) {
-    if (std::tie(a[i].name, a[i].method, a[i].metric, a[i].op, a[i].threshold) !=
-        std::tie(b[i].name, b[i].method, b[i].metric, b[i].op, b[i].threshold)) {
-      return false;
-    }
-  }
-  return true;
 }
 
 }  // namespace
@@ -91,7 +81,11 @@ EvaluationResult WriteEvaluation(const fs::path& dir, const Evaluation& e) {
   const std::map<std::string, MethodSummary> summaries = SummarizeRows(e.rows);
   const std::vector<GateResult> gates = EvaluateGates(e.gates, summaries);
   std::vector<Plot> figures = DrawPlots(dir, e.rows);
-  if (fs::exists(dir / "overlay.png")) {
+  const fs::path overlay = dir / "overlay.png";
+  std::error_code ignored;
+  fs::remove(overlay, ignored);
+  if (!e.overlay_png.empty()) {
+    WriteFileAtomically(overlay, std::string(e.overlay_png.begin(), e.overlay_png.end()));
     figures.push_back(
         {"overlay.png", "Frame " + std::to_string(OverlayFrame(e.rows)) +
                             " (the fewest link 2 points), camera 1, with the fitted cylinders"});
@@ -103,7 +97,7 @@ EvaluationResult WriteEvaluation(const fs::path& dir, const Evaluation& e) {
   return {summaries, gates};
 }
 
-Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_dir) {
+Evaluation MergeShards(const std::vector<fs::path>& dirs) {
   if (dirs.empty()) throw InputError("merge", "", "no shard folders given");
   Evaluation merged;
   std::set<std::pair<int, std::string>> seen;
@@ -131,7 +125,7 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_di
       throw InputError(
           summary.string(), "implementation",
           "'" + s.implementation + "', but the first shard's is '" + merged.implementation + "'");
-    } else if (!SameGates(s.gates, merged.gates)) {
+    } else if (s.gates != merged.gates) {
       throw InputError(summary.string(), "gates", "differ from the first shard's");
     }
     shard_index[d] = s.shard.index;
@@ -173,13 +167,11 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs, const fs::path& out_di
   for (const ErrorRow& r : merged.rows) frames.insert(r.frame);
   merged.frames = static_cast<int>(frames.size());
 
-  fs::create_directories(out_dir);
   const int overlay = OverlayFrame(merged.rows);
   for (size_t d = 0; d < dirs.size(); ++d) {
     if (overlay >= 0 && shard_index[d] == overlay % count && fs::exists(dirs[d] / "overlay.png")) {
-      fs::copy_file(dirs[d] / "overlay.png", out_dir / "overlay.png.tmp",
-                    fs::copy_options::overwrite_existing);
-      fs::rename(out_dir / "overlay.png.tmp", out_dir / "overlay.png");
+      const std::string png = ReadFileBytes(dirs[d] / "overlay.png");
+      merged.overlay_png.assign(png.begin(), png.end());
     }
   }
   return merged;

@@ -7,9 +7,12 @@
 #include <string>
 #include <vector>
 
+#include <cstdint>
+
 #include "reports/csv.h"
+#include "reports/gates.h"
+#include "reports/shard.h"
 #include "reports/summary.h"
-#include "scenarios/scenario.h"
 
 namespace cylpose::reports {
 
@@ -18,8 +21,10 @@ struct Evaluation {
   int frames{0};                       // frames evaluated (each has one row per method)
   std::string implementation{"fast"};  // of the estimator stages: fast or pcl_reference
   Shard shard;
-  std::vector<scenarios::Gate> gates;
+  std::vector<Gate> gates;
   std::vector<ErrorRow> rows;  // by frame, then in the order the methods ran
+  // overlay.png's bytes (OverlayPng of OverlayFrame(rows)); empty for none.
+  std::vector<std::uint8_t> overlay_png;
 };
 
 // The frame an overlay shows: the one with the fewest link 2 visible points, the earliest of
@@ -31,16 +36,15 @@ struct EvaluationResult {
   std::vector<GateResult> gates;
 };
 
-// Writes errors.csv, the plots, summary.json and report.md into `dir` (created if missing),
-// each file atomically, and returns what summary.json says. report.md embeds overlay.png when
-// the folder has one.
+// Writes errors.csv, the plots, overlay.png (when the evaluation has one; an older one is
+// removed), summary.json and report.md into `dir` (created if missing), each file atomically,
+// and returns what summary.json says.
 EvaluationResult WriteEvaluation(const std::filesystem::path& dir, const Evaluation& e);
 
 // Reads shards' output folders (summary.json for scenario, shard and gates; errors.csv for the
 // rows) and checks they are shards 0..N-1 of one scenario, each once, with the same methods and
 // gates. The result is the evaluation an unsharded run gives, timing aside. The overlay is
-// copied from the shard that holds OverlayFrame() of the merged rows.
-Evaluation MergeShards(const std::vector<std::filesystem::path>& dirs,
-                       const std::filesystem::path& out_dir);
+// read from the shard that holds OverlayFrame() of the merged rows.
+Evaluation MergeShards(const std::vector<std::filesystem::path>& dirs);
 
 }  // namespace cylpose::reports

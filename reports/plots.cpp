@@ -91,7 +91,9 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
   char text[512];
   std::ostringstream s;
   s.precision(9);
-  s << "set terminal pngcairo size 900,540 font ',11'\nset grid\nset key outside right top\n";
+  // noenhanced: names print as written (enhanced text reads model_fit's _ as a subscript).
+  s << "set terminal pngcairo noenhanced size 900,540 font ',11'\n"
+    << "set grid\nset key outside right top\n";
   const auto output = [&](const std::string& file) {
     s << "set output " << Quoted(Temp(dir, file)) << "\n";
   };

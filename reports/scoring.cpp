@@ -36,14 +36,15 @@ ErrorStats ScoreJoint(const std::vector<double>& truth, const std::vector<double
   }
   const double n = static_cast<double>(errors.size());
   if (errors.empty()) return s;
-  double sum = 0, sum_abs = 0, sum_sq = 0;
+  double sum = 0, sum_abs = 0, sum_sq = 0, max_abs = 0;
   for (double e : errors) {
     sum += e;
     sum_abs += std::abs(e);
     sum_sq += e * e;
-    s.max_abs_deg = std::max(s.max_abs_deg, std::abs(e));
+    max_abs = std::max(max_abs, std::abs(e));
     if (std::abs(e) > 5) ++s.over_5_deg;
   }
+  s.max_abs_deg = max_abs;
   s.mean_deg = sum / n;
   s.mae_deg = sum_abs / n;
   s.rmse_deg = std::sqrt(sum_sq / n);
@@ -65,7 +66,7 @@ ErrorStats ScoreJoint(const std::vector<double>& truth, const std::vector<double
 }
 
 double ReductionPct(double baseline, double candidate) {
-  return baseline == 0 ? 0.0 : 100.0 * (baseline - candidate) / baseline;
+  return baseline == 0 ? kNaN : 100.0 * (baseline - candidate) / baseline;
 }
 
 }  // namespace cylpose::reports

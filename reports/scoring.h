@@ -1,7 +1,8 @@
 #pragma once
 // Scoring: pure functions of arrays (BOP toolkit style). Error = truth - estimate in degrees,
 // wrapped to (-180, 180]. Statistics are over the joints an estimator answered (measured or
-// compensated); unmeasurable ones are counted, not scored.
+// compensated); unmeasurable ones are counted, not scored. A statistic over nothing is no
+// number: NaN here, null in summary.json, "-" in report.md, and a gate on it fails.
 
 #include <vector>
 
@@ -13,12 +14,12 @@ namespace cylpose::reports {
 double WrapDeg(double x_deg);
 
 struct ErrorStats {
-  double mean_deg{0};  // signed mean
-  double mae_deg{0};   // mean |e|
-  double std_deg{0};   // sample standard deviation (n - 1) of the signed error; 0 if n < 2
-  double rmse_deg{0};
-  double max_abs_deg{0};
-  double p95_abs_deg{0};  // 95th percentile of |e|, linear interpolation between order statistics
+  double mean_deg{kNaN};  // signed mean
+  double mae_deg{kNaN};   // mean |e|
+  double std_deg{kNaN};   // sample standard deviation (n - 1) of the signed error; NaN if n < 2
+  double rmse_deg{kNaN};
+  double max_abs_deg{kNaN};
+  double p95_abs_deg{kNaN};  // 95th percentile of |e|, linear interpolation between order statistics
   int measured{0};
   int compensated{0};
   int unmeasurable{0};
@@ -32,7 +33,7 @@ struct ErrorStats {
 ErrorStats ScoreJoint(const std::vector<double>& truth_deg, const std::vector<double>& estimate_deg,
                       const std::vector<JointStatus>& status);
 
-// 100 (baseline - candidate) / baseline; 0 when the baseline is 0.
+// 100 (baseline - candidate) / baseline; NaN when the baseline is 0 or either is NaN.
 double ReductionPct(double baseline, double candidate);
 
 }  // namespace cylpose::reports

@@ -321,9 +321,9 @@ void ReadPostures(const Reader& r, const YAML::Node& node, Scenario* s) {
   }
 }
 
-std::vector<Gate> ReadGates(const Reader& r, const YAML::Node& node) {
+std::vector<reports::Gate> ReadGates(const Reader& r, const YAML::Node& node) {
   if (!node.IsSequence()) r.Fail(node, "gates", "must be a list");
-  std::vector<Gate> gates;
+  std::vector<reports::Gate> gates;
   for (size_t i = 0; i < node.size(); ++i) {
     const std::string field = "gates[" + std::to_string(i) + "]";
     const YAML::Node& g = node[i];
@@ -331,12 +331,12 @@ std::vector<Gate> ReadGates(const Reader& r, const YAML::Node& node) {
     for (const char* key : {"name", "method", "metric", "op", "threshold"}) {
       if (!g[key]) r.Fail(g, field + "." + key, "missing");
     }
-    Gate gate;
+    reports::Gate gate;
     gate.name = r.String(g["name"], field + ".name");
     gate.method = r.String(g["method"], field + ".method");
     gate.metric = r.String(g["metric"], field + ".metric");
     gate.op = r.String(g["op"], field + ".op");
-    if (gate.op != "<=" && gate.op != "<" && gate.op != ">=" && gate.op != ">") {
+    if (!reports::IsGateOp(gate.op)) {
       r.Fail(g["op"], field + ".op", "must be <=, <, >= or >");
     }
     gate.threshold = r.Number(g["threshold"], field + ".threshold");
@@ -426,7 +426,7 @@ Scenario LoadScenario(const fs::path& path) {
   if (s.name.empty()) s.name = path.stem().string();
   if (s.postures_rad.empty()) throw InputError(path.string(), "postures", "no postures given");
   s.rig.Validate(path.string());
-  for (const Gate& g : s.gates) {
+  for (const reports::Gate& g : s.gates) {
     if (std::find(s.methods.begin(), s.methods.end(), g.method) == s.methods.end()) {
       throw InputError(
           path.string(), "gates",

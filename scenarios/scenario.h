@@ -35,19 +35,12 @@
 
 #include <Eigen/Geometry>
 
+#include "reports/gates.h"
 #include "simulator/occluder.h"
 #include "simulator/rig.h"
 #include "simulator/scene.h"
 
 namespace cylpose::scenarios {
-
-struct Gate {
-  std::string name;
-  std::string method;
-  std::string metric;  // e.g. "q1.mae_deg", "all.std_deg", "frames_per_second"
-  std::string op;      // "<=", "<", ">=", ">"
-  double threshold{0};
-};
 
 struct OperatorSpec {
   bool enabled{false};
@@ -67,7 +60,7 @@ struct Scenario {
   std::vector<Eigen::VectorXd> postures_rad;  // one per frame
   std::vector<int> swept_joint;               // per frame: the joint (1-6) its sweep moves, or 0
   std::vector<std::string> methods{"original", "proposed"};
-  std::vector<Gate> gates;
+  std::vector<reports::Gate> gates;
 
   int num_frames() const { return static_cast<int>(postures_rad.size()); }
   // The occluders at a frame: the operator moved along its path (empty without an operator).

@@ -12,7 +12,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "core/dataset_layout.h"
+#include "core/dataset_paths.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/units.h"
@@ -55,24 +55,26 @@ std::string CamerasJson(const Rig& rig) {
 
 DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int joint_count,
                              Mode mode)
-    : dir_(dir), rig_(nominal_rig), joint_count_(joint_count) {
+    : paths_(dir), rig_(nominal_rig), joint_count_(joint_count) {
+  const fs::path cameras_json = paths_.cameras_json(), frames_csv = paths_.frames_csv(),
+                 frames = paths_.frames_dir();
   const std::string cameras = CamerasJson(rig_);
-  const bool exists = fs::exists(dir_ / "cameras.json") || fs::exists(dir_ / "frames.csv") ||
-                      (fs::exists(dir_ / "frames") && !fs::is_empty(dir_ / "frames"));
+  const bool exists = fs::exists(cameras_json) || fs::exists(frames_csv) ||
+                      (fs::exists(frames) && !fs::is_empty(frames));
   if (exists && mode == Mode::kNew) {
-    throw InputError(dir_.string(), "",
+    throw InputError(paths_.dir.string(), "",
                      "already holds a dataset; --resume completes it, or remove it first");
   }
   if (exists) {
-    if (ReadFileBytes(dir_ / "cameras.json") != cameras) {
-      throw InputError((dir_ / "cameras.json").string(), "",
+    if (ReadFileBytes(cameras_json) != cameras) {
+      throw InputError(cameras_json.string(), "",
                        "is not the scenario's rig; not resuming into another dataset");
     }
     // Finished frames: a frames.csv row and a folder.
-    std::ifstream csv(dir_ / "frames.csv");
+    std::ifstream csv(frames_csv);
     std::string line;
     if (csv && std::getline(csv, line) && line != FramesCsvHeader(joint_count_)) {
-      throw InputError((dir_ / "frames.csv").string() + ":1", "",
+      throw InputError(frames_csv.string() + ":1", "",
                        "is not the header this robot's frames.csv has");
     }
     for (int n = 2; std::getline(csv, line); ++n) {
@@ -80,26 +82,26 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int jo
       const std::string head = line.substr(0, comma);
       if (comma == std::string::npos || head.empty() ||
           head.find_first_not_of("0123456789") != std::string::npos || head.size() > 9) {
-        throw InputError((dir_ / "frames.csv").string() + ":" + std::to_string(n), "frame",
+        throw InputError(frames_csv.string() + ":" + std::to_string(n), "frame",
                          "'" + head + "' is not a frame number");
       }
       const int frame = std::stoi(head);
-      if (fs::is_directory(dir_ / "frames" / FrameFolderName(frame))) rows_[frame] = line;
+      if (fs::is_directory(paths_.frame_dir(frame))) rows_[frame] = line;
     }
     // Everything else under frames/ is an unfinished write.
-    if (fs::exists(dir_ / "frames")) {
+    if (fs::exists(frames)) {
       std::vector<fs::path> unfinished;
-      for (const auto& entry : fs::directory_iterator(dir_ / "frames")) {
-        const std::string name = entry.path().filename().string();
-        const bool finished = name.find_first_not_of("0123456789") == std::string::npos &&
-                              !name.empty() && name.size() <= 9 && rows_.count(std::stoi(name));
+      for (const auto& entry : fs::directory_iterator(frames)) {
+        int frame = 0;
+        const bool finished =
+            ParseFrameFolderName(entry.path().filename().string(), &frame) && rows_.count(frame);
         if (!finished) unfinished.push_back(entry.path());
       }
       for (const fs::path& p : unfinished) fs::remove_all(p);
     }
   }
-  fs::create_directories(dir_ / "frames");
-  WriteFileAtomically(dir_ / "cameras.json", cameras);
+  fs::create_directories(frames);
+  WriteFileAtomically(cameras_json, cameras);
 }
 
 std::string DatasetWriter::FramesCsvHeader(int joint_count) {
@@ -126,29 +128,28 @@ std::string DatasetWriter::FramesCsvRow(const FrameTruth& truth) {
 }
 
 void DatasetWriter::Write(const RenderedFrame& frame) {
-  const std::string name = FrameFolderName(frame.truth.frame);
-  const fs::path final_dir = dir_ / "frames" / name;
-  const fs::path temp_dir = dir_ / "frames" / (name + ".tmp");
+  const fs::path final_dir = paths_.frame_dir(frame.truth.frame);
+  const fs::path temp_dir = final_dir.string() + ".tmp";
   fs::remove_all(temp_dir);
   fs::create_directories(temp_dir);
   for (size_t v = 0; v < frame.observation.views.size(); ++v) {
     const View& view = frame.observation.views[v];
     const int W = view.intrinsics.width_px, H = view.intrinsics.height_px;
-    const fs::path base = temp_dir / view.camera_name;
-    if (pcl::io::savePCDFileBinaryCompressed(base.string() + ".pcd", *view.cloud) != 0) {
-      WriteFailed(base.string() + ".pcd");
-    }
+    const std::string& camera = view.camera_name;
+    const fs::path cloud = temp_dir / DatasetPaths::CloudFile(camera),
+                   depth_png = temp_dir / DatasetPaths::DepthFile(camera),
+                   rgb_png = temp_dir / DatasetPaths::RgbFile(camera),
+                   label_png = temp_dir / DatasetPaths::LabelFile(camera);
+    if (pcl::io::savePCDFileBinaryCompressed(cloud.string(), *view.cloud) != 0) WriteFailed(cloud);
     const cv::Mat depth(H, W, CV_16UC1, const_cast<std::uint16_t*>(view.depth_mm.data()));
     cv::Mat bgr(H, W, CV_8UC3);  // OpenCV stores colour as BGR
     for (int i = 0; i < W * H; ++i) {
       for (int c = 0; c < 3; ++c) bgr.data[3 * i + c] = view.rgb[3 * i + 2 - c];
     }
     const cv::Mat label(H, W, CV_8UC1, const_cast<std::uint8_t*>(frame.labels[v].data()));
-    if (!cv::imwrite(base.string() + "_depth.png", depth))
-      WriteFailed(base.string() + "_depth.png");
-    if (!cv::imwrite(base.string() + "_rgb.png", bgr)) WriteFailed(base.string() + "_rgb.png");
-    if (!cv::imwrite(base.string() + "_label.png", label))
-      WriteFailed(base.string() + "_label.png");
+    if (!cv::imwrite(depth_png.string(), depth)) WriteFailed(depth_png);
+    if (!cv::imwrite(rgb_png.string(), bgr)) WriteFailed(rgb_png);
+    if (!cv::imwrite(label_png.string(), label)) WriteFailed(label_png);
   }
   fs::remove_all(final_dir);
   fs::rename(temp_dir, final_dir);
@@ -156,7 +157,7 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
   rows_[frame.truth.frame] = FramesCsvRow(frame.truth);
   std::string csv = FramesCsvHeader(joint_count_) + "\n";
   for (const auto& [index, row] : rows_) csv += row + "\n";
-  WriteFileAtomically(dir_ / "frames.csv", csv);
+  WriteFileAtomically(paths_.frames_csv(), csv);
 }
 
 }  // namespace cylpose::simulator

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/dataset_paths.h"
 #include "simulator/rig.h"
 #include "simulator/simulator.h"
 
@@ -45,7 +46,7 @@ class DatasetWriter {
   static std::string FramesCsvRow(const FrameTruth& truth);
 
  private:
-  std::filesystem::path dir_;
+  DatasetPaths paths_;
   Rig rig_;
   int joint_count_;
   std::map<int, std::string> rows_;  // frames.csv rows of the finished frames

@@ -42,10 +42,15 @@ TEST(ScoreJoint, EmptyAndSingleSamples) {
   const ErrorStats none = ScoreJoint({1, 2}, {std::nan(""), std::nan("")}, {U, U});
   EXPECT_EQ(none.scored(), 0);
   EXPECT_EQ(none.unmeasurable, 2);
-  EXPECT_EQ(none.mae_deg, 0);
+  // A statistic over nothing is no number; the counts are still counts.
+  for (double x : {none.mean_deg, none.mae_deg, none.std_deg, none.rmse_deg, none.max_abs_deg,
+                   none.p95_abs_deg}) {
+    EXPECT_TRUE(std::isnan(x));
+  }
+  EXPECT_EQ(none.over_5_deg, 0);
   const ErrorStats one = ScoreJoint({5}, {4}, {M});
   EXPECT_DOUBLE_EQ(one.mean_deg, 1);
-  EXPECT_DOUBLE_EQ(one.std_deg, 0);  // undefined for n = 1: reported as 0
+  EXPECT_TRUE(std::isnan(one.std_deg));  // the sample deviation is undefined for n = 1
   EXPECT_DOUBLE_EQ(one.p95_abs_deg, 1);
   EXPECT_THROW(ScoreJoint({1}, {1, 2}, {M}), std::invalid_argument);
 }
@@ -53,7 +58,8 @@ TEST(ScoreJoint, EmptyAndSingleSamples) {
 TEST(ReductionPct, IsRelativeToTheBaseline) {
   EXPECT_DOUBLE_EQ(ReductionPct(2.0, 1.5), 25.0);
   EXPECT_DOUBLE_EQ(ReductionPct(2.0, 3.0), -50.0);
-  EXPECT_DOUBLE_EQ(ReductionPct(0.0, 1.0), 0.0);
+  EXPECT_TRUE(std::isnan(ReductionPct(0.0, 1.0)));  // relative to nothing
+  EXPECT_TRUE(std::isnan(ReductionPct(kNaN, 1.0)));
 }
 
 }  // namespace

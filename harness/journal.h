@@ -15,10 +15,12 @@
 
 #include "reports/csv.h"
 
-namespace cylpose::reports {
+namespace cylpose::harness {
 
 class Journal {
  public:
+  using ErrorRow = reports::ErrorRow;
+
   // `fingerprint` says what the run evaluates (one line of JSON). Without `resume` any old
   // journal is discarded; with it, a journal of another fingerprint is an InputError naming
   // run.json, and its finished frames are kept.
@@ -39,4 +41,4 @@ class Journal {
   std::mutex mutex_;
 };
 
-}  // namespace cylpose::reports
+}  // namespace cylpose::harness

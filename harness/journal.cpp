@@ -1,12 +1,16 @@
-#include "reports/journal.h"
+#include "harness/journal.h"
 
 #include <sstream>
 
 #include "core/error.h"
 #include "core/files.h"
 
-namespace cylpose::reports {
+namespace cylpose::harness {
 namespace fs = std::filesystem;
+using reports::ErrorRow;
+using reports::ErrorsCsvHeader;
+using reports::ErrorsCsvRow;
+using reports::ReadErrors;
 
 Journal::Journal(const fs::path& out_dir, const std::string& fingerprint, int num_methods,
                  bool resume)
@@ -60,4 +64,4 @@ void Journal::Remove() {
   fs::remove_all(dir_, error);
 }
 
-}  // namespace cylpose::reports
+}  // namespace cylpose::harness

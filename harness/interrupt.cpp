@@ -1,8 +1,8 @@
-#include "cli/interrupt.h"
+#include "harness/interrupt.h"
 
 #include <csignal>
 
-namespace cylpose::cli {
+namespace cylpose::harness {
 namespace {
 
 volatile std::sig_atomic_t g_signal = 0;
@@ -22,4 +22,4 @@ void InstallInterruptHandlers() {
 
 int InterruptSignal() { return g_signal; }
 
-}  // namespace cylpose::cli
+}  // namespace cylpose::harness

@@ -1,0 +1,75 @@
+#include "harness/estimate.h"
+
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "core/dataset_paths.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "estimator/dataset.h"
+#include "harness/progress.h"
+#include "reports/csv.h"
+#include "reports/summary.h"
+#include "reports/summary_json.h"
+#include "robots/kinematic_model.h"
+#include "robots/urdf.h"
+
+namespace cylpose::harness {
+
+EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
+                                const EstimateOptions& options) {
+  std::unique_ptr<robots::KinematicModel> model;
+  if (options.method == estimator::Method::kModelFit) {
+    model = std::make_unique<robots::KinematicModel>(robots::ParseUrdfFile(
+        options.robot_urdf.empty() ? robots::ShippedUrdfPath("ur5") : options.robot_urdf));
+  }
+  const estimator::MethodEstimator estimator(options.method, options.implementation, model.get());
+  const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir);
+  std::ostringstream csv;
+  csv << reports::EstimatesCsvHeader(
+             options.method == estimator::Method::kModelFit ? kMaxJoints : kPaperJoints)
+      << "\n";
+  EstimateOutcome out;
+  out.frames = static_cast<int>(dataset.frames.size());
+  int done = 0;
+  const Progress progress(out.frames);
+  for (int frame : dataset.frames) {
+    progress.Update(done++);
+    Observation observation;
+    try {
+      observation = estimator::ReadFrame(dataset, frame);
+    } catch (const InputError& error) {
+      if (!options.skip_bad_frames) throw;
+      std::cerr << error.what() << " (frame " << frame << " skipped)\n";
+      ++out.skipped;
+      continue;
+    }
+    csv << reports::EstimatesCsvRow(frame, estimator.Estimate(observation)) << "\n";
+  }
+  progress.Update(done);
+  WriteFileAtomically(options.out, csv.str());
+  return out;
+}
+
+std::string ScoreEstimates(const std::filesystem::path& dataset_dir,
+                           const std::filesystem::path& estimates_csv, const std::string& method) {
+  const auto truth = reports::ReadTruth(DatasetPaths(dataset_dir).frames_csv());
+  const auto estimates = reports::ReadEstimates(estimates_csv);
+  for (const auto& [frame, e] : estimates) {
+    if (!truth.count(frame)) {
+      throw InputError(estimates_csv.string(), "frame",
+                       "frame " + std::to_string(frame) + " has no truth in frames.csv");
+    }
+  }
+  reports::MethodResults results;
+  for (const auto& [frame, t] : truth) {
+    const auto it = estimates.find(frame);
+    results.Add(t, it != estimates.end() ? it->second : JointEstimate{});
+  }
+  return reports::SummaryJson(dataset_dir.filename().string(), static_cast<int>(truth.size()),
+                              {{method, reports::Summarize(results)}}, {});
+}
+
+}  // namespace cylpose::harness

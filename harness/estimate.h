@@ -1,0 +1,37 @@
+#pragma once
+// `cylpose estimate` and `cylpose score`: a dataset directory (rendered or recorded) estimated
+// frame by frame into estimates.csv, and any estimator's estimates.csv scored against the
+// dataset's truth.
+
+#include <filesystem>
+#include <string>
+
+#include "estimator/estimator.h"
+
+namespace cylpose::harness {
+
+struct EstimateOptions {
+  estimator::Method method{estimator::Method::kProposed};
+  estimator::Implementation implementation{estimator::Implementation::kFast};
+  std::filesystem::path out{"estimates.csv"};
+  // A frame whose clouds cannot be read is bad input (InputError, nothing written), unless set:
+  // then it is named on stderr, skipped and counted (a recording's dropped frames).
+  bool skip_bad_frames{false};
+  std::filesystem::path robot_urdf;  // the robot model_fit fits; empty: the shipped UR5
+};
+
+struct EstimateOutcome {
+  int frames{0};   // frames in the dataset
+  int skipped{0};  // of those, unreadable and skipped
+};
+
+EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
+                                const EstimateOptions& options);
+
+// summary.json of `estimates_csv` scored under the name `method` against the truth in the
+// dataset's frames.csv; a frame with truth but no estimate counts as unmeasurable, an estimate
+// of a frame without truth is an InputError.
+std::string ScoreEstimates(const std::filesystem::path& dataset_dir,
+                           const std::filesystem::path& estimates_csv, const std::string& method);
+
+}  // namespace cylpose::harness

@@ -1,0 +1,192 @@
+#include "harness/evaluate.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "core/error.h"
+#include "harness/fingerprint.h"
+#include "harness/interrupt.h"
+#include "harness/journal.h"
+#include "harness/progress.h"
+#include "harness/scenario_frames.h"
+#include "reports/overlay.h"
+#include "robots/kinematic_model.h"
+#include "robots/urdf.h"
+
+namespace cylpose::harness {
+namespace {
+
+using reports::ErrorRow;
+
+// One estimator per method, in the order given.
+std::vector<estimator::MethodEstimator> EstimatorsFor(const std::vector<std::string>& methods,
+                                                      estimator::Implementation impl,
+                                                      const robots::KinematicModel& model) {
+  std::vector<estimator::MethodEstimator> out;
+  for (const std::string& m : methods) {
+    out.emplace_back(estimator::ParseMethod(m, "--methods", ""), impl, &model);
+  }
+  return out;
+}
+
+// The scenario's gates on the methods that run; a gate on a method left out (--methods) cannot
+// be judged here, and says so.
+std::vector<reports::Gate> JudgedGates(const std::vector<reports::Gate>& gates,
+                                       const std::vector<std::string>& methods) {
+  std::vector<reports::Gate> out;
+  for (const reports::Gate& g : gates) {
+    if (std::find(methods.begin(), methods.end(), g.method) != methods.end()) {
+      out.push_back(g);
+    } else {
+      std::cerr << "gate '" << g.name << "' not judged: --methods leaves out " << g.method << "\n";
+    }
+  }
+  return out;
+}
+
+// What the workers share: the run's inputs and the rows they fill.
+struct FrameRun {
+  const scenarios::Scenario& scenario;
+  const robots::KinematicModel& model;
+  const std::vector<std::string>& methods;
+  const std::vector<estimator::MethodEstimator>& estimators;
+  const std::vector<int>& frames;  // this shard's
+  const std::vector<int>& todo;    // indices into frames still to evaluate
+  Journal& journal;
+  std::vector<std::vector<ErrorRow>>& rows;  // per index into frames
+};
+
+// Renders and estimates the frames of `run.todo` on `threads` workers; returns how many of the
+// shard's frames are finished. The first worker's exception is rethrown after all have stopped.
+int EvaluateFrames(const FrameRun& run, int threads, int already_done) {
+  const int total = static_cast<int>(run.frames.size());
+  const int workers = std::max(1, std::min(threads, static_cast<int>(run.todo.size())));
+  std::atomic<int> next{0}, done{already_done};
+  std::atomic<bool> stop{false};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto work = [&] {
+    try {
+      simulator::Simulator sim(run.model, run.scenario.rig, SimulatorOptionsFor(run.scenario, 1));
+      simulator::RenderedFrame frame;
+      for (int t = next++; t < static_cast<int>(run.todo.size()) && !stop; t = next++) {
+        if (InterruptSignal() != 0) break;
+        const int k = run.todo[t], f = run.frames[k];
+        sim.Render(f, run.scenario.postures_rad[f], run.scenario.OccludersAt(f), &frame);
+        const JointDeg truth = TruthDeg(frame);
+        const int link2 = frame.truth.links[2].visible_points;
+        for (size_t m = 0; m < run.methods.size(); ++m) {
+          const JointEstimate e = run.estimators[m].Estimate(frame.observation);
+          run.rows[k].push_back(reports::MakeErrorRow(f, run.methods[m], truth, e, link2,
+                                                      run.scenario.swept_joint[f]));
+        }
+        run.journal.Append(run.rows[k]);
+        ++done;
+      }
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      stop = true;
+    }
+  };
+  const Progress progress(total);
+  std::vector<std::thread> pool;
+  for (int w = 0; w < workers; ++w) pool.emplace_back(work);
+  while (done < total && !stop && InterruptSignal() == 0) {
+    progress.Update(done);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  for (std::thread& t : pool) t.join();
+  progress.Update(done);
+  if (failure) std::rethrow_exception(failure);
+  return done;
+}
+
+// The overlay of the frame with the fewest link 2 points, rendered again, as the last method
+// saw it; empty without rows or colour.
+std::vector<std::uint8_t> OverlayPng(const scenarios::Scenario& scenario,
+                                     const robots::KinematicModel& model,
+                                     const std::vector<std::string>& methods,
+                                     const std::vector<estimator::MethodEstimator>& estimators,
+                                     const std::vector<ErrorRow>& rows, int threads) {
+  const int f = reports::OverlayFrame(rows);
+  if (f < 0) return {};
+  simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, threads));
+  const simulator::RenderedFrame frame =
+      sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f));
+  const JointEstimate e = estimators.back().Estimate(frame.observation);
+  return reports::OverlayPng(frame.observation.views[0], e, TruthDeg(frame),
+                             scenario.name + " frame " + std::to_string(f) + ", " + methods.back());
+}
+
+}  // namespace
+
+EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOptions& options) {
+  const std::vector<std::string>& methods =
+      options.methods.empty() ? scenario.methods : options.methods;
+  if (options.threads < 1) throw InputError("--threads", "", "must be >= 1");
+  const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
+  const std::vector<estimator::MethodEstimator> estimators =
+      EstimatorsFor(methods, options.implementation, model);
+
+  reports::Evaluation evaluation;
+  evaluation.scenario = scenario.name;
+  evaluation.implementation = estimator::ToString(options.implementation);
+  evaluation.shard = options.shard;
+  evaluation.gates = JudgedGates(scenario.gates, methods);
+
+  const int num_frames = FramesToRun(scenario, options.max_frames);
+  std::vector<int> frames;
+  for (int f = options.shard.index; f < num_frames; f += options.shard.count) frames.push_back(f);
+  Journal journal(options.out_dir,
+                  RunFingerprint(scenario, num_frames, methods, evaluation.implementation,
+                                 options.shard),
+                  static_cast<int>(methods.size()), options.resume);
+  std::vector<int> todo;
+  for (int k = 0; k < static_cast<int>(frames.size()); ++k) {
+    if (!journal.finished().count(frames[k])) todo.push_back(k);
+  }
+
+  InstallInterruptHandlers();
+  std::vector<std::vector<ErrorRow>> rows(frames.size());
+  EvaluateOutcome out;
+  out.status.total = static_cast<int>(frames.size());
+  out.status.done =
+      EvaluateFrames({scenario, model, methods, estimators, frames, todo, journal, rows},
+                     options.threads, out.status.total - static_cast<int>(todo.size()));
+  out.status.interrupted_by = InterruptSignal();
+  if (out.status.interrupted_by != 0) return out;
+
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const auto it = journal.finished().find(frames[k]);
+    for (const ErrorRow& row : it != journal.finished().end() ? it->second : rows[k]) {
+      evaluation.rows.push_back(row);
+    }
+  }
+  evaluation.frames = out.status.total;
+  evaluation.overlay_png =
+      OverlayPng(scenario, model, methods, estimators, evaluation.rows, options.threads);
+  out.result = reports::WriteEvaluation(options.out_dir, evaluation);
+  journal.Remove();
+  return out;
+}
+
+EvaluateOutcome Reproduce(const std::filesystem::path& source_dir, int threads) {
+  EvaluateOptions options;
+  options.out_dir = source_dir / "reports" / "paper_table1";
+  options.threads = threads;
+  options.implementation = estimator::Implementation::kPclReference;
+  return Evaluate(scenarios::LoadScenario(source_dir / "scenarios" / "paper_table1.yaml"), options);
+}
+
+reports::EvaluationResult MergeEvaluations(const std::vector<std::filesystem::path>& shard_dirs,
+                                           const std::filesystem::path& out_dir) {
+  return reports::WriteEvaluation(out_dir, reports::MergeShards(shard_dirs));
+}
+
+}  // namespace cylpose::harness

@@ -1,0 +1,93 @@
+#include "reports/summary_json.h"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "reports/paper.h"
+
+namespace cylpose::reports {
+using nlohmann::ordered_json;
+
+namespace {
+
+// A number, or null for NaN (a statistic over nothing).
+ordered_json Number(double x) { return std::isnan(x) ? ordered_json(nullptr) : ordered_json(x); }
+
+ordered_json StatsJson(const ErrorStats& s) {
+  ordered_json j;
+  j["mean_deg"] = Number(s.mean_deg);
+  j["mae_deg"] = Number(s.mae_deg);
+  j["std_deg"] = Number(s.std_deg);
+  j["rmse_deg"] = Number(s.rmse_deg);
+  j["max_abs_deg"] = Number(s.max_abs_deg);
+  j["p95_abs_deg"] = Number(s.p95_abs_deg);
+  j["measured"] = s.measured;
+  j["compensated"] = s.compensated;
+  j["unmeasurable"] = s.unmeasurable;
+  j["over_5_deg"] = s.over_5_deg;
+  return j;
+}
+
+}  // namespace
+
+std::string SummaryJson(const std::string& scenario, int frames,
+                        const std::map<std::string, MethodSummary>& summaries,
+                        const std::vector<GateResult>& gates, const Shard& shard,
+                        const std::string& implementation) {
+  ordered_json root;
+  root["scenario"] = scenario;
+  root["frames"] = frames;
+  if (!implementation.empty()) root["implementation"] = implementation;
+  if (shard.count > 1) root["shard"] = {{"index", shard.index}, {"count", shard.count}};
+  ordered_json methods = ordered_json::object();
+  for (const auto& [name, s] : summaries) {
+    ordered_json m;
+    ordered_json joints;
+    joints["q1"] = StatsJson(s.joints[0]);
+    joints["q2"] = StatsJson(s.joints[1]);
+    joints["q3"] = StatsJson(s.joints[2]);
+    for (int j = kPaperJoints; j < s.num_joints; ++j) {
+      joints["q" + std::to_string(j + 1)] = StatsJson(s.joints[j]);
+    }
+    m["joints"] = joints;
+    m["all"] = StatsJson(s.all);
+    if (s.num_joints > kPaperJoints) m["wrist"] = StatsJson(s.wrist);
+    m["frames_per_second"] = Number(s.frames_per_second);
+    m["ms_per_frame_median"] = Number(s.ms_per_frame_median);
+    methods[name] = m;
+  }
+  root["methods"] = methods;
+  if (summaries.count("original") && summaries.count("proposed")) {
+    const MethodSummary& base = summaries.at("original");
+    const MethodSummary& cand = summaries.at("proposed");
+    ordered_json c;
+    c["baseline"] = "original";
+    c["candidate"] = "proposed";
+    c["mae_reduction_pct"] = Number(ReductionPct(base.all.mae_deg, cand.all.mae_deg));
+    c["std_reduction_pct"] = Number(ReductionPct(base.all.std_deg, cand.all.std_deg));
+    c["paper_mae_reduction_pct"] = kPaperMaeReductionPct;
+    c["paper_std_reduction_pct"] = kPaperStdReductionPct;
+    root["comparison"] = c;
+  }
+  ordered_json g = ordered_json::array();
+  bool passed = true;
+  for (const GateResult& r : gates) {
+    ordered_json j;
+    j["name"] = r.gate.name;
+    j["metric"] = r.gate.metric;
+    j["method"] = r.gate.method;
+    j["op"] = r.gate.op;
+    j["threshold"] = r.gate.threshold;
+    j["value"] = Number(r.value);
+    j["scored"] = r.scored;
+    j["passed"] = r.passed;
+    g.push_back(j);
+    passed = passed && r.passed;
+  }
+  root["gates"] = g;
+  root["passed"] = passed;
+  return root.dump(2) + "\n";
+}
+
+}  // namespace cylpose::reports

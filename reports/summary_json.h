@@ -1,0 +1,23 @@
+#pragma once
+// summary.json (DESIGN.md section 5): every method's statistics (null over nothing), the paper's
+// comparison and the gates.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "reports/gates.h"
+#include "reports/shard.h"
+#include "reports/summary.h"
+
+namespace cylpose::reports {
+
+// q4-q6 and "wrist" only for methods of six joints; the comparison of "original" (baseline)
+// and "proposed" when both ran; "shard": {"index", "count"} when `shard` is one of several, and
+// "implementation" (fast or pcl_reference) when given.
+std::string SummaryJson(const std::string& scenario, int frames,
+                        const std::map<std::string, MethodSummary>& summaries,
+                        const std::vector<GateResult>& gates, const Shard& shard = {},
+                        const std::string& implementation = "");
+
+}  // namespace cylpose::reports
