@@ -26,11 +26,12 @@ void BM_RenderView(benchmark::State& state) {
   Scene scene(Ur5());
   const Rig rig = PaperRig();
   int frame = 0;
-  RenderedView view;  // reused across iterations
+  RenderedView view;         // reused across iterations
+  ViewWorkspace workspace;
   for (auto _ : state) {
     scene.SetPosture(PaperPosture(frame));
     RenderView(scene, rig.cameras[0].sensor, rig.cameras[0].X_BC, 1, frame++, 0,
-               static_cast<int>(state.range(0)), &view);
+               static_cast<int>(state.range(0)), &workspace, &view);
     benchmark::DoNotOptimize(view.depth_mm.data());
   }
   const double rays = static_cast<double>(rig.cameras[0].sensor.intrinsics.num_pixels());

@@ -1,17 +1,11 @@
 #pragma once
 // Depth-camera models: intrinsics, range, depth quantisation, noise and colour, with defaults
-// from DESIGN.md section 4 (Kinect v2; Kinect v1 as the second profile), and rendering of one
-// view of a Scene through them.
-//
-// Per pixel, in order: lateral noise (the ray leaves from a jittered pixel position), ray cast,
-// range limits (no return outside), return-amplitude dropout (amplitude ~ albedo cos(theta) / z^2
-// against a threshold: dark links and grazing incidence lose returns), axial noise, flying pixels
-// (at depth edges a pixel takes a depth between the two sides), quantisation. Colour is Lambertian
-// shading of the albedo under one directional light plus ambient, with Gaussian noise.
+// from DESIGN.md section 4 (Kinect v2; Kinect v1 as the second profile), and their noise
+// formulas. simulator/view_renderer.h renders a view of a Scene through one, in the order its
+// header lists.
 
 #include <array>
 #include <cstdint>
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -72,26 +66,5 @@ SensorModel SensorByName(const std::string& name, const std::string& source,
 // The model's axial sigma in metres at depth z and incidence angle theta.
 double AxialSigmaM(AxialNoise model, double z_m, double theta_rad);
 double LateralSigmaPx(double theta_rad);
-
-struct RenderedView {
-  std::vector<std::uint16_t> depth_mm;  // row-major, 0 = no return
-  std::vector<std::uint8_t> rgb;        // 3 per pixel
-  std::vector<std::uint8_t> label;      // what each pixel's ray hit (Label / paper link)
-  std::shared_ptr<CloudXYZRGB> cloud;   // organized, camera frame, NaN where no return
-  // Per label: pixels whose ray hit it; of those, pixels with a return (points in the cloud);
-  // pixels it would cover with everything else removed (paper links 1-8 only).
-  std::array<int, kNumLabels> labelled_pixels{};
-  std::array<int, kNumLabels> visible_points{};
-  std::array<int, kNumLabels> alone_pixels{};
-};
-
-// Renders what `sensor` at true pose X_BC sees of the scene as posed. Random draws come from
-// (seed, frame, camera); `threads` only changes speed.
-RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
-                        const Eigen::Isometry3d& X_BC, std::uint64_t seed, int frame, int camera,
-                        int threads = 1);
-// The same into `out`, reusing its buffers (and its cloud when nothing else holds it).
-void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isometry3d& X_BC,
-                std::uint64_t seed, int frame, int camera, int threads, RenderedView* out);
 
 }  // namespace cylpose::simulator

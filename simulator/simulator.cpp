@@ -16,6 +16,7 @@ Simulator::Simulator(const robots::KinematicModel& model, Rig nominal_rig,
   options_.calibration_error.Validate("calibration_error");
   if (options_.threads < 1) throw InputError("simulator", "threads", "must be >= 1");
   true_ = PerturbRig(nominal_, options_.calibration_error, options_.seed);
+  workspaces_.resize(nominal_.cameras.size());
 }
 
 RenderedFrame Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
@@ -48,7 +49,7 @@ void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
     r.rgb = std::move(view.rgb);
     r.label = std::move(out->labels[c]);
     RenderView(scene_, nominal_.cameras[c].sensor, true_.cameras[c].X_BC, options_.seed, frame, c,
-               threads_per_view, &r);
+               threads_per_view, &workspaces_[c], &r);
   };
   if (parallel_views > 1) {
     tbb::task_arena arena(parallel_views);

@@ -13,6 +13,7 @@
 #include "robots/kinematic_model.h"
 #include "simulator/rig.h"
 #include "simulator/scene.h"
+#include "simulator/view_renderer.h"
 
 namespace cylpose::simulator {
 
@@ -63,6 +64,7 @@ class Simulator {
   Rig true_;
   SimulatorOptions options_;
   Scene scene_;
+  std::vector<ViewWorkspace> workspaces_;  // one per camera: the views may render concurrently
 };
 
 }  // namespace cylpose::simulator

@@ -1,5 +1,6 @@
 // The ray-cast Kinect against geometry whose images are known in closed form.
 #include "simulator/sensor.h"
+#include "simulator/view_renderer.h"
 
 #include <cmath>
 

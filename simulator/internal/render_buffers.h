@@ -1,0 +1,86 @@
+#pragma once
+// The view renderer's scratch buffers (simulator/view_renderer.cpp), owned by a ViewWorkspace.
+// Internal to simulator/.
+
+#include <algorithm>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "core/camera.h"
+#include "simulator/internal/link_visibility.h"
+#include "simulator/scene.h"
+
+namespace cylpose::simulator::internal {
+
+// The pixel-centre table of one intrinsics, kept in the view's workspace: undistorted
+// normalized coordinates.
+struct CentreTable {
+  CameraIntrinsics intrinsics;
+  std::vector<float> x, y;
+  Eigen::AlignedBox2f extent;  // theirs, widened by a margin for jittered rays
+};
+
+// Rows are rendered a chunk at a time, every per-pixel quantity of the chunk in its own array
+// (structure of arrays): the loops over them vectorize and the chunk stays in cache between
+// passes. Reused across chunks and views (one per thread of a ViewWorkspace): allocating (and
+// page-faulting) a few megabytes per view cost more than the ray casting.
+constexpr int kChunkRows = 4;
+struct Chunk {
+  std::vector<std::uint32_t> lo, hi, bits;  // each pixel's key halves; one draw's bits
+  std::vector<std::uint8_t> r8, g8, b8;     // colour
+  std::vector<float> nu, nv;                // lateral normal draws
+  std::vector<float> x, y;                  // the ray's normalized camera coordinates
+  std::vector<float> dx, dy, dz;            // and its direction in B
+  std::vector<float> ax, ay, az;            // the directions of the whole chunk
+  std::vector<int> object;                  // hit: Scene::object() index, -1 nothing
+  std::vector<float> t, nx, ny, nz;         // hit: Embree's t (the z-depth) and unit normal
+  std::vector<float> cos_theta;             // of the incidence
+  std::vector<float> sigma;                 // the lateral sigma each ray was cast with, px
+  std::vector<int> floor_object;            // a second pass's floor hits
+  std::vector<float> floor_t, floor_nz;
+  std::vector<float> g_axial, g_amplitude, g_r, g_g, g_b;  // normal draws
+  std::vector<int> cast, recast;                           // pixels queued for Embree
+  std::vector<int> cell;                                   // of the frustum grid
+  std::vector<std::uint8_t> grazing;
+  std::vector<Eigen::Vector3f> cast_dirs;
+  std::vector<RayHit> cast_hits;
+  AloneScratch alone;
+
+  void Resize(int n) {
+    for (auto* v : {&lo, &hi, &bits}) v->resize(n);
+    for (auto* v : {&r8, &g8, &b8}) v->resize(n);
+    for (auto* v :
+         {&nu, &nv,        &x,     &y,       &dx,       &dy,      &dz,          &t,   &nx,  &ny,
+          &nz, &cos_theta, &sigma, &floor_t, &floor_nz, &g_axial, &g_amplitude, &g_r, &g_g, &g_b}) {
+      v->resize(n);
+    }
+    for (auto* v : {&ax, &ay, &az}) v->resize(n);
+    for (auto* v : {&object, &floor_object, &cast, &recast, &cell}) v->resize(n);
+    grazing.resize(n);
+    cast_dirs.resize(n);
+    cast_hits.resize(n);
+  }
+};
+
+// One row's buffers for the flying pixels and the quantisation (FinishRow).
+struct RowScratch {
+  std::vector<float> padded, other, zeros;
+  std::vector<float> px, py, pz;
+  std::vector<double> z;
+  std::vector<std::uint8_t> candidate, valid;
+
+  void Resize(int w) {
+    padded.assign(w + 2, 0.0f);
+    zeros.assign(w, 0.0f);
+    other.resize(w);
+    for (auto* b : {&px, &py, &pz}) b->resize(w);
+    candidate.resize(w);
+    valid.resize(w);
+    z.resize(w);
+  }
+};
+
+}  // namespace cylpose::simulator::internal

@@ -1,0 +1,535 @@
+#include "simulator/view_renderer.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "core/units.h"
+#include "simulator/internal/frustum_grid.h"
+#include "simulator/internal/link_visibility.h"
+#include "simulator/internal/pixel_kernels.h"
+#include "simulator/internal/render_buffers.h"
+#include "simulator/random.h"
+
+namespace cylpose::simulator {
+
+struct ViewWorkspace::Impl {
+  internal::CentreTable centres;
+  internal::FrustumGrid grid;
+  std::vector<float> depth_m;  // before flying pixels; 0: no return
+  tbb::enumerable_thread_specific<internal::Chunk> chunks;
+  tbb::enumerable_thread_specific<internal::RowScratch> rows;
+};
+
+ViewWorkspace::ViewWorkspace() : impl_(std::make_unique<Impl>()) {}
+ViewWorkspace::~ViewWorkspace() = default;
+ViewWorkspace::ViewWorkspace(ViewWorkspace&&) noexcept = default;
+ViewWorkspace& ViewWorkspace::operator=(ViewWorkspace&&) noexcept = default;
+
+namespace {
+
+using namespace internal;  // NOLINT: this file is the renderer the internal headers serve
+
+// Draw indices within one pixel's stream; each is one uniform (and one normal made from it).
+enum Draw : std::uint32_t {
+  kDrawLateralU = 0,
+  kDrawLateralV = 1,
+  kDrawAxial = 2,
+  kDrawAmplitude = 3,
+  kDrawColourR = 4,
+  kDrawColourG = 5,
+  kDrawColourB = 6,
+  kDrawFlyingChance = 7,
+  kDrawFlyingMix = 8,
+};
+
+// Blocks of a row checked for sky, in pixels.
+constexpr int kSkyBlock = 64;
+
+// What shading needs of each object, at index + 1 (0: nothing hit): its label, its albedo, and
+// the infrared albedo approximated by the mean of the visible one.
+struct Materials {
+  std::vector<std::uint8_t> label;
+  std::vector<float> red, green, blue, albedo;
+};
+
+// What every step reads of one view; fixed while it renders.
+struct ViewSetup {
+  const Scene& scene;
+  const SensorModel& sensor;
+  const Eigen::Isometry3d& X_BC;
+  int W{0}, H{0};
+  Eigen::Matrix3f R_BC{Eigen::Matrix3f::Identity()};
+  Eigen::Vector3f origin_B{Eigen::Vector3f::Zero()};
+  std::uint64_t view_key{0};
+  const CentreTable* centre{nullptr};
+  bool distorted{false};
+  float inv_fx{0}, inv_fy{0};
+  float recast_cos{0};  // sigma_L(theta) exceeds its theta-free part by 0.05 px below this
+  const FrustumGrid* grid{nullptr};
+  FloorPlane floor{};
+  Eigen::Vector3f light_B{Eigen::Vector3f::Zero()};
+  Materials materials{};
+  std::vector<AloneBox> alone_boxes{};
+  int blocks_per_row{0};
+  std::vector<std::uint8_t> surely_sky{};  // per row and block
+};
+
+// Where a view's pixels go.
+struct ViewTarget {
+  RenderedView& out;
+  CloudXYZRGB& cloud;
+  std::vector<float>& depth_m;
+};
+
+// Normalized coordinates of every pixel centre, computed once per workspace and intrinsics.
+const CentreTable& Centres(const CameraIntrinsics& K, CentreTable* table) {
+  const int W = K.width_px, H = K.height_px, N = W * H;
+  if (table->intrinsics == K && table->x.size() == static_cast<size_t>(N)) return *table;
+  table->x.resize(N);
+  table->y.resize(N);
+  Eigen::AlignedBox2f extent;
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const Eigen::Vector2f xy = K.Undistort(u, v).cast<float>();
+      table->x[v * W + u] = xy.x();
+      table->y[v * W + u] = xy.y();
+      extent.extend(xy);
+    }
+  }
+  const Eigen::Vector2f margin = 0.1f * extent.sizes();
+  table->extent = Eigen::AlignedBox2f(extent.min() - margin, extent.max() + margin);
+  table->intrinsics = K;
+  return *table;
+}
+
+Materials MaterialsOf(const Scene& scene) {
+  const int n = scene.num_objects() + 1;
+  Materials m{std::vector<std::uint8_t>(n, kLabelNothing), std::vector<float>(n),
+              std::vector<float>(n), std::vector<float>(n), std::vector<float>(n)};
+  for (int o = 0; o < scene.num_objects(); ++o) {
+    const Scene::Object& object = scene.object(o);
+    m.label[o + 1] = object.label;
+    m.red[o + 1] = object.rgb.x();
+    m.green[o + 1] = object.rgb.y();
+    m.blue[o + 1] = object.rgb.z();
+    m.albedo[o + 1] = object.rgb.mean();
+  }
+  return m;
+}
+
+// Blocks of a row whose rays, however the lateral noise displaces them (by under 4.3 px:
+// 0.8 px times the normal table's 5.3 sigma), meet nothing: no object's projected box is near
+// and they point away from the floor. They skip every pass (sky, in most views' upper half).
+// None with lens distortion, where the displacement is not linear in normalized coordinates.
+std::vector<std::uint8_t> SkyBlocks(const ViewSetup& s) {
+  std::vector<std::uint8_t> sky(s.H * s.blocks_per_row, 0);
+  if (s.distorted) return sky;
+  const CameraIntrinsics& K = s.sensor.intrinsics;
+  const Eigen::Matrix3d& R = s.X_BC.linear();
+  const float rise = s.floor.z_m - s.origin_B.z();  // as FloorHits computes it
+  constexpr double kMargin = 5.0;                   // px
+  for (int v = 0; v < s.H; ++v) {
+    for (int b = 0; b < s.blocks_per_row; ++b) {
+      const double u_lo = b * kSkyBlock - kMargin;
+      const double u_hi = std::min(s.W, (b + 1) * kSkyBlock) - 1 + kMargin;
+      const double x_lo = (u_lo - K.cx_px) / K.fx_px, x_hi = (u_hi - K.cx_px) / K.fx_px;
+      const double y_lo = (v - kMargin - K.cy_px) / K.fy_px;
+      const double y_hi = (v + kMargin - K.cy_px) / K.fy_px;
+      // dz is linear in (x, y): its extremes over the block are at the corners. With the camera
+      // above the floor a ray meets it only pointing down (dz < 0), and below it only pointing
+      // up; a margin covers the rays' float rounding.
+      bool floor_clear = s.floor.object < 0 || rise == 0;
+      if (!floor_clear) {
+        floor_clear = true;
+        for (const double x : {x_lo, x_hi}) {
+          for (const double y : {y_lo, y_hi}) {
+            const double dz = R(2, 0) * x + R(2, 1) * y + R(2, 2);
+            floor_clear = floor_clear && (rise < 0 ? dz > 1e-6 : dz < -1e-6);
+          }
+        }
+      }
+      sky[v * s.blocks_per_row + b] = floor_clear && s.grid->ClearOver(x_lo, y_lo, x_hi, y_hi);
+    }
+  }
+  return sky;
+}
+
+ViewSetup PrepareView(const Scene& scene, const SensorModel& sensor, const Eigen::Isometry3d& X_BC,
+                      std::uint64_t seed, int frame, int camera, ViewWorkspace::Impl* w) {
+  const CameraIntrinsics& K = sensor.intrinsics;
+  ViewSetup s{scene, sensor, X_BC};
+  s.W = K.width_px;
+  s.H = K.height_px;
+  s.R_BC = X_BC.linear().cast<float>();
+  s.origin_B = X_BC.translation().cast<float>();
+  s.view_key =
+      StreamKey(seed, static_cast<std::uint64_t>(frame), static_cast<std::uint64_t>(camera));
+  s.centre = &Centres(K, &w->centres);
+  s.distorted = K.HasDistortion();
+  s.inv_fx = static_cast<float>(1 / K.fx_px);
+  s.inv_fy = static_cast<float>(1 / K.fy_px);
+  s.recast_cos = static_cast<float>(std::cos(0.05 / (0.035 + 0.05) * (kPi / 2)));
+  w->grid.Reset(scene.ObjectBoundsCorners(), X_BC, s.centre->extent);
+  s.grid = &w->grid;
+  s.floor = scene.floor();
+  s.light_B = sensor.light_direction_B.normalized().cast<float>();
+  s.materials = MaterialsOf(scene);
+  s.alone_boxes = AloneBoxes(scene, K, X_BC);
+  s.blocks_per_row = (s.W + kSkyBlock - 1) / kSkyBlock;
+  s.surely_sky = SkyBlocks(s);
+  return s;
+}
+
+// Pixels [i0, i1) of the view as sky: no label, black, no return. Every pixel of every buffer is
+// written by this or by the passes, so reused buffers need no clearing.
+void FillSky(const ViewTarget& t, int i0, int i1) {
+  std::fill(t.out.label.begin() + i0, t.out.label.begin() + i1, kLabelNothing);
+  std::fill(t.out.rgb.begin() + 3 * i0, t.out.rgb.begin() + 3 * i1, 0);
+  std::fill(t.depth_m.begin() + i0, t.depth_m.begin() + i1, 0.0f);
+  for (int i = i0; i < i1; ++i) t.cloud.points[i].rgba = 0xff000000u;
+}
+
+// The rays (x/z, y/z, 1) through pixels [base, base + n) displaced by sigma (nu, nv) pixels: not
+// unit length, so a hit's t is its z-depth. Without distortion the displacement is exact in
+// normalized coordinates; with it, the full undistortion runs. Then the floor, for the pixels of
+// the pass (all when `first`, else the num_recast of c.recast); the grid sends those it does not
+// clear to Embree. Last, each hit's incidence.
+void CastRays(const ViewSetup& s, Chunk& c, int base, int n, bool first, int num_recast) {
+  const float* xc = s.centre->x.data() + base;
+  const float* yc = s.centre->y.data() + base;
+  int num_cast = 0;
+  if (s.distorted) {
+    for (int j = 0; j < n; ++j) {
+      const float du = c.sigma[j] * c.nu[j], dv = c.sigma[j] * c.nv[j];
+      Eigen::Vector2f xy(xc[j], yc[j]);
+      if (du != 0 || dv != 0) {
+        const int i = base + j;
+        xy = s.sensor.intrinsics.Undistort(i % s.W + du, i / s.W + dv).cast<float>();
+      }
+      c.x[j] = xy.x();
+      c.y[j] = xy.y();
+    }
+  } else {
+    DisplaceRays(n, xc, yc, c.sigma.data(), c.nu.data(), c.nv.data(), s.inv_fx, s.inv_fy,
+                 c.x.data(), c.y.data());
+  }
+  RotateRays(n, s.R_BC, c.x.data(), c.y.data(), c.dx.data(), c.dy.data(), c.dz.data());
+  if (first) {
+    FloorHits(n, s.floor, s.origin_B, c.dx.data(), c.dy.data(), c.dz.data(), c.object.data(),
+              c.t.data(), c.nz.data());
+    std::fill_n(c.nx.begin(), n, 0.0f);
+    std::fill_n(c.ny.begin(), n, 0.0f);
+    s.grid->Cells(n, c.x.data(), c.y.data(), c.cell.data());
+    for (int j = 0; j < n; ++j) {
+      c.cast[num_cast] = j;  // kept when the cell is marked
+      num_cast += s.grid->MayHitObject(c.cell[j]);
+    }
+  } else {  // only the recast pixels take their new hits
+    FloorHits(n, s.floor, s.origin_B, c.dx.data(), c.dy.data(), c.dz.data(), c.floor_object.data(),
+              c.floor_t.data(), c.floor_nz.data());
+    s.grid->Cells(n, c.x.data(), c.y.data(), c.cell.data());
+    for (int k = 0; k < num_recast; ++k) {
+      const int j = c.recast[k];
+      if (s.grid->MayHitObject(c.cell[j])) {
+        c.cast[num_cast++] = j;
+      } else {
+        c.object[j] = c.floor_object[j];
+        c.t[j] = c.floor_t[j];
+        c.nx[j] = c.ny[j] = 0;
+        c.nz[j] = c.floor_nz[j];
+      }
+    }
+  }
+  for (int k = 0; k < num_cast; ++k) {
+    const int j = c.cast[k];
+    c.cast_dirs[k] = Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]);
+  }
+  s.scene.Intersect(s.origin_B, c.cast_dirs.data(), num_cast, c.cast_hits.data());
+  for (int k = 0; k < num_cast; ++k) {
+    const int j = c.cast[k];
+    const RayHit& hit = c.cast_hits[k];
+    c.object[j] = hit.object;
+    c.t[j] = hit.t;
+    c.nx[j] = hit.normal_B.x();
+    c.ny[j] = hit.normal_B.y();
+    c.nz[j] = hit.normal_B.z();
+  }
+  Incidence(n, c.object.data(), c.nx.data(), c.ny.data(), c.nz.data(), c.dx.data(), c.dy.data(),
+            c.dz.data(), c.cos_theta.data());
+}
+
+// The incidence-dependent part of the lateral sigma matters only near grazing incidence: those
+// hits are cast again with their full sigma (the same normal draws: the same direction of
+// displacement).
+void RecastGrazing(const ViewSetup& s, Chunk& c, int base, int n) {
+  GrazingSigmas(n, c.object.data(), c.cos_theta.data(), s.recast_cos, kLateralSigma0,
+                c.sigma.data(), c.grazing.data());
+  int num_recast = 0;
+  for (int j = 0; j < n; ++j) {
+    c.recast[num_recast] = j;  // kept when grazing
+    num_recast += c.grazing[j];
+  }
+  if (num_recast > 0) CastRays(s, c, base, n, false, num_recast);
+}
+
+// Colour, range, dropout and axial noise of chunk pixels [j0, j1) (from `base`), which have hits.
+void ShadeAndDepth(const ViewSetup& s, const ViewTarget& t, Chunk& c, int base, int j0, int j1) {
+  const NoiseOptions& noise = s.sensor.noise;
+  const Materials& mat = s.materials;
+  std::uint8_t* label = t.out.label.data() + base;
+  std::uint8_t* rgb = t.out.rgb.data() + 3 * base;
+  pcl::PointXYZRGB* points = t.cloud.points.data() + base;
+  const int m = j1 - j0;
+  auto normals = [&](std::uint32_t k, std::vector<float>& g) {
+    NormalsOf(c.lo.data() + j0, c.hi.data() + j0, k, m, c.bits.data(), g.data() + j0);
+  };
+  if (noise.colour_sigma > 0) {
+    normals(kDrawColourR, c.g_r);
+    normals(kDrawColourG, c.g_g);
+    normals(kDrawColourB, c.g_b);
+  }
+  if (noise.dropouts) normals(kDrawAmplitude, c.g_amplitude);
+  if (noise.axial != AxialNoise::kNone) normals(kDrawAxial, c.g_axial);
+  for (int j = j0; j < j1; ++j) label[j] = mat.label[c.object[j] + 1];
+  // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
+  ShadeColours(m, c.object.data() + j0, c.nx.data() + j0, c.ny.data() + j0, c.nz.data() + j0,
+               s.light_B, s.sensor.ambient, s.sensor.diffuse, mat.red.data(), mat.green.data(),
+               mat.blue.data(), noise.colour_sigma, c.g_r.data() + j0, c.g_g.data() + j0,
+               c.g_b.data() + j0, c.r8.data() + j0, c.g8.data() + j0, c.b8.data() + j0);
+  for (int j = j0; j < j1; ++j) {
+    rgb[3 * j] = c.r8[j];
+    rgb[3 * j + 1] = c.g8[j];
+    rgb[3 * j + 2] = c.b8[j];
+    points[j].rgba = 0xff000000u | static_cast<std::uint32_t>(c.r8[j]) << 16 |
+                     static_cast<std::uint32_t>(c.g8[j]) << 8 | c.b8[j];
+  }
+  const double threshold =
+      noise.dropouts ? noise.amplitude_threshold : -std::numeric_limits<double>::infinity();
+  NoisyDepths(noise.axial, m, c.object.data() + j0, c.t.data() + j0, c.cos_theta.data() + j0,
+              mat.albedo.data(), c.g_amplitude.data() + j0, c.g_axial.data() + j0,
+              s.sensor.min_range_m, s.sensor.max_range_m, noise.amplitude_noise, threshold,
+              noise.axial_scale, t.depth_m.data() + base + j0);
+}
+
+// Every pass over the chunk's pixels [s0, s1) (from row v0's first pixel `chunk_base`): draws,
+// cast, recast, then shading and depth over the blocks with a hit (much of a view is sky, whose
+// pixels keep the defaults); the rays' directions are kept for the link-alone pass.
+void RenderSpan(const ViewSetup& s, const ViewTarget& t, Chunk& c, int chunk_base, int s0, int s1) {
+  const int base = chunk_base + s0, n = s1 - s0;
+  for (int j = 0; j < n; ++j) {
+    const std::uint64_t key = Mix64(s.view_key ^ static_cast<std::uint64_t>(base + j));
+    c.lo[j] = static_cast<std::uint32_t>(key);
+    c.hi[j] = static_cast<std::uint32_t>(key >> 32);
+  }
+  const bool lateral = s.sensor.noise.lateral;
+  if (lateral) {
+    NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralU, n, c.bits.data(), c.nu.data());
+    NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralV, n, c.bits.data(), c.nv.data());
+  } else {
+    std::fill_n(c.nu.begin(), n, 0.0f);
+    std::fill_n(c.nv.begin(), n, 0.0f);
+  }
+  std::fill_n(c.sigma.begin(), n, kLateralSigma0);
+  CastRays(s, c, base, n, true, 0);
+  if (lateral) RecastGrazing(s, c, base, n);
+
+  constexpr int kBlock = 64;
+  int span = 0;  // start of the run of blocks with hits being collected
+  for (int b0 = 0; b0 < n; b0 += kBlock) {
+    const int b1 = std::min(n, b0 + kBlock);
+    int hits = 0;
+    for (int j = b0; j < b1; ++j) hits += c.object[j] >= 0;
+    if (hits > 0) continue;
+    if (span < b0) ShadeAndDepth(s, t, c, base, span, b0);
+    FillSky(t, base + b0, base + b1);
+    span = b1;
+  }
+  if (span < n) ShadeAndDepth(s, t, c, base, span, n);
+
+  std::copy_n(c.dx.begin(), n, c.ax.begin() + s0);
+  std::copy_n(c.dy.begin(), n, c.ay.begin() + s0);
+  std::copy_n(c.dz.begin(), n, c.az.begin() + s0);
+}
+
+// Rows [v0, v1), at most kChunkRows: the spans between sky blocks rendered, the sky filled, then
+// the rays that may meet a paper link alone cast against it (counts into alone_hits).
+void RenderChunk(const ViewSetup& s, const ViewTarget& t, Chunk& c, int v0, int v1,
+                 std::array<int, 9>* alone_hits) {
+  const int W = s.W, chunk_base = v0 * W, chunk_n = (v1 - v0) * W;
+  int span = -1;  // start of the run of blocks that need the passes
+  for (int v = v0; v < v1; ++v) {
+    for (int b = 0; b < s.blocks_per_row; ++b) {
+      const int j0 = (v - v0) * W + b * kSkyBlock;
+      const int j1 = j0 + std::min(kSkyBlock, W - b * kSkyBlock);
+      if (!s.surely_sky[v * s.blocks_per_row + b]) {
+        if (span < 0) span = j0;
+        continue;
+      }
+      if (span >= 0) RenderSpan(s, t, c, chunk_base, span, j0);
+      span = -1;
+      FillSky(t, chunk_base + j0, chunk_base + j1);
+    }
+  }
+  if (span >= 0) RenderSpan(s, t, c, chunk_base, span, chunk_n);
+  CountAloneHits(s.scene, s.alone_boxes, s.origin_B, W, v0, v1, t.out.label.data() + chunk_base,
+                 c.ax.data(), c.ay.data(), c.az.data(), &c.alone, alone_hits);
+}
+
+// Flying pixels of row v: an edge pixel's return mixes its depth with its neighbour's across the
+// edge, reading the depths before mixing (so the result does not depend on visiting order), into
+// r.z. `edge`: the largest float not above flying_edge_m.
+void FlyingPixels(const ViewSetup& s, const float* row, int v, float edge, RowScratch& r) {
+  const int W = s.W;
+  std::copy(row, row + W, r.padded.begin() + 1);
+  DepthJumps(W, r.padded.data(), v > 0 ? row - W : r.zeros.data(),
+             v + 1 < s.H ? row + W : r.zeros.data(), edge, r.other.data(), r.candidate.data());
+  for (int u = 0; u < W; ++u) {
+    if ((u & 15) == 0 && u + 16 <= W) {  // most blocks of 16 have no edge
+      std::uint32_t any = 0;
+      for (int k = u; k < u + 16; ++k) any |= r.candidate[k];
+      if (any == 0) {
+        u += 15;
+        continue;
+      }
+    }
+    if (!r.candidate[u]) continue;
+    const PixelRng rng(Mix64(s.view_key ^ static_cast<std::uint64_t>(v * W + u)));
+    if (rng.UniformF(kDrawFlyingChance) < s.sensor.noise.flying_probability) {
+      r.z[u] = row[u] + rng.UniformF(kDrawFlyingMix) * (r.other[u] - row[u]);
+    }
+  }
+}
+
+// Row v's depths r.z quantised (disparity steps for Kinect v1; millimetres), into the depth
+// image and the cloud's points (from the pixel-centre rays, as a real driver computes them);
+// r.valid says which have a return.
+void Quantise(const ViewSetup& s, const ViewTarget& t, int v, RowScratch& r) {
+  const int W = s.W;
+  const SensorModel& sensor = s.sensor;
+  if (sensor.noise.quantise && sensor.quantisation == DepthQuantisation::kDisparity) {
+    const double fb = sensor.intrinsics.fx_px * sensor.disparity_baseline_m;
+    const double step = sensor.disparity_step_px;
+    for (int u = 0; u < W; ++u) {
+      if (r.z[u] > 0) r.z[u] = fb / (std::round(fb / r.z[u] / step) * step);
+    }
+  }
+  MillimetreDepths(W, r.z.data(), sensor.noise.quantise, s.centre->x.data() + v * W,
+                   s.centre->y.data() + v * W, t.out.depth_mm.data() + v * W, r.px.data(),
+                   r.py.data(), r.pz.data(), r.valid.data());
+  pcl::PointXYZRGB* points = t.cloud.points.data() + v * W;
+  for (int u = 0; u < W; ++u) {
+    points[u].x = r.px[u];
+    points[u].y = r.py[u];
+    points[u].z = r.pz[u];
+  }
+}
+
+template <typename F>
+void ParallelRows(int rows, int threads, F body) {
+  if (threads <= 1) {
+    body(0, rows);
+    return;
+  }
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, rows, 8),
+                      [&](const tbb::blocked_range<int>& r) { body(r.begin(), r.end()); });
+  });
+}
+
+// The view's buffers at its size; a cloud nobody else holds is reused (a fresh one costs
+// thousands of page faults).
+ViewTarget TargetOf(const ViewSetup& s, ViewWorkspace::Impl* w, RenderedView* out) {
+  const int N = s.W * s.H;
+  out->depth_mm.resize(N);
+  out->rgb.resize(3 * N);
+  out->label.resize(N);
+  if (!out->cloud || out->cloud.use_count() > 1 ||
+      out->cloud->width != static_cast<unsigned>(s.W) ||
+      out->cloud->height != static_cast<unsigned>(s.H)) {
+    out->cloud = std::make_shared<CloudXYZRGB>(s.W, s.H);
+  }
+  out->cloud->is_dense = false;
+  w->depth_m.resize(N);
+  return {*out, *out->cloud, w->depth_m};
+}
+
+}  // namespace
+
+void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isometry3d& X_BC,
+                std::uint64_t seed, int frame, int camera, int threads, ViewWorkspace* workspace,
+                RenderedView* out) {
+  ViewWorkspace::Impl& w = workspace->impl();
+  const ViewSetup s = PrepareView(scene, sensor, X_BC, seed, frame, camera, &w);
+  const ViewTarget t = TargetOf(s, &w, out);
+
+  std::array<std::atomic<int>, 9> alone_cast_hits{};
+  ParallelRows(s.H, threads, [&](int r0, int r1) {
+    Chunk& c = w.chunks.local();
+    if (c.lo.size() < static_cast<size_t>(kChunkRows * s.W)) c.Resize(kChunkRows * s.W);
+    std::array<int, 9> alone_here{};
+    for (int v0 = r0; v0 < r1; v0 += kChunkRows) {
+      RenderChunk(s, t, c, v0, std::min(r1, v0 + kChunkRows), &alone_here);
+    }
+    for (int l = 0; l < 9; ++l) alone_cast_hits[l] += alone_here[l];  // integer sums
+  });
+
+  const NoiseOptions& noise = sensor.noise;
+  const bool flying = noise.flying_pixels && noise.flying_probability > 0;
+  // jump > flying_edge_m (a double) as a float comparison: the largest float not above it.
+  float edge = static_cast<float>(noise.flying_edge_m);
+  if (edge > noise.flying_edge_m)
+    edge = std::nextafter(edge, -std::numeric_limits<float>::infinity());
+  std::array<std::atomic<int>, kNumLabels> labelled{}, visible{};
+  ParallelRows(s.H, threads, [&](int r0, int r1) {
+    RowScratch& r = w.rows.local();
+    r.Resize(s.W);
+    // Four histograms, by column: consecutive pixels mostly share a label.
+    std::array<std::array<int, kNumLabels>, 4> labelled_here{}, visible_here{};
+    for (int v = r0; v < r1; ++v) {
+      const float* row = t.depth_m.data() + v * s.W;
+      for (int u = 0; u < s.W; ++u) r.z[u] = row[u];
+      if (flying) FlyingPixels(s, row, v, edge, r);
+      Quantise(s, t, v, r);
+      const std::uint8_t* label = out->label.data() + v * s.W;
+      for (int u = 0; u < s.W; ++u) {
+        ++labelled_here[u & 3][label[u]];
+        visible_here[u & 3][label[u]] += r.valid[u];
+      }
+    }
+    for (int l = 0; l < kNumLabels; ++l) {  // integer sums: the same in any order
+      for (int k = 0; k < 4; ++k) {
+        labelled[l] += labelled_here[k][l];
+        visible[l] += visible_here[k][l];
+      }
+    }
+  });
+  for (int l = 0; l < kNumLabels; ++l) {
+    out->labelled_pixels[l] = labelled[l];
+    out->visible_points[l] = visible[l];
+    out->alone_pixels[l] = 0;
+  }
+  for (const AloneBox& box : s.alone_boxes) {
+    out->alone_pixels[box.link] = out->labelled_pixels[box.link] + alone_cast_hits[box.link];
+  }
+}
+
+RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
+                        const Eigen::Isometry3d& X_BC, std::uint64_t seed, int frame, int camera,
+                        int threads) {
+  ViewWorkspace workspace;
+  RenderedView out;
+  RenderView(scene, sensor, X_BC, seed, frame, camera, threads, &workspace, &out);
+  return out;
+}
+
+}  // namespace cylpose::simulator
