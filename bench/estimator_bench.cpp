@@ -1,7 +1,7 @@
 // The estimator end to end and stage by stage on rendered paper-rig frames (Kinect v2 noise):
 //   build/cylpose_bench --benchmark_filter='BM_Estimate|BM_Stage'
 // Named BM_Estimate/<method>/<impl> (DESIGN.md section 5) and BM_Stage/<stage>/<impl>: impl fast
-// (estimator/fast.h) or pcl_reference (PCL's stock classes, as the paper's was), measured in the
+// (estimator/internal/fast_stages.h) or pcl_reference (PCL's stock classes, as the paper's was), measured in the
 // same run.
 #include <benchmark/benchmark.h>
 
@@ -9,9 +9,9 @@
 
 #include "core/units.h"
 #include "estimator/estimator.h"
-#include "estimator/fast.h"
+#include "estimator/internal/fast_stages.h"
 #include "estimator/model_fit.h"
-#include "estimator/stages.h"
+#include "estimator/internal/pcl_stages.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
 
@@ -59,7 +59,7 @@ void BM_Estimate(benchmark::State& state, Method method, Implementation implemen
     sum.normals_ms += e.times.normals_ms;
     sum.fit_ms += e.times.fit_ms;
     sum.model_ms += e.times.model_ms;
-    points += e.cluster_points[0] + e.cluster_points[1] + e.cluster_points[2];
+    for (PaperLink link : kPaintedLinks) points += e.cluster_points[link];
   }
   state.counters["frames_per_s"] =
       benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);

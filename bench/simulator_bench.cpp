@@ -90,7 +90,7 @@ void BM_RenderFrame(benchmark::State& state, bool with_operator) {
   for (auto _ : state) {
     sim.Render(frame, PaperPosture(frame), occluders, &f);
     ++frame;
-    benchmark::DoNotOptimize(f.truth.links[2].visible_points);
+    benchmark::DoNotOptimize(f.truth.links[PaperLink::kShoulder].visible_points);
   }
   state.counters["frames_per_s"] =
       benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);

@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include "core/paper_link.h"
+
 namespace cylpose {
 
 enum class JointStatus { kMeasured, kCompensated, kUnmeasurable };
@@ -54,10 +56,11 @@ struct JointEstimate {
   // One standard deviation of each measured joint's estimate, where the method gives one
   // (model_fit: from the fit's covariance); NaN otherwise.
   JointDeg sigma_deg{kNoJointDeg};
-  // Clusters of paper links 2, 3, 5 (index 0, 1, 2): points before and after outlier removal.
-  std::array<int, 3> cluster_points{};
-  std::array<int, 3> filtered_points{};
-  std::array<CylinderFit, 3> cylinders{};
+  // The painted links' clusters (kPaintedLinks): points before and after outlier removal, and
+  // the cylinders fitted to them.
+  PerPaperLink<int> cluster_points{};
+  PerPaperLink<int> filtered_points{};
+  PerPaperLink<CylinderFit> cylinders{};
   StageTimes times;
   std::string note;  // why a joint is unmeasurable, for a person reading the CSV
 };

@@ -13,7 +13,7 @@
 
 #include "core/dataset_paths.h"
 #include "core/error.h"
-#include "estimator/pcd.h"
+#include "estimator/internal/pcd.h"
 
 namespace cylpose::estimator {
 namespace fs = std::filesystem;
@@ -138,7 +138,7 @@ Observation ReadFrame(const Dataset& dataset, int frame) {
     std::error_code error;
     if (!fs::is_regular_file(path, error)) throw InputError(path.string(), "", "file not found");
     auto cloud = std::make_shared<CloudXYZRGB>();
-    // The header first, checked against the camera before any point is read (estimator/pcd.h:
+    // The header first, checked against the camera before any point is read (estimator/internal/pcd.h:
     // PCL's reader allocates whatever a header claims, and crashes on some malformed ones).
     const PcdHeader header = ReadPcdHeader(path);
     // Organized at the camera's size, as we write them; or, from another recorder, unorganized

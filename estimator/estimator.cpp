@@ -5,10 +5,10 @@
 
 #include "core/error.h"
 #include "core/units.h"
-#include "estimator/angles.h"
-#include "estimator/fast.h"
+#include "estimator/internal/angles.h"
+#include "estimator/internal/fast_stages.h"
 #include "estimator/model_fit.h"
-#include "estimator/stages.h"
+#include "estimator/internal/pcl_stages.h"
 
 namespace cylpose::estimator {
 namespace {
@@ -150,18 +150,18 @@ std::array<Eigen::Vector3d, 3> MeasureWithPcl(const Observation& observation,
 
   t = Clock::now();
   for (int c = 0; c < 3; ++c) {
-    out.cluster_points[c] = static_cast<int>(clusters[c]->size());
+    out.cluster_points[kPaintedLinks[c]] = static_cast<int>(clusters[c]->size());
     if (o.outlier_removal) {
       clusters[c] = RemoveStatisticalOutliers(*clusters[c], o.outlier_k, o.outlier_alpha);
     }
-    out.filtered_points[c] = static_cast<int>(clusters[c]->size());
+    out.filtered_points[kPaintedLinks[c]] = static_cast<int>(clusters[c]->size());
   }
   out.times.filter_ms = MsSince(t);
 
   std::array<Normals::Ptr, 3> normals;
   t = Clock::now();
   for (int c = 0; c < 3; ++c) {
-    if (!ShouldFit(out, c, o)) continue;
+    if (!ShouldFit(out, kPaintedLinks[c], o)) continue;
     const int k = o.adaptive_normals
                       ? AdaptiveNeighbourCount(*clusters[c], o.expected_radius_m[c],
                                                o.patch_fraction, o.adaptive_k_min, o.adaptive_k_max)
@@ -172,7 +172,9 @@ std::array<Eigen::Vector3d, 3> MeasureWithPcl(const Observation& observation,
 
   t = Clock::now();
   for (int c = 0; c < 3; ++c) {
-    if (ShouldFit(out, c, o)) out.cylinders[c] = FitCylinder(*clusters[c], *normals[c], o);
+    if (ShouldFit(out, kPaintedLinks[c], o)) {
+      out.cylinders[kPaintedLinks[c]] = FitCylinder(*clusters[c], *normals[c], o);
+    }
   }
   out.times.fit_ms = MsSince(t);
   std::array<Eigen::Vector3d, 3> centre;
@@ -196,14 +198,14 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
   // Every cluster with enough points got a cylinder; under compensation link 2's is only the
   // fallback for when links 3 and 5 leave its axis undetermined.
   std::array<bool, 3> fit_it{};
-  for (int c = 0; c < 3; ++c) fit_it[c] = ShouldFit(out, c, o);
+  for (int c = 0; c < 3; ++c) fit_it[c] = ShouldFit(out, kPaintedLinks[c], o);
   const bool compensate_link2 =
-      o.compensation && out.filtered_points[0] < o.compensation_min_points;
+      o.compensation && out.filtered_points[PaperLink::kShoulder] < o.compensation_min_points;
 
   auto t = Clock::now();
-  CylinderFit& l2 = out.cylinders[0];
-  CylinderFit& l3 = out.cylinders[1];
-  CylinderFit& l5 = out.cylinders[2];
+  CylinderFit& l2 = out.cylinders[PaperLink::kShoulder];
+  CylinderFit& l3 = out.cylinders[PaperLink::kUpperArm];
+  CylinderFit& l5 = out.cylinders[PaperLink::kForearm];
   auto flip_unless = [](CylinderFit* fit, bool keep) {
     if (keep) return;
     fit->point_B += fit->length_m * fit->axis_B;  // the same segment, from its other end
@@ -213,7 +215,7 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
     if (l2.valid) flip_unless(&l2, Horizontal(l2.axis_B).dot(Horizontal(centre[0])) > 0);
     if (l3.valid) {
       // Proximal -> distal: from link 2's centre if it was seen, else back from link 5's.
-      const bool have2 = out.filtered_points[0] >= o.min_cluster_points;
+      const bool have2 = out.filtered_points[PaperLink::kShoulder] >= o.min_cluster_points;
       const Eigen::Vector3d toward =
           have2 ? centre[1] - centre[0]
                 : (l5.valid ? centre[2] - centre[1] : centre[1] - Eigen::Vector3d(0, 0, 0.089159));
@@ -268,13 +270,17 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
   out.times.angles_ms = MsSince(t);
   out.times.total_ms = MsSince(start);
 
-  const char* names[3] = {"link 2", "link 3", "link 5"};
   for (int c = 0; c < 3; ++c) {
-    if (out.cylinders[c].valid || (c == 0 && q1_status == JointStatus::kCompensated)) continue;
+    const PaperLink link = kPaintedLinks[c];
+    if (out.cylinders[link].valid ||
+        (link == PaperLink::kShoulder && q1_status == JointStatus::kCompensated)) {
+      continue;
+    }
     if (!out.note.empty()) out.note += "; ";
-    out.note += std::string(names[c]) + (fit_it[c] ? ": no cylinder found"
-                                                   : ": " + std::to_string(out.filtered_points[c]) +
-                                                         " points, too few to fit");
+    out.note += "link " + std::to_string(Number(link)) +
+                (fit_it[c] ? ": no cylinder found"
+                           : ": " + std::to_string(out.filtered_points[link]) +
+                                 " points, too few to fit");
   }
   return out;
 }

@@ -1,7 +1,7 @@
 #pragma once
 // Posture of the UR5's joints 1-3 from the merged clouds of calibrated RGB-D cameras, by the two
 // methods of Shi et al. 2019 (DESIGN.md section 3). Only core types here; PCL stays in the
-// sources and in estimator/stages.h.
+// sources and in estimator/internal/pcl_stages.h.
 //
 // Pipeline: merge the views into the base frame B -> crop to the workspace -> split by colour
 // into clusters of paper links 2 (blue), 3 (red), 5 (green) -> [proposed: statistical outlier
@@ -39,7 +39,7 @@ enum class Method { kOriginal, kProposed, kModelFit };
 //   kFast          image-space neighbourhoods on each organized view, own RANSAC and
 //                  Gauss-Newton cylinder refinement (estimator/fast.cpp);
 //   kPclReference  PCL's stock classes on the merged cloud, as the paper did: kd-tree normals,
-//                  StatisticalOutlierRemoval, SACSegmentationFromNormals (estimator/stages.h).
+//                  StatisticalOutlierRemoval, SACSegmentationFromNormals (estimator/internal/pcl_stages.h).
 // Both compute the same method; the reference is the baseline every speed figure is compared
 // against and the fast one is checked against it for accuracy.
 enum class Implementation { kFast, kPclReference };

@@ -8,8 +8,8 @@
 
 #include "core/error.h"
 #include "core/units.h"
-#include "estimator/fast.h"
-#include "estimator/stages.h"
+#include "estimator/internal/fast_stages.h"
+#include "estimator/internal/pcl_stages.h"
 #include "robots/kinematic_model.h"
 
 namespace cylpose::estimator {

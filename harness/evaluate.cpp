@@ -79,7 +79,7 @@ int EvaluateFrames(const FrameRun& run, int threads, int already_done) {
         const int k = run.todo[t], f = run.frames[k];
         sim.Render(f, run.scenario.postures_rad[f], run.scenario.OccludersAt(f), &frame);
         const JointDeg truth = TruthDeg(frame);
-        const int link2 = frame.truth.links[2].visible_points;
+        const int link2 = frame.truth.links[PaperLink::kShoulder].visible_points;
         for (size_t m = 0; m < run.methods.size(); ++m) {
           const JointEstimate e = run.estimators[m].Estimate(frame.observation);
           run.rows[k].push_back(reports::MakeErrorRow(f, run.methods[m], truth, e, link2,

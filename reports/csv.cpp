@@ -233,7 +233,7 @@ std::string EstimatesCsvHeader(int num_joints) {
 std::string EstimatesCsvRow(int frame, const JointEstimate& e) {
   std::string line = std::to_string(frame) + EstimateFields(e, 0, kPaperJoints);
   line += "," + Fixed(e.times.total_ms, 3);
-  for (int points : e.filtered_points) line += "," + std::to_string(points);
+  for (PaperLink link : kPaintedLinks) line += "," + std::to_string(e.filtered_points[link]);
   if (e.num_joints > kPaperJoints) {
     line += EstimateFields(e, kPaperJoints, kMaxJoints) + SigmaFields(e);
   }

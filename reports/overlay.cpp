@@ -26,7 +26,7 @@ std::vector<std::uint8_t> OverlayPng(const View& view, const JointEstimate& esti
     return cv::Point(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y())));
   };
   for (int c = 0; c < 3; ++c) {
-    const CylinderFit& fit = estimate.cylinders[c];
+    const CylinderFit& fit = estimate.cylinders[kPaintedLinks[c]];
     if (!fit.valid) continue;
     const Eigen::Vector3d a = X_CB * fit.point_B;
     const Eigen::Vector3d b = X_CB * (fit.point_B + fit.length_m * fit.axis_B);

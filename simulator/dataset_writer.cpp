@@ -107,8 +107,8 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int jo
 std::string DatasetWriter::FramesCsvHeader(int joint_count) {
   std::string header = "frame";
   for (int j = 1; j <= joint_count; ++j) header += ",q" + std::to_string(j) + "_deg";
-  for (int link : {2, 3, 5}) {
-    const std::string l = "link" + std::to_string(link);
+  for (PaperLink link : kPaintedLinks) {
+    const std::string l = "link" + std::to_string(Number(link));
     header += "," + l + "_visible_points," + l + "_visible_fraction";
   }
   return header;
@@ -121,7 +121,7 @@ std::string DatasetWriter::FramesCsvRow(const FrameTruth& truth) {
   row << std::setprecision(17);
   for (int j = 0; j < truth.q_rad.size(); ++j) row << "," << RadToDeg(truth.q_rad[j]);
   row << std::setprecision(6);
-  for (int link : {2, 3, 5}) {
+  for (PaperLink link : kPaintedLinks) {
     row << "," << truth.links[link].visible_points << "," << truth.links[link].visible_fraction;
   }
   return row.str();

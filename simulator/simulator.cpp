@@ -68,14 +68,14 @@ void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
     view.depth_mm = std::move(r.depth_mm);
     view.rgb = std::move(r.rgb);
     out->labels[c] = std::move(r.label);
-    for (int link = 1; link <= 8; ++link) {
+    for (PaperLink link : kAllPaperLinks) {  // the label of a paper link is its number
       LinkTruth& t = out->truth.links[link];
-      t.visible_points += r.visible_points[link];
-      t.visible_pixels += r.labelled_pixels[link];
-      t.alone_pixels += r.alone_pixels[link];
+      t.visible_points += r.visible_points[Number(link)];
+      t.visible_pixels += r.labelled_pixels[Number(link)];
+      t.alone_pixels += r.alone_pixels[Number(link)];
     }
   }
-  for (LinkTruth& t : out->truth.links) {
+  for (LinkTruth& t : out->truth.links.by_number) {
     t.visible_fraction =
         t.alone_pixels > 0 ? static_cast<double>(t.visible_pixels) / t.alone_pixels : 0.0;
   }

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "core/observation.h"
+#include "core/paper_link.h"
 #include "robots/kinematic_model.h"
 #include "simulator/rig.h"
 #include "simulator/scene.h"
@@ -27,7 +28,7 @@ struct LinkTruth {
 struct FrameTruth {
   int frame{0};
   Eigen::VectorXd q_rad;
-  std::array<LinkTruth, 9> links{};  // indexed by paper link 1-8; [0] unused
+  PerPaperLink<LinkTruth> links{};
 };
 
 struct RenderedFrame {

@@ -12,8 +12,8 @@
 
 #include "core/observation.h"
 #include "core/units.h"
-#include "estimator/angles.h"
-#include "estimator/stages.h"
+#include "estimator/internal/angles.h"
+#include "estimator/internal/pcl_stages.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
 #include "tests/support/paper_rig.h"
@@ -74,7 +74,7 @@ std::vector<Trial> RunRandomPostures(bool noise, int count, std::uint64_t seed,
     Trial t;
     t.q = Posture(q1(rng), q2(rng), q3(rng));
     const simulator::RenderedFrame frame = sim.Render(i, t.q);
-    t.link2_points = frame.truth.links[2].visible_points;
+    t.link2_points = frame.truth.links[PaperLink::kShoulder].visible_points;
     t.original =
         Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kOriginal, implementation));
     t.proposed =
@@ -173,7 +173,7 @@ TEST(Estimator, OccludedLinkTwoIsCompensated) {
   X_BF.translation() = Eigen::Vector3d(0.1, -0.7, -0.7);
   const Eigen::VectorXd q = Posture(-45, -45, 30);
   const simulator::RenderedFrame frame = sim.Render(0, q, simulator::HumanOperator(X_BF));
-  ASSERT_LT(frame.truth.links[2].visible_points, 500);
+  ASSERT_LT(frame.truth.links[PaperLink::kShoulder].visible_points, 500);
   const JointEstimate proposed =
       Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kProposed));
   const JointEstimate original =
@@ -184,7 +184,7 @@ TEST(Estimator, OccludedLinkTwoIsCompensated) {
   EXPECT_LT(std::abs(WrappedErrorDeg(30, proposed.q_deg[2])), 2.0);
   EXPECT_NE(original.status[0], JointStatus::kCompensated);  // the original never compensates
   std::printf("link 2 with %d points: proposed q1 %.2f (%s), original q1 %s%.2f (%s); truth -45\n",
-              frame.truth.links[2].visible_points, proposed.q_deg[0], ToString(proposed.status[0]),
+              frame.truth.links[PaperLink::kShoulder].visible_points, proposed.q_deg[0], ToString(proposed.status[0]),
               "", original.q_deg[0], ToString(original.status[0]));
 }
 
@@ -207,7 +207,7 @@ TEST(Estimator, WithoutLinkThreeJointsTwoAndThreeAreUnmeasurable) {
   for (Method method : {Method::kOriginal, Method::kProposed}) {
     const JointEstimate e =
         Estimate(WithoutLinkThree(frame.observation), EstimatorOptions::ForMethod(method));
-    EXPECT_EQ(e.cluster_points[1], 0);
+    EXPECT_EQ(e.cluster_points[PaperLink::kUpperArm], 0);
     for (int j : {1, 2}) {
       EXPECT_EQ(e.status[j], JointStatus::kUnmeasurable) << ToString(method) << " q" << j + 1;
       EXPECT_TRUE(std::isnan(e.q_deg[j]));
@@ -342,7 +342,7 @@ TEST(Estimator, HostileCloudsGiveUnmeasurableJointsOrFiniteAngles) {
                                (width ? "organized, " : "unorganized, ") + ToString(method);
       ExpectUnmeasurableOrFinite(e, what);
       EXPECT_EQ(e.status[2], JointStatus::kUnmeasurable) << what;
-      EXPECT_LE(e.cluster_points[0], 100000) << what << ": thinned";
+      EXPECT_LE(e.cluster_points[PaperLink::kShoulder], 100000) << what << ": thinned";
     }
   }
 }
@@ -362,7 +362,7 @@ TEST(Estimator, ThinnedClustersStillGiveTheAngles) {
     o.max_cluster_points = 300;
     const JointEstimate e = Estimate(frame.observation, o);
     for (int j = 0; j < 3; ++j) {
-      EXPECT_LE(e.cluster_points[j], 300) << ToString(impl);
+      EXPECT_LE(e.cluster_points[kPaintedLinks[j]], 300) << ToString(impl);
       ASSERT_NE(e.status[j], JointStatus::kUnmeasurable) << ToString(impl) << " q" << j + 1;
       EXPECT_NEAR(WrappedErrorDeg(RadToDeg(q[j]), e.q_deg[j]), 0, 1.0)
           << ToString(impl) << " q" << j + 1;

@@ -1,6 +1,6 @@
 // Our PCD reader against PCL's, the reference: clouds PCL writes in each of its three encodings
 // read back point for point the same; and what our reader refuses.
-#include "estimator/pcd.h"
+#include "estimator/internal/pcd.h"
 
 #include <cmath>
 #include <cstring>

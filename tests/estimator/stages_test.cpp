@@ -1,5 +1,5 @@
 // Each estimator stage on inputs whose answer is known.
-#include "estimator/stages.h"
+#include "estimator/internal/pcl_stages.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "core/units.h"
-#include "estimator/fast.h"
+#include "estimator/internal/fast_stages.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
 

@@ -108,7 +108,7 @@ TEST(Scenario, OcclusionHeavyHidesLinkTwoInAtLeastFortyPercentOfFrames) {
   int hidden = 0;
   for (int f = 0; f < s.num_frames(); ++f) {
     sim.Render(f, s.postures_rad[f], s.OccludersAt(f), &frame);
-    hidden += frame.truth.links[2].visible_points < 500;
+    hidden += frame.truth.links[PaperLink::kShoulder].visible_points < 500;
   }
   std::printf("occlusion_heavy: %d of %d frames with link 2 under 500 points\n", hidden,
               s.num_frames());

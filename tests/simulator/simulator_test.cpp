@@ -44,8 +44,8 @@ TEST(Simulator, AnOperatorInFrontOfLinkTwoLowersItsVisibleFractionAndCountsMatch
   Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
   X_BF.translation() = Eigen::Vector3d(0.1, -0.7, -0.7);
   const RenderedFrame occluded = sim.Render(0, q, HumanOperator(X_BF));
-  const LinkTruth& before = free.truth.links[2];
-  const LinkTruth& after = occluded.truth.links[2];
+  const LinkTruth& before = free.truth.links[PaperLink::kShoulder];
+  const LinkTruth& after = occluded.truth.links[PaperLink::kShoulder];
   std::printf("link 2: visible fraction %.3f -> %.3f, points %d -> %d\n", before.visible_fraction,
               after.visible_fraction, before.visible_points, after.visible_points);
   // Alone, the housing's inner half (inside the pan housing) would show too: about half of it
@@ -55,23 +55,23 @@ TEST(Simulator, AnOperatorInFrontOfLinkTwoLowersItsVisibleFractionAndCountsMatch
   // What it would cover alone barely changes: the same jittered rays, except the few that are
   // re-cast with a grazing-incidence sigma, which depends on what the ray hit first.
   EXPECT_NEAR(after.alone_pixels, before.alone_pixels, 0.02 * before.alone_pixels);
-  for (int link = 1; link <= 8; ++link) {
+  for (PaperLink link : kAllPaperLinks) {
     EXPECT_LE(free.truth.links[link].visible_pixels, free.truth.links[link].alone_pixels);
   }
   // Recount from the label images and clouds.
   for (const RenderedFrame* frame : {&free, &occluded}) {
-    for (int link = 1; link <= 8; ++link) {
+    for (PaperLink link : kAllPaperLinks) {
       int points = 0, pixels = 0;
       for (size_t v = 0; v < frame->labels.size(); ++v) {
         const auto& cloud = *frame->observation.views[v].cloud;
         for (size_t i = 0; i < frame->labels[v].size(); ++i) {
-          if (frame->labels[v][i] != link) continue;
+          if (frame->labels[v][i] != Number(link)) continue;
           ++pixels;
           points += std::isfinite(cloud[i].z);
         }
       }
-      EXPECT_EQ(points, frame->truth.links[link].visible_points) << "link " << link;
-      EXPECT_EQ(pixels, frame->truth.links[link].visible_pixels) << "link " << link;
+      EXPECT_EQ(points, frame->truth.links[link].visible_points) << "link " << Number(link);
+      EXPECT_EQ(pixels, frame->truth.links[link].visible_pixels) << "link " << Number(link);
     }
   }
 }
@@ -121,7 +121,7 @@ TEST(Simulator, ReusedBuffersGiveTheSameFrameAsFreshOnes) {
     }
     EXPECT_EQ(differing, 0);
   }
-  for (int link = 1; link <= 8; ++link) {
+  for (PaperLink link : kAllPaperLinks) {
     EXPECT_EQ(reused.truth.links[link].visible_points, fresh.truth.links[link].visible_points);
     EXPECT_EQ(reused.truth.links[link].alone_pixels, fresh.truth.links[link].alone_pixels);
   }

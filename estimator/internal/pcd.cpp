@@ -1,4 +1,4 @@
-#include "estimator/pcd.h"
+#include "estimator/internal/pcd.h"
 
 #include <cstring>
 #include <fstream>

@@ -5,10 +5,8 @@
 // Instead of kd-tree searches on the merged cloud it works on each organized view: a point's
 // neighbours are the same cluster's points nearest to it in the image (a spiral of pixel
 // offsets), which is what a k-nearest search on one view's surface finds, at a fraction of the
-// cost. Segmentation, merging and cropping are one pass over the pixels; the cylinder is PCL's
-// model (two points and normals, the same weighted inlier test) found by RANSAC with adaptive
-// termination and hypotheses scored on a subsample, then refined by Gauss-Newton on the
-// point-to-surface distance over all inliers.
+// cost. Segmentation, merging and cropping are one pass over the pixels; the cylinder comes from
+// estimator/internal/cylinder_ransac.h.
 
 #include <array>
 #include <chrono>
@@ -21,6 +19,7 @@
 #include "core/joint_estimate.h"
 #include "core/observation.h"
 #include "estimator/estimator.h"
+#include "estimator/internal/cylinder_ransac.h"
 
 namespace cylpose::estimator {
 
@@ -30,9 +29,9 @@ inline double MsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-// A cluster is fitted when it keeps at least min_cluster_points after filtering.
-inline bool ShouldFit(const JointEstimate& e, int cluster, const EstimatorOptions& o) {
-  return e.filtered_points[cluster] >= o.min_cluster_points;
+// A painted link's cluster is fitted when it keeps at least min_cluster_points after filtering.
+inline bool ShouldFit(const JointEstimate& e, PaperLink link, const EstimatorOptions& o) {
+  return e.filtered_points[link] >= o.min_cluster_points;
 }
 
 namespace fast {
@@ -84,12 +83,6 @@ bool Organized(const Observation& observation);
 // characteristic polynomial, the vector from cross products, no trigonometry; Eigen's solver
 // where the two smallest eigenvalues nearly coincide.
 Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& covariance);
-
-// RANSAC + Gauss-Newton cylinder on points with normals (exposed for the tests and benchmarks).
-// Deterministic: the samples come from `seed`.
-CylinderFit FitCylinder(const std::vector<Eigen::Vector3f>& points,
-                        const std::vector<Eigen::Vector3f>& normals, const EstimatorOptions& o,
-                        std::uint64_t seed);
 
 }  // namespace fast
 }  // namespace cylpose::estimator

@@ -1,4 +1,4 @@
-#include "estimator/stages.h"
+#include "estimator/internal/pcl_stages.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,8 @@
 #pragma once
-// The estimator's stages as separate functions, on PCL clouds. Included by estimator.cpp and
-// the tests; keep it out of headers that many files include (it pulls in PCL).
+// The estimator's stages as PCL's stock classes run them on the merged cloud
+// (Implementation::kPclReference, as the paper did), separate functions on PCL clouds; the
+// oracle of the fast stages in the tests. Internal to estimator/; keep it out of headers that
+// many files include (it pulls in PCL).
 
 #include <algorithm>
 #include <array>

@@ -1,0 +1,195 @@
+#include "estimator/internal/cylinder_ransac.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+
+namespace cylpose::estimator::fast {
+namespace {
+
+struct Model {
+  Eigen::Vector3d point, axis;  // axis unit
+  double radius{0};
+};
+
+// PCL's cylinder from two points and their normals: the axis is the common perpendicular of the
+// two normal lines, the radius the first point's distance from it.
+bool ModelFromSamples(const Eigen::Vector3d& p1, const Eigen::Vector3d& n1,
+                      const Eigen::Vector3d& p2, const Eigen::Vector3d& n2, Model* m) {
+  const double a = n1.dot(n1), b = n1.dot(n2), c = n2.dot(n2);
+  const Eigen::Vector3d w = p1 - p2;
+  const double d = n1.dot(w), e = n2.dot(w);
+  const double denominator = a * c - b * b;
+  if (denominator < 1e-8) return false;  // parallel normals: no unique axis
+  const double sc = (b * e - c * d) / denominator, tc = (a * e - b * d) / denominator;
+  m->point = 0.5 * (p1 + sc * n1 + p2 + tc * n2);
+  m->axis = n1.cross(n2).normalized();
+  const Eigen::Vector3d q = p1 - m->point;
+  m->radius = (q - q.dot(m->axis) * m->axis).norm();
+  return std::isfinite(m->radius);
+}
+
+// PCL's weighted inlier test: w * (angle between normal and radial direction, folded to
+// [0, pi/2]) + (1 - w) * |distance to the axis - radius| below the threshold.
+bool IsInlier(const Model& m, const Eigen::Vector3f& p, const Eigen::Vector3f& n, double w,
+              double threshold) {
+  const Eigen::Vector3d q = p.cast<double>() - m.point;
+  const Eigen::Vector3d radial = q - q.dot(m.axis) * m.axis;
+  const double distance = radial.norm();
+  const double euclid = (1 - w) * std::abs(distance - m.radius);
+  if (euclid >= threshold) return false;
+  if (distance <= 0) return false;
+  const double cosine = std::min(1.0, std::abs(n.cast<double>().dot(radial)) / distance);
+  return w * std::acos(cosine) + euclid < threshold;
+}
+
+// Levenberg-Marquardt on sum (|radial_i| - r)^2 over the inliers, with the axis moved in its
+// normal plane and turned about two perpendicular directions (5 parameters, analytic Jacobian).
+Model Refine(const Model& start, const std::vector<Eigen::Vector3f>& points,
+             const std::vector<int>& inliers) {
+  Model m = start;
+  const auto cost = [&](const Model& model) {
+    double total = 0;
+    for (int i : inliers) {
+      const Eigen::Vector3d q = points[i].cast<double>() - model.point;
+      const double r = (q - q.dot(model.axis) * model.axis).norm() - model.radius;
+      total += r * r;
+    }
+    return total;
+  };
+  double current = cost(m), lambda = 1e-3;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    const Eigen::Vector3d u = m.axis.unitOrthogonal(), v = m.axis.cross(u);
+    Eigen::Matrix<double, 5, 5> H = Eigen::Matrix<double, 5, 5>::Zero();
+    Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
+    for (int i : inliers) {
+      const Eigen::Vector3d q = points[i].cast<double>() - m.point;
+      const double along = q.dot(m.axis);
+      const Eigen::Vector3d radial = q - along * m.axis;
+      const double distance = radial.norm();
+      if (distance <= 1e-12) continue;
+      const Eigen::Vector3d e = radial / distance;
+      Eigen::Matrix<double, 5, 1> J;
+      J << -e.dot(u), -e.dot(v), -along * e.dot(u), -along * e.dot(v), -1.0;
+      H += J * J.transpose();
+      g += J * (distance - m.radius);
+    }
+    bool improved = false;
+    for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
+      Eigen::Matrix<double, 5, 5> A = H;
+      A.diagonal() *= 1 + lambda;
+      const Eigen::Matrix<double, 5, 1> step = A.ldlt().solve(-g);
+      if (!step.allFinite()) return m;
+      Model next;
+      next.point = m.point + step[0] * u + step[1] * v;
+      next.axis = (m.axis + step[2] * u + step[3] * v).normalized();
+      next.radius = m.radius + step[4];
+      const double c = cost(next);
+      if (c < current) {
+        const bool converged = current - c < 1e-12 * (1 + current) || step.norm() < 1e-12;
+        m = next;
+        current = c;
+        lambda = std::max(1e-9, lambda / 10);
+        improved = true;
+        if (converged) return m;
+      } else {
+        lambda *= 10;
+      }
+    }
+    if (!improved) break;
+  }
+  return m;
+}
+
+std::uint64_t SplitMix64(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
+
+CylinderFit FitCylinder(const std::vector<Eigen::Vector3f>& points,
+                        const std::vector<Eigen::Vector3f>& normals, const EstimatorOptions& o,
+                        std::uint64_t seed) {
+  CylinderFit fit;
+  if (points.size() < 3 || normals.size() != points.size()) return fit;
+  Eigen::AlignedBox3f box;
+  for (const Eigen::Vector3f& p : points) box.extend(p);
+  if (box.diagonal().norm() < 0.005f) return fit;  // a few millimetres hold no cylinder
+  std::vector<int> usable;
+  for (int i = 0; i < static_cast<int>(points.size()); ++i) {
+    if (normals[i].allFinite()) usable.push_back(i);
+  }
+  if (usable.size() < 2) return fit;
+  // Hypotheses are scored on an evenly spread subsample; the winner on every point.
+  const size_t kScored = 256;
+  std::vector<int> scored;
+  const size_t stride = std::max<size_t>(1, usable.size() / kScored);
+  for (size_t k = 0; k < usable.size(); k += stride) scored.push_back(usable[k]);
+  const double w = o.normal_distance_weight, threshold = o.distance_threshold_m;
+  std::uint64_t state = seed;
+  Model best;
+  int best_score = 0;
+  double needed = o.max_iterations;
+  int iterations = 0, skipped = 0;
+  const int U = static_cast<int>(usable.size());
+  while (iterations < needed && iterations < o.max_iterations && skipped < 10 * o.max_iterations) {
+    const int i = usable[SplitMix64(state) % U], j = usable[SplitMix64(state) % U];
+    Model m;
+    if (i == j ||
+        !ModelFromSamples(points[i].cast<double>(), normals[i].cast<double>(),
+                          points[j].cast<double>(), normals[j].cast<double>(), &m) ||
+        m.radius < o.radius_min_m || m.radius > o.radius_max_m) {
+      ++skipped;
+      continue;
+    }
+    ++iterations;
+    int score = 0;
+    for (int k : scored) score += IsInlier(m, points[k], normals[k], w, threshold);
+    if (score > best_score) {
+      best = m;
+      best_score = score;
+      // RANSAC's adaptive termination (PCL's, with its probability 0.99) for 2-point samples.
+      const double ratio = static_cast<double>(score) / scored.size();
+      const double p_bad = std::clamp(1 - ratio * ratio, 1e-12, 1 - 1e-12);
+      needed = std::log(1 - 0.99) / std::log(p_bad);
+    }
+  }
+  if (best_score == 0) return fit;
+  const auto select = [&](const Model& m) {
+    std::vector<int> inliers;
+    for (int k : usable) {
+      if (IsInlier(m, points[k], normals[k], w, threshold)) inliers.push_back(k);
+    }
+    return inliers;
+  };
+  std::vector<int> inliers = select(best);
+  if (inliers.size() >= 5) {
+    const Model refined = Refine(best, points, inliers);
+    if (refined.point.allFinite() && refined.axis.allFinite() && std::isfinite(refined.radius)) {
+      best = refined;
+      inliers = select(best);  // PCL re-selects the inliers of the refined model too
+    }
+  }
+  if (inliers.empty()) return fit;
+  double t_min = std::numeric_limits<double>::infinity(), t_max = -t_min;
+  for (int k : inliers) {
+    const double t = (points[k].cast<double>() - best.point).dot(best.axis);
+    t_min = std::min(t_min, t);
+    t_max = std::max(t_max, t);
+  }
+  fit.valid = true;
+  fit.axis_B = best.axis;
+  fit.point_B = best.point + t_min * best.axis;
+  fit.length_m = t_max - t_min;
+  fit.radius_m = best.radius;
+  fit.inliers = static_cast<int>(inliers.size());
+  return fit;
+}
+
+}  // namespace cylpose::estimator::fast
