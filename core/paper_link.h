@@ -35,7 +35,6 @@ template <typename T>
 struct PerPaperLink {
   T& operator[](PaperLink link) { return by_number[Number(link)]; }
   const T& operator[](PaperLink link) const { return by_number[Number(link)]; }
-  bool operator==(const PerPaperLink&) const = default;
 
   std::array<T, kNumPaperLinks + 1> by_number{};  // [0]: no link
 };

@@ -12,6 +12,7 @@ void OnSignal(int signal) { g_signal = signal; }
 }  // namespace
 
 void InstallInterruptHandlers() {
+  g_signal = 0;  // what InterruptSignal() reports is since this call
   struct sigaction action {};
   action.sa_handler = OnSignal;
   sigemptyset(&action.sa_mask);

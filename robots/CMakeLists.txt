@@ -1,5 +1,5 @@
 cylpose_library(robots
-  SOURCES urdf.cpp kinematic_model.cpp mesh.cpp
+  SOURCES urdf.cpp kinematic_model.cpp mesh.cpp signed_distance.cpp
   PUBLIC cylpose::core
   PRIVATE urdfdom::urdfdom_model assimp::assimp)
 # Where the shipped robot descriptions live, for tools and tests that default to them.

@@ -1,4 +1,4 @@
-// Each estimator stage on inputs whose answer is known.
+// PCL's stock stages on inputs whose answer is known.
 #include "estimator/internal/pcl_stages.h"
 
 #include <algorithm>
@@ -9,37 +9,15 @@
 #include <Eigen/Geometry>
 
 #include "core/units.h"
-#include "estimator/internal/fast_stages.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
+#include "tests/support/clouds.h"
 
 namespace cylpose::estimator {
 namespace {
 
-pcl::PointXYZRGB Point(const Eigen::Vector3d& p, std::uint8_t r = 200, std::uint8_t g = 20,
-                       std::uint8_t b = 20) {
-  pcl::PointXYZRGB q;
-  q.getVector3fMap() = p.cast<float>();
-  q.r = r;
-  q.g = g;
-  q.b = b;
-  return q;
-}
-
-// The side of a cylinder facing one way (half its circumference), with radial Gaussian noise.
-Cloud HalfCylinder(const Eigen::Vector3d& axis, double radius, double length, int n, double noise_m,
-                   std::mt19937_64* rng) {
-  const Eigen::Vector3d a = axis.normalized(), u = a.unitOrthogonal(), v = a.cross(u);
-  std::uniform_real_distribution<double> along(-length / 2, length / 2), angle(0, kPi);
-  std::normal_distribution<double> radial(0, noise_m);
-  Cloud cloud;
-  for (int i = 0; i < n; ++i) {
-    const double t = angle(*rng);
-    cloud.push_back(Point(Eigen::Vector3d(0.1, -0.2, 0.4) + along(*rng) * a +
-                          (radius + radial(*rng)) * (std::cos(t) * u + std::sin(t) * v)));
-  }
-  return cloud;
-}
+using testing::HalfCylinder;
+using testing::Point;
 
 TEST(FitCylinder, RecoversTheAxisOfAHalfVisibleNoisyCylinder) {
   std::mt19937_64 rng(42);
@@ -64,97 +42,6 @@ TEST(FitCylinder, RecoversTheAxisOfAHalfVisibleNoisyCylinder) {
 
 // The fast implementation's RANSAC + Gauss-Newton on the same points and normals: as accurate
 // as PCL's (the same bars), deterministic for a seed, and no cylinder from too little.
-TEST(SmallestEigenvector, AgreesWithEigensSolverOnCovariances) {
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> unit(-1, 1);
-  for (int trial = 0; trial < 2000; ++trial) {
-    const Eigen::Matrix3d R = Eigen::Quaterniond(unit(rng), unit(rng), unit(rng), unit(rng))
-                                  .normalized()
-                                  .toRotationMatrix();
-    // Scales from a patch of millimetres to a metre; the smallest eigenvalue from exactly 0 (a
-    // noise-free plane) to half the middle one (a noisy patch), the gap that sets the accuracy.
-    const double scale = std::pow(10.0, -6 + 6 * (unit(rng) + 1) / 2);
-    const double l2 = scale, l1 = scale * (0.05 + 0.95 * (unit(rng) + 1) / 2);
-    const double l0 = trial % 10 == 0 ? 0.0 : l1 * 0.5 * (unit(rng) + 1) / 2;
-    const Eigen::Matrix3d c = R * Eigen::Vector3d(l0, l1, l2).asDiagonal() * R.transpose();
-    const Eigen::Vector3d n = fast::SmallestEigenvector(c);
-    ASSERT_NEAR(n.norm(), 1.0, 1e-12);
-    // The eigenvector is known to rounding over the gap: 1e-9 leaves a margin of about 100
-    // over double rounding at a gap of half the eigenvalue.
-    EXPECT_GT(std::abs(n.dot(R.col(0))), 1 - 1e-9) << "trial " << trial;
-  }
-  // Two smallest eigenvalues equal (points on a line): any unit vector orthogonal to the line.
-  const Eigen::Matrix3d line = Eigen::Vector3d(1e-4, 1e-4, 1.0).asDiagonal();
-  EXPECT_NEAR(fast::SmallestEigenvector(line).z(), 0.0, 1e-9);
-  EXPECT_NEAR(fast::SmallestEigenvector(line).norm(), 1.0, 1e-12);
-}
-
-// The fast normals' window sums by summed-area table equal the sums taken point by point (the
-// path a cluster sparse in its image box takes), and the normals are the surface's: on a
-// noise-free frame, perpendicular to link 2's axis for most points (the caps' are not).
-TEST(FastStages, NormalsByTableEqualDirectSumsAndArePerpendicularToTheAxis) {
-  const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
-  simulator::SensorModel sensor = simulator::KinectV2Sensor();
-  sensor.noise = simulator::NoiseOptions::None();
-  simulator::Simulator sim(robot, simulator::PaperRig(sensor), simulator::SimulatorOptions{});
-  Eigen::VectorXd q(6);
-  q << DegToRad(30), DegToRad(-70), DegToRad(40), DegToRad(-90), 0, 0;
-  const simulator::RenderedFrame frame = sim.Render(0, q);
-  // The upper arm's cylinder runs along its link frame's z.
-  const Eigen::Vector3d axis =
-      robot.LinkPoses(q)[robot.LinkIndex("upper_arm_link")].linear().col(2);
-  fast::Stages stages;
-  stages.Segment(frame.observation, EstimatorOptions::ForMethod(Method::kProposed));
-  ASSERT_GE(stages.num_points(0), 500);
-  stages.EstimateNormals(0, 50, /*direct_sums=*/true);
-  const std::vector<Eigen::Vector3f> direct = stages.normals(0);
-  stages.EstimateNormals(0, 50);
-  const std::vector<Eigen::Vector3f>& table = stages.normals(0);
-  std::vector<double> dots;
-  for (size_t i = 0; i < table.size(); ++i) {
-    ASSERT_EQ(table[i].allFinite(), direct[i].allFinite()) << i;
-    if (!table[i].allFinite()) continue;
-    // Sums in double either way; the difference of large prefix sums costs a few digits, far
-    // below float's resolution of the normals.
-    EXPECT_GT(std::abs(table[i].dot(direct[i])), 1 - 1e-6) << i;
-    dots.push_back(std::abs(table[i].cast<double>().dot(axis)));
-  }
-  std::sort(dots.begin(), dots.end());
-  // Noise-free points of a 128-facet cylinder: the median normal within 3 degrees of
-  // perpendicular (cos 87 deg = 0.052).
-  EXPECT_LT(dots[dots.size() / 2], 0.052);
-}
-
-TEST(FastFitCylinder, RecoversTheAxisAsPclDoesAndIsDeterministic) {
-  std::mt19937_64 rng(42);
-  const Eigen::Vector3d axis(-0.6, 0.3, 0.74);
-  const Cloud cloud = HalfCylinder(axis, 0.055, 0.3, 3000, 1.4e-3, &rng);
-  const EstimatorOptions o = EstimatorOptions::ForMethod(Method::kProposed);
-  const Normals::Ptr normals = EstimateNormals(cloud, 30);
-  std::vector<Eigen::Vector3f> p, n;
-  for (size_t i = 0; i < cloud.size(); ++i) {
-    p.push_back(cloud[i].getVector3fMap());
-    n.push_back((*normals)[i].getNormalVector3fMap());
-  }
-  const CylinderFit fit = fast::FitCylinder(p, n, o, 7);
-  ASSERT_TRUE(fit.valid);
-  const double error_deg =
-      RadToDeg(std::acos(std::min(1.0, std::abs(fit.axis_B.dot(axis.normalized())))));
-  std::printf("fast: axis error %.4f deg, radius %.4f m, %d inliers\n", error_deg, fit.radius_m,
-              fit.inliers);
-  EXPECT_LT(error_deg, 0.2);
-  EXPECT_NEAR(fit.radius_m, 0.055, 0.003);
-  EXPECT_GT(fit.inliers, 2900);  // a 5 cm threshold on 1.4 mm noise takes nearly every point
-  // The fitted segment spans the points: 0.3 m long, within the noise.
-  EXPECT_NEAR(fit.length_m, 0.3, 0.01);
-  const CylinderFit again = fast::FitCylinder(p, n, o, 7);
-  EXPECT_EQ(again.axis_B, fit.axis_B);
-  EXPECT_EQ(again.radius_m, fit.radius_m);
-  // Two points, or normals all NaN: nothing to fit.
-  EXPECT_FALSE(fast::FitCylinder({p[0], p[1]}, {n[0], n[1]}, o, 7).valid);
-  const std::vector<Eigen::Vector3f> nan(p.size(), Eigen::Vector3f::Constant(std::nanf("")));
-  EXPECT_FALSE(fast::FitCylinder(p, nan, o, 7).valid);
-}
 
 TEST(RemoveStatisticalOutliers, RemovesInjectedOutliersAndKeepsTheSurface) {
   std::mt19937_64 rng(7);
@@ -209,6 +96,7 @@ TEST(CropToBox, KeepsExactlyThePointsInside) {
 
 // Against the simulator's label image, with its shading and colour noise: every pixel with a
 // return, classified by colour, compared to what the ray hit.
+
 TEST(SegmentByColour, MatchesTheLabelImageOnARenderedFrame) {
   const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
   simulator::SimulatorOptions options;

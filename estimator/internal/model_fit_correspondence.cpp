@@ -1,0 +1,96 @@
+#include <algorithm>
+#include <limits>
+
+#include "estimator/internal/model_fit_geometry.h"
+#include "estimator/internal/pcl_stages.h"
+
+namespace cylpose::estimator::model_fit {
+namespace {
+
+int PaintClass(Paint paint) { return paint == Paint::kNone ? kUnpainted : static_cast<int>(paint); }
+
+}  // namespace
+
+void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
+  const EstimatorOptions& o = options_.start;
+  const Eigen::Vector3f lo = o.crop_min_m.cast<float>(), hi = o.crop_max_m.cast<float>();
+  std::array<std::vector<FitPoint>, 4>& by = w->by_paint;
+  for (auto& b : by) b.clear();
+  std::vector<FitPoint>& unpainted = w->unpainted;
+  unpainted.clear();
+  const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(
+      model_.LinkPoses(Eigen::VectorXd::Zero(kJoints)));  // static visuals: any posture
+  // Memory stays bounded on a hostile cloud (millions of points in the box): past 2 x 64
+  // times a paint's quota, every other point kept is dropped and only every (doubled)
+  // stride-th one taken, which still samples the cloud evenly. A Kinect frame never gets there.
+  std::array<size_t, 4> stride{1, 1, 1, 1}, seen{};
+  auto keep = [&](std::vector<FitPoint>* v, int paint, const FitPoint& p) {
+    if (seen[paint]++ % stride[paint] != 0) return;
+    v->push_back(p);
+    const size_t bound =
+        64 * static_cast<size_t>(paint == kUnpainted ? 4 * options_.max_unpainted_points
+                                                     : options_.max_points_per_paint);
+    if (v->size() < 2 * bound) return;
+    size_t k = 0;
+    for (size_t i = 0; i < v->size(); i += 2) (*v)[k++] = (*v)[i];
+    v->resize(k);
+    stride[paint] *= 2;
+  };
+  for (const View& view : observation.views) {
+    if (!view.cloud) continue;
+    const Eigen::Matrix3f R = view.X_BC.linear().cast<float>();
+    const Eigen::Vector3f t = view.X_BC.translation().cast<float>();
+    const Eigen::Vector3d eye = view.X_BC.translation();
+    for (const pcl::PointXYZRGB& p : view.cloud->points) {
+      if (!IsReturn(p)) continue;
+      const Eigen::Vector3f p_B = R * p.getVector3fMap() + t;
+      if (!InBox(p_B, lo, hi)) continue;
+      const int paint = PaintClass(ClassifyColour(p.r, p.g, p.b, o.colour));
+      keep(paint == kUnpainted ? &unpainted : &by[paint], paint, {p_B.cast<double>(), eye, paint});
+    }
+  }
+  // Most unpainted points are the pedestal's: thin them to a few times the quota before the
+  // distance test that drops them, then to the quota.
+  const size_t pre = ThinningStride(unpainted.size(), 4 * options_.max_unpainted_points);
+  for (size_t i = 0; i < unpainted.size(); i += pre) {
+    double d = 0;
+    if (Nearest(static_visuals_, X_GB, unpainted[i].p_B, &d) >= 0 && d < options_.static_margin_m) {
+      continue;
+    }
+    by[kUnpainted].push_back(unpainted[i]);
+  }
+  std::vector<FitPoint>& out = w->points;
+  out.clear();
+  for (int paint = 0; paint < 4; ++paint) {
+    const std::vector<FitPoint>& points = by[paint];
+    const size_t stride =
+        ThinningStride(points.size(), paint == kUnpainted ? options_.max_unpainted_points
+                                                          : options_.max_points_per_paint);
+    for (size_t i = 0; i < points.size(); i += stride) out.push_back(points[i]);
+  }
+}
+
+void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,
+                       size_t stride, Workspace* w) const {
+  const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
+  w->p_B.clear();
+  w->eye_B.clear();
+  w->visual.clear();
+  w->paired.fill(0);
+  for (size_t i = 0; i < points.size(); i += stride) {
+    const FitPoint& p = points[i];
+    double d = 0, d_static = std::numeric_limits<double>::infinity();
+    const int v = Nearest(by_paint_[p.paint], X_GB, p.p_B, &d);
+    if (v < 0 || d > gate_m) continue;
+    if (p.paint == kUnpainted && Nearest(static_visuals_, X_GB, p.p_B, &d_static) >= 0 &&
+        d_static < d) {
+      continue;
+    }
+    w->p_B.push_back(p.p_B);
+    w->eye_B.push_back(p.eye_B);
+    w->visual.push_back(v);
+    ++w->paired[p.paint];
+  }
+}
+
+}  // namespace cylpose::estimator::model_fit

@@ -1,0 +1,116 @@
+#include "estimator/internal/model_fit_geometry.h"
+
+#include "core/error.h"
+#include "core/units.h"
+#include "estimator/internal/pcl_stages.h"
+
+namespace cylpose::estimator::model_fit {
+namespace {
+
+int PaintClass(Paint paint) { return paint == Paint::kNone ? kUnpainted : static_cast<int>(paint); }
+
+}  // namespace
+
+double WrapRad(double x) { return std::remainder(x, 2 * kPi); }
+
+Workspace& ThreadWorkspace() {
+  thread_local Workspace w;
+  return w;
+}
+
+FitGeometry::FitGeometry(const robots::KinematicModel& m, ModelFitOptions o)
+    : model_(m), options_(std::move(o)) {
+  options_.Validate("model_fit options");
+  if (model_.num_joints() != kJoints) {
+    throw InputError(
+        model_.source(), "joints",
+        "model_fit needs six movable joints, the model has " + std::to_string(model_.num_joints()));
+  }
+  lower_ = model_.lower_limits_rad();
+  upper_ = model_.upper_limits_rad();
+  for (size_t v = 0; v < model_.visuals().size(); ++v) {
+    const robots::ModelVisual& mv = model_.visuals()[v];
+    FitVisual f;
+    f.link = mv.link;
+    f.shape = robots::SurfaceShape::Of(mv.visual);
+    const Eigen::Vector3d rgb = 255.0 * mv.visual.rgba.head<3>().cwiseMax(0.0).cwiseMin(1.0);
+    f.paint = PaintClass(ClassifyColour(static_cast<std::uint8_t>(std::lround(rgb.x())),
+                                        static_cast<std::uint8_t>(std::lround(rgb.y())),
+                                        static_cast<std::uint8_t>(std::lround(rgb.z())),
+                                        options_.start.colour));
+    for (int j = 0; j < kJoints; ++j) {
+      f.moved_by[j] = model_.MovedBy(f.link, j);
+      f.moved = f.moved || f.moved_by[j];
+    }
+    visuals_.push_back(f);
+    if (!f.shape.has_distance()) continue;
+    if (f.moved) {
+      by_paint_[f.paint].push_back(static_cast<int>(v));
+    } else {
+      static_visuals_.push_back(static_cast<int>(v));
+    }
+    if (f.moved_by[3]) wrist_visuals_.push_back(static_cast<int>(v));
+  }
+}
+
+std::vector<Eigen::Isometry3d> FitGeometry::GeometryFromBase(
+    const std::vector<Eigen::Isometry3d>& X_BL) const {
+  std::vector<Eigen::Isometry3d> X_GB(visuals_.size());
+  for (size_t v = 0; v < visuals_.size(); ++v) {
+    X_GB[v] = (X_BL[visuals_[v].link] * model_.visuals()[v].visual.X_LG).inverse();
+  }
+  return X_GB;
+}
+
+void FitGeometry::Sigmas(const Workspace& w, const Eigen::VectorXd& q, Residuals* r) const {
+  const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
+  r->sigma.resize(w.p_B.size());
+  Eigen::Vector3d n_G;
+  for (size_t i = 0; i < w.p_B.size(); ++i) {
+    const int v = w.visual[i];
+    Distance(v, X_GB, w.p_B[i], &n_G);
+    r->sigma[i] = NormalSigma(w.p_B[i], w.eye_B[i], X_GB[v].linear().transpose() * n_G);
+  }
+}
+
+void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::vector<int>& visual,
+                            const Eigen::VectorXd& q, bool jacobian, Residuals* r) const {
+  const std::vector<Eigen::Isometry3d> X_BL = model_.LinkPoses(q);
+  const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(X_BL);
+  std::array<Eigen::Vector3d, kJoints> axis, moment;  // the joint axes' Pluecker coordinates
+  if (jacobian) {
+    std::vector<Eigen::Vector3d> a, o;
+    model_.JointAxes(X_BL, &a, &o);
+    for (int j = 0; j < kJoints; ++j) {
+      axis[j] = a[j];
+      moment[j] = o[j].cross(a[j]);
+    }
+    r->J.assign(kJoints * p_B.size(), 0.0);
+  }
+  r->d.resize(p_B.size());
+  Eigen::Vector3d n_G;
+  for (size_t i = 0; i < p_B.size(); ++i) {
+    const int v = visual[i];
+    r->d[i] = Distance(v, X_GB, p_B[i], &n_G);
+    if (!jacobian) continue;
+    const Eigen::Vector3d n_B = X_GB[v].linear().transpose() * n_G;
+    // -n . (w x (p - o)) = -w . (p x n) - n . (o x w): one cross product per point.
+    const Eigen::Vector3d m = p_B[i].cross(n_B);
+    double* row = &r->J[kJoints * i];
+    for (int j = 0; j < kJoints; ++j) {
+      if (visuals_[v].moved_by[j]) row[j] = -axis[j].dot(m) - n_B.dot(moment[j]);
+    }
+  }
+}
+
+std::array<int, kJoints> FitGeometry::Informative(const Residuals& r) const {
+  std::array<int, kJoints> count{};
+  for (size_t i = 0; i < r.d.size(); ++i) {
+    for (int j = 0; j < kJoints; ++j) {
+      if (std::abs(r.J[kJoints * i + j]) >= options_.informative_m_per_rad) ++count[j];
+    }
+  }
+  return count;
+}
+
+}  // namespace cylpose::estimator::model_fit

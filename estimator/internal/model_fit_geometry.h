@@ -1,0 +1,202 @@
+#pragma once
+// model_fit's parts (estimator/model_fit.h says what the method is). FitGeometry is the robot as
+// the fit sees it: each visual's surface, paint and the joints that move it, the signed distances
+// of points to those surfaces at a posture, their Jacobian and noise. Its methods are defined by
+// concept, a file each:
+//   model_fit_geometry.cpp        the model: surfaces, distances, Jacobians, noise sigmas;
+//   model_fit_correspondence.cpp  the points: collected from the cloud, paired with surfaces;
+//   model_fit_problem.cpp         the Levenberg-Marquardt problem over the gates, and the
+//                                 covariance of its result;
+//   wrist_search.cpp              q4 and q5's starts, and the check that the wrist is not
+//                                 ambiguous;
+//   model_fit_verdict.cpp         which joints the fit measured, and why the others not.
+// Internal to estimator/.
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "core/joint_estimate.h"
+#include "core/observation.h"
+#include "estimator/model_fit.h"
+#include "robots/kinematic_model.h"
+#include "robots/signed_distance.h"
+
+namespace cylpose::estimator::model_fit {
+
+constexpr int kJoints = 6;
+constexpr int kUnpainted = 3;  // paint classes: 0 blue, 1 red, 2 green (Paint), 3 none
+
+// x wrapped to [-pi, pi].
+double WrapRad(double x);
+
+struct FitPoint {
+  Eigen::Vector3d p_B;
+  Eigen::Vector3d eye_B;  // the camera that saw it
+  int paint{kUnpainted};
+};
+
+struct Residuals {
+  std::vector<double> d;      // signed distances, m
+  std::vector<double> sigma;  // their standard deviations by the noise model, m (1 without one)
+  std::vector<double> J;      // their derivatives, row-major points x joints, m / rad
+};
+
+// A frame's buffers, kept per thread across frames: allocating and freeing them (megabytes per
+// frame) cost the page faults of memory glibc hands back to the system and takes again, which
+// on this machine was as much time as the fit.
+struct Workspace {
+  std::array<std::vector<FitPoint>, 4> by_paint;
+  std::vector<Eigen::Vector3d> p_B, eye_B;  // the paired points
+  std::vector<FitPoint> unpainted, near;
+  std::vector<FitPoint> points;  // collected
+  std::vector<int> visual;       // each paired point's surface
+  std::array<int, 4> paired{};   // by the last Pair(), per paint
+  std::vector<double> scratch;
+  Residuals r;
+};
+
+// The workspace of the calling thread.
+Workspace& ThreadWorkspace();
+
+// What the gates' fits found.
+struct FitResult {
+  Eigen::VectorXd q_rad;  // clamped to the joint limits
+  // One standard deviation per joint from the covariance at the last gate; +infinity where the
+  // points do not determine it.
+  std::array<double, kJoints> sigma_rad{};
+  // Per joint, the paired points that move with it by at least informative_m_per_rad.
+  std::array<int, kJoints> informative{};
+};
+
+// A fit judged: the estimate, and whether the fit was rejected whole (a wrong posture or views
+// that disagree), so that another start may be tried.
+struct Verdict {
+  JointEstimate estimate;
+  bool rejected{false};
+};
+
+class FitGeometry {
+ public:
+  // Throws InputError when the model has not six movable joints or the options are invalid.
+  FitGeometry(const robots::KinematicModel& model, ModelFitOptions options);
+
+  const robots::KinematicModel& model() const { return model_; }
+  const ModelFitOptions& options() const { return options_; }
+  int num_visuals() const { return static_cast<int>(visuals_.size()); }
+  Eigen::VectorXd Clamp(Eigen::VectorXd q) const { return q.cwiseMax(lower_).cwiseMin(upper_); }
+
+  // --- model_fit_geometry.cpp
+
+  // Each visual's X_GB (B to geometry) at link poses X_BL.
+  std::vector<Eigen::Isometry3d> GeometryFromBase(const std::vector<Eigen::Isometry3d>& X_BL) const;
+  double Distance(int v, const std::vector<Eigen::Isometry3d>& X_GB, const Eigen::Vector3d& p_B,
+                  Eigen::Vector3d* n_G) const {
+    return robots::SignedDistance(visuals_[v].shape, X_GB[v] * p_B, n_G);
+  }
+  // The nearest visual among `candidates` and |distance| to it; -1 if none.
+  int Nearest(const std::vector<int>& candidates, const std::vector<Eigen::Isometry3d>& X_GB,
+              const Eigen::Vector3d& p_B, double* abs_distance) const {
+    int best = -1;
+    *abs_distance = std::numeric_limits<double>::infinity();
+    Eigen::Vector3d n;
+    for (int v : candidates) {
+      const double d = std::abs(Distance(v, X_GB, p_B, &n));
+      if (d < *abs_distance) {
+        *abs_distance = d;
+        best = v;
+      }
+    }
+    return best;
+  }
+  // The depth noise's standard deviation along the surface normal n_B of a point seen from
+  // eye_B: the axial part projected on the normal plus the lateral part.
+  double NormalSigma(const Eigen::Vector3d& p_B, const Eigen::Vector3d& eye_B,
+                     const Eigen::Vector3d& n_B) const {
+    const Eigen::Vector3d ray = p_B - eye_B;
+    const double range = ray.norm();
+    const double c = std::min(1.0, std::abs(n_B.dot(ray)) / std::max(range, 1e-9));
+    const auto& a = options_.axial_sigma_mm;
+    const double axial = 1e-3 * std::max(0.1, a[0] + range * (a[1] + range * a[2]));
+    const double lateral = options_.lateral_sigma_rad * range;
+    return std::sqrt(axial * axial * c * c + lateral * lateral * (1 - c * c));
+  }
+  // Each paired point's noise sigma along its surface's normal at q into r->sigma. Computed
+  // once per gate: the weights stay fixed while Levenberg-Marquardt iterates.
+  void Sigmas(const Workspace& w, const Eigen::VectorXd& q, Residuals* r) const;
+  // The signed distance of each point to its visual at q and, with `jacobian`, the derivatives
+  // (row-major, points x joints) into r.
+  void Distances(const std::vector<Eigen::Vector3d>& p_B, const std::vector<int>& visual,
+                 const Eigen::VectorXd& q, bool jacobian, Residuals* r) const;
+  // Per joint, the paired points that move with it by at least informative_m_per_rad.
+  std::array<int, kJoints> Informative(const Residuals& r) const;
+
+  // --- model_fit_correspondence.cpp
+
+  // Every return in the crop box, in B, with its paint, into w->points; unpainted points on
+  // static visuals dropped; each paint thinned to max_points_per_paint.
+  void Collect(const Observation& observation, Workspace* w) const;
+  // The paired points at q: each point with the nearest moved visual of its paint, unless a
+  // static one is nearer or it is beyond the gate. Every stride-th point only, for the early,
+  // coarse gates.
+  void Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,
+            size_t stride, Workspace* w) const;
+
+  // --- model_fit_problem.cpp
+
+  // The gates' fits from q over `points`, of the joints `allowed` (all when null), and the
+  // covariance at the last gate's pairing.
+  FitResult Fit(const std::vector<FitPoint>& points, Eigen::VectorXd q, Workspace* w,
+                const std::array<bool, kJoints>* allowed = nullptr) const;
+
+  // --- wrist_search.cpp
+
+  // The unpainted points around the wrist into *near: joint 5's origin does not move with q4 or
+  // q5, and the wrist's housings lie within 0.25 m of it.
+  void NearWrist(const std::vector<FitPoint>& points, const Eigen::VectorXd& q,
+                 std::vector<FitPoint>* near) const;
+  // How well the wrist at q explains the points near it: each point's squared distance to the
+  // nearest wrist surface in noise sigmas, at most 3 sigma.
+  double WristCost(const std::vector<FitPoint>& near, const Eigen::VectorXd& q) const;
+  // Starts for q4 and q5 from a grid over both: the cells that explain the points near the wrist
+  // best among their eight neighbours (the turn wraps), best first, at most `count`. Just q
+  // without enough points there.
+  std::vector<Eigen::VectorXd> SearchWrist(const std::vector<FitPoint>& near,
+                                           const Eigen::VectorXd& q, int count) const;
+  // q4 and q5 to start the whole fit from: each of the wrist search's starts fitted (q4 and q5
+  // only, on the points near the wrist in w->near), the one that explains those points best.
+  // Sets *ambiguous when another explains them within wrist_ambiguity_ratio of its cost with q4
+  // or q5 more than wrist_ambiguity_deg away: a few dark points on the wrist's cylinders often
+  // fit two postures alike, which the covariance cannot see.
+  Eigen::VectorXd ChooseWrist(const std::vector<Eigen::VectorXd>& starts, Workspace* w,
+                              bool* ambiguous) const;
+
+  // --- model_fit_verdict.cpp
+
+  // The fit of `points` judged: rejected whole when many of a paint's points are left off its
+  // link or the points spread beyond the noise model; else each joint measured when enough
+  // points move with it and its sigma is small enough, unmeasurable with a note otherwise.
+  Verdict Judge(const std::vector<FitPoint>& points, const FitResult& fit, Workspace* w) const;
+
+ private:
+  struct FitVisual {
+    robots::SurfaceShape shape;
+    int link{0};
+    int paint{kUnpainted};
+    bool moved{false};                     // by some joint
+    std::array<bool, kJoints> moved_by{};  // by each joint
+  };
+
+  const robots::KinematicModel& model_;
+  ModelFitOptions options_;
+  std::vector<FitVisual> visuals_;            // indexed like the model's visuals
+  std::array<std::vector<int>, 4> by_paint_;  // moved visuals of each paint class
+  std::vector<int> static_visuals_;
+  std::vector<int> wrist_visuals_;  // moved by joint 4
+  Eigen::VectorXd lower_, upper_;
+};
+
+}  // namespace cylpose::estimator::model_fit

@@ -1,0 +1,77 @@
+#pragma once
+// The signed distance from a point to a visual's surface, in the visual's geometry frame G
+// (negative inside), and its gradient: what a model-based fit pairs points with. Closed forms for
+// the primitives (box, cylinder, sphere); a mesh has none yet (its distance is +infinity, so a
+// fit pairs no point with it).
+
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Core>
+
+#include "robots/robot_description.h"
+
+namespace cylpose::robots {
+
+// A visual's shape reduced to what its distance needs, computed once per visual.
+struct SurfaceShape {
+  ShapeType type{ShapeType::kBox};
+  Eigen::Vector3d half{Eigen::Vector3d::Zero()};  // box: half edges; cylinder: (r, r, L / 2)
+  double radius_m{0};
+
+  static SurfaceShape Of(const Visual& visual);
+  // Whether SignedDistance is defined (not a mesh).
+  bool has_distance() const { return type != ShapeType::kMesh; }
+};
+
+// Signed distance from p_G to the shape's surface (negative inside) and its gradient n_G (unit);
+// +infinity and a zero gradient for a mesh. Inline: a fit calls it for every point and
+// candidate surface, millions of times a frame.
+inline double SignedDistance(const SurfaceShape& s, const Eigen::Vector3d& p, Eigen::Vector3d* n) {
+  switch (s.type) {
+    case ShapeType::kCylinder: {
+      const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
+      const Eigen::Vector3d radial =
+          rho > 1e-12 ? Eigen::Vector3d(p.x() / rho, p.y() / rho, 0) : Eigen::Vector3d::UnitX();
+      const Eigen::Vector3d axial(0, 0, p.z() >= 0 ? 1.0 : -1.0);
+      const double dr = rho - s.radius_m, dz = std::abs(p.z()) - s.half.z();
+      if (dr > 0 && dz > 0) {  // beyond the rim: distance to the circle
+        const double d = std::sqrt(dr * dr + dz * dz);
+        *n = (dr * radial + dz * axial) / d;
+        return d;
+      }
+      if (dr > dz) {
+        *n = radial;
+        return dr;
+      }
+      *n = axial;
+      return dz;
+    }
+    case ShapeType::kBox: {
+      const Eigen::Vector3d q = p.cwiseAbs() - s.half;
+      const Eigen::Vector3d sign(p.x() >= 0 ? 1 : -1, p.y() >= 0 ? 1 : -1, p.z() >= 0 ? 1 : -1);
+      const Eigen::Vector3d outside = q.cwiseMax(0.0);
+      const double d = outside.norm();
+      if (d > 0) {
+        *n = sign.cwiseProduct(outside) / d;
+        return d;
+      }
+      int axis = 0;
+      q.maxCoeff(&axis);
+      *n = Eigen::Vector3d::Zero();
+      (*n)[axis] = sign[axis];
+      return q[axis];
+    }
+    case ShapeType::kSphere: {
+      const double r = p.norm();
+      *n = r > 1e-12 ? Eigen::Vector3d(p / r) : Eigen::Vector3d::UnitX();
+      return r - s.radius_m;
+    }
+    case ShapeType::kMesh:
+      break;
+  }
+  *n = Eigen::Vector3d::Zero();
+  return std::numeric_limits<double>::infinity();
+}
+
+}  // namespace cylpose::robots

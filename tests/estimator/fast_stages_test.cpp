@@ -1,0 +1,85 @@
+// The fast stages on inputs whose answer is known, PCL's stages their oracle.
+#include "estimator/internal/fast_stages.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <Eigen/Geometry>
+
+#include "core/units.h"
+#include "robots/urdf.h"
+#include "simulator/simulator.h"
+#include "tests/support/clouds.h"
+
+namespace cylpose::estimator {
+namespace {
+
+using testing::HalfCylinder;
+using testing::Point;
+
+TEST(SmallestEigenvector, AgreesWithEigensSolverOnCovariances) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Eigen::Matrix3d R = Eigen::Quaterniond(unit(rng), unit(rng), unit(rng), unit(rng))
+                                  .normalized()
+                                  .toRotationMatrix();
+    // Scales from a patch of millimetres to a metre; the smallest eigenvalue from exactly 0 (a
+    // noise-free plane) to half the middle one (a noisy patch), the gap that sets the accuracy.
+    const double scale = std::pow(10.0, -6 + 6 * (unit(rng) + 1) / 2);
+    const double l2 = scale, l1 = scale * (0.05 + 0.95 * (unit(rng) + 1) / 2);
+    const double l0 = trial % 10 == 0 ? 0.0 : l1 * 0.5 * (unit(rng) + 1) / 2;
+    const Eigen::Matrix3d c = R * Eigen::Vector3d(l0, l1, l2).asDiagonal() * R.transpose();
+    const Eigen::Vector3d n = fast::SmallestEigenvector(c);
+    ASSERT_NEAR(n.norm(), 1.0, 1e-12);
+    // The eigenvector is known to rounding over the gap: 1e-9 leaves a margin of about 100
+    // over double rounding at a gap of half the eigenvalue.
+    EXPECT_GT(std::abs(n.dot(R.col(0))), 1 - 1e-9) << "trial " << trial;
+  }
+  // Two smallest eigenvalues equal (points on a line): any unit vector orthogonal to the line.
+  const Eigen::Matrix3d line = Eigen::Vector3d(1e-4, 1e-4, 1.0).asDiagonal();
+  EXPECT_NEAR(fast::SmallestEigenvector(line).z(), 0.0, 1e-9);
+  EXPECT_NEAR(fast::SmallestEigenvector(line).norm(), 1.0, 1e-12);
+}
+
+// The fast normals' window sums by summed-area table equal the sums taken point by point (the
+// path a cluster sparse in its image box takes), and the normals are the surface's: on a
+// noise-free frame, perpendicular to link 2's axis for most points (the caps' are not).
+
+TEST(FastStages, NormalsByTableEqualDirectSumsAndArePerpendicularToTheAxis) {
+  const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  simulator::SensorModel sensor = simulator::KinectV2Sensor();
+  sensor.noise = simulator::NoiseOptions::None();
+  simulator::Simulator sim(robot, simulator::PaperRig(sensor), simulator::SimulatorOptions{});
+  Eigen::VectorXd q(6);
+  q << DegToRad(30), DegToRad(-70), DegToRad(40), DegToRad(-90), 0, 0;
+  const simulator::RenderedFrame frame = sim.Render(0, q);
+  // The upper arm's cylinder runs along its link frame's z.
+  const Eigen::Vector3d axis =
+      robot.LinkPoses(q)[robot.LinkIndex("upper_arm_link")].linear().col(2);
+  fast::Stages stages;
+  stages.Segment(frame.observation, EstimatorOptions::ForMethod(Method::kProposed));
+  ASSERT_GE(stages.num_points(0), 500);
+  stages.EstimateNormals(0, 50, /*direct_sums=*/true);
+  const std::vector<Eigen::Vector3f> direct = stages.normals(0);
+  stages.EstimateNormals(0, 50);
+  const std::vector<Eigen::Vector3f>& table = stages.normals(0);
+  std::vector<double> dots;
+  for (size_t i = 0; i < table.size(); ++i) {
+    ASSERT_EQ(table[i].allFinite(), direct[i].allFinite()) << i;
+    if (!table[i].allFinite()) continue;
+    // Sums in double either way; the difference of large prefix sums costs a few digits, far
+    // below float's resolution of the normals.
+    EXPECT_GT(std::abs(table[i].dot(direct[i])), 1 - 1e-6) << i;
+    dots.push_back(std::abs(table[i].cast<double>().dot(axis)));
+  }
+  std::sort(dots.begin(), dots.end());
+  // Noise-free points of a 128-facet cylinder: the median normal within 3 degrees of
+  // perpendicular (cos 87 deg = 0.052).
+  EXPECT_LT(dots[dots.size() / 2], 0.052);
+}
+
+}  // namespace
+}  // namespace cylpose::estimator

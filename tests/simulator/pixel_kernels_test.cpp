@@ -1,0 +1,96 @@
+// The renderer's kernels against the scalar formulas they vectorize.
+#include "simulator/internal/pixel_kernels.h"
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace cylpose::simulator::internal {
+namespace {
+
+// Abramowitz and Stegun 4.4.46 is good to 2e-8 rad in exact arithmetic; in float the
+// polynomial's rounding adds a few ulps of pi / 2 (1.2e-7 each).
+TEST(PixelKernels, AcosUnitMatchesTheLibrarysAcos) {
+  double worst = 0;
+  for (int i = 0; i <= 10000; ++i) {
+    const float x = i / 10000.0f;
+    worst = std::max(worst, std::abs(AcosUnit(x) - std::acos(static_cast<double>(x))));
+  }
+  EXPECT_LT(worst, 5e-7);
+}
+
+TEST(PixelKernels, AxialAndLateralSigmasAreTheSensorModels) {
+  for (double z : {0.6, 1.3, 2.9}) {
+    for (double theta : {0.0, 0.4, 1.2}) {
+      EXPECT_DOUBLE_EQ(AxialSigmaOf<AxialNoise::kKinectV2>(z, theta),
+                       AxialSigmaM(AxialNoise::kKinectV2, z, theta));
+      EXPECT_DOUBLE_EQ(AxialSigmaOf<AxialNoise::kKinectV1>(z, theta),
+                       AxialSigmaM(AxialNoise::kKinectV1, z, theta));
+      EXPECT_NEAR(LateralSigmaPxF(static_cast<float>(theta)), LateralSigmaPx(theta), 1e-6);
+    }
+  }
+}
+
+// Millimetres rounded half up, none at or below 0 or beyond a uint16's 65.535 m; the point is
+// z (x, y, 1) of the pixel-centre ray at the rounded depth.
+TEST(PixelKernels, MillimetreDepthsRoundAndDropWhatAUint16CannotHold) {
+  const std::vector<double> z = {1.23449, 1.23451, 0.0, -1.0, 65.5354, 70.0};
+  const std::vector<float> xc(z.size(), 0.5f), yc(z.size(), -0.25f);
+  std::vector<std::uint16_t> mm(z.size());
+  std::vector<float> px(z.size()), py(z.size()), pz(z.size());
+  std::vector<std::uint8_t> valid(z.size());
+  MillimetreDepths(static_cast<int>(z.size()), z.data(), true, xc.data(), yc.data(), mm.data(),
+                   px.data(), py.data(), pz.data(), valid.data());
+  EXPECT_EQ(mm[0], 1234);
+  EXPECT_EQ(mm[1], 1235);
+  EXPECT_FLOAT_EQ(pz[1], 1.235f);
+  EXPECT_FLOAT_EQ(px[1], 0.5f * 1.235f);
+  EXPECT_FLOAT_EQ(py[1], -0.25f * 1.235f);
+  EXPECT_EQ(mm[4], 65535);
+  for (size_t i : {2u, 3u, 5u}) {
+    EXPECT_EQ(mm[i], 0) << i;
+    EXPECT_FALSE(valid[i]) << i;
+    EXPECT_TRUE(std::isnan(pz[i])) << i;
+  }
+  // Unquantised, the depth is kept as it is.
+  MillimetreDepths(1, z.data(), false, xc.data(), yc.data(), mm.data(), px.data(), py.data(),
+                   pz.data(), valid.data());
+  EXPECT_FLOAT_EQ(pz[0], static_cast<float>(z[0]));
+}
+
+// The largest jump to a 4-neighbour with a return, the first of equal jumps winning (left,
+// right, up, down); a candidate when the pixel has a return and the jump exceeds the edge.
+TEST(PixelKernels, DepthJumpsFindTheLargestStepToANeighbourWithAReturn) {
+  const std::vector<float> padded = {0, 1.0f, 1.0f, 2.0f, 0.0f, 3.0f, 0};  // a row of 5
+  const std::vector<float> up = {1.0f, 0, 0, 0, 0}, down = {0, 0, 1.5f, 0, 0};
+  std::vector<float> other(5);
+  std::vector<std::uint8_t> candidate(5);
+  DepthJumps(5, padded.data(), up.data(), down.data(), 0.05f, other.data(), candidate.data());
+  EXPECT_FALSE(candidate[0]);  // its neighbours are at its own depth
+  EXPECT_TRUE(candidate[1]);   // 1 -> 2 to the right
+  EXPECT_FLOAT_EQ(other[1], 2.0f);
+  EXPECT_TRUE(candidate[2]);  // 2 -> 1 left (first) beats 2 -> 1.5 down
+  EXPECT_FLOAT_EQ(other[2], 1.0f);
+  EXPECT_FALSE(candidate[3]);  // no return of its own
+  EXPECT_FALSE(candidate[4]);  // no neighbour with a return
+}
+
+// In range and bright enough: the depth plus sigma times the draw; else no return (0).
+TEST(PixelKernels, NoisyDepthsDropOutOfRangeAndDarkReturns) {
+  const int n = 4;
+  const std::vector<int> object = {0, 0, 0, -1};
+  const std::vector<float> t = {1.0f, 5.0f, 1.0f, 1.0f}, cos_theta(n, 1.0f);
+  const std::vector<float> albedo = {0.0f, 0.5f};  // nothing, object 0
+  std::vector<float> g_amplitude = {0, 0, -0.99f, 0}, g_axial(n, 2.0f), depth(n);
+  NoisyDepths(AxialNoise::kKinectV2, n, object.data(), t.data(), cos_theta.data(), albedo.data(),
+              g_amplitude.data(), g_axial.data(), 0.5, 4.5, 1.0, 0.02, 1.0, depth.data());
+  EXPECT_NEAR(depth[0], 1.0 + 2.0 * AxialSigmaM(AxialNoise::kKinectV2, 1.0, 0), 1e-6);
+  EXPECT_EQ(depth[1], 0.0f);  // beyond 4.5 m
+  EXPECT_EQ(depth[2], 0.0f);  // amplitude 0.5 x 0.01 below 0.02
+  EXPECT_EQ(depth[3], 0.0f);  // nothing hit
+}
+
+}  // namespace
+}  // namespace cylpose::simulator::internal
