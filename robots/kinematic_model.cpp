@@ -98,10 +98,6 @@ KinematicModel::KinematicModel(const RobotDescription& description)
   }
 }
 
-KinematicModel KinematicModel::FromUrdfFile(const std::string& path) {
-  return KinematicModel(ParseUrdfFile(path));
-}
-
 int KinematicModel::LinkIndex(const std::string& name) const {
   for (int i = 0; i < num_links(); ++i) {
     if (links_[i].name == name) return i;

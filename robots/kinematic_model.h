@@ -35,9 +35,6 @@ class KinematicModel {
   // InputError naming the description's source and the joint or link otherwise.
   explicit KinematicModel(const RobotDescription& description);
 
-  // Parses with robots/urdf.h and builds the model.
-  static KinematicModel FromUrdfFile(const std::string& path);
-
   const std::string& name() const { return name_; }
   const std::string& source() const { return source_; }
 
