@@ -17,16 +17,9 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using testing::TestDir;
 
-// Measured, compensated, measured: both statuses that are scored.
-JointEstimate Estimate(double q1, double q2, double q3, double ms) {
-  return testing::PaperEstimate(q1, q2, q3, ms,
-                                {JointStatus::kMeasured, JointStatus::kCompensated,
-                                 JointStatus::kMeasured});
-}
-
 // A six-joint estimate (model_fit's shape): q4 measured, q5 and q6 not, sigmas where measured.
 JointEstimate SixJoints() {
-  JointEstimate e = Estimate(10.5, -90.25, 20.125, 7);
+  JointEstimate e = testing::MeasuredAndCompensated(10.5, -90.25, 20.125, 7);
   e.num_joints = kMaxJoints;
   e.status[2] = JointStatus::kMeasured;
   e.q_deg[3] = -89.5;
@@ -37,12 +30,12 @@ JointEstimate SixJoints() {
 }
 
 TEST(ErrorsCsv, RowsReadBackAreTheRowsWritten) {
-  JointEstimate unmeasurable = Estimate(1, 2, 3, 4);
+  JointEstimate unmeasurable = testing::MeasuredAndCompensated(1, 2, 3, 4);
   unmeasurable.status[1] = JointStatus::kUnmeasurable;
   unmeasurable.q_deg[1] = std::nan("");
   const std::vector<ErrorRow> rows = {
-      MakeErrorRow(0, "original", {1.0 / 3, -90, 2.0 / 7}, Estimate(0.1234567891, -90, 0, 12.34567),
-                   812, 1),
+      MakeErrorRow(0, "original", {1.0 / 3, -90, 2.0 / 7},
+                   testing::MeasuredAndCompensated(0.1234567891, -90, 0, 12.34567), 812, 1),
       MakeErrorRow(7, "proposed", {-179.9999996, 0, 0}, unmeasurable, 0, 0),
       MakeErrorRow(8, "model_fit", {10, -90, 20, -90, 30, 40}, SixJoints(), 300, 0)};
   // Rounded as written: 1e-6 degrees, 1e-3 ms.

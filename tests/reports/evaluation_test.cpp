@@ -17,15 +17,8 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using testing::TestDir;
 
-// Measured, compensated, measured: both statuses that are scored.
-JointEstimate Estimate(double q1, double q2, double q3, double ms) {
-  return testing::PaperEstimate(q1, q2, q3, ms,
-                                {JointStatus::kMeasured, JointStatus::kCompensated,
-                                 JointStatus::kMeasured});
-}
-
 TEST(Overlay, ShowsTheFrameWithFewestLinkTwoPointsEarliestFirst) {
-  const JointEstimate e = Estimate(0, 0, 0, 1);
+  const JointEstimate e = testing::MeasuredAndCompensated(0, 0, 0, 1);
   EXPECT_EQ(OverlayFrame({}), -1);
   EXPECT_EQ(OverlayFrame({MakeErrorRow(3, "a", {}, e, 40, 0), MakeErrorRow(1, "a", {}, e, 12, 0),
                           MakeErrorRow(5, "a", {}, e, 12, 0), MakeErrorRow(0, "a", {}, e, 90, 0)}),
@@ -34,7 +27,7 @@ TEST(Overlay, ShowsTheFrameWithFewestLinkTwoPointsEarliestFirst) {
 
 TEST(Merge, RefusesShardsOfAnotherScenarioOrFramesOutsideTheShard) {
   const fs::path dir = TestDir();
-  const JointEstimate e = Estimate(0, 0, 0, 1);
+  const JointEstimate e = testing::MeasuredAndCompensated(0, 0, 0, 1);
   for (int i = 0; i < 2; ++i) {
     Evaluation shard;
     shard.scenario = i == 0 ? "a" : "b";
@@ -68,7 +61,7 @@ TEST(WriteEvaluation, WritesTheOverlayItIsGivenAndRemovesAStaleOne) {
   Evaluation e;
   e.scenario = "a";
   e.frames = 1;
-  e.rows = {MakeErrorRow(4, "proposed", {}, Estimate(0, 0, 0, 1), 10, 0)};
+  e.rows = {MakeErrorRow(4, "proposed", {}, testing::MeasuredAndCompensated(0, 0, 0, 1), 10, 0)};
   e.overlay_png = {1, 2, 3};
   WriteEvaluation(dir, e);
   std::ifstream png(dir / "overlay.png", std::ios::binary);
@@ -88,7 +81,8 @@ TEST(Merge, TakesTheOverlayFromTheShardThatHoldsItsFrame) {
     shard.scenario = "a";
     shard.shard = {i, 2};
     // Frame 1 (shard 1) has the fewest link 2 points.
-    shard.rows = {MakeErrorRow(i, "proposed", {}, Estimate(0, 0, 0, 1), i == 1 ? 5 : 50, 0)};
+    shard.rows = {MakeErrorRow(i, "proposed", {}, testing::MeasuredAndCompensated(0, 0, 0, 1),
+                               i == 1 ? 5 : 50, 0)};
     shard.frames = 1;
     shard.overlay_png = {static_cast<std::uint8_t>(10 + i)};
     WriteEvaluation(dir / std::to_string(i), shard);

@@ -8,27 +8,15 @@
 
 #include "core/error.h"
 #include "tests/support/estimates.h"
+#include "tests/support/summaries.h"
 
 namespace cylpose::reports {
 namespace {
 using ::testing::HasSubstr;
 
-JointEstimate Estimate(double q1, double q2, double q3, double ms,
-                       JointStatus s1 = JointStatus::kMeasured) {
-  return testing::PaperEstimate(q1, q2, q3, ms, {s1, JointStatus::kMeasured, JointStatus::kMeasured});
-}
-
-// Every joint of every frame unmeasurable: a method that saw nothing.
-MethodSummary Blind(int frames) {
-  MethodResults r;
-  const JointStatus u = JointStatus::kUnmeasurable;
-  for (int f = 0; f < frames; ++f) r.Add({0, -90, 0}, testing::PaperEstimate(0, 0, 0, 5, {u, u, u}));
-  return Summarize(r);
-}
-
 TEST(Gates, CompareTheNamedMetricAndRejectUnknownOnes) {
   MethodResults r;
-  r.Add({0, 0, 0}, Estimate(1, 0, 0, 10));
+  r.Add({0, 0, 0}, testing::PaperEstimate(1, 0, 0, 10));
   const std::map<std::string, MethodSummary> s = {{"proposed", Summarize(r)}};
   const auto results = EvaluateGates({{"tight", "proposed", "q1.mae_deg", "<", 0.5},
                                       {"loose", "proposed", "all.max_abs_deg", "<=", 1},
@@ -43,11 +31,10 @@ TEST(Gates, CompareTheNamedMetricAndRejectUnknownOnes) {
   EXPECT_THROW(EvaluateGates({{"g", "original", "q1.mae_deg", "<", 1}}, s), InputError);
 }
 
-
 // The defect this guards: a method that measured nothing passed "all.mae_deg <= 0.5" (its MAE
 // was written as 0). A statistic over nothing is NaN and fails every comparison.
 TEST(Gates, AStatisticOverNothingFailsWhicheverWayItPoints) {
-  const std::map<std::string, MethodSummary> s = {{"m", Blind(4)}};
+  const std::map<std::string, MethodSummary> s = {{"m", testing::BlindSummary(4)}};
   for (const char* op : {"<=", "<", ">=", ">"}) {
     for (const char* metric : {"all.mae_deg", "q2.std_deg", "q1.p95_abs_deg", "all.mean_deg"}) {
       const auto r = EvaluateGates({{"g", "m", metric, op, 0.5}}, s);
@@ -67,7 +54,7 @@ TEST(Gates, AStatisticOverNothingFailsWhicheverWayItPoints) {
 // Counts over nothing are 0, not missing: "unmeasurable <= 0" fails on a blind method, and
 // "over_5_deg <= 0" passes but says that it counted no estimate.
 TEST(Gates, ACountOverNothingIsZeroAndSaysHowManyItCounted) {
-  const std::map<std::string, MethodSummary> s = {{"m", Blind(4)}};
+  const std::map<std::string, MethodSummary> s = {{"m", testing::BlindSummary(4)}};
   const auto r = EvaluateGates({{"gross", "m", "all.over_5_deg", "<=", 0},
                                 {"coverage", "m", "all.unmeasurable", "<=", 0},
                                 {"some", "m", "all.measured", ">", 0}},

@@ -17,19 +17,13 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using testing::TestDir;
 
-// Measured, compensated, measured: both statuses that are scored.
-JointEstimate Estimate(double q1, double q2, double q3, double ms) {
-  return testing::PaperEstimate(q1, q2, q3, ms,
-                                {JointStatus::kMeasured, JointStatus::kCompensated,
-                                 JointStatus::kMeasured});
-}
-
 TEST(Plots, TheScriptDrawsEveryPlotAndCountsWhatFallsOutside) {
   std::vector<ErrorRow> rows;
   // q1 swept over 10 frames with errors of 0.1; one gross failure of 90 degrees at frame 9.
   for (int f = 0; f < 10; ++f) {
     rows.push_back(MakeErrorRow(f, "proposed", {f * 10.0, -90, 0},
-                                Estimate(f * 10.0 - 0.1, -90.1, 0.1, 5), 100 * f, 1));
+                                testing::MeasuredAndCompensated(f * 10.0 - 0.1, -90.1, 0.1, 5),
+                                100 * f, 1));
   }
   rows.back().estimate.q_deg[0] = 0;  // truth 90
   std::vector<Plot> plots;
@@ -44,8 +38,8 @@ TEST(Plots, TheScriptDrawsEveryPlotAndCountsWhatFallsOutside) {
 
 // gnuplot's enhanced text would print model_fit as "model" with a subscript "f".
 TEST(Plots, NamesPrintAsWritten) {
-  const std::vector<ErrorRow> rows = {
-      MakeErrorRow(0, "model_fit", {0, -90, 0}, Estimate(0.1, -90, 0, 5), 100, 0)};
+  const std::vector<ErrorRow> rows = {MakeErrorRow(
+      0, "model_fit", {0, -90, 0}, testing::MeasuredAndCompensated(0.1, -90, 0, 5), 100, 0)};
   std::vector<Plot> plots;
   const std::string script = PlotScript("/out", rows, &plots);
   EXPECT_THAT(script, HasSubstr("set terminal pngcairo noenhanced"));

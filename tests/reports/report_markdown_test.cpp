@@ -8,26 +8,15 @@
 
 #include "core/error.h"
 #include "tests/support/estimates.h"
+#include "tests/support/summaries.h"
 
 namespace cylpose::reports {
 namespace {
 using ::testing::HasSubstr;
 
-JointEstimate Estimate(double q1, double q2, double q3, double ms,
-                       JointStatus s1 = JointStatus::kMeasured) {
-  return testing::PaperEstimate(q1, q2, q3, ms, {s1, JointStatus::kMeasured, JointStatus::kMeasured});
-}
-
-// Every joint of every frame unmeasurable: a method that saw nothing.
-MethodSummary Blind(int frames) {
-  MethodResults r;
-  const JointStatus u = JointStatus::kUnmeasurable;
-  for (int f = 0; f < frames; ++f) r.Add({0, -90, 0}, testing::PaperEstimate(0, 0, 0, 5, {u, u, u}));
-  return Summarize(r);
-}
-
 TEST(ReportMarkdown, WritesADashForAStatisticOverNothing) {
-  const std::map<std::string, MethodSummary> s = {{"original", Blind(2)}, {"proposed", Blind(2)}};
+  const std::map<std::string, MethodSummary> s = {{"original", testing::BlindSummary(2)},
+                                                  {"proposed", testing::BlindSummary(2)}};
   const std::string md = ReportMarkdown("x", 2, s, {});
   EXPECT_THAT(md, HasSubstr("## proposed (200.0 frames/s, median 5.0 ms per frame)"));
   EXPECT_THAT(md, HasSubstr("| all | - | - | - | - | - | - | 0 | 0 | 6 |"));
@@ -37,10 +26,10 @@ TEST(ReportMarkdown, WritesADashForAStatisticOverNothing) {
 
 TEST(ComparisonLine, PutsTheReductionsBesideThePapers) {
   MethodResults a, b;
-  a.Add({0, 0, 0}, Estimate(2, 0, 0, 10));
-  a.Add({0, 0, 0}, Estimate(-2, 0, 0, 10));
-  b.Add({0, 0, 0}, Estimate(1, 0, 0, 20));
-  b.Add({0, 0, 0}, Estimate(-1, 0, 0, 20));
+  a.Add({0, 0, 0}, testing::PaperEstimate(2, 0, 0, 10));
+  a.Add({0, 0, 0}, testing::PaperEstimate(-2, 0, 0, 10));
+  b.Add({0, 0, 0}, testing::PaperEstimate(1, 0, 0, 20));
+  b.Add({0, 0, 0}, testing::PaperEstimate(-1, 0, 0, 20));
   EXPECT_EQ(ComparisonLine({{"proposed", Summarize(b)}}), "");
   // MAE 4/6 -> 2/6; std over {2, 0, 0, -2, 0, 0}: sqrt(8/5) -> sqrt(2/5).
   EXPECT_EQ(ComparisonLine({{"original", Summarize(a)}, {"proposed", Summarize(b)}}),

@@ -8,29 +8,17 @@
 
 #include "core/error.h"
 #include "tests/support/estimates.h"
+#include "tests/support/summaries.h"
 
 namespace cylpose::reports {
 namespace {
 
-JointEstimate Estimate(double q1, double q2, double q3, double ms,
-                       JointStatus s1 = JointStatus::kMeasured) {
-  return testing::PaperEstimate(q1, q2, q3, ms, {s1, JointStatus::kMeasured, JointStatus::kMeasured});
-}
-
-// Every joint of every frame unmeasurable: a method that saw nothing.
-MethodSummary Blind(int frames) {
-  MethodResults r;
-  const JointStatus u = JointStatus::kUnmeasurable;
-  for (int f = 0; f < frames; ++f) r.Add({0, -90, 0}, testing::PaperEstimate(0, 0, 0, 5, {u, u, u}));
-  return Summarize(r);
-}
-
 TEST(SummaryJson, HasTheContractsKeysAndTheComparison) {
   MethodResults a, b;
-  a.Add({0, 0, 0}, Estimate(2, 0, 0, 10));
-  a.Add({0, 0, 0}, Estimate(-2, 0, 0, 10));
-  b.Add({0, 0, 0}, Estimate(1, 0, 0, 20));
-  b.Add({0, 0, 0}, Estimate(-1, 0, 0, 20));
+  a.Add({0, 0, 0}, testing::PaperEstimate(2, 0, 0, 10));
+  a.Add({0, 0, 0}, testing::PaperEstimate(-2, 0, 0, 10));
+  b.Add({0, 0, 0}, testing::PaperEstimate(1, 0, 0, 20));
+  b.Add({0, 0, 0}, testing::PaperEstimate(-1, 0, 0, 20));
   const std::map<std::string, MethodSummary> s = {{"original", Summarize(a)},
                                                   {"proposed", Summarize(b)}};
   const auto j = nlohmann::json::parse(SummaryJson("x", 2, s, {}));
@@ -56,9 +44,9 @@ TEST(SummaryJson, HasTheContractsKeysAndTheComparison) {
   EXPECT_EQ(j["passed"], true);
 }
 
-
 TEST(SummaryJson, AStatisticOverNothingIsNull) {
-  const std::map<std::string, MethodSummary> s = {{"original", Blind(2)}, {"proposed", Blind(2)}};
+  const std::map<std::string, MethodSummary> s = {{"original", testing::BlindSummary(2)},
+                                                  {"proposed", testing::BlindSummary(2)}};
   const auto gates = EvaluateGates({{"g", "proposed", "all.mae_deg", "<=", 1}}, s);
   const auto j = nlohmann::json::parse(SummaryJson("x", 2, s, gates));
   const auto& all = j["methods"]["proposed"]["all"];

@@ -5,20 +5,18 @@
 #include <gtest/gtest.h>
 
 #include "tests/support/estimates.h"
+#include "tests/support/summaries.h"
 
 namespace cylpose::reports {
 namespace {
 
-JointEstimate Estimate(double q1, double q2, double q3, double ms,
-                       JointStatus s1 = JointStatus::kMeasured) {
-  return testing::PaperEstimate(q1, q2, q3, ms, {s1, JointStatus::kMeasured, JointStatus::kMeasured});
-}
-
 TEST(Summarize, PoolsJointsAndTimesTheEstimator) {
   MethodResults r;
-  r.Add({0, -90, 0}, Estimate(1, -90, 0, 10));
-  r.Add({10, -80, 5}, Estimate(8, -81, 5, 30));
-  r.Add({20, -70, 10}, Estimate(0, -70, 11, 20, JointStatus::kUnmeasurable));
+  r.Add({0, -90, 0}, testing::PaperEstimate(1, -90, 0, 10));
+  r.Add({10, -80, 5}, testing::PaperEstimate(8, -81, 5, 30));
+  r.Add({20, -70, 10}, testing::PaperEstimate(0, -70, 11, 20,
+                                              {JointStatus::kUnmeasurable, JointStatus::kMeasured,
+                                               JointStatus::kMeasured}));
   const MethodSummary s = Summarize(r);
   EXPECT_EQ(s.joints[0].scored(), 2);
   EXPECT_EQ(s.joints[0].unmeasurable, 1);

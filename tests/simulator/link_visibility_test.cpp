@@ -4,22 +4,12 @@
 
 #include "robots/kinematic_model.h"
 #include "simulator/rig.h"
+#include "tests/support/one_cylinder.h"
 
 namespace cylpose::simulator::internal {
 namespace {
 
-// A cylinder of radius 0.1 m along z at the origin, painted as paper link 3.
-robots::KinematicModel OneCylinder() {
-  robots::Visual v;
-  v.type = robots::ShapeType::kCylinder;
-  v.radius_m = 0.1;
-  v.length_m = 0.6;
-  v.paper_link = 3;
-  robots::RobotDescription d;
-  d.name = d.source = "one cylinder";
-  d.links = {{"base", {v}}};
-  return robots::KinematicModel(d);
-}
+using testing::OneCylinder;
 
 // A camera 2 m away on +x looking at the cylinder: its box is around the image centre, widened
 // by 8 px, and the link is above the floor as the camera is.

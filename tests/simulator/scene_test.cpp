@@ -6,24 +6,13 @@
 #include <gtest/gtest.h>
 
 #include "robots/kinematic_model.h"
+#include "tests/support/one_cylinder.h"
 #include "tests/support/ur5.h"
 
 namespace cylpose::simulator {
 namespace {
 
-// One link carrying a cylinder of radius 0.1 m along z, centred at the origin, painted as link 3.
-robots::KinematicModel OneCylinder() {
-  robots::Visual v;
-  v.type = robots::ShapeType::kCylinder;
-  v.radius_m = 0.1;
-  v.length_m = 0.6;
-  v.paper_link = 3;
-  v.rgba = {0.8, 0.1, 0.1, 1};
-  robots::RobotDescription d;
-  d.name = d.source = "one cylinder";
-  d.links = {{"base", {v}}};
-  return robots::KinematicModel(d);
-}
+using testing::OneCylinder;
 
 // A ray along -x from x = 2 meets the cylinder's side at x = r: t = 2 - r, to the tessellation's
 // sagitta (r (1 - cos(pi / 128)) = 3e-5 m at 128 segments) and float rounding.

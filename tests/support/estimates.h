@@ -9,9 +9,9 @@
 namespace cylpose::testing {
 
 inline JointEstimate PaperEstimate(double q1, double q2, double q3, double ms,
-                                   std::array<JointStatus, 3> status = {
-                                       JointStatus::kMeasured, JointStatus::kMeasured,
-                                       JointStatus::kMeasured}) {
+                                   std::array<JointStatus, 3> status = {JointStatus::kMeasured,
+                                                                        JointStatus::kMeasured,
+                                                                        JointStatus::kMeasured}) {
   JointEstimate e;
   // Element by element: a braced list of three would set q4-q6 to 0 and "measured".
   const double q[3] = {q1, q2, q3};
@@ -21,6 +21,12 @@ inline JointEstimate PaperEstimate(double q1, double q2, double q3, double ms,
   }
   e.times.total_ms = ms;
   return e;
+}
+
+// Measured, compensated, measured: both statuses that are scored.
+inline JointEstimate MeasuredAndCompensated(double q1, double q2, double q3, double ms) {
+  return PaperEstimate(q1, q2, q3, ms,
+                       {JointStatus::kMeasured, JointStatus::kCompensated, JointStatus::kMeasured});
 }
 
 }  // namespace cylpose::testing
