@@ -4,4 +4,5 @@ target_link_libraries(cylpose PRIVATE cylpose::harness CLI11::CLI11 cylpose_warn
 # The contract: build/cylpose.
 set_target_properties(cylpose PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 # `cylpose reproduce` reads the shipped scenario and writes the committed report in this tree.
-target_compile_definitions(cylpose PRIVATE CYLPOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(cylpose PRIVATE CYLPOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                          CYLPOSE_VERSION="${PROJECT_VERSION}")

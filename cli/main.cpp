@@ -3,8 +3,8 @@
 // or usage: one line on stderr naming the file and field, 128 + the signal when interrupted).
 
 #include <iostream>
-#include <stdexcept>
 #include <sstream>
+#include <stdexcept>
 
 #include <CLI/CLI.hpp>
 
@@ -133,6 +133,7 @@ int Run(const std::string& command, const Arguments& a) {
 int main(int argc, char** argv) {
   using cylpose::Arguments;
   CLI::App app{"cylpose: posture measurement of an articulated manipulator from RGB-D clouds"};
+  app.set_version_flag("--version", std::string("cylpose ") + CYLPOSE_VERSION);
   app.require_subcommand(1);
   Arguments a;
   CLI::App* estimate = app.add_subcommand(
@@ -144,7 +145,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   estimate->add_option("--robot", a.robot,
                        "URDF of the robot model_fit fits (default: the shipped UR5)");
-  estimate->add_option("--out", a.estimate_out, "Where to write the estimates CSV")->capture_default_str();
+  estimate->add_option("--out", a.estimate_out, "Where to write the estimates CSV")
+      ->capture_default_str();
   estimate->add_option("--impl", a.impl, "fast or pcl_reference (PCL's stock classes)")
       ->capture_default_str();
   estimate->add_flag("--skip-bad-frames", a.skip_bad_frames,

@@ -314,5 +314,20 @@ TEST(CliEvaluate, EveryBadScenarioExitsTwoWithOneLineNamingIt) {
   }
 }
 
+// DESIGN.md section 5: --version on the binary (exit 0), --help on each subcommand.
+TEST(Cli, PrintsItsVersionAndEachSubcommandsHelp) {
+  const fs::path dir = TestDir();
+  const std::string out = (dir / "out.txt").string();
+  CommandResult r = Cylpose("--version > " + out, dir);
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_EQ(ReadFile(out).rfind("cylpose ", 0), 0u) << ReadFile(out);
+  for (const char* sub : {"render", "estimate", "score", "evaluate", "merge", "reproduce"}) {
+    r = Cylpose(std::string(sub) + " --help > " + out, dir);
+    EXPECT_EQ(r.exit_code, 0) << sub;
+    EXPECT_THAT(ReadFile(out), HasSubstr("Usage:")) << sub;
+  }
+  EXPECT_EQ(Cylpose("no_such_command", dir).exit_code, 2);
+}
+
 }  // namespace
 }  // namespace cylpose
