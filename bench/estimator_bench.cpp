@@ -1,8 +1,8 @@
 // The estimator end to end and stage by stage on rendered paper-rig frames (Kinect v2 noise):
 //   build/cylpose_bench --benchmark_filter='BM_Estimate|BM_Stage'
 // Named BM_Estimate/<method>/<impl> (DESIGN.md section 5) and BM_Stage/<stage>/<impl>: impl fast
-// (estimator/internal/fast_stages.h) or pcl_reference (PCL's stock classes, as the paper's was), measured in the
-// same run.
+// (estimator/internal/fast_stages.h) or pcl_reference (PCL's stock classes, as the paper's was),
+// measured in the same run.
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -10,8 +10,8 @@
 #include "core/units.h"
 #include "estimator/estimator.h"
 #include "estimator/internal/fast_stages.h"
-#include "estimator/model_fit.h"
 #include "estimator/internal/pcl_stages.h"
+#include "estimator/model_fit.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
 

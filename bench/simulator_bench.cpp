@@ -26,7 +26,7 @@ void BM_RenderView(benchmark::State& state) {
   Scene scene(Ur5());
   const Rig rig = PaperRig();
   int frame = 0;
-  RenderedView view;         // reused across iterations
+  RenderedView view;  // reused across iterations
   ViewWorkspace workspace;
   for (auto _ : state) {
     scene.SetPosture(PaperPosture(frame));

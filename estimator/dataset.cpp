@@ -138,8 +138,9 @@ Observation ReadFrame(const Dataset& dataset, int frame) {
     std::error_code error;
     if (!fs::is_regular_file(path, error)) throw InputError(path.string(), "", "file not found");
     auto cloud = std::make_shared<CloudXYZRGB>();
-    // The header first, checked against the camera before any point is read (estimator/internal/pcd.h:
-    // PCL's reader allocates whatever a header claims, and crashes on some malformed ones).
+    // The header first, checked against the camera before any point is read
+    // (estimator/internal/pcd.h: PCL's reader allocates whatever a header claims, and crashes on
+    // some malformed ones).
     const PcdHeader header = ReadPcdHeader(path);
     // Organized at the camera's size, as we write them; or, from another recorder, unorganized
     // (height 1) with no more points than the camera has pixels.

@@ -7,8 +7,8 @@
 #include "core/units.h"
 #include "estimator/internal/angles.h"
 #include "estimator/internal/fast_stages.h"
-#include "estimator/model_fit.h"
 #include "estimator/internal/pcl_stages.h"
+#include "estimator/model_fit.h"
 
 namespace cylpose::estimator {
 namespace {
@@ -277,10 +277,10 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
       continue;
     }
     if (!out.note.empty()) out.note += "; ";
-    out.note += "link " + std::to_string(Number(link)) +
-                (fit_it[c] ? ": no cylinder found"
-                           : ": " + std::to_string(out.filtered_points[link]) +
-                                 " points, too few to fit");
+    out.note +=
+        "link " + std::to_string(Number(link)) +
+        (fit_it[c] ? ": no cylinder found"
+                   : ": " + std::to_string(out.filtered_points[link]) + " points, too few to fit");
   }
   return out;
 }

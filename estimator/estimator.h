@@ -39,7 +39,8 @@ enum class Method { kOriginal, kProposed, kModelFit };
 //   kFast          image-space neighbourhoods on each organized view, own RANSAC and
 //                  Gauss-Newton cylinder refinement (estimator/fast.cpp);
 //   kPclReference  PCL's stock classes on the merged cloud, as the paper did: kd-tree normals,
-//                  StatisticalOutlierRemoval, SACSegmentationFromNormals (estimator/internal/pcl_stages.h).
+//                  StatisticalOutlierRemoval, SACSegmentationFromNormals
+//                  (estimator/internal/pcl_stages.h).
 // Both compute the same method; the reference is the baseline every speed figure is compared
 // against and the fast one is checked against it for accuracy.
 enum class Implementation { kFast, kPclReference };

@@ -106,5 +106,4 @@ class ModelFit {
   std::unique_ptr<Impl> impl_;
 };
 
-
 }  // namespace cylpose::estimator

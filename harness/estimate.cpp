@@ -28,8 +28,8 @@ EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
   const estimator::MethodEstimator estimator(options.method, options.implementation, model.get());
   const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir);
   std::ostringstream csv;
-  csv << reports::EstimatesCsvHeader(
-             options.method == estimator::Method::kModelFit ? kMaxJoints : kPaperJoints)
+  csv << reports::EstimatesCsvHeader(options.method == estimator::Method::kModelFit ? kMaxJoints
+                                                                                    : kPaperJoints)
       << "\n";
   EstimateOutcome out;
   out.frames = static_cast<int>(dataset.frames.size());

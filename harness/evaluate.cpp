@@ -143,10 +143,10 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
   const int num_frames = FramesToRun(scenario, options.max_frames);
   std::vector<int> frames;
   for (int f = options.shard.index; f < num_frames; f += options.shard.count) frames.push_back(f);
-  Journal journal(options.out_dir,
-                  RunFingerprint(scenario, num_frames, methods, evaluation.implementation,
-                                 options.shard),
-                  static_cast<int>(methods.size()), options.resume);
+  Journal journal(
+      options.out_dir,
+      RunFingerprint(scenario, num_frames, methods, evaluation.implementation, options.shard),
+      static_cast<int>(methods.size()), options.resume);
   std::vector<int> todo;
   for (int k = 0; k < static_cast<int>(frames.size()); ++k) {
     if (!journal.finished().count(frames[k])) todo.push_back(k);

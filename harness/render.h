@@ -10,9 +10,9 @@ namespace cylpose::harness {
 
 struct RenderOptions {
   std::filesystem::path out_dir;
-  int max_frames{0};  // the first N frames; 0: all
-  int threads{2};     // views of a frame rendered in parallel; changes speed, never bytes
-  bool resume{false}; // keep the finished frames of a dataset in out_dir, render the rest
+  int max_frames{0};   // the first N frames; 0: all
+  int threads{2};      // views of a frame rendered in parallel; changes speed, never bytes
+  bool resume{false};  // keep the finished frames of a dataset in out_dir, render the rest
 };
 
 // Renders frame after frame, each written whole (simulator::DatasetWriter); stops between

@@ -91,10 +91,7 @@ GateResult JudgeGate(const Gate& g, const MethodSummary& summary) {
   }
   const double v = r.value, t = g.threshold;
   // NaN compares false every way: a gate over nothing fails whatever its direction.
-  r.passed = g.op == "<="  ? v <= t
-             : g.op == "<"  ? v < t
-             : g.op == ">=" ? v >= t
-                            : v > t;
+  r.passed = g.op == "<=" ? v <= t : g.op == "<" ? v < t : g.op == ">=" ? v >= t : v > t;
   return r;
 }
 
@@ -113,8 +110,8 @@ std::vector<GateResult> EvaluateGates(const std::vector<Gate>& gates,
 
 std::string GateLine(const GateResult& r) {
   const Gate& g = r.gate;
-  std::string line = std::string(r.passed ? "pass " : "FAIL ") + g.name + ": " + g.method + " " +
-                     g.metric + " = ";
+  std::string line =
+      std::string(r.passed ? "pass " : "FAIL ") + g.name + ": " + g.method + " " + g.metric + " = ";
   char number[64];
   if (std::isnan(r.value)) {
     line += "none";

@@ -5,12 +5,6 @@
 #include "estimator/internal/pcl_stages.h"
 
 namespace cylpose::estimator::model_fit {
-namespace {
-
-int PaintClass(Paint paint) { return paint == Paint::kNone ? kUnpainted : static_cast<int>(paint); }
-
-}  // namespace
-
 void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
   const EstimatorOptions& o = options_.start;
   const Eigen::Vector3f lo = o.crop_min_m.cast<float>(), hi = o.crop_max_m.cast<float>();

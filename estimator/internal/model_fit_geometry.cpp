@@ -5,12 +5,6 @@
 #include "estimator/internal/pcl_stages.h"
 
 namespace cylpose::estimator::model_fit {
-namespace {
-
-int PaintClass(Paint paint) { return paint == Paint::kNone ? kUnpainted : static_cast<int>(paint); }
-
-}  // namespace
-
 double WrapRad(double x) { return std::remainder(x, 2 * kPi); }
 
 Workspace& ThreadWorkspace() {

@@ -25,10 +25,21 @@
 #include "robots/kinematic_model.h"
 #include "robots/signed_distance.h"
 
+namespace cylpose::estimator {
+enum class Paint;  // estimator/internal/pcl_stages.h
+}
+
 namespace cylpose::estimator::model_fit {
 
 constexpr int kJoints = 6;
 constexpr int kUnpainted = 3;  // paint classes: 0 blue, 1 red, 2 green (Paint), 3 none
+
+// A colour class (estimator/internal/pcl_stages.h: kNone -1, blue 0, red 1, green 2) as a paint
+// index, kUnpainted for none.
+inline int PaintClass(Paint paint) {
+  const int p = static_cast<int>(paint);
+  return p < 0 ? kUnpainted : p;
+}
 
 // x wrapped to [-pi, pi].
 double WrapRad(double x);
