@@ -50,6 +50,8 @@ const char* ToString(Method method) {
   return "?";
 }
 
+int NumJoints(Method method) { return method == Method::kModelFit ? kMaxJoints : kPaperJoints; }
+
 Implementation ParseImplementation(const std::string& name, const std::string& source,
                                    const std::string& field) {
   if (name == "fast") return Implementation::kFast;

@@ -51,6 +51,9 @@ const char* ToString(Implementation implementation);
 // "original", "proposed" or "model_fit"; InputError(source, field, ...) otherwise.
 Method ParseMethod(const std::string& name, const std::string& source, const std::string& field);
 const char* ToString(Method method);
+// How many joints a method estimates (JointEstimate::num_joints): the paper's three for original
+// and proposed, six for model_fit.
+int NumJoints(Method method);
 
 struct ColourThresholds {
   // HSV windows; hue in degrees [0, 360), saturation and value in [0, 1]. Chosen to take the

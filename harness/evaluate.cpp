@@ -130,23 +130,25 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
   const std::vector<std::string>& methods =
       options.methods.empty() ? scenario.methods : options.methods;
   if (options.threads < 1) throw InputError("--threads", "", "must be >= 1");
-  const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
+  robots::RobotDescription robot = robots::ParseUrdfFile(scenario.robot_urdf);
+  const int num_frames = FramesToRun(scenario, options.max_frames);
+  const std::string implementation = estimator::ToString(options.implementation);
+  const std::string run = RunDescription(scenario, robot, num_frames, methods, implementation);
+  const robots::KinematicModel model(std::move(robot));
   const std::vector<estimator::MethodEstimator> estimators =
       EstimatorsFor(methods, options.implementation, model);
 
   reports::Evaluation evaluation;
   evaluation.scenario = scenario.name;
-  evaluation.implementation = estimator::ToString(options.implementation);
+  evaluation.implementation = implementation;
+  evaluation.run = run;
   evaluation.shard = options.shard;
-  evaluation.gates = JudgedGates(scenario.gates, methods);
 
-  const int num_frames = FramesToRun(scenario, options.max_frames);
   std::vector<int> frames;
   for (int f = options.shard.index; f < num_frames; f += options.shard.count) frames.push_back(f);
-  Journal journal(
-      options.out_dir,
-      RunFingerprint(scenario, num_frames, methods, evaluation.implementation, options.shard),
-      static_cast<int>(methods.size()), options.resume);
+  Journal journal(options.out_dir, RunFingerprint(run, options.shard),
+                  static_cast<int>(methods.size()), options.resume);
+  evaluation.gates = JudgedGates(scenario.gates, methods);
   std::vector<int> todo;
   for (int k = 0; k < static_cast<int>(frames.size()); ++k) {
     if (!journal.finished().count(frames[k])) todo.push_back(k);

@@ -1,28 +1,169 @@
 #include "harness/fingerprint.h"
 
+#include <elf.h>
+#include <link.h>
+
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 
 #include <nlohmann/json.hpp>
 
-namespace cylpose::harness {
+#include "core/files.h"
 
-std::string RunFingerprint(const scenarios::Scenario& scenario, int num_frames,
-                           const std::vector<std::string>& methods, const std::string& impl,
-                           const reports::Shard& shard) {
-  std::uint64_t hash = 1469598103934665603ULL;  // FNV-1a over the postures' bytes
+namespace cylpose::harness {
+namespace {
+using nlohmann::json;
+
+struct Fnv1a {
+  std::uint64_t hash{1469598103934665603ULL};
+  void Add(const void* data, size_t size) {
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < size; ++i) hash = (hash ^ bytes[i]) * 1099511628211ULL;
+  }
+  std::string Hex() const {
+    char text[17];
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(hash));
+    return text;
+  }
+};
+
+json Matrix(const Eigen::Isometry3d& X) {
+  json out = json::array();
+  for (int i = 0; i < 16; ++i) out.push_back(X.matrix()(i / 4, i % 4));
+  return out;
+}
+
+json Vector(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+json Noise(const simulator::NoiseOptions& n) {
+  return {{"axial", simulator::ToString(n.axial)},
+          {"axial_scale", n.axial_scale},
+          {"lateral", n.lateral},
+          {"flying_pixels", n.flying_pixels},
+          {"flying_edge_m", n.flying_edge_m},
+          {"flying_probability", n.flying_probability},
+          {"dropouts", n.dropouts},
+          {"amplitude_threshold", n.amplitude_threshold},
+          {"amplitude_noise", n.amplitude_noise},
+          {"colour_sigma", n.colour_sigma},
+          {"quantise", n.quantise}};
+}
+
+json Sensor(const simulator::SensorModel& s) {
+  const CameraIntrinsics& k = s.intrinsics;
+  return {{"name", s.name},
+          {"intrinsics",
+           {{"width_px", k.width_px},
+            {"height_px", k.height_px},
+            {"fx_px", k.fx_px},
+            {"fy_px", k.fy_px},
+            {"cx_px", k.cx_px},
+            {"cy_px", k.cy_px},
+            {"distortion", k.distortion}}},
+          {"min_range_m", s.min_range_m},
+          {"max_range_m", s.max_range_m},
+          {"quantisation", static_cast<int>(s.quantisation)},
+          {"disparity_baseline_m", s.disparity_baseline_m},
+          {"disparity_step_px", s.disparity_step_px},
+          {"noise", Noise(s.noise)},
+          {"light_direction_B", Vector(s.light_direction_B)},
+          {"ambient", s.ambient},
+          {"diffuse", s.diffuse}};
+}
+
+// The robot's URDF and the meshes it loads, by content.
+json Robot(const scenarios::Scenario& scenario, const robots::RobotDescription& robot) {
+  Fnv1a hash;
+  const std::string urdf = ReadFileBytes(scenario.robot_urdf);
+  hash.Add(urdf.data(), urdf.size());
+  int meshes = 0;
+  for (const robots::Link& link : robot.links) {
+    for (const robots::Visual& v : link.visuals) {
+      if (v.type != robots::ShapeType::kMesh) continue;
+      const std::string bytes = ReadFileBytes(v.mesh_path);
+      hash.Add(v.mesh_path.data(), v.mesh_path.size());
+      hash.Add(bytes.data(), bytes.size());
+      ++meshes;
+    }
+  }
+  return {{"urdf", scenario.robot_urdf.string()}, {"meshes", meshes}, {"fnv1a", hash.Hex()}};
+}
+
+int BuildIdNote(dl_phdr_info* info, size_t, void* data) {
+  auto* state = static_cast<std::pair<Fnv1a, bool>*>(data);
+  const bool main_program = !state->second;
+  state->second = true;
+  const char* name = info->dlpi_name ? info->dlpi_name : "";
+  if (!main_program && std::strstr(name, "libcylpose") == nullptr) return 0;
+  for (int i = 0; i < info->dlpi_phnum; ++i) {
+    const ElfW(Phdr)& ph = info->dlpi_phdr[i];
+    if (ph.p_type != PT_NOTE) continue;
+    const char* p = reinterpret_cast<const char*>(info->dlpi_addr + ph.p_vaddr);
+    const char* end = p + ph.p_memsz;
+    while (p + sizeof(ElfW(Nhdr)) <= end) {
+      const auto* note = reinterpret_cast<const ElfW(Nhdr)*>(p);
+      const char* note_name = p + sizeof(ElfW(Nhdr));
+      const char* desc = note_name + ((note->n_namesz + 3) & ~3u);
+      if (note->n_type == NT_GNU_BUILD_ID && note->n_namesz == 4 &&
+          std::memcmp(note_name, "GNU", 4) == 0) {
+        state->first.Add(desc, note->n_descsz);
+      }
+      p = desc + ((note->n_descsz + 3) & ~3u);
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+std::string BuildId() {
+  std::pair<Fnv1a, bool> state;
+  dl_iterate_phdr(BuildIdNote, &state);
+  return state.first.Hex();
+}
+
+std::string RunDescription(const scenarios::Scenario& scenario,
+                           const robots::RobotDescription& robot, int num_frames,
+                           const std::vector<std::string>& methods, const std::string& impl) {
+  Fnv1a postures;
   for (int f = 0; f < num_frames; ++f) {
     const Eigen::VectorXd& q = scenario.postures_rad[f];
-    const auto* bytes = reinterpret_cast<const unsigned char*>(q.data());
-    for (size_t i = 0; i < q.size() * sizeof(double); ++i)
-      hash = (hash ^ bytes[i]) * 1099511628211ULL;
+    postures.Add(q.data(), q.size() * sizeof(double));
+    postures.Add(&scenario.swept_joint[f], sizeof(int));
   }
-  nlohmann::json j;
+  json cameras = json::array();
+  for (const simulator::RigCamera& c : scenario.rig.cameras) {
+    cameras.push_back({{"name", c.name}, {"X_BC", Matrix(c.X_BC)}, {"sensor", Sensor(c.sensor)}});
+  }
+  json path = json::array();
+  for (const Eigen::Isometry3d& X : scenario.operator_spec.path) path.push_back(Matrix(X));
+  const simulator::SceneOptions& scene = scenario.scene;
+  json j;
   j["scenario"] = scenario.name;
   j["seed"] = scenario.seed;
   j["frames"] = num_frames;
-  j["postures_fnv1a"] = hash;
+  j["postures_fnv1a"] = postures.Hex();
+  j["robot"] = Robot(scenario, robot);
+  j["rig"] = {{"cameras", cameras}};
+  j["scene"] = {{"floor", scene.floor},
+                {"floor_z_m", scene.floor_z_m},
+                {"floor_rgb", Vector(scene.floor_rgb)},
+                {"cylinder_segments", scene.cylinder_segments},
+                {"operator",
+                 {{"enabled", scenario.operator_spec.enabled},
+                  {"height_m", scenario.operator_spec.height_m},
+                  {"path", path}}}};
+  j["calibration_error"] = {{"rotation_deg", scenario.calibration_error.rotation_deg},
+                            {"translation_m", scenario.calibration_error.translation_m}};
   j["methods"] = methods;
   j["implementation"] = impl;
+  j["build"] = BuildId();
+  return j.dump();
+}
+
+std::string RunFingerprint(const std::string& description, const reports::Shard& shard) {
+  json j = json::parse(description);
   j["shard"] = std::to_string(shard.index) + "/" + std::to_string(shard.count);
   return j.dump();
 }

@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/files.h"
+#include "reports/run_identity.h"
 
 namespace cylpose::harness {
 namespace fs = std::filesystem;
@@ -19,9 +20,12 @@ Journal::Journal(const fs::path& out_dir, const std::string& fingerprint, int nu
   std::error_code error;
   if (resume && fs::exists(run, error)) {
     const std::string old = ReadFileBytes(run);
-    if (old != fingerprint + "\n") {
+    const reports::JsonDifference d =
+        reports::FirstJsonDifference(old.substr(0, old.find('\n')), fingerprint);
+    if (d.differs) {
       throw InputError(run.string(), "",
-                       "an unfinished evaluation of something else (" + old.substr(0, 200) +
+                       "an unfinished evaluation of another run (its " + d.path + " is " + d.here +
+                           ", this run's " + d.there +
                            "); evaluate without --resume to start this one afresh");
     }
     // Keep whole lines only: a kill can leave the last one cut.

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "reports/report_markdown.h"
+#include "reports/run_identity.h"
 #include "reports/summary_json.h"
 
 namespace cylpose::reports {
@@ -20,6 +21,7 @@ struct ShardFolder {
   std::string implementation;
   Shard shard;
   std::vector<Gate> gates;
+  std::string run;  // "run" as JSON text, empty without
 };
 
 // summary.json of a shard: its scenario, shard and gate definitions.
@@ -50,6 +52,7 @@ ShardFolder ReadShardSummary(const fs::path& path) {
       gate.threshold = g.at("threshold").get<double>();
       out.gates.push_back(gate);
     }
+    if (j.contains("run")) out.run = j.at("run").dump();
   } catch (const nlohmann::json::exception& e) {
     throw InputError(name, "", std::string("not an evaluation's summary: ") + e.what());
   }
@@ -91,7 +94,7 @@ EvaluationResult WriteEvaluation(const fs::path& dir, const Evaluation& e) {
                             " (the fewest link 2 points), camera 1, with the fitted cylinders"});
   }
   WriteFileAtomically(dir / "summary.json", SummaryJson(e.scenario, e.frames, summaries, gates,
-                                                        e.shard, e.implementation));
+                                                        e.shard, e.implementation, e.run));
   WriteFileAtomically(dir / "report.md", ReportMarkdown(e.scenario + " (" + e.implementation + ")",
                                                         e.frames, summaries, gates, figures));
   return {summaries, gates};
@@ -112,6 +115,7 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs) {
       merged.scenario = s.scenario;
       merged.implementation = s.implementation;
       merged.gates = s.gates;
+      merged.run = s.run;
       count = s.shard.count;
     } else if (s.scenario != merged.scenario) {
       throw InputError(
@@ -127,6 +131,10 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs) {
           "'" + s.implementation + "', but the first shard's is '" + merged.implementation + "'");
     } else if (s.gates != merged.gates) {
       throw InputError(summary.string(), "gates", "differ from the first shard's");
+    } else if (const JsonDifference d = FirstJsonDifference(s.run, merged.run); d.differs) {
+      throw InputError(summary.string(), "run." + d.path,
+                       "another run than the first shard's: " + d.here + " here, " + d.there +
+                           " in " + dirs[0].string());
     }
     shard_index[d] = s.shard.index;
     if (!indices.insert(s.shard.index).second) {

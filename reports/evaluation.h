@@ -22,6 +22,9 @@ struct Evaluation {
   std::string implementation{"fast"};  // of the estimator stages: fast or pcl_reference
   Shard shard;
   std::vector<Gate> gates;
+  // What the run evaluates (harness/fingerprint.h), a JSON object; empty when unknown (rows
+  // scored from a CSV).
+  std::string run;
   std::vector<ErrorRow> rows;  // by frame, then in the order the methods ran
   // overlay.png's bytes (OverlayPng of OverlayFrame(rows)); empty for none.
   std::vector<std::uint8_t> overlay_png;
@@ -43,7 +46,8 @@ EvaluationResult WriteEvaluation(const std::filesystem::path& dir, const Evaluat
 
 // Reads shards' output folders (summary.json for scenario, shard and gates; errors.csv for the
 // rows) and checks they are shards 0..N-1 of one scenario, each once, with the same methods and
-// gates. The result is the evaluation an unsharded run gives, timing aside. The overlay is
+// gates and the same run description ("run", compared key by key: the first difference is named).
+// The result is the evaluation an unsharded run gives, timing aside. The overlay is
 // read from the shard that holds OverlayFrame() of the merged rows.
 Evaluation MergeShards(const std::vector<std::filesystem::path>& dirs);
 

@@ -34,7 +34,7 @@ ordered_json StatsJson(const ErrorStats& s) {
 std::string SummaryJson(const std::string& scenario, int frames,
                         const std::map<std::string, MethodSummary>& summaries,
                         const std::vector<GateResult>& gates, const Shard& shard,
-                        const std::string& implementation) {
+                        const std::string& implementation, const std::string& run) {
   ordered_json root;
   root["scenario"] = scenario;
   root["frames"] = frames;
@@ -87,6 +87,7 @@ std::string SummaryJson(const std::string& scenario, int frames,
   }
   root["gates"] = g;
   root["passed"] = passed;
+  if (!run.empty()) root["run"] = ordered_json::parse(run);
   return root.dump(2) + "\n";
 }
 

@@ -14,10 +14,11 @@ namespace cylpose::reports {
 
 // q4-q6 and "wrist" only for methods of six joints; the comparison of "original" (baseline)
 // and "proposed" when both ran; "shard": {"index", "count"} when `shard` is one of several, and
-// "implementation" (fast or pcl_reference) when given.
+// "implementation" (fast or pcl_reference) when given; "run", last, the run's description
+// (a JSON object, reports/run_identity.h) when given.
 std::string SummaryJson(const std::string& scenario, int frames,
                         const std::map<std::string, MethodSummary>& summaries,
                         const std::vector<GateResult>& gates, const Shard& shard = {},
-                        const std::string& implementation = "");
+                        const std::string& implementation = "", const std::string& run = "");
 
 }  // namespace cylpose::reports

@@ -321,9 +321,15 @@ void ReadPostures(const Reader& r, const YAML::Node& node, Scenario* s) {
   }
 }
 
-std::vector<reports::Gate> ReadGates(const Reader& r, const YAML::Node& node) {
+// Gates with, for each, where it was read ("file:line"), to name it once the methods are known.
+struct ReadGate {
+  reports::Gate gate;
+  std::string where;
+};
+
+std::vector<ReadGate> ReadGates(const Reader& r, const YAML::Node& node) {
   if (!node.IsSequence()) r.Fail(node, "gates", "must be a list");
-  std::vector<reports::Gate> gates;
+  std::vector<ReadGate> gates;
   for (size_t i = 0; i < node.size(); ++i) {
     const std::string field = "gates[" + std::to_string(i) + "]";
     const YAML::Node& g = node[i];
@@ -334,18 +340,30 @@ std::vector<reports::Gate> ReadGates(const Reader& r, const YAML::Node& node) {
     reports::Gate gate;
     gate.name = r.String(g["name"], field + ".name");
     gate.method = r.String(g["method"], field + ".method");
+    estimator::Method method{};
+    try {
+      method = estimator::ParseMethod(gate.method, "", "");
+    } catch (const InputError&) {
+      r.Fail(g["method"], field + ".method",
+             "unknown method '" + gate.method + "' (original, proposed or model_fit)");
+    }
     gate.metric = r.String(g["metric"], field + ".metric");
+    if (!reports::IsMetric(gate.metric, estimator::NumJoints(method))) {
+      r.Fail(g["metric"], field + ".metric",
+             "unknown metric '" + gate.metric + "' for " + gate.method + " (" +
+                 reports::MetricsHelp() + ")");
+    }
     gate.op = r.String(g["op"], field + ".op");
     if (!reports::IsGateOp(gate.op)) {
       r.Fail(g["op"], field + ".op", "must be <=, <, >= or >");
     }
     gate.threshold = r.Number(g["threshold"], field + ".threshold");
-    gates.push_back(gate);
+    gates.push_back({gate, r.file().string() + ":" + std::to_string(g.Mark().line + 1)});
   }
   return gates;
 }
 
-void ApplyFile(const fs::path& path, int depth, Scenario* s) {
+void ApplyFile(const fs::path& path, int depth, Scenario* s, std::vector<ReadGate>* gates) {
   if (depth > kMaxIncludeDepth)
     throw InputError(path.string(), "include", "nested too deeply (a cycle?)");
   std::error_code error;
@@ -362,7 +380,7 @@ void ApplyFile(const fs::path& path, int depth, Scenario* s) {
                {"name", "include", "robot", "seed", "rig", "scene", "calibration_error", "postures",
                 "methods", "gates"});
   if (root["include"]) {
-    ApplyFile(path.parent_path() / r.String(root["include"], "include"), depth + 1, s);
+    ApplyFile(path.parent_path() / r.String(root["include"], "include"), depth + 1, s, gates);
   }
   if (root["name"]) s->name = r.String(root["name"], "name");
   if (root["robot"]) {
@@ -406,7 +424,7 @@ void ApplyFile(const fs::path& path, int depth, Scenario* s) {
       s->methods.push_back(name);
     }
   }
-  if (root["gates"]) s->gates = ReadGates(r, root["gates"]);
+  if (root["gates"]) *gates = ReadGates(r, root["gates"]);
 }
 
 }  // namespace
@@ -416,8 +434,9 @@ Scenario LoadScenario(const fs::path& path) {
   s.source = path;
   s.robot_urdf = robots::ShippedUrdfPath("ur5");
   s.rig = simulator::PaperRig();
+  std::vector<ReadGate> gates;
   try {
-    ApplyFile(path, 0, &s);
+    ApplyFile(path, 0, &s, &gates);
   } catch (const YAML::Exception& e) {
     // A conversion the checks above did not foresee (found by fuzz/fuzz_scenario): still bad
     // input, with yaml-cpp's line.
@@ -426,12 +445,13 @@ Scenario LoadScenario(const fs::path& path) {
   if (s.name.empty()) s.name = path.stem().string();
   if (s.postures_rad.empty()) throw InputError(path.string(), "postures", "no postures given");
   s.rig.Validate(path.string());
-  for (const reports::Gate& g : s.gates) {
-    if (std::find(s.methods.begin(), s.methods.end(), g.method) == s.methods.end()) {
-      throw InputError(
-          path.string(), "gates",
-          "gate '" + g.name + "' names method '" + g.method + "', which the scenario does not run");
+  for (const ReadGate& g : gates) {
+    if (std::find(s.methods.begin(), s.methods.end(), g.gate.method) == s.methods.end()) {
+      throw InputError(g.where, "gates",
+                       "gate '" + g.gate.name + "' names method '" + g.gate.method +
+                           "', which the scenario does not run (methods)");
     }
+    s.gates.push_back(g.gate);
   }
   return s;
 }

@@ -116,6 +116,25 @@ TEST(CliEvaluate, ShardsMergeIntoTheUnshardedEvaluation) {
       "merge" + shards + " " + (dir / "shard0").string() + " --out " + (dir / "m3").string(), dir);
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_THAT(bad.err, HasSubstr("shard 0 given twice"));
+  // A shard of another run (the same scenario with a miscalibrated rig) is refused, naming what
+  // differs, and nothing is written.
+  std::ofstream(dir / "smoke.yaml") << "include: " << kSmoke
+                                    << "\ncalibration_error: {rotation_deg: 1}\n";
+  const CommandResult other = Cylpose("evaluate " + (dir / "smoke.yaml").string() +
+                                          " --frames 6 --shard 1/4 --out " +
+                                          (dir / "other1").string(),
+                                      dir);
+  // Exit 1: model_fit's gates fail on a miscalibrated rig; the shard is written all the same.
+  ASSERT_TRUE(fs::exists(dir / "other1/summary.json")) << other.err;
+  bad = Cylpose("merge " + (dir / "shard0").string() + " " + (dir / "other1").string() + " " +
+                    (dir / "shard2").string() + " " + (dir / "shard3").string() + " --out " +
+                    (dir / "m5").string(),
+                dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("other1/summary.json: run.calibration_error.rotation_deg: another "
+                                 "run than the first shard's: 1.0 here, 0.0 in"));
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "m5"));
   bad = Cylpose("evaluate " + kSmoke + " --shard 4/4 --out " + (dir / "m4").string(), dir);
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_THAT(bad.err, HasSubstr("--shard: '4/4' is not i/N with 0 <= i < N"));
@@ -270,12 +289,25 @@ TEST(CliEvaluate, InterruptedAndResumedGivesTheUninterruptedEvaluation) {
   EXPECT_GE(kept, 5);
   EXPECT_LT(kept, 21);
 
-  // Resuming another run's journal is refused, naming it.
-  CommandResult other = Cylpose("evaluate " + kSmoke + " --frames " + frames +
-                                    " --methods proposed --resume --out " + part.string(),
-                                dir);
-  EXPECT_EQ(other.exit_code, 2);
-  EXPECT_THAT(other.err, HasSubstr(".resume/run.json: an unfinished evaluation of something else"));
+  // Resuming into the folder of another run is refused with one line naming what differs, and
+  // nothing in the folder changes (the case: the scenario gains a calibration error;
+  // the fingerprint used to cover the methods only, and mixed the two worlds).
+  const auto before = Files(part);
+  fs::create_directories(dir / "changed");
+  std::ofstream(dir / "changed/smoke.yaml")
+      << "include: " << kSmoke << "\ncalibration_error: {rotation_deg: 5, translation_m: 0.05}\n";
+  for (const auto& [args, differs] : std::vector<std::pair<std::string, std::string>>{
+           {(dir / "changed/smoke.yaml").string(), "its calibration_error.rotation_deg is 0.0, this run's 5.0"},
+           {kSmoke + " --methods proposed", "its methods[0] is \"original\", this run's \"proposed\""},
+           {kSmoke + " --impl pcl_reference", "its implementation is \"fast\", this run's \"pcl_reference\""}}) {
+    const CommandResult other =
+        Cylpose("evaluate " + args + " --frames " + frames + " --resume --out " + part.string(), dir);
+    EXPECT_EQ(other.exit_code, 2) << args;
+    EXPECT_THAT(other.err, HasSubstr(".resume/run.json: an unfinished evaluation of another run ("
+                                     + differs)) << args;
+    EXPECT_EQ(std::count(other.err.begin(), other.err.end(), '\n'), 1) << other.err;
+    EXPECT_TRUE(Files(part) == before) << args;
+  }
 
   // SIGKILL in a resumed run, then a cut last line (as a kill in mid-write leaves it): the next
   // resume drops what is not whole and finishes.

@@ -56,6 +56,29 @@ TEST(Merge, RefusesShardsOfAnotherScenarioOrFramesOutsideTheShard) {
   }
 }
 
+TEST(Merge, RefusesShardsOfAnotherRunNamingWhatDiffers) {
+  const fs::path dir = TestDir();
+  const JointEstimate e = testing::MeasuredAndCompensated(0, 0, 0, 1);
+  for (const auto& [i, run] : std::vector<std::pair<int, std::string>>{
+           {0, R"({"seed": 1, "rig": {"noise": 1}})"}, {1, R"({"seed": 1, "rig": {"noise": 2}})"}}) {
+    Evaluation shard;
+    shard.scenario = "a";
+    shard.shard = {i, 2};
+    shard.run = run;
+    shard.rows = {MakeErrorRow(i, "proposed", {}, e, 10, 0)};
+    shard.frames = 1;
+    WriteEvaluation(dir / std::to_string(i), shard);
+  }
+  EXPECT_EQ(nlohmann::json::parse(std::ifstream(dir / "0/summary.json"))["run"]["rig"]["noise"], 1);
+  try {
+    MergeShards({dir / "0", dir / "1"});
+    ADD_FAILURE() << "merged two runs";
+  } catch (const InputError& error) {
+    EXPECT_THAT(error.what(), HasSubstr("1/summary.json: run.rig.noise: another run than the first "
+                                        "shard's: 2 here, 1 in"));
+  }
+}
+
 TEST(WriteEvaluation, WritesTheOverlayItIsGivenAndRemovesAStaleOne) {
   const fs::path dir = TestDir();
   Evaluation e;

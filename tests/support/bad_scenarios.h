@@ -55,7 +55,20 @@ inline std::vector<BadScenario> BadScenarios() {
       {std::string(kOnePosture) +
            "methods: [original]\ngates: [{name: g, method: proposed, metric: "
            "q1.mae_deg, op: '<', threshold: 1}]\n",
-       "gate 'g' names method 'proposed', which the scenario does not run"},
+       "s.yaml:4: gates: gate 'g' names method 'proposed', which the scenario does not run"},
+      // Metrics are checked when the scenario is read, not after every frame has run.
+      {std::string(kOnePosture) +
+           "gates: [{name: g, method: proposed, metric: q9.mae_deg, op: '<', threshold: 1}]\n",
+       "s.yaml:3: gates[0].metric: unknown metric 'q9.mae_deg' for proposed"},
+      {std::string(kOnePosture) +
+           "gates: [{name: g, method: proposed, metric: q4.mae_deg, op: '<', threshold: 1}]\n",
+       "s.yaml:3: gates[0].metric: unknown metric 'q4.mae_deg' for proposed"},
+      {std::string(kOnePosture) +
+           "gates: [{name: g, method: proposed, metric: q1.median_deg, op: '<', threshold: 1}]\n",
+       "s.yaml:3: gates[0].metric: unknown metric 'q1.median_deg' for proposed"},
+      {std::string(kOnePosture) +
+           "gates: [{name: g, method: magic, metric: q1.mae_deg, op: '<', threshold: 1}]\n",
+       "s.yaml:3: gates[0].method: unknown method 'magic'"},
       {std::string(kOnePosture) + "scene: {operator: {height_m: 1.8}}\n",
        "scene.operator.path: needs a list"},
       {std::string(kOnePosture) + "calibration_error: {rotation_deg: -1}\n",
