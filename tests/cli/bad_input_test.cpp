@@ -70,7 +70,7 @@ struct BadInput {
   std::string file;      // relative to the setup folder; "" changes nothing
   std::string contents;  // what it becomes ("<delete>" removes it)
   std::string command;   // {dir} is the setup folder, {out} a path that must stay absent
-  std::string message;   // what stderr must contain
+  std::string message;   // what stderr must contain (parts joined by " && ": each, in order)
 };
 
 std::ostream& operator<<(std::ostream& os, const BadInput& b) { return os << b.name; }
@@ -93,10 +93,10 @@ std::vector<BadInput> Cases() {
       {"cameras_not_a_list", "data/cameras.json", R"({"cameras": {"name": "c"}})", kEstimate,
        "cameras.json: cameras: must be a non-empty list"},
       {"camera_width_negative", "data/cameras.json", cameras("\"width_px\": 4", "\"width_px\": -4"),
-       kEstimate, "cameras.json: cameras[0].width_px"},
+       kEstimate, "cameras.json: cameras[0].width_px: must be 1 to 16384"},
       {"camera_width_huge", "data/cameras.json",
        cameras("\"width_px\": 4", "\"width_px\": 1000000000"), kEstimate,
-       "cameras.json: cameras[0].width_px"},
+       "cameras.json: cameras[0].width_px: must be 1 to 16384"},
       {"camera_fx_string", "data/cameras.json", cameras("\"fx_px\": 3", "\"fx_px\": \"NaN\""),
        kEstimate, "cameras.json: cameras[0].fx_px: must be a number"},
       {"camera_fx_missing", "data/cameras.json", cameras("\"fx_px\": 3,", ""), kEstimate,
@@ -106,13 +106,13 @@ std::vector<BadInput> Cases() {
        "cameras.json: cameras[0].X_BC: must be 16 numbers"},
       {"camera_pose_not_rigid", "data/cameras.json",
        cameras(I, "[2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]"), kEstimate,
-       "cameras.json: cameras[0].X_BC"},
+       "cameras.json: cameras[0].X_BC: is not a rigid transform (|R^T R - I| = 3, det R = 2)"},
       {"camera_pose_bad_last_row", "data/cameras.json",
        cameras(I, "[1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,1,1]"), kEstimate,
-       "cameras.json: cameras[0].X_BC"},
+       "cameras.json: cameras[0].X_BC: last row must be 0 0 0 1"},
       {"camera_pose_reflection", "data/cameras.json",
        cameras(I, "[-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]"), kEstimate,
-       "cameras.json: cameras[0].X_BC"},
+       "cameras.json: cameras[0].X_BC: is not a rigid transform (|R^T R - I| = 0, det R = -1)"},
       {"camera_names_duplicate", "data/cameras.json",
        R"({"cameras": [{"name": "c", "width_px": 4, "height_px": 3, "fx_px": 3, "fy_px": 3,
          "cx_px": 2, "cy_px": 1.5, "X_BC": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]},
@@ -136,66 +136,71 @@ std::vector<BadInput> Cases() {
        "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgb\nWIDTH 4\nHEIGHT 3\n", kEstimate,
        "c.pcd: header: not a PCD header (no DATA line)"},
       {"pcd_truncated_binary", "data/frames/000000/c.pcd", Pcd("4", "3", "binary\n") + "0123456789",
-       kEstimate, "c.pcd: DATA"},
+       kEstimate, "c.pcd: DATA: holds 10 bytes, the header needs 192"},
       {"pcd_truncated_ascii", "data/frames/000000/c.pcd", Pcd("4", "3", "ascii\n" + AsciiPoints(5)),
-       kEstimate, "c.pcd: DATA"},
+       kEstimate, "c.pcd: DATA: ends after 5 of 12 points"},
       {"frame_camera_missing", "data/frames/000000/c.pcd", "<delete>", kEstimate,
        "frames/000000/c.pcd: file not found"},
       // frames.csv (truth)
       {"truth_column_missing", "data/frames.csv", "frame,q1_deg,q2_deg\n0,1,2\n", kScore,
-       "frames.csv"},
+       "frames.csv:1: q3_deg: column missing"},
       {"truth_angle_not_a_number", "data/frames.csv",
        "frame,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n0,ten,-90,0,-90,0,0\n", kScore,
-       "frames.csv:2"},
+       "frames.csv:2: q1_deg: 'ten' is not a finite number"},
       {"truth_angle_nan", "data/frames.csv",
        "frame,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n0,nan,-90,0,-90,0,0\n", kScore,
-       "frames.csv:2"},
+       "frames.csv:2: q1_deg: 'nan' is not a finite number"},
       {"truth_frame_twice", "data/frames.csv",
        "frame,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n0,1,-90,0,-90,0,0\n0,1,-90,0,-90,0,0\n",
-       kScore, "frames.csv:3"},
+       kScore, "frames.csv:3: frame: frame 0 twice"},
       {"truth_row_truncated", "data/frames.csv",
-       "frame,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n0,1,-90\n", kScore, "frames.csv:2"},
+       "frame,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n0,1,-90\n", kScore,
+       "frames.csv:2: has 3 fields, the header 7"},
       {"truth_frame_negative", "data/frames.csv",
        "frame,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg\n-3,1,-90,0,-90,0,0\n", kScore,
-       "frames.csv:2: frame"},
+       "frames.csv:2: frame: must be a frame number"},
       // estimates CSV
       {"estimates_status_unknown", "estimates.csv",
        "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms\n"
        "0,1,2,3,measured,guessed,measured,1\n",
-       kScore, "estimates.csv:2: q2_status"},
+       kScore, "estimates.csv:2: q2_status: 'guessed' is not measured, compensated or unmeasurable"},
       {"estimates_empty_angle_measured", "estimates.csv",
        "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms\n"
        "0,,2,3,measured,measured,measured,1\n",
-       kScore, "estimates.csv:2: q1"},
+       kScore, "estimates.csv:2: q1_est_deg: empty, but the status says measured"},
       {"estimates_infinite_angle", "estimates.csv",
        "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms\n"
        "0,inf,2,3,measured,measured,measured,1\n",
-       kScore, "estimates.csv:2: q1_est_deg"},
+       kScore, "estimates.csv:2: q1_est_deg: 'inf' is not a finite number"},
       {"estimates_frame_without_truth", "estimates.csv",
        "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms\n"
        "7,1,2,3,measured,measured,measured,1\n",
        kScore, "estimates.csv: frame: frame 7 has no truth"},
-      {"estimates_empty_file", "estimates.csv", "", kScore, "estimates.csv"},
+      {"estimates_empty_file", "estimates.csv", "", kScore, "estimates.csv: empty file"},
       // URDF (through a scenario's robot)
-      {"urdf_truncated", "robot.urdf", ShippedUrdf().substr(0, 500), kEvaluate, "robot.urdf"},
-      {"urdf_not_xml", "robot.urdf", "this is not a robot", kEvaluate, "robot.urdf"},
+      {"urdf_truncated", "robot.urdf", ShippedUrdf().substr(0, 500), kEvaluate,
+       "robot.urdf: robot: Could not find the 'robot' element"},
+      {"urdf_not_xml", "robot.urdf", "this is not a robot", kEvaluate,
+       "robot.urdf: robot: Error document empty"},
       {"urdf_nan_origin", "robot.urdf", UrdfWith("xyz=\"0 0 0.089159\"", "xyz=\"0 0 nan\""),
-       kEvaluate, "robot.urdf"},
+       kEvaluate, "robot.urdf: robot: && joint [shoulder_lift_joint]"},
       {"urdf_negative_radius", "robot.urdf", UrdfWith("radius=\"", "radius=\"-"), kEvaluate,
-       "robot.urdf"},
+       "robot.urdf: link 'base_link' visual 0 'paper_link_1_base': cylinder radius must be a finite "
+       "number > 0, got -0.074"},
       {"urdf_missing_mesh", "robot.urdf",
        UrdfWith("<cylinder ", "<mesh filename=\"nowhere.stl\"/><cylinder "), kEvaluate,
-       "nowhere.stl"},
+       "robot.urdf: link 'base_link' visual 0 'paper_link_1_base': mesh 'nowhere.stl' not found"},
       // scenario YAML
       {"scenario_truncated", "s.yaml", "name: bad\npostures:\n  - list: [[0, -90, 0, -90",
-       kEvaluate, "s.yaml"},
+       kEvaluate, "s.yaml:3: not valid YAML"},
       {"scenario_nan_posture", "s.yaml", "postures:\n  - list: [[.nan, -90, 0, -90, 0, 0]]\n",
        kEvaluate, "s.yaml:2: postures[0].list"},
       {"scenario_negative_count", "s.yaml",
        "postures:\n  - random: {count: -5, seed: 1, min_deg: [0,0,0,0,0,0], max_deg: "
        "[1,1,1,1,1,1]}\n",
        kEvaluate, "s.yaml:2: postures[0].random.count"},
-      {"scenario_include_missing", "s.yaml", "include: nowhere.yaml\n", kEvaluate, "nowhere.yaml"},
+      {"scenario_include_missing", "s.yaml", "include: nowhere.yaml\n", kEvaluate,
+       "nowhere.yaml: file not found"},
       {"threads_zero", "", "", "evaluate {dir}/s.yaml --threads 0 --out {out}",
        "--threads: must be >= 1"},
   };
@@ -228,7 +233,15 @@ TEST_P(BadInputTest, ExitsTwoWithOneLineNamingItAndWritesNothing) {
   }
   const testing::CommandResult r = Cylpose(command, dir);
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_THAT(r.err, HasSubstr(c.message));
+  size_t at = 0;
+  for (size_t from = 0; from <= c.message.size();) {
+    const size_t to = std::min(c.message.find(" && ", from), c.message.size());
+    const std::string part = c.message.substr(from, to - from);
+    at = r.err.find(part, at);
+    EXPECT_NE(at, std::string::npos) << "'" << part << "' not in: " << r.err;
+    if (at == std::string::npos) break;
+    from = to + 4;
+  }
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_FALSE(fs::exists(dir / "out")) << "half-written output";
 }

@@ -152,7 +152,18 @@ TEST(CliScore, ScoresAnEstimatesFileAgainstTheDatasetsTruth) {
   const auto& all = j["methods"]["proposed"]["all"];
   EXPECT_EQ(all["measured"].get<int>() + all["compensated"].get<int>(), scored);
   EXPECT_EQ(all["unmeasurable"].get<int>(), unmeasurable);
-  EXPECT_LT(all["mae_deg"].get<double>(), 5);
+  // The MAE recomputed here from the in-memory estimates and RenderFive's postures (a second
+  // implementation of the scoring): e.csv keeps 6 decimals, so they agree to 1e-6 deg.
+  double sum = 0;
+  for (int f = 0; f < 5; ++f) {
+    const double truth[3] = {-60.0 + 30 * f, -150.0 + 25 * f, -40.0 + 20 * f};
+    for (int k = 0; k < 3; ++k) {
+      if (expected[f].status[k] == JointStatus::kUnmeasurable) continue;
+      sum += std::abs(std::remainder(expected[f].q_deg[k] - truth[k], 360.0));
+    }
+  }
+  ASSERT_GT(scored, 0);
+  EXPECT_NEAR(all["mae_deg"].get<double>(), sum / scored, 1e-6);
   // A malformed estimates file: one line naming file, line and column; exit 2.
   std::ofstream(dir / "bad.csv")
       << "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms\n"
@@ -197,12 +208,17 @@ TEST(CliEstimate, BadInputExitsWithCodeTwoAndOneLine) {
       Cylpose("estimate " + (dir / "data").string() + " --out " + (dir / "e.csv").string(), dir);
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.err, HasSubstr("cameras.json: cameras[0]: fx_px: must be > 0, got -1"));
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
   EXPECT_FALSE(fs::exists(dir / "e.csv"));  // nothing half-written
   run = Cylpose("estimate " + (dir / "data").string() + " --method magic", dir);
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.err, HasSubstr("--method: unknown method 'magic'"));
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+  // No dataset: CLI11 names the missing argument (its usage hint follows on later lines, so
+  // only the first line is the error).
   run = Cylpose("estimate", dir);
   EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(run.err.substr(0, run.err.find('\n')), HasSubstr("DATASET"));
 }
 
 TEST(CliRender, WritesTheScenariosFramesAndRejectsABadScenario) {
@@ -246,8 +262,35 @@ TEST(CliEvaluate, WritesASummaryWithFiniteNumbersAndExitsOneWhenAGateFails) {
     }
     EXPECT_GT(j["methods"][m]["frames_per_second"].get<double>(), 0);
   }
-  EXPECT_LT(j["methods"]["proposed"]["all"]["mae_deg"].get<double>(), 5);
-  EXPECT_EQ(ReadCsv(dir / "out/errors.csv").size(), 1u + 4 * 3);  // original, proposed, model_fit
+  // summary.json against the same statistics recomputed here from errors.csv (a second
+  // implementation): the summary is computed from the rows as written, so to rounding.
+  const auto rows = ReadCsv(dir / "out/errors.csv");
+  ASSERT_EQ(rows.size(), 1u + 4 * 3);  // original, proposed, model_fit
+  auto column = [&](const std::string& name) {
+    return std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin();
+  };
+  for (const char* m : {"original", "proposed"}) {
+    double sum = 0, worst = 0;
+    int n = 0;
+    for (size_t r = 1; r < rows.size(); ++r) {
+      if (rows[r][column("method")] != m) continue;
+      for (const char* q : {"q1", "q2", "q3"}) {
+        const std::string q_s = q;
+        if (rows[r][column(q_s + "_status")] == "unmeasurable") continue;
+        const double e = std::abs(std::remainder(std::stod(rows[r][column(q_s + "_est_deg")]) -
+                                                     std::stod(rows[r][column(q_s + "_true_deg")]),
+                                                 360.0));
+        sum += e;
+        worst = std::max(worst, e);
+        ++n;
+      }
+    }
+    const auto& all = j["methods"][m]["all"];
+    ASSERT_GT(n, 0) << m;
+    EXPECT_EQ(all["measured"].get<int>() + all["compensated"].get<int>(), n) << m;
+    EXPECT_NEAR(all["mae_deg"].get<double>(), sum / n, 1e-9) << m;
+    EXPECT_NEAR(all["max_abs_deg"].get<double>(), worst, 1e-9) << m;
+  }
 }
 
 }  // namespace

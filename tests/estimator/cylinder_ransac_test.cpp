@@ -37,8 +37,10 @@ TEST(FastFitCylinder, RecoversTheAxisAsPclDoesAndIsDeterministic) {
       RadToDeg(std::acos(std::min(1.0, std::abs(fit.axis_B.dot(axis.normalized())))));
   std::printf("fast: axis error %.4f deg, radius %.4f m, %d inliers\n", error_deg, fit.radius_m,
               fit.inliers);
-  EXPECT_LT(error_deg, 0.2);
-  EXPECT_NEAR(fit.radius_m, 0.055, 0.003);
+  // AgreesWithPclsFitOnTheSameClouds below measures the spread on 20 such clouds: axis error
+  // RMS 0.033 deg, radius error sd 0.04 mm. About 4.5 and 5 of those.
+  EXPECT_LT(error_deg, 0.15);
+  EXPECT_NEAR(fit.radius_m, 0.055, 0.2e-3);
   EXPECT_GT(fit.inliers, 2900);  // a 5 cm threshold on 1.4 mm noise takes nearly every point
   // The fitted segment spans the points: 0.3 m long, within the noise.
   EXPECT_NEAR(fit.length_m, 0.3, 0.01);
@@ -49,6 +51,54 @@ TEST(FastFitCylinder, RecoversTheAxisAsPclDoesAndIsDeterministic) {
   EXPECT_FALSE(fast::FitCylinder({p[0], p[1]}, {n[0], n[1]}, o, 7).valid);
   const std::vector<Eigen::Vector3f> nan(p.size(), Eigen::Vector3f::Constant(std::nanf("")));
   EXPECT_FALSE(fast::FitCylinder(p, nan, o, 7).valid);
+}
+
+// The fast fit and PCL's SACSegmentationFromNormals (its oracle) on the same clouds: 20 half
+// cylinders of 3,000 points with 1.4 mm noise, each at another axis.
+TEST(FastFitCylinder, AgreesWithPclsFitOnTheSameClouds) {
+  const EstimatorOptions o = EstimatorOptions::ForMethod(Method::kProposed);
+  std::mt19937_64 rng(43);
+  std::normal_distribution<double> normal;
+  double sq_fast = 0, sq_pcl = 0, radius_sum = 0, radius_sq = 0, pcl_radius_sum = 0;
+  for (int k = 0; k < 20; ++k) {
+    const Eigen::Vector3d axis = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+    const Cloud cloud = HalfCylinder(axis, 0.055, 0.3, 3000, 1.4e-3, &rng);
+    const Normals::Ptr normals = EstimateNormals(cloud, 30);
+    std::vector<Eigen::Vector3f> p, n;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      p.push_back(cloud[i].getVector3fMap());
+      n.push_back((*normals)[i].getNormalVector3fMap());
+    }
+    const CylinderFit fast = fast::FitCylinder(p, n, o, 7);
+    const CylinderFit pcl = FitCylinder(cloud, *normals, o);
+    ASSERT_TRUE(fast.valid && pcl.valid) << k;
+    auto angle = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+      return RadToDeg(std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized())))));
+    };
+    const double e_fast = angle(fast.axis_B, axis), e_pcl = angle(pcl.axis_B, axis);
+    // Per cloud the two agree to 0.03 deg at most (measured); 0.1 leaves room for another
+    // sample of the RANSAC, not for another answer.
+    EXPECT_LT(angle(fast.axis_B, pcl.axis_B), 0.1) << k;
+    sq_fast += e_fast * e_fast;
+    sq_pcl += e_pcl * e_pcl;
+    radius_sum += fast.radius_m - 0.055;
+    radius_sq += (fast.radius_m - 0.055) * (fast.radius_m - 0.055);
+    pcl_radius_sum += pcl.radius_m - 0.055;
+  }
+  const double rms_fast = std::sqrt(sq_fast / 20), rms_pcl = std::sqrt(sq_pcl / 20);
+  const double radius_mean = radius_sum / 20;
+  const double radius_sd = std::sqrt(radius_sq / 20 - radius_mean * radius_mean);
+  std::printf("axis error RMS fast %.4f pcl %.4f deg; radius error fast %+.4f +- %.4f mm, pcl "
+              "%+.4f mm\n",
+              rms_fast, rms_pcl, 1e3 * radius_mean, 1e3 * radius_sd, 1e3 * pcl_radius_sum / 20);
+  // Measured: RMS 0.033 (fast) and 0.033 (pcl) deg. The fast fit must be as good as its
+  // oracle: within 30 % of it (the RMS of 20 errors has a relative standard error of ~16 %).
+  EXPECT_LT(rms_fast, 1.3 * rms_pcl);
+  // The Gauss-Newton refinement makes the radius unbiased: mean -0.007 mm, sd 0.04 mm
+  // (standard error of the mean 0.009 mm; 0.03 mm is 3 of them). PCL's own fit reads it
+  // 0.14 mm small (its model optimisation), which is why PCL is not the radius's oracle.
+  EXPECT_LT(std::abs(radius_mean), 0.03e-3);
+  EXPECT_LT(radius_sd, 0.08e-3);
 }
 
 }  // namespace

@@ -88,6 +88,10 @@ std::vector<Trial> RunRandomPostures(bool noise, int count, std::uint64_t seed,
   return trials;
 }
 
+// Noise-free, what is left is the geometry: the cylinders are 128-gons (sagitta 0.017 mm at
+// r = 55 mm), which can tilt a fitted axis by about sagitta / length = 0.017 mm / 0.3 m = 0.003
+// deg, and an angle takes two axes: 0.01 deg bounds it (measured worst: 0.002). A wrong sign,
+// offset or axis convention is degrees.
 TEST(Estimator, NoiseFreeRandomPosturesAreRecovered) {
   const std::vector<Trial> trials = RunRandomPostures(false, 50, 2026);
   for (int impl = 0; impl < 2; ++impl) {
@@ -101,13 +105,13 @@ TEST(Estimator, NoiseFreeRandomPosturesAreRecovered) {
             << "joint " << j + 1 << " q " << t.q.head<3>().transpose() << ": " << proposed.note;
         const double ep = std::abs(WrappedErrorDeg(truth, proposed.q_deg[j]));
         worst_proposed = std::max(worst_proposed, ep);
-        EXPECT_LT(ep, 0.5) << ToString(kImplementations[impl]) << " proposed joint " << j + 1
+        EXPECT_LT(ep, 0.01) << ToString(kImplementations[impl]) << " proposed joint " << j + 1
                            << " at " << t.q.head<3>().transpose() << " (" << t.link2_points
                            << " link-2 points)";
         if (t.link2_points >= 500 && original.status[j] != JointStatus::kUnmeasurable) {
           const double eo = std::abs(WrappedErrorDeg(truth, original.q_deg[j]));
           worst_original = std::max(worst_original, eo);
-          EXPECT_LT(eo, 1.0) << ToString(kImplementations[impl]) << " original joint " << j + 1
+          EXPECT_LT(eo, 0.01) << ToString(kImplementations[impl]) << " original joint " << j + 1
                              << " at " << t.q.head<3>().transpose();
         }
       }
@@ -164,28 +168,42 @@ TEST(Estimator, FastAndPclReferenceAreEquallyAccurate) {
 }
 
 // An operator in front of link 2 leaves it a few dozen points: the proposed method derives its
-// axis from links 3 and 5; the original fits what little it has.
+// axis from links 3 and 5; the original fits what little it has (errors of 3-25 deg here).
+// Over these 8 noise seeds of one posture and operator the proposed errors measured: q1 -0.25
+// to +0.21, q2 -0.12 to +0.13, q3 -0.29 to +0.29 deg; RMS 0.14, 0.08, 0.16 deg. The bounds are
+// about 4 RMS (0.6, 0.3, 0.6): a compensation from the wrong axis, a sign or the upper arm's
+// offset (degrees) fails; noise does not.
 TEST(Estimator, OccludedLinkTwoIsCompensated) {
-  simulator::SimulatorOptions options;
-  options.seed = 3;
-  simulator::Simulator sim(Ur5(), simulator::PaperRig(), options);
-  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
-  X_BF.translation() = Eigen::Vector3d(0.1, -0.7, -0.7);
-  const Eigen::VectorXd q = Posture(-45, -45, 30);
-  const simulator::RenderedFrame frame = sim.Render(0, q, simulator::HumanOperator(X_BF));
-  ASSERT_LT(frame.truth.links[PaperLink::kShoulder].visible_points, 500);
-  const JointEstimate proposed =
-      Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kProposed));
-  const JointEstimate original =
-      Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kOriginal));
-  EXPECT_EQ(proposed.status[0], JointStatus::kCompensated);
-  EXPECT_LT(std::abs(WrappedErrorDeg(-45, proposed.q_deg[0])), 2.0);
-  EXPECT_LT(std::abs(WrappedErrorDeg(-45, proposed.q_deg[1])), 2.0);
-  EXPECT_LT(std::abs(WrappedErrorDeg(30, proposed.q_deg[2])), 2.0);
-  EXPECT_NE(original.status[0], JointStatus::kCompensated);  // the original never compensates
-  std::printf("link 2 with %d points: proposed q1 %.2f (%s), original q1 %s%.2f (%s); truth -45\n",
-              frame.truth.links[PaperLink::kShoulder].visible_points, proposed.q_deg[0], ToString(proposed.status[0]),
-              "", original.q_deg[0], ToString(original.status[0]));
+  const double bound_deg[3] = {0.6, 0.3, 0.6};
+  const double truth_deg[3] = {-45, -45, 30};
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    simulator::SimulatorOptions options;
+    options.seed = seed;
+    simulator::Simulator sim(Ur5(), simulator::PaperRig(), options);
+    Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+    X_BF.translation() = Eigen::Vector3d(0.1, -0.7, -0.7);
+    const Eigen::VectorXd q = Posture(-45, -45, 30);
+    const simulator::RenderedFrame frame = sim.Render(0, q, simulator::HumanOperator(X_BF));
+    ASSERT_LT(frame.truth.links[PaperLink::kShoulder].visible_points, 500);
+    const JointEstimate proposed =
+        Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kProposed));
+    const JointEstimate original =
+        Estimate(frame.observation, EstimatorOptions::ForMethod(Method::kOriginal));
+    EXPECT_EQ(proposed.status[0], JointStatus::kCompensated) << seed;
+    for (int j = 0; j < 3; ++j) {
+      ASSERT_NE(proposed.status[j], JointStatus::kUnmeasurable) << seed;
+      EXPECT_LT(std::abs(WrappedErrorDeg(truth_deg[j], proposed.q_deg[j])), bound_deg[j])
+          << "seed " << seed << " q" << j + 1;
+    }
+    EXPECT_NE(original.status[0], JointStatus::kCompensated);  // the original never compensates
+    std::printf("seed %d, link 2 with %d points: proposed errors %+.3f %+.3f %+.3f deg (q1 %s), "
+                "original q1 %.2f (%s)\n",
+                static_cast<int>(seed), frame.truth.links[PaperLink::kShoulder].visible_points,
+                WrappedErrorDeg(truth_deg[0], proposed.q_deg[0]),
+                WrappedErrorDeg(truth_deg[1], proposed.q_deg[1]),
+                WrappedErrorDeg(truth_deg[2], proposed.q_deg[2]), ToString(proposed.status[0]),
+                original.q_deg[0], ToString(original.status[0]));
+  }
 }
 
 // Recolours every red point grey: the upper arm is gone.
@@ -364,7 +382,10 @@ TEST(Estimator, ThinnedClustersStillGiveTheAngles) {
     for (int j = 0; j < 3; ++j) {
       EXPECT_LE(e.cluster_points[kPaintedLinks[j]], 300) << ToString(impl);
       ASSERT_NE(e.status[j], JointStatus::kUnmeasurable) << ToString(impl) << " q" << j + 1;
-      EXPECT_NEAR(WrappedErrorDeg(RadToDeg(q[j]), e.q_deg[j]), 0, 1.0)
+      // Noise-free, so the bound of NoiseFreeRandomPosturesAreRecovered holds with 300 points
+      // too (measured: at most 0.0005 deg): thinning that kept a biased subset (one side of a
+      // link) or too few points to fit would tilt the axes by far more.
+      EXPECT_NEAR(WrappedErrorDeg(RadToDeg(q[j]), e.q_deg[j]), 0, 0.01)
           << ToString(impl) << " q" << j + 1;
     }
   }

@@ -1,6 +1,8 @@
 // model_fit: its Jacobian, and the fit on simulated frames against ground truth.
 #include "estimator/model_fit.h"
 
+#include <sys/resource.h>
+
 #include <cmath>
 #include <random>
 
@@ -190,6 +192,13 @@ TEST(ModelFit, AnEmptyObservationMeasuresNothingAndSaysWhy) {
 // Ten million blue points in the workspace (one colour: links 3 and 5 are missing), fitted from
 // the rest posture: no throw, bounded memory (the points are decimated as they are collected),
 // and nothing it cannot determine comes back measured: q3 needs link 5 or the wrist.
+// The process's peak resident set so far (getrusage's high-water mark).
+long PeakRssKb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss;
+}
+
 TEST(ModelFit, AHostileCloudIsFittedInBoundedMemory) {
   auto cloud = std::make_shared<CloudXYZRGB>();
   cloud->resize(10000000);
@@ -209,7 +218,16 @@ TEST(ModelFit, AHostileCloudIsFittedInBoundedMemory) {
   o.views.push_back(view);
   const ModelFit fit(Ur5());
   JointEstimate e;
+  // The cloud itself is 320 MB (10 M points of 32 bytes), all touched above, so the high-water
+  // mark already holds it; what the fit adds is its own. It keeps at most 4,000 points per paint
+  // and 1,500 unpainted (ModelFitOptions), about 0.1 MB of fit points: 32 MB is room for the
+  // allocator, the scene and ASan's quarantine. A fit that gathered every painted point before
+  // thinning (10 M x 40-odd bytes) would add 400 MB and fail.
+  const long before_kb = PeakRssKb();
   ASSERT_NO_THROW(e = fit.FitFrom(o, cylpose::testing::Posture(0, -90, 0)));
+  const long grown_kb = PeakRssKb() - before_kb;
+  std::printf("peak RSS grew by %ld kB during the fit\n", grown_kb);
+  EXPECT_LT(grown_kb, 32 * 1024);
   for (int j = 0; j < 6; ++j) {
     if (e.status[j] == JointStatus::kUnmeasurable) {
       EXPECT_TRUE(std::isnan(e.q_deg[j]));

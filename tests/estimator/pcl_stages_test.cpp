@@ -6,6 +6,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <pcl/filters/crop_box.h>
 #include <Eigen/Geometry>
 
 #include "core/units.h"
@@ -35,8 +36,11 @@ TEST(FitCylinder, RecoversTheAxisOfAHalfVisibleNoisyCylinder) {
         RadToDeg(std::acos(std::min(1.0, std::abs(fit.axis_B.dot(axis.normalized())))));
     std::printf("%s: axis error %.4f deg, radius %.4f m, k %d\n", ToString(method), error_deg,
                 fit.radius_m, k);
-    EXPECT_LT(error_deg, 0.2);
-    EXPECT_NEAR(fit.radius_m, 0.055, 0.003);  // 2 sigma of the noise
+    // On 20 such clouds (cylinder_ransac_test's AgreesWithPclsFitOnTheSameClouds) PCL's axis
+    // error has an RMS of 0.034 deg and its radius reads 0.14 mm small with a spread of about
+    // 0.04 mm: 0.15 deg is 4.5 RMS, 0.3 mm the bias and 4 spreads.
+    EXPECT_LT(error_deg, 0.15);
+    EXPECT_NEAR(fit.radius_m, 0.055, 0.3e-3);
   }
 }
 
@@ -84,14 +88,48 @@ TEST(MergeViews, TransformsIntoTheBaseFrameAndDropsInvalidPoints) {
   EXPECT_EQ((*merged)[0].r, 200);
 }
 
-TEST(CropToBox, KeepsExactlyThePointsInside) {
+// Against PCL's CropBox filter (inclusive bounds, as ours) on random points, some on the box's
+// faces and corners: the same points, in the same order. A bound off by one face, an exclusive
+// comparison or a swapped axis keeps other points.
+TEST(CropToBox, KeepsExactlyThePointsPclsCropBoxKeeps) {
+  const Eigen::Vector3d lo(-1.2, -1.1, -0.65), hi(1.2, 1.3, 1.3);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.6, 1.6);
   Cloud cloud;
-  cloud.push_back(Point(Eigen::Vector3d(0, 0, 0)));
-  cloud.push_back(Point(Eigen::Vector3d(0, 0, -0.69)));  // the floor
-  cloud.push_back(Point(Eigen::Vector3d(1.5, 0, 0.2)));
-  const Cloud::Ptr kept =
-      CropToBox(cloud, Eigen::Vector3d(-1.2, -1.2, -0.65), Eigen::Vector3d(1.2, 1.2, 1.3));
-  ASSERT_EQ(kept->size(), 1u);
+  for (int i = 0; i < 4000; ++i) cloud.push_back(Point(Eigen::Vector3d(u(rng), u(rng), u(rng))));
+  // On each face, and just outside it by a float step.
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const Eigen::Vector3d& bound : {lo, hi}) {
+      Eigen::Vector3d p = 0.5 * (lo + hi);
+      p[axis] = bound[axis];
+      cloud.push_back(Point(p));
+      const float f = static_cast<float>(bound[axis]);
+      p[axis] = std::nextafter(f, bound == lo ? -10.0f : 10.0f);
+      cloud.push_back(Point(p));
+    }
+  }
+  cloud.push_back(Point(lo));
+  cloud.push_back(Point(hi));
+  const Cloud::Ptr kept = CropToBox(cloud, lo, hi);
+
+  pcl::CropBox<pcl::PointXYZRGB> box;
+  box.setInputCloud(std::make_shared<Cloud>(cloud));
+  box.setMin(Eigen::Vector4f(lo.x(), lo.y(), lo.z(), 1));
+  box.setMax(Eigen::Vector4f(hi.x(), hi.y(), hi.z(), 1));
+  Cloud expected;
+  box.filter(expected);
+  std::printf("kept %zu of %zu points (PCL: %zu)\n", kept->size(), cloud.size(), expected.size());
+  ASSERT_EQ(kept->size(), expected.size());
+  for (size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ((*kept)[i].getVector3fMap(), expected[i].getVector3fMap()) << i;
+  }
+  // The 8 points on faces and corners are inside; the 6 a float step outside are not.
+  const auto on_boundary = std::count_if(kept->begin(), kept->end(), [&](const auto& p) {
+    const Eigen::Vector3f v = p.getVector3fMap();
+    return ((v - lo.cast<float>()).cwiseAbs().minCoeff() == 0) ||
+           ((v - hi.cast<float>()).cwiseAbs().minCoeff() == 0);
+  });
+  EXPECT_EQ(on_boundary, 8);
 }
 
 // Against the simulator's label image, with its shading and colour noise: every pixel with a

@@ -18,13 +18,6 @@ namespace fs = std::filesystem;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream file(path);
-  std::ostringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
-
 void WriteFile(const fs::path& path, const std::string& text) {
   fs::create_directories(path.parent_path());
   std::ofstream(path) << text;
@@ -46,38 +39,100 @@ std::string ErrorOf(F f) {
 
 std::string Robot(const std::string& body) { return "<robot name=\"r\">" + body + "</robot>"; }
 
-TEST(UrdfFile, FileAndStringGiveTheSameModel) {
-  const fs::path path = ShippedUrdfPath("ur5");
-  const KinematicModel from_file(ParseUrdfFile(path));
-  const KinematicModel from_string(ParseUrdfString(ReadFile(path), "ur5 string"));
-  EXPECT_EQ(from_file.name(), "ur5");
-  EXPECT_EQ(from_string.name(), "ur5");
-  EXPECT_EQ(from_file.source(), path.string());
-  EXPECT_EQ(from_string.source(), "ur5 string");
-  EXPECT_EQ(from_file.joint_names(), from_string.joint_names());
-  EXPECT_EQ(from_file.lower_limits_rad(), from_string.lower_limits_rad());
-  EXPECT_EQ(from_file.upper_limits_rad(), from_string.upper_limits_rad());
-  ASSERT_EQ(from_file.num_links(), from_string.num_links());
-  ASSERT_EQ(from_file.visuals().size(), from_string.visuals().size());
-  for (size_t i = 0; i < from_file.visuals().size(); ++i) {
-    const Visual& a = from_file.visuals()[i].visual;
-    const Visual& b = from_string.visuals()[i].visual;
-    EXPECT_EQ(a.name, b.name);
-    EXPECT_EQ(a.paper_link, b.paper_link);
-    EXPECT_EQ(a.type, b.type);
-    EXPECT_EQ(a.radius_m, b.radius_m);
-    EXPECT_EQ(a.length_m, b.length_m);
-    EXPECT_EQ(a.box_size_m, b.box_size_m);
-    EXPECT_EQ(a.rgba, b.rgba);
+// A unit cube as ASCII STL, 12 triangles, corners at 0 and 1.
+std::string CubeStl() {
+  const int faces[6][4][3] = {
+      {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, {{0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}},
+      {{0, 0, 0}, {1, 0, 0}, {1, 0, 1}, {0, 0, 1}}, {{0, 1, 0}, {1, 1, 0}, {1, 1, 1}, {0, 1, 1}},
+      {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, {{1, 0, 0}, {1, 1, 0}, {1, 1, 1}, {1, 0, 1}}};
+  std::ostringstream stl;
+  stl << "solid cube\n";
+  for (const auto& f : faces) {
+    const int order[2][3] = {{0, 1, 2}, {0, 2, 3}};
+    for (const auto& tri : order) {
+      stl << "facet normal 0 0 0\nouter loop\n";
+      for (int k : tri) stl << "vertex " << f[k][0] << " " << f[k][1] << " " << f[k][2] << "\n";
+      stl << "endloop\nendfacet\n";
+    }
   }
-  // Same numbers in, same arithmetic: the poses must agree bit for bit.
-  std::mt19937_64 rng(3);
-  for (int trial = 0; trial < 10; ++trial) {
-    const Eigen::VectorXd q = Eigen::VectorXd::NullaryExpr(
-        6, [&] { return std::uniform_real_distribution<double>(-3, 3)(rng); });
-    const auto a = from_file.PosedVisuals(q);
-    const auto b = from_string.PosedVisuals(q);
-    for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].X_BG.matrix(), b[i].X_BG.matrix());
+  stl << "endsolid cube\n";
+  return stl.str();
+}
+
+// Both entry points against a description written out by hand: every field the parser fills,
+// each with a value that would show a swapped axis, a lost rpy term, degrees read as radians or
+// the wrong folder for a relative mesh. (Comparing the two parses with each other proved only
+// that one code path agrees with itself.)
+TEST(UrdfFile, FileAndStringGiveTheDescriptionTheUrdfStates) {
+  const fs::path dir = TestDir();
+  WriteFile(dir / "meshes/cube.stl", CubeStl());
+  const std::string xml = R"(<robot name="two">
+  <material name="red"><color rgba="0.8 0.1 0.1 1"/></material>
+  <link name="base">
+    <visual name="paper_link_1_housing">
+      <origin xyz="0.1 0.2 0.3" rpy="0 0 1.5707963267948966"/>
+      <geometry><cylinder radius="0.05" length="0.4"/></geometry>
+      <material name="red"/>
+    </visual>
+  </link>
+  <link name="arm">
+    <visual><geometry><box size="0.1 0.2 0.3"/></geometry></visual>
+    <visual name="tool"><geometry><mesh filename="meshes/cube.stl" scale="2 2 2"/></geometry></visual>
+  </link>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0.5" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1.5" upper="2.5" effort="1" velocity="1"/>
+  </joint>
+</robot>
+)";
+  WriteFile(dir / "two.urdf", xml);
+  const RobotDescription from_file = ParseUrdfFile(dir / "two.urdf");
+  const RobotDescription from_string = ParseUrdfString(xml, "two string", dir);
+  EXPECT_EQ(from_file.source, (dir / "two.urdf").string());
+  EXPECT_EQ(from_string.source, "two string");
+  for (const RobotDescription* d : {&from_file, &from_string}) {
+    EXPECT_EQ(d->name, "two");
+    EXPECT_EQ(d->root_link, "base");
+    ASSERT_EQ(d->links.size(), 2u);
+    const Link& base = d->links[0].name == "base" ? d->links[0] : d->links[1];
+    const Link& arm = d->links[0].name == "base" ? d->links[1] : d->links[0];
+    ASSERT_EQ(base.visuals.size(), 1u);
+    const Visual& c = base.visuals[0];
+    EXPECT_EQ(c.paper_link, 1);
+    EXPECT_EQ(c.type, ShapeType::kCylinder);
+    EXPECT_DOUBLE_EQ(c.radius_m, 0.05);
+    EXPECT_DOUBLE_EQ(c.length_m, 0.4);
+    EXPECT_TRUE(c.rgba.isApprox(Eigen::Vector4d(0.8, 0.1, 0.1, 1), 1e-6));
+    EXPECT_TRUE(c.X_LG.translation().isApprox(Eigen::Vector3d(0.1, 0.2, 0.3), 1e-12));
+    // rpy = (0, 0, pi/2): x goes to y.
+    EXPECT_TRUE((c.X_LG.linear() * Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d::UnitY(), 1e-9));
+    ASSERT_EQ(arm.visuals.size(), 2u);
+    EXPECT_EQ(arm.visuals[0].type, ShapeType::kBox);
+    EXPECT_EQ(arm.visuals[0].paper_link, 0);
+    EXPECT_EQ(arm.visuals[0].box_size_m, Eigen::Vector3d(0.1, 0.2, 0.3));
+    EXPECT_EQ(arm.visuals[0].rgba, Eigen::Vector4d(0.5, 0.5, 0.5, 1.0));  // no material: grey
+    const Visual& mesh = arm.visuals[1];
+    EXPECT_EQ(mesh.type, ShapeType::kMesh);
+    EXPECT_TRUE(fs::equivalent(mesh.mesh_path, dir / "meshes/cube.stl"));
+    ASSERT_TRUE(mesh.mesh);
+    EXPECT_EQ(mesh.mesh->triangles.size(), 12u);
+    Eigen::Vector3f most = Eigen::Vector3f::Zero();
+    for (const Eigen::Vector3f& v : mesh.mesh->vertices_G_m) most = most.cwiseMax(v);
+    EXPECT_EQ(most, Eigen::Vector3f(2, 2, 2));  // the unit cube scaled by 2
+    ASSERT_EQ(d->joints.size(), 1u);
+    const Joint& j = d->joints[0];
+    EXPECT_EQ(j.name, "j1");
+    EXPECT_EQ(j.type, JointType::kRevolute);
+    EXPECT_EQ(j.parent_link, "base");
+    EXPECT_EQ(j.child_link, "arm");
+    EXPECT_EQ(j.axis, Eigen::Vector3d(0, 1, 0));
+    EXPECT_DOUBLE_EQ(j.lower_rad, -1.5);
+    EXPECT_DOUBLE_EQ(j.upper_rad, 2.5);
+    EXPECT_TRUE(j.X_PJ.translation().isApprox(Eigen::Vector3d(0, 0, 0.5), 1e-12));
+    // rpy = (pi/2, 0, 0): y goes to z.
+    EXPECT_TRUE((j.X_PJ.linear() * Eigen::Vector3d::UnitY()).isApprox(Eigen::Vector3d::UnitZ(), 1e-9));
   }
 }
 
@@ -254,32 +309,38 @@ TEST(JointVectorErrors, WrongSizeAndNonFinite) {
             "ur5: joint vector: entry 2 (elbow_joint) is not finite");
 }
 
-TEST(JointLimits, WithinLimitsChecksEachJoint) {
-  const KinematicModel model(ParseUrdfFile(ShippedUrdfPath("ur5")));
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(6);
+// Every joint, both sides, against limits that differ per joint (the UR5's are all +-2 pi, which
+// would not show a check that read one joint's limits for another, or only the upper one).
+TEST(JointLimits, WithinLimitsChecksEachJointOnBothSides) {
+  std::string body = "<link name=\"l0\"/>";
+  for (int j = 1; j <= 3; ++j) {
+    body += "<link name=\"l" + std::to_string(j) + "\"/><joint name=\"j" + std::to_string(j) +
+            "\" type=\"revolute\"><parent link=\"l" + std::to_string(j - 1) +
+            "\"/><child link=\"l" + std::to_string(j) + "\"/><limit lower=\"" +
+            std::to_string(-0.5 * j) + "\" upper=\"" + std::to_string(0.25 * j) +
+            "\" effort=\"1\" velocity=\"1\"/></joint>";
+  }
+  // A continuous joint has no limits.
+  body += "<link name=\"l4\"/><joint name=\"j4\" type=\"continuous\"><parent link=\"l3\"/>"
+          "<child link=\"l4\"/></joint>";
+  const KinematicModel model(ParseUrdfString(Robot(body), "limits.urdf"));
+  ASSERT_EQ(model.num_joints(), 4);
+  const Eigen::VectorXd lower = model.lower_limits_rad(), upper = model.upper_limits_rad();
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(4);
   EXPECT_TRUE(model.WithinLimits(q));
-  q[4] = 6.3;  // just past 2 pi
-  EXPECT_FALSE(model.WithinLimits(q));
-}
-
-// A unit cube as ASCII STL, 12 triangles, corners at 0 and 1.
-std::string CubeStl() {
-  const int faces[6][4][3] = {
-      {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, {{0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}},
-      {{0, 0, 0}, {1, 0, 0}, {1, 0, 1}, {0, 0, 1}}, {{0, 1, 0}, {1, 1, 0}, {1, 1, 1}, {0, 1, 1}},
-      {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, {{1, 0, 0}, {1, 1, 0}, {1, 1, 1}, {1, 0, 1}}};
-  std::ostringstream stl;
-  stl << "solid cube\n";
-  for (const auto& f : faces) {
-    const int order[2][3] = {{0, 1, 2}, {0, 2, 3}};
-    for (const auto& tri : order) {
-      stl << "facet normal 0 0 0\nouter loop\n";
-      for (int k : tri) stl << "vertex " << f[k][0] << " " << f[k][1] << " " << f[k][2] << "\n";
-      stl << "endloop\nendfacet\n";
+  for (int j = 0; j < 3; ++j) {
+    const double lo = -0.5 * (j + 1), hi = 0.25 * (j + 1);
+    EXPECT_DOUBLE_EQ(lower[j], lo);
+    EXPECT_DOUBLE_EQ(upper[j], hi);
+    for (const auto& [value, inside] : std::vector<std::pair<double, bool>>{
+             {lo, true}, {hi, true}, {lo - 1e-6, false}, {hi + 1e-6, false}}) {
+      Eigen::VectorXd p = q;
+      p[j] = value;
+      EXPECT_EQ(model.WithinLimits(p), inside) << "joint " << j + 1 << " at " << value;
     }
   }
-  stl << "endsolid cube\n";
-  return stl.str();
+  q[3] = 100;  // continuous
+  EXPECT_TRUE(model.WithinLimits(q));
 }
 
 TEST(UrdfMeshes, RelativeAndPackagePathsLoadWithScale) {
@@ -327,6 +388,19 @@ TEST(UrdfMeshes, PackageSearchPathIsSearchedFirst) {
   const RobotDescription description = ParseUrdfString(xml, "s.urdf", dir, options);
   EXPECT_TRUE(
       fs::equivalent(description.links[0].visuals[0].mesh_path, dir / "elsewhere/pkg/cube.stl"));
+  // With the package beside the URDF too (urdf.h's ancestors rule), the search path still wins;
+  // and of two search roots holding it, the first.
+  WriteFile(dir / "pkg/cube.stl", CubeStl());
+  EXPECT_TRUE(fs::equivalent(ParseUrdfString(xml, "s.urdf", dir).links[0].visuals[0].mesh_path,
+                             dir / "pkg/cube.stl"));
+  EXPECT_TRUE(fs::equivalent(
+      ParseUrdfString(xml, "s.urdf", dir, options).links[0].visuals[0].mesh_path,
+      dir / "elsewhere/pkg/cube.stl"));
+  WriteFile(dir / "second/pkg/cube.stl", CubeStl());
+  options.package_search_path = {dir / "second", dir / "elsewhere"};
+  EXPECT_TRUE(fs::equivalent(
+      ParseUrdfString(xml, "s.urdf", dir, options).links[0].visuals[0].mesh_path,
+      dir / "second/pkg/cube.stl"));
 }
 
 }  // namespace

@@ -105,14 +105,42 @@ TEST(Rig, CalibrationErrorMovesTheTrueRigDeterministically) {
   for (size_t i = 0; i < nominal.cameras.size(); ++i) {
     EXPECT_EQ(a.cameras[i].X_BC.matrix(), b.cameras[i].X_BC.matrix());
     EXPECT_NE(a.cameras[i].X_BC.matrix(), c.cameras[i].X_BC.matrix());
-    const double moved =
-        (a.cameras[i].X_BC.translation() - nominal.cameras[i].X_BC.translation()).norm();
-    // Three N(0, 1 cm) components: beyond 10 cm is a 5-sigma event per axis.
-    EXPECT_GT(moved, 0);
-    EXPECT_LT(moved, 0.1);
     CheckRigidTransform(a.cameras[i].X_BC.matrix(), "perturbed", "X_BC");
   }
   EXPECT_EQ(PerturbRig(nominal, {}, 5).cameras[0].X_BC.matrix(), nominal.cameras[0].X_BC.matrix());
+}
+
+// rig.h's distribution, checked on its moments over many seeds: the rotation angle is
+// N(0, rotation_deg^2) about the camera's own centre (it leaves the translation alone), each
+// translation component N(0, translation_m^2), and each part is zero when its sigma is. A
+// perturbation in radians read as degrees (57x), a missing rotation, or a rotation about the
+// base origin (which moves the camera centre) fails here.
+TEST(Rig, CalibrationErrorHasTheStatedSpreadInRotationAndTranslation) {
+  const Rig nominal = PaperRig();
+  constexpr int kSeeds = 500;
+  double angle_sq = 0, shift_sq = 0;
+  int n = 0;
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    const Rig rotated = PerturbRig(nominal, {2.0, 0.0}, seed);
+    const Rig shifted = PerturbRig(nominal, {0.0, 0.01}, seed);
+    for (size_t i = 0; i < nominal.cameras.size(); ++i) {
+      const Eigen::Isometry3d& X0 = nominal.cameras[i].X_BC;
+      EXPECT_NEAR((rotated.cameras[i].X_BC.translation() - X0.translation()).norm(), 0, 1e-12);
+      EXPECT_NEAR((shifted.cameras[i].X_BC.linear() - X0.linear()).norm(), 0, 1e-12);
+      const double angle =
+          Eigen::AngleAxisd(rotated.cameras[i].X_BC.linear() * X0.linear().transpose()).angle();
+      angle_sq += RadToDeg(angle) * RadToDeg(angle);
+      shift_sq += (shifted.cameras[i].X_BC.translation() - X0.translation()).squaredNorm();
+      ++n;
+    }
+  }
+  // The sample variance of n normal draws has a relative standard error of sqrt(2 / n) (4.5 %
+  // for 1,000 angles, 2.6 % for 3,000 translation components): 4 standard errors of room.
+  const double angle_var = angle_sq / n, shift_var = shift_sq / (3.0 * n);
+  std::printf("rotation sigma %.4f deg (2), translation sigma %.5f m (0.01)\n", std::sqrt(angle_var),
+              std::sqrt(shift_var));
+  EXPECT_NEAR(angle_var, 4.0, 4.0 * 4 * std::sqrt(2.0 / n));
+  EXPECT_NEAR(shift_var, 1e-4, 1e-4 * 4 * std::sqrt(2.0 / (3.0 * n)));
 }
 
 }  // namespace

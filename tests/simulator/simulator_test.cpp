@@ -83,9 +83,22 @@ TEST(Simulator, ObservationCarriesTheNominalRigWhileRenderingUsesThePerturbedOne
   Simulator sim(Ur5(), PaperRig(), options);
   const RenderedFrame frame = sim.Render(0, Posture(10, -80, 20));
   ASSERT_EQ(frame.observation.views.size(), 2u);
+  // The same frame rendered, without calibration error, from the perturbed rig as if it were the
+  // nominal one: the same seed gives the same noise, so the images must be identical, and they
+  // must differ from the nominal rig's. A simulator that rendered from the nominal rig (or
+  // perturbed it again) fails the first; one that ignored the error, the second.
+  SimulatorOptions exact = options;
+  exact.calibration_error = {};
+  Simulator from_true(Ur5(), sim.true_rig(), exact);
+  Simulator from_nominal(Ur5(), PaperRig(), exact);
+  const RenderedFrame truth = from_true.Render(0, Posture(10, -80, 20));
+  const RenderedFrame nominal = from_nominal.Render(0, Posture(10, -80, 20));
   for (size_t c = 0; c < 2; ++c) {
     EXPECT_EQ(frame.observation.views[c].X_BC.matrix(), PaperRig().cameras[c].X_BC.matrix());
     EXPECT_NE(sim.true_rig().cameras[c].X_BC.matrix(), PaperRig().cameras[c].X_BC.matrix());
+    EXPECT_TRUE(frame.observation.views[c].depth_mm == truth.observation.views[c].depth_mm) << c;
+    EXPECT_FALSE(frame.observation.views[c].depth_mm == nominal.observation.views[c].depth_mm)
+        << c;
   }
 }
 

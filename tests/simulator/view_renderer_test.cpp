@@ -71,7 +71,13 @@ TEST(RenderView, PlaneDepthIsUnbiasedAndItsSpreadMatchesTheAxialModel) {
       sum_sq += e * e;
       // A ray through (u, v) meets the plane at incidence theta = angle to the optical axis.
       const double theta = std::atan(std::hypot((u - K.cx_px) / K.fx_px, (v - K.cy_px) / K.fy_px));
-      const double sigma = AxialSigmaM(AxialNoise::kKinectV2, distance, theta);
+      // Fankhauser et al. 2015, eq. 6, written out here rather than taken from sensor.h so that
+      // wrong coefficients there fail: 1.5 - 0.5 z + 0.3 z^2 + 0.1 z^1.5 theta^2/(pi/2-theta)^2
+      // mm (1.425 mm frontal at 1.5 m, their fig. 8).
+      const double sigma =
+          1e-3 * (1.5 - 0.5 * distance + 0.3 * distance * distance +
+                  0.1 * std::pow(distance, 1.5) * theta * theta /
+                      ((kPi / 2 - theta) * (kPi / 2 - theta)));
       expected_var += sigma * sigma + 1e-6 / 12;  // plus 1 mm quantisation: uniform variance
       ++n;
     }
@@ -80,11 +86,13 @@ TEST(RenderView, PlaneDepthIsUnbiasedAndItsSpreadMatchesTheAxialModel) {
   const double expected = std::sqrt(expected_var / n);
   std::printf("plane at %.1f m: mean error %.4f mm, spread %.4f mm, model %.4f mm\n", distance,
               1e3 * mean, 1e3 * spread, 1e3 * expected);
-  // 40,000 samples of sigma ~1.4 mm: the mean's standard error is 0.007 mm, so 0.5 mm (the
-  // issue's bound) catches any bias; the spread's relative standard error is 0.4 %, so 10 %
-  // catches a wrong model (v1's is 3 mm here) or a missing quantisation.
-  EXPECT_LT(std::abs(mean), 0.5e-3);
-  EXPECT_NEAR(spread, expected, 0.1 * expected);
+  // 40,000 samples of sigma ~1.5 mm: the mean's standard error is 0.0075 mm, so 0.04 mm (5
+  // standard errors) catches a bias; the spread's relative standard error is sqrt(1/(2n)) =
+  // 0.35 %, so 2 % (6 of them, leaving room for the lateral jitter's share) catches a 5 % error
+  // in any coefficient that matters at 1.5 m, a wrong model (v1's is 3 mm here) or a missing
+  // quantisation (it adds 0.1 mm here: 7 %).
+  EXPECT_LT(std::abs(mean), 0.04e-3);
+  EXPECT_NEAR(spread, expected, 0.02 * expected);
 }
 
 TEST(RenderView, CylinderSideOnHasThePinholeWidthAndItsPointsLieOnTheSurface) {
@@ -381,15 +389,23 @@ TEST(RenderView, DarkLinksLoseReturnsAndGrazingDropoutGrowsWithAngle) {
       }
     }
   }
-  double previous = -1;
+  double previous = -1, fractions[5] = {};
   for (int b = 0; b < 5; ++b) {
-    if (total[b] < 100) continue;
+    ASSERT_GE(total[b], 100) << "band " << b;  // camera 1 sees the floor at every band's angles
     const double fraction = static_cast<double>(dropped[b]) / total[b];
+    fractions[b] = fraction;
     std::printf("floor incidence %2.0f-%2.0f deg: %5d px, %.3f dropped\n", edges_deg[b],
                 edges_deg[b + 1], total[b], fraction);
     EXPECT_GE(fraction, previous - 0.02);  // bands of a few hundred pixels: 2 % of slack
     previous = fraction;
   }
+  // From none to most: the floor's amplitude (albedo 0.55 cos(theta) / z^2) passes the 0.02
+  // threshold below 60 deg at these ranges (0 of 371 pixels lost) and fails for nearly all of
+  // them from 70 deg (0.99 lost). Without dropouts every band reads 0; with a threshold ten
+  // times lower, the 70-80 deg band keeps most of its returns.
+  EXPECT_LT(fractions[0], 0.02);
+  EXPECT_GT(fractions[2], 0.5);
+  EXPECT_GT(fractions[4], 0.5);
 }
 
 TEST(RenderView, LateralNoiseMovesEdgesButNotAFrontoParallelPlane) {
