@@ -33,9 +33,9 @@ JsonDifference Difference(const json& a, const json& b, const std::string& path)
   if (a.is_array() && b.is_array()) {
     const size_t n = std::max(a.size(), b.size());
     for (size_t i = 0; i < n; ++i) {
-      const JsonDifference d = Difference(i < a.size() ? a[i] : json(),
-                                          i < b.size() ? b[i] : json(),
-                                          path + "[" + std::to_string(i) + "]");
+      const JsonDifference d =
+          Difference(i < a.size() ? a[i] : json(), i < b.size() ? b[i] : json(),
+                     path + "[" + std::to_string(i) + "]");
       if (d.differs) return d;
     }
     return {};

@@ -163,7 +163,8 @@ std::vector<BadInput> Cases() {
       {"estimates_status_unknown", "estimates.csv",
        "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms\n"
        "0,1,2,3,measured,guessed,measured,1\n",
-       kScore, "estimates.csv:2: q2_status: 'guessed' is not measured, compensated or unmeasurable"},
+       kScore,
+       "estimates.csv:2: q2_status: 'guessed' is not measured, compensated or unmeasurable"},
       {"estimates_empty_angle_measured", "estimates.csv",
        "frame,q1_est_deg,q2_est_deg,q3_est_deg,q1_status,q2_status,q3_status,ms\n"
        "0,,2,3,measured,measured,measured,1\n",
@@ -185,7 +186,8 @@ std::vector<BadInput> Cases() {
       {"urdf_nan_origin", "robot.urdf", UrdfWith("xyz=\"0 0 0.089159\"", "xyz=\"0 0 nan\""),
        kEvaluate, "robot.urdf: robot: && joint [shoulder_lift_joint]"},
       {"urdf_negative_radius", "robot.urdf", UrdfWith("radius=\"", "radius=\"-"), kEvaluate,
-       "robot.urdf: link 'base_link' visual 0 'paper_link_1_base': cylinder radius must be a finite "
+       "robot.urdf: link 'base_link' visual 0 'paper_link_1_base': cylinder radius must be a "
+       "finite "
        "number > 0, got -0.074"},
       {"urdf_missing_mesh", "robot.urdf",
        UrdfWith("<cylinder ", "<mesh filename=\"nowhere.stl\"/><cylinder "), kEvaluate,

@@ -1,6 +1,8 @@
 // `cylpose estimate` end to end: a rendered dataset on disk, the real binary, its CSV.
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <gmock/gmock.h>
@@ -25,6 +27,13 @@ using testing::Cylpose;
 using ::testing::HasSubstr;
 using testing::ReadCsv;
 using testing::TestDir;
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
 
 // Renders 5 frames to `dir` and returns the in-memory estimates of the same frames.
 std::vector<JointEstimate> RenderFive(const fs::path& dir, estimator::Method method) {
@@ -127,6 +136,44 @@ TEST(CliEstimate, ModelFitWritesSixJointsAndScoreReadsThem) {
   // Kinect v2 noise on five frames: the fit is within a few tenths of a degree on q1-q3 (its
   // paper_table1 MAE is 0.02-0.04); 0.5 allows for a bad frame without hiding a broken fit.
   EXPECT_LT(m["all"]["mae_deg"].get<double>(), 0.5);
+}
+
+// --robot is the model model_fit fits: the shipped UR5 from another file gives the same
+// estimates as the default; a UR5 whose upper arm is 5 cm longer (the elbow's origin moved)
+// gives others (a flag that did not reach model_fit would give the same); a missing file is
+// refused naming it.
+TEST(CliEstimate, RobotOptionIsTheModelModelFitFits) {
+  const fs::path dir = TestDir();
+  RenderFive(dir / "data", estimator::Method::kProposed);
+  const std::string urdf = ReadFile(robots::ShippedUrdfPath("ur5"));
+  std::ofstream(dir / "same.urdf") << urdf;
+  std::string longer = urdf;
+  const std::string elbow = "<origin xyz=\"-0.425 0 0\" rpy=\"0 0 0\"/>";
+  ASSERT_NE(longer.find(elbow), std::string::npos);
+  longer.replace(longer.find(elbow), elbow.size(), "<origin xyz=\"-0.475 0 0\" rpy=\"0 0 0\"/>");
+  std::ofstream(dir / "longer.urdf") << longer;
+  std::map<std::string, std::vector<std::vector<std::string>>> out;
+  for (const char* robot : {"", "same.urdf", "longer.urdf"}) {
+    const std::string r = robot;
+    const fs::path csv = dir / ("e_" + (r.empty() ? "default" : r) + ".csv");
+    const CommandResult run =
+        Cylpose("estimate " + (dir / "data").string() + " --method model_fit" +
+                    (r.empty() ? "" : " --robot " + (dir / r).string()) + " --out " + csv.string(),
+                dir);
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    auto rows = ReadCsv(csv);
+    const auto ms = std::find(rows[0].begin(), rows[0].end(), "ms") - rows[0].begin();
+    for (auto& row : rows) row.erase(row.begin() + ms);  // timing differs run to run
+    out[r] = rows;
+  }
+  EXPECT_EQ(out[""], out["same.urdf"]);
+  EXPECT_NE(out[""], out["longer.urdf"]);
+  const CommandResult missing =
+      Cylpose("estimate " + (dir / "data").string() + " --method model_fit --robot " +
+                  (dir / "none.urdf").string(),
+              dir);
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.err, HasSubstr("none.urdf: file not found"));
 }
 
 TEST(CliScore, ScoresAnEstimatesFileAgainstTheDatasetsTruth) {

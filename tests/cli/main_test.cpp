@@ -118,12 +118,12 @@ TEST(CliEvaluate, ShardsMergeIntoTheUnshardedEvaluation) {
   EXPECT_THAT(bad.err, HasSubstr("shard 0 given twice"));
   // A shard of another run (the same scenario with a miscalibrated rig) is refused, naming what
   // differs, and nothing is written.
-  std::ofstream(dir / "smoke.yaml") << "include: " << kSmoke
-                                    << "\ncalibration_error: {rotation_deg: 1}\n";
-  const CommandResult other = Cylpose("evaluate " + (dir / "smoke.yaml").string() +
-                                          " --frames 6 --shard 1/4 --out " +
-                                          (dir / "other1").string(),
-                                      dir);
+  std::ofstream(dir / "smoke.yaml")
+      << "include: " << kSmoke << "\ncalibration_error: {rotation_deg: 1}\n";
+  const CommandResult other =
+      Cylpose("evaluate " + (dir / "smoke.yaml").string() + " --frames 6 --shard 1/4 --out " +
+                  (dir / "other1").string(),
+              dir);
   // Exit 1: model_fit's gates fail on a miscalibrated rig; the shard is written all the same.
   ASSERT_TRUE(fs::exists(dir / "other1/summary.json")) << other.err;
   bad = Cylpose("merge " + (dir / "shard0").string() + " " + (dir / "other1").string() + " " +
@@ -144,9 +144,9 @@ TEST(CliEvaluate, ShardsMergeIntoTheUnshardedEvaluation) {
 // Determinism: the thread count changes only the speed. render writes the same bytes; evaluate
 // the same rows, summary, overlay and plots (its workers take frames in any order; the rows are
 // joined in frame order).
-TEST(CliDeterminism, OneAndTwoThreadsGiveTheSameOutputs) {
+TEST(CliDeterminism, OneTwoAndFourThreadsGiveTheSameOutputs) {
   const fs::path dir = TestDir();
-  for (const char* threads : {"1", "2"}) {
+  for (const char* threads : {"1", "2", "4"}) {
     const std::string t = threads;
     CommandResult r = Cylpose("render " + kSmoke + " --frames 3 --threads " + t + " --out " +
                                   (dir / ("render" + t)).string(),
@@ -157,14 +157,20 @@ TEST(CliDeterminism, OneAndTwoThreadsGiveTheSameOutputs) {
                 dir);
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
-  EXPECT_TRUE(Files(dir / "render1") == Files(dir / "render2"));
-  EXPECT_EQ(WithoutTiming(nlohmann::json::parse(ReadFile(dir / "evaluate1/summary.json"))),
-            WithoutTiming(nlohmann::json::parse(ReadFile(dir / "evaluate2/summary.json"))));
-  EXPECT_EQ(WithoutMs(ReadCsv(dir / "evaluate1/errors.csv")),
-            WithoutMs(ReadCsv(dir / "evaluate2/errors.csv")));
-  for (const char* file :
-       {"overlay.png", "error_vs_q1.png", "error_histogram.png", "error_vs_link2_points.png"}) {
-    EXPECT_EQ(ReadFile(dir / "evaluate1" / file), ReadFile(dir / "evaluate2" / file)) << file;
+  for (const std::string t : {"2", "4"}) {
+    EXPECT_TRUE(Files(dir / "render1") == Files(dir / ("render" + t))) << t << " threads";
+    EXPECT_EQ(
+        WithoutTiming(nlohmann::json::parse(ReadFile(dir / "evaluate1/summary.json"))),
+        WithoutTiming(nlohmann::json::parse(ReadFile(dir / ("evaluate" + t) / "summary.json"))))
+        << t << " threads";
+    EXPECT_EQ(WithoutMs(ReadCsv(dir / "evaluate1/errors.csv")),
+              WithoutMs(ReadCsv(dir / ("evaluate" + t) / "errors.csv")))
+        << t << " threads";
+    for (const char* file :
+         {"overlay.png", "error_vs_q1.png", "error_histogram.png", "error_vs_link2_points.png"}) {
+      EXPECT_EQ(ReadFile(dir / "evaluate1" / file), ReadFile(dir / ("evaluate" + t) / file))
+          << file << ", " << t << " threads";
+    }
   }
 }
 
@@ -297,14 +303,18 @@ TEST(CliEvaluate, InterruptedAndResumedGivesTheUninterruptedEvaluation) {
   std::ofstream(dir / "changed/smoke.yaml")
       << "include: " << kSmoke << "\ncalibration_error: {rotation_deg: 5, translation_m: 0.05}\n";
   for (const auto& [args, differs] : std::vector<std::pair<std::string, std::string>>{
-           {(dir / "changed/smoke.yaml").string(), "its calibration_error.rotation_deg is 0.0, this run's 5.0"},
-           {kSmoke + " --methods proposed", "its methods[0] is \"original\", this run's \"proposed\""},
-           {kSmoke + " --impl pcl_reference", "its implementation is \"fast\", this run's \"pcl_reference\""}}) {
-    const CommandResult other =
-        Cylpose("evaluate " + args + " --frames " + frames + " --resume --out " + part.string(), dir);
+           {(dir / "changed/smoke.yaml").string(),
+            "its calibration_error.rotation_deg is 0.0, this run's 5.0"},
+           {kSmoke + " --methods proposed",
+            "its methods[0] is \"original\", this run's \"proposed\""},
+           {kSmoke + " --impl pcl_reference",
+            "its implementation is \"fast\", this run's \"pcl_reference\""}}) {
+    const CommandResult other = Cylpose(
+        "evaluate " + args + " --frames " + frames + " --resume --out " + part.string(), dir);
     EXPECT_EQ(other.exit_code, 2) << args;
-    EXPECT_THAT(other.err, HasSubstr(".resume/run.json: an unfinished evaluation of another run ("
-                                     + differs)) << args;
+    EXPECT_THAT(other.err,
+                HasSubstr(".resume/run.json: an unfinished evaluation of another run (" + differs))
+        << args;
     EXPECT_EQ(std::count(other.err.begin(), other.err.end(), '\n'), 1) << other.err;
     EXPECT_TRUE(Files(part) == before) << args;
   }

@@ -61,7 +61,8 @@ TEST(FastFitCylinder, AgreesWithPclsFitOnTheSameClouds) {
   std::normal_distribution<double> normal;
   double sq_fast = 0, sq_pcl = 0, radius_sum = 0, radius_sq = 0, pcl_radius_sum = 0;
   for (int k = 0; k < 20; ++k) {
-    const Eigen::Vector3d axis = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+    const Eigen::Vector3d axis =
+        Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
     const Cloud cloud = HalfCylinder(axis, 0.055, 0.3, 3000, 1.4e-3, &rng);
     const Normals::Ptr normals = EstimateNormals(cloud, 30);
     std::vector<Eigen::Vector3f> p, n;
@@ -88,9 +89,10 @@ TEST(FastFitCylinder, AgreesWithPclsFitOnTheSameClouds) {
   const double rms_fast = std::sqrt(sq_fast / 20), rms_pcl = std::sqrt(sq_pcl / 20);
   const double radius_mean = radius_sum / 20;
   const double radius_sd = std::sqrt(radius_sq / 20 - radius_mean * radius_mean);
-  std::printf("axis error RMS fast %.4f pcl %.4f deg; radius error fast %+.4f +- %.4f mm, pcl "
-              "%+.4f mm\n",
-              rms_fast, rms_pcl, 1e3 * radius_mean, 1e3 * radius_sd, 1e3 * pcl_radius_sum / 20);
+  std::printf(
+      "axis error RMS fast %.4f pcl %.4f deg; radius error fast %+.4f +- %.4f mm, pcl "
+      "%+.4f mm\n",
+      rms_fast, rms_pcl, 1e3 * radius_mean, 1e3 * radius_sd, 1e3 * pcl_radius_sum / 20);
   // Measured: RMS 0.033 (fast) and 0.033 (pcl) deg. The fast fit must be as good as its
   // oracle: within 30 % of it (the RMS of 20 errors has a relative standard error of ~16 %).
   EXPECT_LT(rms_fast, 1.3 * rms_pcl);

@@ -106,13 +106,13 @@ TEST(Estimator, NoiseFreeRandomPosturesAreRecovered) {
         const double ep = std::abs(WrappedErrorDeg(truth, proposed.q_deg[j]));
         worst_proposed = std::max(worst_proposed, ep);
         EXPECT_LT(ep, 0.01) << ToString(kImplementations[impl]) << " proposed joint " << j + 1
-                           << " at " << t.q.head<3>().transpose() << " (" << t.link2_points
-                           << " link-2 points)";
+                            << " at " << t.q.head<3>().transpose() << " (" << t.link2_points
+                            << " link-2 points)";
         if (t.link2_points >= 500 && original.status[j] != JointStatus::kUnmeasurable) {
           const double eo = std::abs(WrappedErrorDeg(truth, original.q_deg[j]));
           worst_original = std::max(worst_original, eo);
           EXPECT_LT(eo, 0.01) << ToString(kImplementations[impl]) << " original joint " << j + 1
-                             << " at " << t.q.head<3>().transpose();
+                              << " at " << t.q.head<3>().transpose();
         }
       }
     }
@@ -196,13 +196,14 @@ TEST(Estimator, OccludedLinkTwoIsCompensated) {
           << "seed " << seed << " q" << j + 1;
     }
     EXPECT_NE(original.status[0], JointStatus::kCompensated);  // the original never compensates
-    std::printf("seed %d, link 2 with %d points: proposed errors %+.3f %+.3f %+.3f deg (q1 %s), "
-                "original q1 %.2f (%s)\n",
-                static_cast<int>(seed), frame.truth.links[PaperLink::kShoulder].visible_points,
-                WrappedErrorDeg(truth_deg[0], proposed.q_deg[0]),
-                WrappedErrorDeg(truth_deg[1], proposed.q_deg[1]),
-                WrappedErrorDeg(truth_deg[2], proposed.q_deg[2]), ToString(proposed.status[0]),
-                original.q_deg[0], ToString(original.status[0]));
+    std::printf(
+        "seed %d, link 2 with %d points: proposed errors %+.3f %+.3f %+.3f deg (q1 %s), "
+        "original q1 %.2f (%s)\n",
+        static_cast<int>(seed), frame.truth.links[PaperLink::kShoulder].visible_points,
+        WrappedErrorDeg(truth_deg[0], proposed.q_deg[0]),
+        WrappedErrorDeg(truth_deg[1], proposed.q_deg[1]),
+        WrappedErrorDeg(truth_deg[2], proposed.q_deg[2]), ToString(proposed.status[0]),
+        original.q_deg[0], ToString(original.status[0]));
   }
 }
 

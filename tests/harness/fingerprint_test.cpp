@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 // Two scenarios that differ in one key, and the path of the description where they must differ.
 struct KeyChange {
-  std::string key;  // as the scenario's "unknown key" message lists it, e.g. "rig.noise.lateral"
+  std::string key;   // as the scenario's "unknown key" message lists it, e.g. "rig.noise.lateral"
   std::string a, b;  // scenario text after "include: base.yaml"
   std::string differs;
 };
@@ -62,8 +62,7 @@ std::vector<KeyChange> KeyChanges() {
       {"rig.cameras[0].cx_px", camera(""), camera(", cx_px: 250"), "rig.cameras[0].sensor"},
       {"rig.cameras[0].cy_px", camera(""), camera(", cy_px: 200"), "rig.cameras[0].sensor"},
       {"rig.cameras[0].width_px", camera(""), camera(", width_px: 500"), "rig.cameras[0].sensor"},
-      {"rig.cameras[0].height_px", camera(""), camera(", height_px: 400"),
-       "rig.cameras[0].sensor"},
+      {"rig.cameras[0].height_px", camera(""), camera(", height_px: 400"), "rig.cameras[0].sensor"},
       {"rig.noise.axial", noise("axial: kinect_v2"), noise("axial: kinect_v1"),
        "rig.cameras[0].sensor.noise.axial"},
       {"rig.noise.axial_scale", "", noise("axial_scale: 1.5"),
@@ -99,8 +98,8 @@ std::vector<KeyChange> KeyChanges() {
 
 // Keys that change no errors.csv row: how a file is put together, and the gates (judged on the
 // rows after the run, so changing one and resuming is correct).
-const std::set<std::string> kNotInTheRun{"include", "gates", "rig", "scene", "calibration_error",
-                                         "rig.noise"};
+const std::set<std::string> kNotInTheRun{"include",           "gates",    "rig", "scene",
+                                         "calibration_error", "rig.noise"};
 
 class RunDescriptionTest : public ::testing::Test {
  protected:
@@ -198,8 +197,9 @@ TEST_F(RunDescriptionTest, IsAFunctionOfWhatTheRunEvaluatesOnly) {
 TEST(RunFingerprint, AddsTheShardToTheDescription) {
   const std::string d = R"({"a":1})";
   EXPECT_EQ(RunFingerprint(d, {}), R"({"a":1,"shard":"0/1"})");
-  EXPECT_EQ(reports::FirstJsonDifference(RunFingerprint(d, {}), RunFingerprint(d, {1, 2})).Describe(),
-            R"(shard is "0/1", not "1/2")");
+  EXPECT_EQ(
+      reports::FirstJsonDifference(RunFingerprint(d, {}), RunFingerprint(d, {1, 2})).Describe(),
+      R"(shard is "0/1", not "1/2")");
 }
 
 TEST(BuildId, IsTheSameWithinAProcessAndHexadecimal) {

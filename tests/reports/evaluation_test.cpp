@@ -59,8 +59,9 @@ TEST(Merge, RefusesShardsOfAnotherScenarioOrFramesOutsideTheShard) {
 TEST(Merge, RefusesShardsOfAnotherRunNamingWhatDiffers) {
   const fs::path dir = TestDir();
   const JointEstimate e = testing::MeasuredAndCompensated(0, 0, 0, 1);
-  for (const auto& [i, run] : std::vector<std::pair<int, std::string>>{
-           {0, R"({"seed": 1, "rig": {"noise": 1}})"}, {1, R"({"seed": 1, "rig": {"noise": 2}})"}}) {
+  for (const auto& [i, run] :
+       std::vector<std::pair<int, std::string>>{{0, R"({"seed": 1, "rig": {"noise": 1}})"},
+                                                {1, R"({"seed": 1, "rig": {"noise": 2}})"}}) {
     Evaluation shard;
     shard.scenario = "a";
     shard.shard = {i, 2};

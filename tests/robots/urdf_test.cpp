@@ -107,7 +107,8 @@ TEST(UrdfFile, FileAndStringGiveTheDescriptionTheUrdfStates) {
     EXPECT_TRUE(c.rgba.isApprox(Eigen::Vector4d(0.8, 0.1, 0.1, 1), 1e-6));
     EXPECT_TRUE(c.X_LG.translation().isApprox(Eigen::Vector3d(0.1, 0.2, 0.3), 1e-12));
     // rpy = (0, 0, pi/2): x goes to y.
-    EXPECT_TRUE((c.X_LG.linear() * Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d::UnitY(), 1e-9));
+    EXPECT_TRUE(
+        (c.X_LG.linear() * Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d::UnitY(), 1e-9));
     ASSERT_EQ(arm.visuals.size(), 2u);
     EXPECT_EQ(arm.visuals[0].type, ShapeType::kBox);
     EXPECT_EQ(arm.visuals[0].paper_link, 0);
@@ -132,7 +133,8 @@ TEST(UrdfFile, FileAndStringGiveTheDescriptionTheUrdfStates) {
     EXPECT_DOUBLE_EQ(j.upper_rad, 2.5);
     EXPECT_TRUE(j.X_PJ.translation().isApprox(Eigen::Vector3d(0, 0, 0.5), 1e-12));
     // rpy = (pi/2, 0, 0): y goes to z.
-    EXPECT_TRUE((j.X_PJ.linear() * Eigen::Vector3d::UnitY()).isApprox(Eigen::Vector3d::UnitZ(), 1e-9));
+    EXPECT_TRUE(
+        (j.X_PJ.linear() * Eigen::Vector3d::UnitY()).isApprox(Eigen::Vector3d::UnitZ(), 1e-9));
   }
 }
 
@@ -321,8 +323,9 @@ TEST(JointLimits, WithinLimitsChecksEachJointOnBothSides) {
             "\" effort=\"1\" velocity=\"1\"/></joint>";
   }
   // A continuous joint has no limits.
-  body += "<link name=\"l4\"/><joint name=\"j4\" type=\"continuous\"><parent link=\"l3\"/>"
-          "<child link=\"l4\"/></joint>";
+  body +=
+      "<link name=\"l4\"/><joint name=\"j4\" type=\"continuous\"><parent link=\"l3\"/>"
+      "<child link=\"l4\"/></joint>";
   const KinematicModel model(ParseUrdfString(Robot(body), "limits.urdf"));
   ASSERT_EQ(model.num_joints(), 4);
   const Eigen::VectorXd lower = model.lower_limits_rad(), upper = model.upper_limits_rad();
@@ -393,14 +396,14 @@ TEST(UrdfMeshes, PackageSearchPathIsSearchedFirst) {
   WriteFile(dir / "pkg/cube.stl", CubeStl());
   EXPECT_TRUE(fs::equivalent(ParseUrdfString(xml, "s.urdf", dir).links[0].visuals[0].mesh_path,
                              dir / "pkg/cube.stl"));
-  EXPECT_TRUE(fs::equivalent(
-      ParseUrdfString(xml, "s.urdf", dir, options).links[0].visuals[0].mesh_path,
-      dir / "elsewhere/pkg/cube.stl"));
+  EXPECT_TRUE(
+      fs::equivalent(ParseUrdfString(xml, "s.urdf", dir, options).links[0].visuals[0].mesh_path,
+                     dir / "elsewhere/pkg/cube.stl"));
   WriteFile(dir / "second/pkg/cube.stl", CubeStl());
   options.package_search_path = {dir / "second", dir / "elsewhere"};
-  EXPECT_TRUE(fs::equivalent(
-      ParseUrdfString(xml, "s.urdf", dir, options).links[0].visuals[0].mesh_path,
-      dir / "second/pkg/cube.stl"));
+  EXPECT_TRUE(
+      fs::equivalent(ParseUrdfString(xml, "s.urdf", dir, options).links[0].visuals[0].mesh_path,
+                     dir / "second/pkg/cube.stl"));
 }
 
 }  // namespace

@@ -54,7 +54,8 @@ TEST(Scenario, AVariantIncludesAndOverridesInAFewLines) {
 TEST(Scenario, SmokeHasAnOperatorWalkingPast) {
   const Scenario s = LoadScenario(kShipped / "smoke.yaml");
   EXPECT_EQ(s.num_frames(), 20);
-  EXPECT_EQ(s.gates.size(), 7u);  // four on proposed, three on model_fit
+  // Accuracy and coverage of each method: four on proposed, two on original, four on model_fit.
+  EXPECT_EQ(s.gates.size(), 10u);
   const auto first = s.OccludersAt(0), last = s.OccludersAt(19);
   ASSERT_FALSE(first.empty());
   // The torso goes from x = -0.9 to x = 0.9 over the frames.

@@ -137,8 +137,8 @@ TEST(Rig, CalibrationErrorHasTheStatedSpreadInRotationAndTranslation) {
   // The sample variance of n normal draws has a relative standard error of sqrt(2 / n) (4.5 %
   // for 1,000 angles, 2.6 % for 3,000 translation components): 4 standard errors of room.
   const double angle_var = angle_sq / n, shift_var = shift_sq / (3.0 * n);
-  std::printf("rotation sigma %.4f deg (2), translation sigma %.5f m (0.01)\n", std::sqrt(angle_var),
-              std::sqrt(shift_var));
+  std::printf("rotation sigma %.4f deg (2), translation sigma %.5f m (0.01)\n",
+              std::sqrt(angle_var), std::sqrt(shift_var));
   EXPECT_NEAR(angle_var, 4.0, 4.0 * 4 * std::sqrt(2.0 / n));
   EXPECT_NEAR(shift_var, 1e-4, 1e-4 * 4 * std::sqrt(2.0 / (3.0 * n)));
 }

@@ -97,8 +97,7 @@ TEST(Simulator, ObservationCarriesTheNominalRigWhileRenderingUsesThePerturbedOne
     EXPECT_EQ(frame.observation.views[c].X_BC.matrix(), PaperRig().cameras[c].X_BC.matrix());
     EXPECT_NE(sim.true_rig().cameras[c].X_BC.matrix(), PaperRig().cameras[c].X_BC.matrix());
     EXPECT_TRUE(frame.observation.views[c].depth_mm == truth.observation.views[c].depth_mm) << c;
-    EXPECT_FALSE(frame.observation.views[c].depth_mm == nominal.observation.views[c].depth_mm)
-        << c;
+    EXPECT_FALSE(frame.observation.views[c].depth_mm == nominal.observation.views[c].depth_mm) << c;
   }
 }
 

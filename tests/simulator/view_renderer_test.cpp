@@ -74,10 +74,9 @@ TEST(RenderView, PlaneDepthIsUnbiasedAndItsSpreadMatchesTheAxialModel) {
       // Fankhauser et al. 2015, eq. 6, written out here rather than taken from sensor.h so that
       // wrong coefficients there fail: 1.5 - 0.5 z + 0.3 z^2 + 0.1 z^1.5 theta^2/(pi/2-theta)^2
       // mm (1.425 mm frontal at 1.5 m, their fig. 8).
-      const double sigma =
-          1e-3 * (1.5 - 0.5 * distance + 0.3 * distance * distance +
-                  0.1 * std::pow(distance, 1.5) * theta * theta /
-                      ((kPi / 2 - theta) * (kPi / 2 - theta)));
+      const double sigma = 1e-3 * (1.5 - 0.5 * distance + 0.3 * distance * distance +
+                                   0.1 * std::pow(distance, 1.5) * theta * theta /
+                                       ((kPi / 2 - theta) * (kPi / 2 - theta)));
       expected_var += sigma * sigma + 1e-6 / 12;  // plus 1 mm quantisation: uniform variance
       ++n;
     }
@@ -473,7 +472,6 @@ TEST(RenderView, KinectV1QuantisesDisparity) {
             static_cast<std::uint16_t>(std::lround(1000 * fb / (k / 8))));
   EXPECT_EQ(view.depth_mm[240 * 640 + 320], 2000);
 }
-
 
 }  // namespace
 }  // namespace cylpose::simulator

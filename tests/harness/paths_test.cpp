@@ -1,0 +1,129 @@
+// Paths of the runner that the paper table and the field rely on, each shown to do what it
+// says: reproduce (pcl_reference on paper_table1), model_fit's sigma against its real errors,
+// and model_fit refusing, not guessing, through a miscalibrated rig.
+#include <cmath>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "estimator/estimator.h"
+#include "harness/evaluate.h"
+#include "reports/csv.h"
+#include "tests/support/temp_dir.h"
+
+namespace cylpose::harness {
+namespace {
+namespace fs = std::filesystem;
+
+const std::string kSource = CYLPOSE_SOURCE_DIR;
+
+nlohmann::json Summary(const fs::path& dir) {
+  return nlohmann::json::parse(std::ifstream(dir / "summary.json"));
+}
+
+// Reproduce on a source tree whose paper_table1.yaml is the real one cut to 6 frames of its
+// sweep: it must evaluate that scenario with PCL's stock stages (the paper's baseline), write
+// reports/paper_table1/ and give exactly the rows an Evaluate of the same scenario with
+// pcl_reference gives, and other rows than the fast stages give (original differs: its normals
+// are the merged cloud's kd-tree ones under pcl_reference).
+TEST(Reproduce, EvaluatesPaperTableOneWithThePclReferenceStages) {
+  const fs::path dir = testing::TestDir();
+  fs::create_directories(dir / "scenarios");
+  std::ofstream(dir / "scenarios/paper_table1.yaml")
+      << "include: " << kSource << "/scenarios/paper_table1.yaml\n"
+      << "postures:\n  - sweep: {joint: 1, from_deg: -60, to_deg: 40, step_deg: 20, "
+         "rest_deg: [0, -90, 0, -90, 0, 0]}\n";
+  const EvaluateOutcome out = Reproduce(dir, 2);
+  ASSERT_EQ(out.status.done, 6);
+  const fs::path reports = dir / "reports/paper_table1";
+  const nlohmann::json j = Summary(reports);
+  EXPECT_EQ(j["implementation"], "pcl_reference");
+  EXPECT_EQ(j["run"]["implementation"], "pcl_reference");
+  EXPECT_TRUE(j.contains("comparison"));
+  EXPECT_EQ(j["comparison"]["paper_mae_reduction_pct"], 27.97);
+
+  const scenarios::Scenario s = scenarios::LoadScenario(dir / "scenarios/paper_table1.yaml");
+  EvaluateOptions options;
+  options.threads = 1;
+  for (const auto impl :
+       {estimator::Implementation::kPclReference, estimator::Implementation::kFast}) {
+    options.implementation = impl;
+    options.out_dir = dir / estimator::ToString(impl);
+    Evaluate(s, options);
+  }
+  const auto rows = reports::ReadErrors(reports / "errors.csv");
+  const auto pcl = reports::ReadErrors(dir / "pcl_reference/errors.csv");
+  const auto fast = reports::ReadErrors(dir / "fast/errors.csv");
+  ASSERT_EQ(rows.size(), pcl.size());
+  ASSERT_EQ(rows.size(), fast.size());
+  auto same = [](const JointDeg& a, const JointDeg& b) {  // NaN (not estimated) matches NaN
+    for (int j = 0; j < kMaxJoints; ++j) {
+      if (!(a[j] == b[j] || (std::isnan(a[j]) && std::isnan(b[j])))) return false;
+    }
+    return true;
+  };
+  int differ_from_fast = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_TRUE(same(rows[i].estimate.q_deg, pcl[i].estimate.q_deg)) << i;
+    differ_from_fast += !same(rows[i].estimate.q_deg, fast[i].estimate.q_deg);
+  }
+  EXPECT_GT(differ_from_fast, 0);
+}
+
+// model_fit's sigma_deg is a standard error: over the smoke scenario's 20 frames (operator and
+// all), its q1-q3 errors divided by their sigmas have an RMS of 1.44, 1.31, 1.07 (measured),
+// pooled 1.29 over 60: the sigmas are about 30 % small (the shape's model error is not in
+// them). A sigma half or twice as large as the spread (RMS z outside [0.5, 2]) fails: a sigma
+// from the wrong Jacobian column, in radians, or without the noise scale does.
+TEST(ModelFitSigma, MatchesTheSpreadOfItsErrors) {
+  const fs::path dir = testing::TestDir();
+  EvaluateOptions options;
+  options.out_dir = dir;
+  options.methods = {"model_fit"};
+  Evaluate(scenarios::LoadScenario(kSource + "/scenarios/smoke.yaml"), options);
+  double sum_sq = 0;
+  int n = 0;
+  for (const reports::ErrorRow& r : reports::ReadErrors(dir / "errors.csv")) {
+    for (int j = 0; j < 3; ++j) {
+      if (r.estimate.status[j] == JointStatus::kUnmeasurable) continue;
+      ASSERT_TRUE(std::isfinite(r.estimate.sigma_deg[j]) && r.estimate.sigma_deg[j] > 0);
+      const double e = std::remainder(r.estimate.q_deg[j] - r.truth_deg[j], 360.0);
+      sum_sq += (e / r.estimate.sigma_deg[j]) * (e / r.estimate.sigma_deg[j]);
+      ++n;
+    }
+  }
+  ASSERT_GE(n, 50);
+  const double rms_z = std::sqrt(sum_sq / n);
+  std::printf("model_fit q1-q3: RMS of error / sigma %.3f over %d joints\n", rms_z, n);
+  EXPECT_GT(rms_z, 0.5);
+  EXPECT_LT(rms_z, 2.0);
+}
+
+// Through a rig whose cameras are 1 deg / 10 mm from their calibration (reports/robustness:
+// model_fit measures nothing there) model_fit must say it cannot measure rather than report
+// guesses: smoke's coverage gate fails, and what it does report is not a gross error.
+TEST(ModelFitUnderCalibrationError, RefusesRatherThanGuesses) {
+  const fs::path dir = testing::TestDir();
+  std::ofstream(dir / "s.yaml") << "include: " << kSource << "/scenarios/smoke.yaml\n"
+                                << "calibration_error: {rotation_deg: 1, translation_m: 0.01}\n";
+  EvaluateOptions options;
+  options.out_dir = dir / "out";
+  options.methods = {"model_fit"};
+  options.max_frames = 8;
+  const EvaluateOutcome out = Evaluate(scenarios::LoadScenario(dir / "s.yaml"), options);
+  const reports::MethodSummary& m = out.result.summaries.at("model_fit");
+  std::printf("model_fit through 1 deg / 10 mm: %d of %d q1-q3 measured, %d beyond 5 deg\n",
+              m.all.measured + m.all.compensated,
+              m.all.measured + m.all.compensated + m.all.unmeasurable, m.all.over_5_deg);
+  EXPECT_GT(m.all.unmeasurable, 2);  // smoke's coverage gate: fails
+  EXPECT_EQ(m.all.over_5_deg, 0);
+  bool coverage_failed = false;
+  for (const reports::GateResult& g : out.result.gates) {
+    if (g.gate.name == "model_fit coverage") coverage_failed = !g.passed;
+  }
+  EXPECT_TRUE(coverage_failed);
+}
+
+}  // namespace
+}  // namespace cylpose::harness
