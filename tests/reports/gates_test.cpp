@@ -1,5 +1,6 @@
 #include "reports/gates.h"
 
+#include <array>
 #include <cmath>
 
 #include <gmock/gmock.h>
@@ -29,6 +30,28 @@ TEST(Gates, CompareTheNamedMetricAndRejectUnknownOnes) {
   EXPECT_TRUE(results[2].passed);  // 100 frames/s
   EXPECT_THROW(EvaluateGates({{"g", "proposed", "q4.mae_deg", "<", 1}}, s), InputError);
   EXPECT_THROW(EvaluateGates({{"g", "original", "q1.mae_deg", "<", 1}}, s), InputError);
+}
+
+// Each comparison at, just below and just above its threshold: a strict comparison read as a
+// loose one (or the other way, or a direction swapped) changes one of these 12 verdicts.
+TEST(Gates, EachComparisonAtItsThresholdAndBesideIt) {
+  MethodResults r;
+  r.Add({0, 0, 0}, testing::PaperEstimate(1, 0, 0, 10));  // q1 error 1 deg
+  const std::map<std::string, MethodSummary> s = {{"m", Summarize(r)}};
+  const std::map<std::string, std::array<bool, 3>> expected = {
+      // passes with the threshold at 1 - 1e-9, 1, 1 + 1e-9
+      {"<", {false, false, true}},
+      {"<=", {false, true, true}},
+      {">", {true, false, false}},
+      {">=", {true, true, false}}};
+  for (const auto& [op, verdicts] : expected) {
+    const double thresholds[3] = {1 - 1e-9, 1, 1 + 1e-9};
+    for (int k = 0; k < 3; ++k) {
+      const auto result = EvaluateGates({{"g", "m", "q1.mae_deg", op, thresholds[k]}}, s);
+      EXPECT_DOUBLE_EQ(result[0].value, 1.0);
+      EXPECT_EQ(result[0].passed, verdicts[k]) << "1 " << op << " " << thresholds[k];
+    }
+  }
 }
 
 // The defect this guards: a method that measured nothing passed "all.mae_deg <= 0.5" (its MAE
