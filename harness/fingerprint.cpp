@@ -72,7 +72,8 @@ json Sensor(const simulator::SensorModel& s) {
           {"diffuse", s.diffuse}};
 }
 
-// The robot's URDF and the meshes it loads, by content.
+// The robot's URDF and the meshes it loads, by content only: the same files in another folder
+// (another checkout, another machine of a sharded run) are the same robot.
 json Robot(const scenarios::Scenario& scenario, const robots::RobotDescription& robot) {
   Fnv1a hash;
   const std::string urdf = ReadFileBytes(scenario.robot_urdf);
@@ -82,12 +83,13 @@ json Robot(const scenarios::Scenario& scenario, const robots::RobotDescription& 
     for (const robots::Visual& v : link.visuals) {
       if (v.type != robots::ShapeType::kMesh) continue;
       const std::string bytes = ReadFileBytes(v.mesh_path);
-      hash.Add(v.mesh_path.data(), v.mesh_path.size());
+      const std::uint64_t size = bytes.size();
+      hash.Add(&size, sizeof size);
       hash.Add(bytes.data(), bytes.size());
       ++meshes;
     }
   }
-  return {{"urdf", scenario.robot_urdf.string()}, {"meshes", meshes}, {"fnv1a", hash.Hex()}};
+  return {{"meshes", meshes}, {"fnv1a", hash.Hex()}};
 }
 
 int BuildIdNote(dl_phdr_info* info, size_t, void* data) {

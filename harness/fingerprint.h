@@ -15,8 +15,9 @@ namespace cylpose::harness {
 // The resolved scenario (after includes and defaults): name, seed, the first `num_frames`
 // postures and their swept joints, every camera's pose, intrinsics, range, quantisation, noise
 // and lighting, the scene, the operator's path, the calibration error; the robot's file and
-// every mesh it loads, by content (FNV-1a); the methods; the estimator implementation; and the
-// build (BuildId()). Keys sorted. The shard is not part of it (shards of one run share it).
+// every mesh it loads, by content (FNV-1a; not by path); the methods; the estimator
+// implementation; and the build (BuildId(): shards and resumes must come from one build). Keys
+// sorted. The shard is not part of it (shards of one run share it).
 std::string RunDescription(const scenarios::Scenario& scenario,
                            const robots::RobotDescription& robot, int num_frames,
                            const std::vector<std::string>& methods, const std::string& impl);

@@ -178,9 +178,8 @@ TEST_F(RunDescriptionTest, ListsEveryKeyTheLoaderAccepts) {
 TEST_F(RunDescriptionTest, IsAFunctionOfWhatTheRunEvaluatesOnly) {
   const std::string base = Describe("", "a.yaml");
   EXPECT_EQ(base, Describe("", "b.yaml"));  // another file of the same content
-  // The same robot's bytes in another file: only the path in "robot.urdf" differs.
-  EXPECT_EQ(reports::FirstJsonDifference(base, Describe("robot: same.urdf", "c.yaml")).path,
-            "robot.urdf");
+  // The same robot's bytes in another file (another checkout): the same run.
+  EXPECT_EQ(base, Describe("robot: same.urdf", "c.yaml"));
   // Gates do not change a row.
   EXPECT_EQ(base, Describe("gates: [{name: g, method: proposed, metric: q1.mae_deg, op: \"<\", "
                            "threshold: 1}]",
