@@ -78,6 +78,19 @@ TEST(Merge, RefusesShardsOfAnotherRunNamingWhatDiffers) {
     EXPECT_THAT(error.what(), HasSubstr("1/summary.json: run.rig.noise: another run than the first "
                                         "shard's: 2 here, 1 in"));
   }
+  // A shard without a description (written before it existed) beside one with it.
+  Evaluation old;
+  old.scenario = "a";
+  old.shard = {1, 2};
+  old.rows = {MakeErrorRow(1, "proposed", {}, e, 10, 0)};
+  old.frames = 1;
+  WriteEvaluation(dir / "1", old);
+  try {
+    MergeShards({dir / "0", dir / "1"});
+    ADD_FAILURE() << "merged a shard without a run description";
+  } catch (const InputError& error) {
+    EXPECT_THAT(error.what(), HasSubstr("1/summary.json: run: another run than the first shard's"));
+  }
 }
 
 TEST(WriteEvaluation, WritesTheOverlayItIsGivenAndRemovesAStaleOne) {
