@@ -1,8 +1,8 @@
 #include "harness/fingerprint.h"
 
 #include <fstream>
-#include <regex>
 #include <set>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -126,11 +126,12 @@ class RunDescriptionTest : public ::testing::Test {
     try {
       scenarios::LoadScenario(dir_ / "probe.yaml");
     } catch (const InputError& e) {
-      std::smatch m;
-      const std::string what = e.what();
-      if (std::regex_search(what, m, std::regex("expected one of: ([^)]*)\\)"))) {
+      // (Not std::regex: GCC 12's -Wmaybe-uninitialized trips inside it in the asan build.)
+      const std::string what = e.what(), marker = "expected one of: ";
+      const size_t from = what.find(marker), to = what.find(')', from);
+      if (from != std::string::npos && to != std::string::npos) {
         std::set<std::string> keys;
-        std::stringstream list(m[1].str());
+        std::stringstream list(what.substr(from + marker.size(), to - from - marker.size()));
         for (std::string k; std::getline(list, k, ',');) {
           keys.insert(prefix + k.substr(k.find_first_not_of(' ')));
         }
@@ -204,7 +205,8 @@ TEST(RunFingerprint, AddsTheShardToTheDescription) {
 TEST(BuildId, IsTheSameWithinAProcessAndHexadecimal) {
   const std::string id = BuildId();
   EXPECT_EQ(id, BuildId());
-  EXPECT_TRUE(std::regex_match(id, std::regex("[0-9a-f]{16}"))) << id;
+  EXPECT_EQ(id.size(), 16u);
+  EXPECT_EQ(id.find_first_not_of("0123456789abcdef"), std::string::npos) << id;
   // FNV-1a's offset basis is what no build id at all would give.
   EXPECT_NE(id, "cbf29ce484222325");
 }
