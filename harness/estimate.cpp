@@ -28,9 +28,7 @@ EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
   const estimator::MethodEstimator estimator(options.method, options.implementation, model.get());
   const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir);
   std::ostringstream csv;
-  csv << reports::EstimatesCsvHeader(options.method == estimator::Method::kModelFit ? kMaxJoints
-                                                                                    : kPaperJoints)
-      << "\n";
+  csv << reports::EstimatesCsvHeader(estimator::NumJoints(options.method)) << "\n";
   EstimateOutcome out;
   out.frames = static_cast<int>(dataset.frames.size());
   int done = 0;

@@ -24,7 +24,8 @@ Journal::Journal(const fs::path& out_dir, const std::string& fingerprint, int nu
         reports::FirstJsonDifference(old.substr(0, old.find('\n')), fingerprint);
     if (d.differs) {
       throw InputError(run.string(), "",
-                       "an unfinished evaluation of another run (its " + d.path + " is " + d.here +
+                       "an unfinished evaluation of another run (its " +
+                           (d.path.empty() ? "run.json" : d.path) + " is " + d.here +
                            ", this run's " + d.there +
                            "); evaluate without --resume to start this one afresh");
     }

@@ -132,7 +132,7 @@ Evaluation MergeShards(const std::vector<fs::path>& dirs) {
     } else if (s.gates != merged.gates) {
       throw InputError(summary.string(), "gates", "differ from the first shard's");
     } else if (const JsonDifference d = FirstJsonDifference(s.run, merged.run); d.differs) {
-      throw InputError(summary.string(), d.path == "the run" ? "run" : "run." + d.path,
+      throw InputError(summary.string(), d.path.empty() ? "run" : "run." + d.path,
                        "another run than the first shard's: " + d.here + " here, " + d.there +
                            " in " + dirs[0].string());
     }

@@ -41,20 +41,20 @@ JsonDifference Difference(const json& a, const json& b, const std::string& path)
     return {};
   }
   if (a == b) return {};
-  return {true, path.empty() ? std::string("the run") : path, Short(a), Short(b)};
+  return {true, path, Short(a), Short(b)};
 }
 
 }  // namespace
 
 std::string JsonDifference::Describe() const {
-  return differs ? path + " is " + here + ", not " + there : "";
+  return differs ? (path.empty() ? "the run" : path) + " is " + here + ", not " + there : "";
 }
 
 JsonDifference FirstJsonDifference(const std::string& here, const std::string& there) {
   const json a = json::parse(here, nullptr, false), b = json::parse(there, nullptr, false);
   if (a.is_discarded() || b.is_discarded()) {
     if (here == there) return {};
-    return {true, "the run", Short(json(here)), Short(json(there))};
+    return {true, "", Short(json(here)), Short(json(there))};
   }
   return Difference(a, b, "");
 }

@@ -9,9 +9,9 @@ namespace cylpose::reports {
 
 struct JsonDifference {
   bool differs{false};
-  std::string path;         // like rig.cameras[0].noise.axial_scale; "the run" for the whole
+  std::string path;         // like rig.cameras[0].noise.axial_scale; empty: the whole texts
   std::string here, there;  // the two values as JSON, shortened; "nothing" where one is missing
-  // "PATH is HERE, not THERE" (empty when nothing differs).
+  // "PATH is HERE, not THERE" ("the run is ..." for the whole; empty when nothing differs).
   std::string Describe() const;
 };
 

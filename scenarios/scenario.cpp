@@ -24,10 +24,16 @@ class Reader {
  public:
   explicit Reader(fs::path file) : file_(std::move(file)) {}
 
+  // "file:line" of a node, the file alone for a node that is not there: the source of an
+  // InputError, for the checks of other folders (sensor names, rigid transforms, methods).
+  std::string Where(const YAML::Node& node) const {
+    const int line = node.IsDefined() ? node.Mark().line + 1 : 0;
+    return file_.string() + (line > 0 ? ":" + std::to_string(line) : "");
+  }
+
   [[noreturn]] void Fail(const YAML::Node& node, const std::string& field,
                          const std::string& what) const {
-    const int line = node.IsDefined() ? node.Mark().line + 1 : 0;
-    throw InputError(file_.string() + (line > 0 ? ":" + std::to_string(line) : ""), field, what);
+    throw InputError(Where(node), field, what);
   }
 
   void RequireMap(const YAML::Node& node, const std::string& field,
@@ -109,8 +115,6 @@ class Reader {
     return {v[0], v[1], v[2]};
   }
 
-  const fs::path& file() const { return file_; }
-
  private:
   fs::path file_;
 };
@@ -124,8 +128,7 @@ void ApplyNoise(const Reader& r, const YAML::Node& node, simulator::NoiseOptions
     const std::string key = kv.first.as<std::string>(), field = "rig.noise." + key;
     const YAML::Node& v = kv.second;
     if (key == "axial")
-      n->axial = simulator::ParseAxialNoise(
-          r.String(v, field), r.file().string() + ":" + std::to_string(v.Mark().line + 1), field);
+      n->axial = simulator::ParseAxialNoise(r.String(v, field), r.Where(v), field);
     if (key == "axial_scale") n->axial_scale = r.Number(v, field);
     if (key == "lateral") n->lateral = r.Bool(v, field);
     if (key == "flying_pixels") n->flying_pixels = r.Bool(v, field);
@@ -150,9 +153,7 @@ void ApplyRig(const Reader& r, const YAML::Node& node, Scenario* s) {
       s->rig.cameras.empty() ? simulator::KinectV2Sensor() : s->rig.cameras.front().sensor;
   if (node["sensor"]) {
     const YAML::Node& v = node["sensor"];
-    sensor = simulator::SensorByName(r.String(v, "rig.sensor"),
-                                     r.file().string() + ":" + std::to_string(v.Mark().line + 1),
-                                     "rig.sensor");
+    sensor = simulator::SensorByName(r.String(v, "rig.sensor"), r.Where(v), "rig.sensor");
     for (auto& c : s->rig.cameras) c.sensor = sensor;
   }
   if (node["preset"] && node["cameras"]) r.Fail(node, "rig", "give preset or cameras, not both");
@@ -182,8 +183,7 @@ void ApplyRig(const Reader& r, const YAML::Node& node, Scenario* s) {
         const std::vector<double> v = r.Numbers(c["X_BC"], field + ".X_BC", 16);
         Eigen::Matrix4d M;
         for (int j = 0; j < 16; ++j) M(j / 4, j % 4) = v[j];
-        CheckRigidTransform(M, r.file().string() + ":" + std::to_string(c["X_BC"].Mark().line + 1),
-                            field + ".X_BC");
+        CheckRigidTransform(M, r.Where(c["X_BC"]), field + ".X_BC");
         camera.X_BC.matrix() = M;
       } else {
         if (!c["position_m"] || !c["look_at_m"])
@@ -340,13 +340,8 @@ std::vector<ReadGate> ReadGates(const Reader& r, const YAML::Node& node) {
     reports::Gate gate;
     gate.name = r.String(g["name"], field + ".name");
     gate.method = r.String(g["method"], field + ".method");
-    estimator::Method method{};
-    try {
-      method = estimator::ParseMethod(gate.method, "", "");
-    } catch (const InputError&) {
-      r.Fail(g["method"], field + ".method",
-             "unknown method '" + gate.method + "' (original, proposed or model_fit)");
-    }
+    const estimator::Method method =
+        estimator::ParseMethod(gate.method, r.Where(g["method"]), field + ".method");
     gate.metric = r.String(g["metric"], field + ".metric");
     if (!reports::IsMetric(gate.metric, estimator::NumJoints(method))) {
       r.Fail(g["metric"], field + ".metric",
@@ -358,7 +353,7 @@ std::vector<ReadGate> ReadGates(const Reader& r, const YAML::Node& node) {
       r.Fail(g["op"], field + ".op", "must be <=, <, >= or >");
     }
     gate.threshold = r.Number(g["threshold"], field + ".threshold");
-    gates.push_back({gate, r.file().string() + ":" + std::to_string(g.Mark().line + 1)});
+    gates.push_back({gate, r.Where(g)});
   }
   return gates;
 }
@@ -416,11 +411,7 @@ void ApplyFile(const fs::path& path, int depth, Scenario* s, std::vector<ReadGat
     for (size_t i = 0; i < m.size(); ++i) {
       const std::string field = "methods[" + std::to_string(i) + "]";
       const std::string name = r.String(m[i], field);
-      try {
-        estimator::ParseMethod(name, "", "");
-      } catch (const InputError&) {
-        r.Fail(m[i], field, "unknown method '" + name + "' (original, proposed or model_fit)");
-      }
+      estimator::ParseMethod(name, r.Where(m[i]), field);
       s->methods.push_back(name);
     }
   }
