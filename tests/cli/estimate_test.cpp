@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/files.h"
 #include "core/units.h"
 #include "estimator/dataset.h"
 #include "estimator/estimator.h"
@@ -27,13 +28,6 @@ using testing::Cylpose;
 using ::testing::HasSubstr;
 using testing::ReadCsv;
 using testing::TestDir;
-
-std::string ReadFile(const fs::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  std::ostringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
 
 // Renders 5 frames to `dir` and returns the in-memory estimates of the same frames.
 std::vector<JointEstimate> RenderFive(const fs::path& dir, estimator::Method method) {
@@ -145,7 +139,7 @@ TEST(CliEstimate, ModelFitWritesSixJointsAndScoreReadsThem) {
 TEST(CliEstimate, RobotOptionIsTheModelModelFitFits) {
   const fs::path dir = TestDir();
   RenderFive(dir / "data", estimator::Method::kProposed);
-  const std::string urdf = ReadFile(robots::ShippedUrdfPath("ur5"));
+  const std::string urdf = ReadFileBytes(robots::ShippedUrdfPath("ur5"));
   std::ofstream(dir / "same.urdf") << urdf;
   std::string longer = urdf;
   const std::string elbow = "<origin xyz=\"-0.425 0 0\" rpy=\"0 0 0\"/>";
@@ -161,10 +155,7 @@ TEST(CliEstimate, RobotOptionIsTheModelModelFitFits) {
                     (r.empty() ? "" : " --robot " + (dir / r).string()) + " --out " + csv.string(),
                 dir);
     ASSERT_EQ(run.exit_code, 0) << run.err;
-    auto rows = ReadCsv(csv);
-    const auto ms = std::find(rows[0].begin(), rows[0].end(), "ms") - rows[0].begin();
-    for (auto& row : rows) row.erase(row.begin() + ms);  // timing differs run to run
-    out[r] = rows;
+    out[r] = testing::WithoutMs(ReadCsv(csv));
   }
   EXPECT_EQ(out[""], out["same.urdf"]);
   EXPECT_NE(out[""], out["longer.urdf"]);

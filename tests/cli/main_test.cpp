@@ -30,6 +30,7 @@ using testing::Cylpose;
 using ::testing::HasSubstr;
 using testing::ReadCsv;
 using testing::TestDir;
+using testing::WithoutMs;
 
 const std::string kSmoke = std::string(CYLPOSE_SOURCE_DIR) + "/scenarios/smoke.yaml";
 
@@ -62,13 +63,6 @@ nlohmann::json WithoutTiming(nlohmann::json j) {
     }
   }
   return j;
-}
-
-// errors.csv without the ms column.
-std::vector<std::vector<std::string>> WithoutMs(std::vector<std::vector<std::string>> rows) {
-  const size_t ms = std::find(rows[0].begin(), rows[0].end(), "ms") - rows[0].begin();
-  for (auto& row : rows) row.erase(row.begin() + static_cast<long>(ms));
-  return rows;
 }
 
 TEST(CliEvaluate, ShardsMergeIntoTheUnshardedEvaluation) {

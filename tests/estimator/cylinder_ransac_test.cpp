@@ -20,21 +20,31 @@ namespace {
 using testing::HalfCylinder;
 using testing::Point;
 
+// What the fast fit takes: the cloud's points and their normals (30 neighbours) as vectors.
+struct FitInput {
+  Normals::Ptr normals;
+  std::vector<Eigen::Vector3f> points, point_normals;
+};
+
+FitInput FitInputOf(const Cloud& cloud) {
+  FitInput in{EstimateNormals(cloud, 30), {}, {}};
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    in.points.push_back(cloud[i].getVector3fMap());
+    in.point_normals.push_back((*in.normals)[i].getNormalVector3fMap());
+  }
+  return in;
+}
+
 TEST(FastFitCylinder, RecoversTheAxisAsPclDoesAndIsDeterministic) {
   std::mt19937_64 rng(42);
   const Eigen::Vector3d axis(-0.6, 0.3, 0.74);
   const Cloud cloud = HalfCylinder(axis, 0.055, 0.3, 3000, 1.4e-3, &rng);
   const EstimatorOptions o = EstimatorOptions::ForMethod(Method::kProposed);
-  const Normals::Ptr normals = EstimateNormals(cloud, 30);
-  std::vector<Eigen::Vector3f> p, n;
-  for (size_t i = 0; i < cloud.size(); ++i) {
-    p.push_back(cloud[i].getVector3fMap());
-    n.push_back((*normals)[i].getNormalVector3fMap());
-  }
+  const FitInput in = FitInputOf(cloud);
+  const std::vector<Eigen::Vector3f>&p = in.points, &n = in.point_normals;
   const CylinderFit fit = fast::FitCylinder(p, n, o, 7);
   ASSERT_TRUE(fit.valid);
-  const double error_deg =
-      RadToDeg(std::acos(std::min(1.0, std::abs(fit.axis_B.dot(axis.normalized())))));
+  const double error_deg = testing::AxisErrorDeg(fit.axis_B, axis);
   std::printf("fast: axis error %.4f deg, radius %.4f m, %d inliers\n", error_deg, fit.radius_m,
               fit.inliers);
   // AgreesWithPclsFitOnTheSameClouds below measures the spread on 20 such clouds: axis error
@@ -64,22 +74,15 @@ TEST(FastFitCylinder, AgreesWithPclsFitOnTheSameClouds) {
     const Eigen::Vector3d axis =
         Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
     const Cloud cloud = HalfCylinder(axis, 0.055, 0.3, 3000, 1.4e-3, &rng);
-    const Normals::Ptr normals = EstimateNormals(cloud, 30);
-    std::vector<Eigen::Vector3f> p, n;
-    for (size_t i = 0; i < cloud.size(); ++i) {
-      p.push_back(cloud[i].getVector3fMap());
-      n.push_back((*normals)[i].getNormalVector3fMap());
-    }
-    const CylinderFit fast = fast::FitCylinder(p, n, o, 7);
-    const CylinderFit pcl = FitCylinder(cloud, *normals, o);
+    const FitInput in = FitInputOf(cloud);
+    const CylinderFit fast = fast::FitCylinder(in.points, in.point_normals, o, 7);
+    const CylinderFit pcl = FitCylinder(cloud, *in.normals, o);
     ASSERT_TRUE(fast.valid && pcl.valid) << k;
-    auto angle = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-      return RadToDeg(std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized())))));
-    };
-    const double e_fast = angle(fast.axis_B, axis), e_pcl = angle(pcl.axis_B, axis);
+    const double e_fast = testing::AxisErrorDeg(fast.axis_B, axis),
+                 e_pcl = testing::AxisErrorDeg(pcl.axis_B, axis);
     // Per cloud the two agree to 0.03 deg at most (measured); 0.1 leaves room for another
     // sample of the RANSAC, not for another answer.
-    EXPECT_LT(angle(fast.axis_B, pcl.axis_B), 0.1) << k;
+    EXPECT_LT(testing::AxisErrorDeg(fast.axis_B, pcl.axis_B), 0.1) << k;
     sq_fast += e_fast * e_fast;
     sq_pcl += e_pcl * e_pcl;
     radius_sum += fast.radius_m - 0.055;

@@ -32,8 +32,7 @@ TEST(FitCylinder, RecoversTheAxisOfAHalfVisibleNoisyCylinder) {
                                      : o.normal_k;
     const CylinderFit fit = FitCylinder(cloud, *EstimateNormals(cloud, k), o);
     ASSERT_TRUE(fit.valid);
-    const double error_deg =
-        RadToDeg(std::acos(std::min(1.0, std::abs(fit.axis_B.dot(axis.normalized())))));
+    const double error_deg = testing::AxisErrorDeg(fit.axis_B, axis);
     std::printf("%s: axis error %.4f deg, radius %.4f m, k %d\n", ToString(method), error_deg,
                 fit.radius_m, k);
     // On 20 such clouds (cylinder_ransac_test's AgreesWithPclsFitOnTheSameClouds) PCL's axis

@@ -25,72 +25,51 @@ TEST(Overlay, ShowsTheFrameWithFewestLinkTwoPointsEarliestFirst) {
             1);
 }
 
+// Shard `index` of two: one row of proposed at `frame`, with `link2_points` and the run's
+// description `run`.
+Evaluation OneRowShard(const std::string& scenario, int index, int frame,
+                       const std::string& run = "", int link2_points = 10) {
+  Evaluation shard;
+  shard.scenario = scenario;
+  shard.shard = {index, 2};
+  shard.run = run;
+  shard.rows = {MakeErrorRow(frame, "proposed", {}, testing::MeasuredAndCompensated(0, 0, 0, 1),
+                             link2_points, 0)};
+  shard.frames = 1;
+  return shard;
+}
+
+// The message MergeShards refuses dir/0 and dir/1 with; a failure when it merges them.
+std::string MergeError(const fs::path& dir) {
+  try {
+    MergeShards({dir / "0", dir / "1"});
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  ADD_FAILURE() << "merged shards it should refuse";
+  return "";
+}
+
 TEST(Merge, RefusesShardsOfAnotherScenarioOrFramesOutsideTheShard) {
   const fs::path dir = TestDir();
-  const JointEstimate e = testing::MeasuredAndCompensated(0, 0, 0, 1);
-  for (int i = 0; i < 2; ++i) {
-    Evaluation shard;
-    shard.scenario = i == 0 ? "a" : "b";
-    shard.shard = {i, 2};
-    shard.rows = {MakeErrorRow(i, "proposed", {}, e, 10, 0)};
-    shard.frames = 1;
-    WriteEvaluation(dir / std::to_string(i), shard);
-  }
-  try {
-    MergeShards({dir / "0", dir / "1"});
-    ADD_FAILURE() << "merged two scenarios";
-  } catch (const InputError& error) {
-    EXPECT_THAT(error.what(), HasSubstr("1/summary.json: scenario: 'b', but"));
-  }
-  Evaluation wrong;
-  wrong.scenario = "a";
-  wrong.shard = {1, 2};
-  wrong.rows = {MakeErrorRow(2, "proposed", {}, e, 10, 0)};  // frame 2 is shard 0's
-  wrong.frames = 1;
-  WriteEvaluation(dir / "1", wrong);
-  try {
-    MergeShards({dir / "0", dir / "1"});
-    ADD_FAILURE() << "merged a frame of another shard";
-  } catch (const InputError& error) {
-    EXPECT_THAT(error.what(), HasSubstr("frame 2 is not in shard 1/2"));
-  }
+  WriteEvaluation(dir / "0", OneRowShard("a", 0, 0));
+  WriteEvaluation(dir / "1", OneRowShard("b", 1, 1));
+  EXPECT_THAT(MergeError(dir), HasSubstr("1/summary.json: scenario: 'b', but"));
+  WriteEvaluation(dir / "1", OneRowShard("a", 1, 2));  // frame 2 is shard 0's
+  EXPECT_THAT(MergeError(dir), HasSubstr("frame 2 is not in shard 1/2"));
 }
 
 TEST(Merge, RefusesShardsOfAnotherRunNamingWhatDiffers) {
   const fs::path dir = TestDir();
-  const JointEstimate e = testing::MeasuredAndCompensated(0, 0, 0, 1);
-  for (const auto& [i, run] :
-       std::vector<std::pair<int, std::string>>{{0, R"({"seed": 1, "rig": {"noise": 1}})"},
-                                                {1, R"({"seed": 1, "rig": {"noise": 2}})"}}) {
-    Evaluation shard;
-    shard.scenario = "a";
-    shard.shard = {i, 2};
-    shard.run = run;
-    shard.rows = {MakeErrorRow(i, "proposed", {}, e, 10, 0)};
-    shard.frames = 1;
-    WriteEvaluation(dir / std::to_string(i), shard);
-  }
+  WriteEvaluation(dir / "0", OneRowShard("a", 0, 0, R"({"seed": 1, "rig": {"noise": 1}})"));
+  WriteEvaluation(dir / "1", OneRowShard("a", 1, 1, R"({"seed": 1, "rig": {"noise": 2}})"));
   EXPECT_EQ(nlohmann::json::parse(std::ifstream(dir / "0/summary.json"))["run"]["rig"]["noise"], 1);
-  try {
-    MergeShards({dir / "0", dir / "1"});
-    ADD_FAILURE() << "merged two runs";
-  } catch (const InputError& error) {
-    EXPECT_THAT(error.what(), HasSubstr("1/summary.json: run.rig.noise: another run than the first "
-                                        "shard's: 2 here, 1 in"));
-  }
+  EXPECT_THAT(MergeError(dir), HasSubstr("1/summary.json: run.rig.noise: another run than the "
+                                         "first shard's: 2 here, 1 in"));
   // A shard without a description (written before it existed) beside one with it.
-  Evaluation old;
-  old.scenario = "a";
-  old.shard = {1, 2};
-  old.rows = {MakeErrorRow(1, "proposed", {}, e, 10, 0)};
-  old.frames = 1;
-  WriteEvaluation(dir / "1", old);
-  try {
-    MergeShards({dir / "0", dir / "1"});
-    ADD_FAILURE() << "merged a shard without a run description";
-  } catch (const InputError& error) {
-    EXPECT_THAT(error.what(), HasSubstr("1/summary.json: run: another run than the first shard's"));
-  }
+  WriteEvaluation(dir / "1", OneRowShard("a", 1, 1));
+  EXPECT_THAT(MergeError(dir),
+              HasSubstr("1/summary.json: run: another run than the first shard's"));
 }
 
 TEST(WriteEvaluation, WritesTheOverlayItIsGivenAndRemovesAStaleOne) {
@@ -114,13 +93,8 @@ TEST(WriteEvaluation, WritesTheOverlayItIsGivenAndRemovesAStaleOne) {
 TEST(Merge, TakesTheOverlayFromTheShardThatHoldsItsFrame) {
   const fs::path dir = TestDir();
   for (int i = 0; i < 2; ++i) {
-    Evaluation shard;
-    shard.scenario = "a";
-    shard.shard = {i, 2};
     // Frame 1 (shard 1) has the fewest link 2 points.
-    shard.rows = {MakeErrorRow(i, "proposed", {}, testing::MeasuredAndCompensated(0, 0, 0, 1),
-                               i == 1 ? 5 : 50, 0)};
-    shard.frames = 1;
+    Evaluation shard = OneRowShard("a", i, i, "", i == 1 ? 5 : 50);
     shard.overlay_png = {static_cast<std::uint8_t>(10 + i)};
     WriteEvaluation(dir / std::to_string(i), shard);
   }

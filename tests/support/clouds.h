@@ -1,6 +1,7 @@
 #pragma once
 // Synthetic clouds with known answers for the estimator's stage tests.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -37,6 +38,11 @@ inline Cloud HalfCylinder(const Eigen::Vector3d& axis, double radius, double len
                           (radius + radial(*rng)) * (std::cos(t) * u + std::sin(t) * v)));
   }
   return cloud;
+}
+
+// The angle between two axes as lines (direction ignored), in degrees.
+inline double AxisErrorDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return RadToDeg(std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized())))));
 }
 
 }  // namespace cylpose::testing

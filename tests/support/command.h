@@ -3,6 +3,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -41,6 +42,13 @@ inline std::vector<std::vector<std::string>> ReadCsv(const std::filesystem::path
     if (!line.empty() && line.back() == ',') fields.push_back("");
     rows.push_back(fields);
   }
+  return rows;
+}
+
+// CSV rows without the column the header names "ms" (timing differs run to run).
+inline std::vector<std::vector<std::string>> WithoutMs(std::vector<std::vector<std::string>> rows) {
+  const size_t ms = std::find(rows[0].begin(), rows[0].end(), "ms") - rows[0].begin();
+  for (auto& row : rows) row.erase(row.begin() + static_cast<long>(ms));
   return rows;
 }
 
