@@ -10,10 +10,22 @@
 
 namespace cylpose::robots {
 
+// A material of a mesh file, as assimp reads it: its name and diffuse colour. A material named
+// "paper_link_<N>" or "paper_link_<N>_<text>" is paper link N's paint: the triangles that use it
+// carry that paint (and render in its colour) whatever the visual they belong to.
+struct MeshMaterial {
+  std::string name;
+  int paper_link{0};  // 1-8 from the name, 0 otherwise
+  Eigen::Vector4d rgba{0.5, 0.5, 0.5, 1.0};
+  bool has_colour{false};  // the file gave a diffuse colour
+};
+
 // Triangles in the geometry frame G, scale already applied.
 struct TriangleMesh {
   std::vector<Eigen::Vector3f> vertices_G_m;
   std::vector<Eigen::Vector3i> triangles;  // indices into vertices_G_m
+  std::vector<MeshMaterial> materials;
+  std::vector<int> triangle_material;  // per triangle, an index into materials
 };
 
 enum class ShapeType { kBox, kCylinder, kSphere, kMesh };
@@ -34,8 +46,28 @@ struct Visual {
   std::shared_ptr<const TriangleMesh> mesh;               // mesh: loaded, scaled
   std::string mesh_path;                                  // mesh: the resolved file
   Eigen::Vector4d rgba{0.5, 0.5, 0.5, 1.0};               // URDF material colour, grey if none
+  bool has_rgba{false};                                   // the URDF gave the colour
   Eigen::Isometry3d X_LG{Eigen::Isometry3d::Identity()};  // link from geometry
 };
+
+// The paint and colour of each part of a visual: a primitive is one part; a mesh's triangles
+// are grouped by the paper link they carry (a material's, else the visual's own) and colour (a
+// paper-link material's own; else the URDF's, else the mesh material's, else grey).
+struct VisualPart {
+  int paper_link{0};
+  Eigen::Vector4d rgba{0.5, 0.5, 0.5, 1.0};
+  std::vector<int> triangles;  // a mesh's triangles in this part; empty for a primitive
+};
+std::vector<VisualPart> PartsOf(const Visual& visual);
+
+// The eight corners of the visual's bounding box in G (a mesh's vertices' bounds; none for a
+// mesh not loaded).
+std::vector<Eigen::Vector3d> BoundsCorners(const Visual& visual);
+
+// "paper_link_<N>" or "paper_link_<N>_<anything>" -> N in 1..8; any other name -> 0. Throws
+// InputError(source, element, ...) for a paper_link_ name that is not of that form.
+int PaperLinkFromName(const std::string& name, const std::string& source,
+                      const std::string& element, const std::string& kind = "visual");
 
 struct Link {
   std::string name;

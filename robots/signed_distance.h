@@ -1,14 +1,16 @@
 #pragma once
 // The signed distance from a point to a visual's surface, in the visual's geometry frame G
 // (negative inside), and its gradient: what a model-based fit pairs points with. Closed forms for
-// the primitives (box, cylinder, sphere); a mesh has none yet (its distance is +infinity, so a
-// fit pairs no point with it).
+// the primitives (box, cylinder, sphere); a mesh's from its DistanceField, sampled once when the
+// shape is made (robots/distance_field.h). The closest point on the surface is p - d n.
 
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include <Eigen/Core>
 
+#include "robots/distance_field.h"
 #include "robots/robot_description.h"
 
 namespace cylpose::robots {
@@ -18,15 +20,18 @@ struct SurfaceShape {
   ShapeType type{ShapeType::kBox};
   Eigen::Vector3d half{Eigen::Vector3d::Zero()};  // box: half edges; cylinder: (r, r, L / 2)
   double radius_m{0};
+  std::shared_ptr<const DistanceField> field;  // mesh
 
-  static SurfaceShape Of(const Visual& visual);
-  // Whether SignedDistance is defined (not a mesh).
-  bool has_distance() const { return type != ShapeType::kMesh; }
+  // A mesh visual's field is built here (the visual's mesh must be loaded), which takes about a
+  // second for a link of a few thousand triangles: make shapes once per model.
+  static SurfaceShape Of(const Visual& visual, const DistanceFieldOptions& options = {});
+  // Whether SignedDistance is defined: a primitive, or a mesh whose mesh was loaded.
+  bool has_distance() const { return type != ShapeType::kMesh || field != nullptr; }
 };
 
 // Signed distance from p_G to the shape's surface (negative inside) and its gradient n_G (unit);
-// +infinity and a zero gradient for a mesh. Inline: a fit calls it for every point and
-// candidate surface, millions of times a frame.
+// +infinity and a zero gradient for a mesh that has no field. Inline: a fit calls it for every
+// point and candidate surface, millions of times a frame.
 inline double SignedDistance(const SurfaceShape& s, const Eigen::Vector3d& p, Eigen::Vector3d* n) {
   switch (s.type) {
     case ShapeType::kCylinder: {
@@ -68,6 +73,7 @@ inline double SignedDistance(const SurfaceShape& s, const Eigen::Vector3d& p, Ei
       return r - s.radius_m;
     }
     case ShapeType::kMesh:
+      if (s.field) return s.field->Sample(p, n);
       break;
   }
   *n = Eigen::Vector3d::Zero();

@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <sstream>
 
@@ -102,28 +103,6 @@ Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
 
 bool IsFinite(const Eigen::Isometry3d& X) { return X.matrix().allFinite(); }
 
-// "paper_link_<N>" or "paper_link_<N>_<anything>" -> N in 1..8; any other name -> 0.
-int PaperLinkFromName(const std::string& name, const std::string& source,
-                      const std::string& element) {
-  static const std::string kPrefix = "paper_link_";
-  if (name.compare(0, kPrefix.size(), kPrefix) != 0) return 0;
-  size_t end = kPrefix.size();
-  while (end < name.size() && std::isdigit(static_cast<unsigned char>(name[end]))) ++end;
-  if (end == kPrefix.size() || (end < name.size() && name[end] != '_')) {
-    throw InputError(source, element,
-                     "visual name '" + name + "' must be paper_link_<N> or paper_link_<N>_<text>");
-  }
-  // At most two digits are read: a longer number is out of range anyway (and std::stoi would
-  // throw on one beyond int; found by fuzz/fuzz_urdf).
-  const std::string digits = name.substr(kPrefix.size(), end - kPrefix.size());
-  const int number = digits.size() > 2 ? 99 : std::stoi(digits);
-  if (number < 1 || number > 8) {
-    throw InputError(source, element,
-                     "visual name '" + name + "': paper link number must be 1 to 8");
-  }
-  return number;
-}
-
 fs::path ResolveMeshPath(const std::string& uri, const fs::path& base_dir,
                          const UrdfOptions& options, const std::string& source,
                          const std::string& element) {
@@ -167,6 +146,7 @@ Visual ConvertVisual(const urdf::Visual& in, const fs::path& base_dir, const Urd
   out.X_LG = ToIsometry(in.origin);
   if (!IsFinite(out.X_LG)) throw InputError(source, element, "origin is not finite");
   if (in.material) {
+    out.has_rgba = true;
     out.rgba = Eigen::Vector4d(in.material->color.r, in.material->color.g, in.material->color.b,
                                in.material->color.a);
     if (!out.rgba.allFinite() || (out.rgba.array() < 0).any() || (out.rgba.array() > 1).any()) {
@@ -272,6 +252,28 @@ Joint ConvertJoint(const urdf::Joint& in, const std::string& source) {
   return out;
 }
 
+// A painted paper link (2, 3, 5: the estimators tell links apart by their paint) is one link's:
+// its paint on a second link would pair that link's points with the first.
+void CheckPaint(const RobotDescription& robot) {
+  std::map<int, std::string> link_of;  // paper link -> the link that carries its paint
+  for (const Link& link : robot.links) {
+    for (size_t i = 0; i < link.visuals.size(); ++i) {
+      const Visual& visual = link.visuals[i];
+      for (const VisualPart& part : PartsOf(visual)) {
+        const int n = part.paper_link;
+        if (n != 2 && n != 3 && n != 5) continue;
+        const auto [it, first] = link_of.emplace(n, link.name);
+        if (first || it->second == link.name) continue;
+        throw InputError(robot.source,
+                         "link '" + link.name + "' visual " + std::to_string(i) +
+                             (visual.name.empty() ? "" : " '" + visual.name + "'"),
+                         "carries paper link " + std::to_string(n) + "'s paint, which link '" +
+                             it->second + "' already carries (one link per paint)");
+      }
+    }
+  }
+}
+
 }  // namespace
 
 const char* ToString(ShapeType type) {
@@ -312,6 +314,7 @@ RobotDescription ParseUrdfString(const std::string& xml, const std::string& sour
   for (const auto& [name, joint] : model->joints_) {
     out.joints.push_back(ConvertJoint(*joint, source_name));
   }
+  CheckPaint(out);
   return out;
 }
 

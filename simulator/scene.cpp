@@ -137,6 +137,25 @@ Mesh VisualMesh(const robots::Visual& visual, int segments) {
   return {};
 }
 
+// The given triangles of `mesh` and only the vertices they use.
+Mesh Subset(const Mesh& mesh, const std::vector<int>& triangles) {
+  Mesh out;
+  std::vector<int> renumbered(mesh.vertices.size(), -1);
+  for (int t : triangles) {
+    Eigen::Vector3i tri;
+    for (int k = 0; k < 3; ++k) {
+      int& at = renumbered[mesh.triangles[t][k]];
+      if (at < 0) {
+        at = static_cast<int>(out.vertices.size());
+        out.vertices.push_back(mesh.vertices[mesh.triangles[t][k]]);
+      }
+      tri[k] = at;
+    }
+    out.triangles.push_back(tri);
+  }
+  return out;
+}
+
 Mesh OccluderMesh(const Occluder& o, int segments) {
   switch (o.shape) {
     case OccluderShape::kBox:
@@ -189,7 +208,8 @@ struct Scene::Impl {
   RTCScene world{nullptr};
   RTCScene label_alone[kNumLabels] = {};
   std::vector<Object> objects;
-  std::vector<Instance> robot;      // one per model visual
+  std::vector<Instance> robot;      // one per part of each model visual
+  std::vector<int> robot_visual;    // the model visual of each robot instance
   std::vector<Instance> occluders;  // one per occluder
   std::vector<Occluder> occluder_shapes;
   std::vector<int> object_of_world_id;          // world geometry id -> object
@@ -203,11 +223,19 @@ struct Scene::Impl {
     if (device == nullptr) throw std::runtime_error("Embree: cannot create a device");
     world = NewScene();
     if (options.floor) AddFloor();
-    for (const robots::ModelVisual& v : model->visuals()) {
-      std::uint8_t label = static_cast<std::uint8_t>(v.visual.paper_link);
-      if (label == 0) label = v.visual.name == "pedestal" ? kLabelPedestal : kLabelRobotOther;
-      robot.push_back(MakeInstance(VisualMesh(v.visual, options.cylinder_segments),
-                                   {label, Albedo(v.visual.rgba)}, true));
+    // One instance per part of a visual (robots::PartsOf): a mesh painted in places is as many
+    // shapes as it has paints, each labelled with its paper link.
+    const std::vector<robots::ModelVisual>& visuals = model->visuals();
+    for (size_t v = 0; v < visuals.size(); ++v) {
+      const robots::Visual& visual = visuals[v].visual;
+      const Mesh whole = VisualMesh(visual, options.cylinder_segments);
+      for (const robots::VisualPart& part : robots::PartsOf(visual)) {
+        std::uint8_t label = static_cast<std::uint8_t>(part.paper_link);
+        if (label == 0) label = visual.name == "pedestal" ? kLabelPedestal : kLabelRobotOther;
+        robot.push_back(MakeInstance(part.triangles.empty() ? whole : Subset(whole, part.triangles),
+                                     {label, Albedo(part.rgba)}, true));
+        robot_visual.push_back(static_cast<int>(v));
+      }
     }
     SetPosture(Eigen::VectorXd::Zero(model->num_joints()));
   }
@@ -320,7 +348,7 @@ struct Scene::Impl {
 
   void SetPosture(const Eigen::VectorXd& q) {
     const std::vector<robots::PosedVisual> posed = model->PosedVisuals(q);
-    for (size_t i = 0; i < posed.size(); ++i) Place(&robot[i], posed[i].X_BG);
+    for (size_t i = 0; i < robot.size(); ++i) Place(&robot[i], posed[robot_visual[i]].X_BG);
     CommitAll();
   }
 

@@ -1,6 +1,7 @@
 #include "estimator/internal/model_fit_geometry.h"
 
 #include "core/error.h"
+#include "core/paper_link.h"
 #include "core/units.h"
 #include "estimator/internal/pcl_stages.h"
 
@@ -22,16 +23,32 @@ FitGeometry::FitGeometry(const robots::KinematicModel& m, ModelFitOptions o)
   }
   lower_ = model_.lower_limits_rad();
   upper_ = model_.upper_limits_rad();
+  // The paint each visual carries: a part's paper link 2, 3 or 5 is blue, red or green (the
+  // description says which paint is whose); a part of no painted link by its colour, as the
+  // camera would see it. A mesh painted in places carries several.
+  const std::vector<Eigen::Isometry3d> X_BL0 = model_.LinkPoses(Eigen::VectorXd::Zero(kJoints));
+  std::vector<Eigen::Vector3d> axis0, origin0;
+  model_.JointAxes(X_BL0, &axis0, &origin0);
+  wrist_radius_m_ = 0;
   for (size_t v = 0; v < model_.visuals().size(); ++v) {
     const robots::ModelVisual& mv = model_.visuals()[v];
     FitVisual f;
     f.link = mv.link;
     f.shape = robots::SurfaceShape::Of(mv.visual);
-    const Eigen::Vector3d rgb = 255.0 * mv.visual.rgba.head<3>().cwiseMax(0.0).cwiseMin(1.0);
-    f.paint = PaintClass(ClassifyColour(static_cast<std::uint8_t>(std::lround(rgb.x())),
-                                        static_cast<std::uint8_t>(std::lround(rgb.y())),
-                                        static_cast<std::uint8_t>(std::lround(rgb.z())),
-                                        options_.start.colour));
+    for (const robots::VisualPart& part : robots::PartsOf(mv.visual)) {
+      int paint = kUnpainted;
+      for (int c = 0; c < 3; ++c) {
+        if (part.paper_link == Number(kPaintedLinks[c])) paint = c;
+      }
+      if (paint == kUnpainted && part.paper_link == 0) {
+        const Eigen::Vector3d rgb = 255.0 * part.rgba.head<3>().cwiseMax(0.0).cwiseMin(1.0);
+        paint = PaintClass(ClassifyColour(static_cast<std::uint8_t>(std::lround(rgb.x())),
+                                          static_cast<std::uint8_t>(std::lround(rgb.y())),
+                                          static_cast<std::uint8_t>(std::lround(rgb.z())),
+                                          options_.start.colour));
+      }
+      f.paints[paint] = true;
+    }
     for (int j = 0; j < kJoints; ++j) {
       f.moved_by[j] = model_.MovedBy(f.link, j);
       f.moved = f.moved || f.moved_by[j];
@@ -39,12 +56,23 @@ FitGeometry::FitGeometry(const robots::KinematicModel& m, ModelFitOptions o)
     visuals_.push_back(f);
     if (!f.shape.has_distance()) continue;
     if (f.moved) {
-      by_paint_[f.paint].push_back(static_cast<int>(v));
+      for (int paint = 0; paint < 4; ++paint) {
+        if (f.paints[paint]) by_paint_[paint].push_back(static_cast<int>(v));
+      }
     } else {
       static_visuals_.push_back(static_cast<int>(v));
     }
-    if (f.moved_by[3]) wrist_visuals_.push_back(static_cast<int>(v));
+    if (f.moved_by[3]) {
+      wrist_visuals_.push_back(static_cast<int>(v));
+      // How far the wrist's surfaces reach from joint 5's origin (on joint 4's axis, so q4 and
+      // q5 keep the distance; q6 changes it by less than the gate added below).
+      const Eigen::Isometry3d X_BG = X_BL0[f.link] * mv.visual.X_LG;
+      for (const Eigen::Vector3d& corner : robots::BoundsCorners(mv.visual)) {
+        wrist_radius_m_ = std::max(wrist_radius_m_, (X_BG * corner - origin0[4]).norm());
+      }
+    }
   }
+  wrist_radius_m_ += options_.gates_m.front();
 }
 
 std::vector<Eigen::Isometry3d> FitGeometry::GeometryFromBase(

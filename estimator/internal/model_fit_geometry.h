@@ -166,7 +166,7 @@ class FitGeometry {
   // --- wrist_search.cpp
 
   // The unpainted points around the wrist into *near: joint 5's origin does not move with q4 or
-  // q5, and the wrist's housings lie within 0.25 m of it.
+  // q5, and the wrist's surfaces lie within wrist_radius_m_ of it.
   void NearWrist(const std::vector<FitPoint>& points, const Eigen::VectorXd& q,
                  std::vector<FitPoint>* near) const;
   // How well the wrist at q explains the points near it: each point's squared distance to the
@@ -196,7 +196,7 @@ class FitGeometry {
   struct FitVisual {
     robots::SurfaceShape shape;
     int link{0};
-    int paint{kUnpainted};
+    std::array<bool, 4> paints{};          // the paint classes it carries
     bool moved{false};                     // by some joint
     std::array<bool, kJoints> moved_by{};  // by each joint
   };
@@ -207,6 +207,7 @@ class FitGeometry {
   std::array<std::vector<int>, 4> by_paint_;  // moved visuals of each paint class
   std::vector<int> static_visuals_;
   std::vector<int> wrist_visuals_;  // moved by joint 4
+  double wrist_radius_m_{0};        // their reach from joint 5's origin, plus the first gate
   Eigen::VectorXd lower_, upper_;
 };
 

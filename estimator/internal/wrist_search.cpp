@@ -13,7 +13,7 @@ void FitGeometry::NearWrist(const std::vector<FitPoint>& points, const Eigen::Ve
   model_.JointAxes(model_.LinkPoses(q), &axis, &origin);
   near->clear();
   for (const FitPoint& p : points) {
-    if (p.paint == kUnpainted && (p.p_B - origin[4]).norm() < 0.25) near->push_back(p);
+    if (p.paint == kUnpainted && (p.p_B - origin[4]).norm() < wrist_radius_m_) near->push_back(p);
   }
 }
 

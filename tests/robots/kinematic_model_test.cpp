@@ -11,20 +11,32 @@
 namespace cylpose::robots {
 namespace {
 
-// UR5 (CB3) standard DH parameters as Universal Robots publish them.
-constexpr double kD[6] = {0.089159, 0, 0, 0.10915, 0.09465, 0.0823};
-constexpr double kA[6] = {0, -0.425, -0.39225, 0, 0, 0};
+// Standard DH parameters (CB3) as Universal Robots publish them; alpha is the same for all.
+struct DhTable {
+  const char* robot;  // robots/<robot>/<robot>.urdf
+  double d[6];
+  double a[6];
+};
+void PrintTo(const DhTable& table, std::ostream* os) { *os << table.robot; }
+constexpr DhTable kUr5{
+    "ur5", {0.089159, 0, 0, 0.10915, 0.09465, 0.0823}, {0, -0.425, -0.39225, 0, 0, 0}};
+constexpr DhTable kTables[] = {
+    kUr5,
+    {"ur5_detailed", {0.089159, 0, 0, 0.10915, 0.09465, 0.0823}, {0, -0.425, -0.39225, 0, 0, 0}},
+    {"ur10", {0.1273, 0, 0, 0.163941, 0.1157, 0.0922}, {0, -0.612, -0.5723, 0, 0, 0}},
+    {"ur3", {0.1519, 0, 0, 0.11235, 0.08535, 0.0819}, {0, -0.24365, -0.21325, 0, 0, 0}},
+};
 constexpr double kAlpha[6] = {kPi / 2, 0, 0, kPi / 2, -kPi / 2, 0};
 
 // An independent DH implementation: T_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i), written out as the
 // textbook 4x4 rather than composed from Eigen's rotation types.
-Eigen::Matrix4d DhTransform(int i, double q) {
+Eigen::Matrix4d DhTransform(const DhTable& table, int i, double q) {
   const double cq = std::cos(q), sq = std::sin(q);
   const double ca = std::cos(kAlpha[i]), sa = std::sin(kAlpha[i]);
   Eigen::Matrix4d T;
-  T << cq, -sq * ca, sq * sa, kA[i] * cq,  //
-      sq, cq * ca, -cq * sa, kA[i] * sq,   //
-      0, sa, ca, kD[i],                    //
+  T << cq, -sq * ca, sq * sa, table.a[i] * cq,  //
+      sq, cq * ca, -cq * sa, table.a[i] * sq,   //
+      0, sa, ca, table.d[i],                    //
       0, 0, 0, 1;
   return T;
 }
@@ -70,7 +82,15 @@ TEST_F(Ur5Test, HasSixRevoluteJointsInChainOrder) {
   }
 }
 
-TEST_F(Ur5Test, ForwardKinematicsEqualsDhTableAtRandomConfigurations) {
+// Every shipped UR, cylinders or meshes, against its own table.
+class DhTest : public ::testing::TestWithParam<DhTable> {};
+
+TEST_P(DhTest, ForwardKinematicsEqualsDhTableAtRandomConfigurations) {
+  const DhTable& table = GetParam();
+  UrdfOptions options;
+  options.load_meshes = false;
+  const KinematicModel model(ParseUrdfFile(ShippedUrdfPath(table.robot), options));
+  ASSERT_EQ(model.num_joints(), 6);
   // The link moved by joint k+1 (k = 0..5) is DH frame k rotated by q_{k+1}; the flange is DH
   // frame 6.
   const char* kLinkOfJoint[6] = {"shoulder_link", "upper_arm_link", "forearm_link",
@@ -80,10 +100,10 @@ TEST_F(Ur5Test, ForwardKinematicsEqualsDhTableAtRandomConfigurations) {
   for (int trial = 0; trial < 1000; ++trial) {
     Eigen::VectorXd q(6);
     for (int i = 0; i < 6; ++i) {
-      q[i] = std::uniform_real_distribution<double>(model().lower_limits_rad()[i],
-                                                    model().upper_limits_rad()[i])(rng);
+      q[i] = std::uniform_real_distribution<double>(model.lower_limits_rad()[i],
+                                                    model.upper_limits_rad()[i])(rng);
     }
-    const std::vector<Eigen::Isometry3d> X_BL = model().LinkPoses(q);
+    const std::vector<Eigen::Isometry3d> X_BL = model.LinkPoses(q);
     Eigen::Matrix4d dh = Eigen::Matrix4d::Identity();
     auto compare = [&](const Eigen::Matrix4d& expected, const Eigen::Isometry3d& actual) {
       worst_position_m = std::max(worst_position_m,
@@ -93,10 +113,10 @@ TEST_F(Ur5Test, ForwardKinematicsEqualsDhTableAtRandomConfigurations) {
                    RotationAngleBetween(expected.topLeftCorner<3, 3>(), actual.linear()));
     };
     for (int k = 0; k < 6; ++k) {
-      compare(dh * RotZ(q[k]), LinkPose(X_BL, kLinkOfJoint[k]));
-      dh = dh * DhTransform(k, q[k]);
+      compare(dh * RotZ(q[k]), X_BL[model.LinkIndex(kLinkOfJoint[k])]);
+      dh = dh * DhTransform(table, k, q[k]);
     }
-    compare(dh, LinkPose(X_BL, "flange"));
+    compare(dh, X_BL[model.LinkIndex("flange")]);
   }
   // Both sides compose seven transforms of metre-sized numbers in double precision (about 1e-16
   // relative each); 1e-9 m and 1e-9 rad, the bound, leave six orders of magnitude for
@@ -105,14 +125,17 @@ TEST_F(Ur5Test, ForwardKinematicsEqualsDhTableAtRandomConfigurations) {
   EXPECT_LT(worst_rotation_rad, 1e-9);
 }
 
+INSTANTIATE_TEST_SUITE_P(ShippedRobots, DhTest, ::testing::ValuesIn(kTables),
+                         [](const auto& info) { return std::string(info.param.robot); });
+
 TEST_F(Ur5Test, FlangeAtZeroIsWhereTheDhTableSaysItIs) {
   const auto X_BL = model().LinkPoses(Eigen::VectorXd::Zero(6));
   const Eigen::Vector3d p_BF = LinkPose(X_BL, "flange").translation();
   // (a2 + a3, -(d4 + d6), d1 - d5): sums of the table's decimals, so only rounding (1e-16)
   // separates them from FK.
-  EXPECT_NEAR(p_BF.x(), kA[1] + kA[2], 1e-12);
-  EXPECT_NEAR(p_BF.y(), -(kD[3] + kD[5]), 1e-12);
-  EXPECT_NEAR(p_BF.z(), kD[0] - kD[4], 1e-12);
+  EXPECT_NEAR(p_BF.x(), kUr5.a[1] + kUr5.a[2], 1e-12);
+  EXPECT_NEAR(p_BF.y(), -(kUr5.d[3] + kUr5.d[5]), 1e-12);
+  EXPECT_NEAR(p_BF.z(), kUr5.d[0] - kUr5.d[4], 1e-12);
   // The figures DESIGN.md prints, (-0.81725, -0.19145, -0.00549), are these to five decimals
   // (d1 - d5 = -0.005491): half a unit of the fifth decimal is the honest tolerance.
   EXPECT_NEAR(p_BF.x(), -0.81725, 5e-6);

@@ -57,5 +57,83 @@ TEST(LoadMesh, NamesAFileItCannotRead) {
   }
 }
 
+std::string ErrorOf(const fs::path& path, const MeshLimits& limits = {}) {
+  try {
+    LoadMesh(path, Eigen::Vector3d::Ones(), limits);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Two triangles in paper link 3's paint and one grey, as OBJ with its MTL.
+void WritePaintedObj(const fs::path& dir, const std::string& paint_name = "paper_link_3_paint") {
+  std::ofstream(dir / "paint.mtl")
+      << "newmtl " << paint_name << "\nKd 0.8 0.1 0.1\nnewmtl grey\nKd 0.6 0.6 0.6\n";
+  std::ofstream(dir / "painted.obj") << "mtllib paint.mtl\n"
+                                        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\n"
+                                        "usemtl "
+                                     << paint_name << "\nf 1 2 3\nf 2 4 3\nusemtl grey\nf 1 2 5\n";
+}
+
+TEST(LoadMesh, ReadsWhichTrianglesCarryWhichPaint) {
+  const fs::path dir = cylpose::testing::TestDir();
+  WritePaintedObj(dir);
+  const TriangleMesh mesh = LoadMesh(dir / "painted.obj");
+  ASSERT_EQ(mesh.triangles.size(), 3u);
+  ASSERT_EQ(mesh.triangle_material.size(), 3u);
+  Visual visual;
+  visual.type = ShapeType::kMesh;
+  visual.mesh = std::make_shared<const TriangleMesh>(mesh);
+  visual.paper_link = 4;  // the visual's own paper link: the grey triangle's
+  visual.has_rgba = true;
+  visual.rgba = Eigen::Vector4d(0.3, 0.3, 0.3, 1);
+  const std::vector<VisualPart> parts = PartsOf(visual);
+  ASSERT_EQ(parts.size(), 2u);
+  for (const VisualPart& part : parts) {
+    if (part.paper_link == 3) {
+      EXPECT_EQ(part.triangles.size(), 2u);
+      EXPECT_TRUE(part.rgba.isApprox(Eigen::Vector4d(0.8, 0.1, 0.1, 1), 1e-6));  // its own colour
+    } else {
+      EXPECT_EQ(part.paper_link, 4);
+      EXPECT_EQ(part.triangles, std::vector<int>{2});
+      EXPECT_TRUE(part.rgba.isApprox(visual.rgba));  // the URDF's colour
+    }
+  }
+}
+
+TEST(LoadMesh, RefusesAMaterialNamedForAPaperLinkThatIsNone) {
+  const fs::path dir = cylpose::testing::TestDir();
+  WritePaintedObj(dir, "paper_link_9");
+  EXPECT_THAT(ErrorOf(dir / "painted.obj"),
+              ::testing::AllOf(::testing::HasSubstr("painted.obj"),
+                               ::testing::HasSubstr("material 'paper_link_9'")));
+}
+
+// Degenerate triangles (a repeated vertex, three on a line) have no surface: dropped, and a
+// mesh of nothing else is refused.
+TEST(LoadMesh, DropsDegenerateTrianglesAndRefusesAMeshOfNothingElse) {
+  const fs::path dir = cylpose::testing::TestDir();
+  std::ofstream(dir / "flat.obj")
+      << "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 1 1 4\nf 1 2 4\n";
+  EXPECT_EQ(LoadMesh(dir / "flat.obj").triangles.size(), 1u);
+  std::ofstream(dir / "line.obj") << "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n";
+  EXPECT_THAT(ErrorOf(dir / "line.obj"), ::testing::HasSubstr("degenerate"));
+}
+
+TEST(LoadMesh, RefusesHugeCoordinatesAndTooManyTriangles) {
+  const fs::path dir = cylpose::testing::TestDir();
+  // A mesh in millimetres read as metres: 150 m.
+  std::ofstream(dir / "mm.obj") << "v 0 0 0\nv 150000 0 0\nv 0 150000 0\nf 1 2 3\n";
+  EXPECT_THAT(ErrorOf(dir / "mm.obj"), ::testing::HasSubstr("is the scale right?"));
+  WriteStl(dir / "two.stl");
+  MeshLimits one;
+  one.max_triangles = 1;
+  EXPECT_THAT(ErrorOf(dir / "two.stl", one), ::testing::HasSubstr("more than 1 triangles"));
+  MeshLimits small;
+  small.max_file_bytes = 16;
+  EXPECT_THAT(ErrorOf(dir / "two.stl", small), ::testing::HasSubstr("bytes, more than the 16"));
+}
+
 }  // namespace
 }  // namespace cylpose::robots

@@ -282,6 +282,23 @@ TEST(UrdfErrors, BadDimensionsAndPaperLinkNames) {
             "number must be 1 to 8");
 }
 
+// One painted paper link's paint on two links would pair the second link's points with the
+// first: refused, naming the second link's visual and the first link.
+TEST(UrdfErrors, OnePaintOnTwoLinksNamesBoth) {
+  EXPECT_EQ(ErrorOf([] {
+              ParseUrdfString(
+                  Robot("<link name=\"a\"><visual name=\"paper_link_3_tube\"><geometry>"
+                        "<sphere radius=\"1\"/></geometry></visual></link>"
+                        "<link name=\"b\"><visual name=\"paper_link_3_more\"><geometry>"
+                        "<sphere radius=\"1\"/></geometry></visual></link>"
+                        "<joint name=\"j\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/>"
+                        "</joint>"),
+                  "p.urdf");
+            }),
+            "p.urdf: link 'b' visual 0 'paper_link_3_more': carries paper link 3's paint, which "
+            "link 'a' already carries (one link per paint)");
+}
+
 // urdfdom drops a visual whose numbers it cannot read and carries on; cylpose must not.
 TEST(UrdfErrors, UnparsableNumbersAreNotSilentlyDropped) {
   EXPECT_THAT(ErrorOf([] {

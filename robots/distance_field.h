@@ -1,0 +1,69 @@
+#pragma once
+// A triangle mesh's signed distance as a grid sampled once at load and interpolated trilinearly:
+// what model_fit pairs points with when a visual is a mesh. Queries cost what a primitive's closed
+// form costs (eight reads), whatever the mesh's size; the exact distance to the triangles
+// (ExactMeshDistance, a brute-force scan) is the oracle the tests hold the grid to.
+//
+// Built as Batty's SDFGen builds one (the exact distance to the nearest triangle in a band of one
+// cell around each triangle, then that triangle handed on to the neighbours by fast sweeping,
+// each node's distance exact to the triangle it ends with), with the sign by crossing parity
+// along grid lines, voted over the three axes so that a hole or a duplicated face on one line
+// does not turn a node inside out. Overlapping closed shells in one mesh make the overlap read as
+// outside; each closed part is best a visual (or a mesh) of its own.
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "robots/robot_description.h"
+
+namespace cylpose::robots {
+
+struct DistanceFieldOptions {
+  // Grid spacing. Trilinear interpolation of a distance whose level sets curve with radius R is
+  // off by about h^2 / (8 R): 0.02 mm at 2.5 mm for a 40 mm tube; more at sharp edges, within
+  // a cell of them.
+  double resolution_m{0.0025};
+  // The grid extends this far beyond the mesh's bounds; farther points get the distance to the
+  // grid's box added to the value at its boundary (an upper bound of the true distance).
+  double padding_m{0.05};
+  // At most this many grid nodes (memory: 4 bytes each): a coarser spacing is chosen above it.
+  std::int64_t max_nodes{16'000'000};
+};
+
+class DistanceField {
+ public:
+  DistanceField() = default;
+  // Throws InputError(source, "mesh", ...) for a mesh with no triangles.
+  DistanceField(const TriangleMesh& mesh, const DistanceFieldOptions& options = {},
+                const std::string& source = "mesh");
+
+  // Signed distance (negative inside) at p_G and its unit gradient n_G (the trilinear
+  // interpolant's, normalised; the outward normal at the surface).
+  double Sample(const Eigen::Vector3d& p_G, Eigen::Vector3d* n_G) const;
+
+  double resolution_m() const { return h_; }
+  Eigen::Vector3i size() const { return n_; }
+  std::size_t bytes() const { return phi_.size() * sizeof(float); }
+
+ private:
+  float At(int i, int j, int k) const {
+    return phi_[(static_cast<std::size_t>(k) * n_.y() + j) * n_.x() + i];
+  }
+
+  Eigen::Vector3d origin_{Eigen::Vector3d::Zero()};
+  double h_{1};
+  Eigen::Vector3i n_{Eigen::Vector3i::Zero()};
+  std::vector<float> phi_;
+};
+
+// The closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
+Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+
+// The unsigned distance from p to the nearest triangle of the mesh, by scanning all of them: the
+// tests' oracle.
+double ExactMeshDistance(const TriangleMesh& mesh, const Eigen::Vector3d& p);
+
+}  // namespace cylpose::robots
