@@ -1,14 +1,24 @@
 #include "estimator/estimator.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
 
 #include "core/error.h"
+#include "core/paper_link.h"
 #include "core/units.h"
 #include "estimator/internal/angles.h"
 #include "estimator/internal/fast_stages.h"
 #include "estimator/internal/pcl_stages.h"
+#include "estimator/internal/wall_fit.h"
 #include "estimator/model_fit.h"
+#include "robots/kinematic_model.h"
+#include "robots/robot_description.h"
 
 namespace cylpose::estimator {
 namespace {
@@ -72,7 +82,8 @@ const char* ToString(Implementation implementation) {
 // proposed: the same plus (a) statistical outlier removal per cluster, (b) a neighbourhood
 //   adapted to each cluster (the paper's eq. 20 is lost: reconstructed as a patch of half the
 //   link's radius at the cluster's density), (c) axes oriented by the clusters' centre points,
-//   (d) principal axis compensation of link 2 below 500 points.
+//   (d) principal axis compensation of link 2 below 500 points, and (e, ours, for real links)
+//   each axis refitted to its cluster's wall (estimator/internal/wall_fit.h).
 EstimatorOptions EstimatorOptions::ForMethod(Method method, Implementation implementation) {
   EstimatorOptions o;
   o.method = method;
@@ -83,6 +94,110 @@ EstimatorOptions EstimatorOptions::ForMethod(Method method, Implementation imple
     o.normal_k = 50;
     o.orient_by_centres = false;
     o.compensation = false;
+    o.wall_fit = false;
+  }
+  return o;
+}
+
+namespace {
+
+// A painted mesh part's radius: the area-weighted median distance of its triangles' centroids
+// from its principal axis, the largest eigenvector of the surface's second moment (each
+// triangle's exact one: area / 12 (a a' + b b' + c c' + s s'), s = a + b + c, about the mean),
+// so that neither the tessellation's density nor long wall triangles weigh in. 0 for no area.
+double RadiusAboutPrincipalAxis(const std::vector<std::array<Eigen::Vector3d, 3>>& triangles) {
+  double total = 0;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+  std::vector<double> area;
+  for (const auto& [a, b, c] : triangles) {
+    const double A = (b - a).cross(c - a).norm() / 2;
+    const Eigen::Vector3d sum = a + b + c;
+    area.push_back(A);
+    total += A;
+    first += A * sum / 3;
+    second += A / 12 *
+              (a * a.transpose() + b * b.transpose() + c * c.transpose() + sum * sum.transpose());
+  }
+  if (!(total > 0)) return 0;
+  const Eigen::Vector3d mean = first / total;
+  const Eigen::Matrix3d scatter = second / total - mean * mean.transpose();
+  const Eigen::Vector3d axis =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(2);
+  std::vector<std::pair<double, double>> r;  // (radius, area)
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const auto& [a, b, c] = triangles[i];
+    const Eigen::Vector3d d = (a + b + c) / 3 - mean;
+    r.push_back({(d - d.dot(axis) * axis).norm(), area[i]});
+  }
+  std::sort(r.begin(), r.end());
+  double below = 0;
+  for (const auto& [radius, A] : r) {
+    below += A;
+    if (below >= total / 2) return radius;
+  }
+  return r.back().first;
+}
+
+}  // namespace
+
+EstimatorOptions EstimatorOptions::ForRobot(Method method, Implementation implementation,
+                                            const robots::KinematicModel& model) {
+  EstimatorOptions o = ForMethod(method, implementation);
+  if (model.num_joints() < 2) return o;
+  const std::vector<Eigen::Isometry3d> X_BL =
+      model.LinkPoses(Eigen::VectorXd::Zero(model.num_joints()));
+  std::vector<Eigen::Vector3d> axis, origin;
+  model.JointAxes(X_BL, &axis, &origin);
+  // The arm's length beyond joint 2: the distances between consecutive link frames from there.
+  double reach = 0;
+  for (int l = 0; l < model.num_links(); ++l) {
+    if (!model.MovedBy(l, 1)) continue;
+    const int parent = model.parent_link(l);
+    if (parent >= 0 && model.MovedBy(parent, 1)) {
+      reach += (X_BL[l].translation() - X_BL[parent].translation()).norm();
+    }
+  }
+  const Eigen::Vector3d& shoulder = origin[1];
+  auto up = [](double x) { return std::ceil(x / 0.1 - 1e-9) * 0.1; };
+  const double half = up(shoulder.head<2>().norm() + reach + 0.05);
+  o.crop_min_m = Eigen::Vector3d(-half, -half, -up(reach + 0.05 - shoulder.z()));
+  o.crop_max_m = Eigen::Vector3d(half, half, up(shoulder.z() + reach + 0.05));
+  double lowest = std::numeric_limits<double>::infinity();
+  std::array<std::vector<std::array<Eigen::Vector3d, 3>>, 3> painted;  // mesh triangles
+  std::array<double, 3> cylinder_radius{};
+  for (const robots::ModelVisual& mv : model.visuals()) {
+    const Eigen::Isometry3d X_BG = X_BL[mv.link] * mv.visual.X_LG;
+    bool moved = false;
+    for (int j = 0; j < model.num_joints(); ++j) moved = moved || model.MovedBy(mv.link, j);
+    if (!moved) {
+      for (const Eigen::Vector3d& c : robots::BoundsCorners(mv.visual)) {
+        lowest = std::min(lowest, (X_BG * c).z());
+      }
+    }
+    for (const robots::VisualPart& part : robots::PartsOf(mv.visual)) {
+      for (int c = 0; c < 3; ++c) {
+        if (part.paper_link != Number(kPaintedLinks[c])) continue;
+        if (mv.visual.type == robots::ShapeType::kCylinder) {
+          cylinder_radius[c] = std::max(cylinder_radius[c], mv.visual.radius_m);
+        } else if (mv.visual.type == robots::ShapeType::kMesh && mv.visual.mesh) {
+          const robots::TriangleMesh& mesh = *mv.visual.mesh;
+          for (int t : part.triangles) {
+            const Eigen::Vector3d a = mesh.vertices_G_m[mesh.triangles[t][0]].cast<double>();
+            const Eigen::Vector3d b = mesh.vertices_G_m[mesh.triangles[t][1]].cast<double>();
+            const Eigen::Vector3d c3 = mesh.vertices_G_m[mesh.triangles[t][2]].cast<double>();
+            painted[c].push_back({a, b, c3});
+          }
+        }
+      }
+    }
+  }
+  if (lowest < shoulder.z()) o.crop_min_m.z() = lowest + 0.05;
+  o.shoulder_height_m = shoulder.z();
+  for (int c = 0; c < 3; ++c) {
+    const double r =
+        cylinder_radius[c] > 0 ? cylinder_radius[c] : RadiusAboutPrincipalAxis(painted[c]);
+    if (r > 0) o.expected_radius_m[c] = r;
   }
   return o;
 }
@@ -176,6 +291,12 @@ std::array<Eigen::Vector3d, 3> MeasureWithPcl(const Observation& observation,
   for (int c = 0; c < 3; ++c) {
     if (ShouldFit(out, kPaintedLinks[c], o)) {
       out.cylinders[kPaintedLinks[c]] = FitCylinder(*clusters[c], *normals[c], o);
+      if (o.wall_fit) {
+        std::vector<Eigen::Vector3f> points;
+        points.reserve(clusters[c]->size());
+        for (const pcl::PointXYZRGB& p : *clusters[c]) points.push_back(p.getVector3fMap());
+        out.cylinders[kPaintedLinks[c]] = FitToWall(points, out.cylinders[kPaintedLinks[c]]);
+      }
     }
   }
   out.times.fit_ms = MsSince(t);
@@ -220,7 +341,8 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
       const bool have2 = out.filtered_points[PaperLink::kShoulder] >= o.min_cluster_points;
       const Eigen::Vector3d toward =
           have2 ? centre[1] - centre[0]
-                : (l5.valid ? centre[2] - centre[1] : centre[1] - Eigen::Vector3d(0, 0, 0.089159));
+                : (l5.valid ? centre[2] - centre[1]
+                            : centre[1] - Eigen::Vector3d(0, 0, o.shoulder_height_m));
       flip_unless(&l3, l3.axis_B.dot(toward) > 0);
     }
     if (l5.valid) flip_unless(&l5, l5.axis_B.dot(centre[2] - centre[1]) > 0);
@@ -289,11 +411,12 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
 
 MethodEstimator::MethodEstimator(Method method, Implementation implementation,
                                  const robots::KinematicModel* model, const std::string& source)
-    : options_(EstimatorOptions::ForMethod(method, implementation)) {
+    : options_(model ? EstimatorOptions::ForRobot(method, implementation, *model)
+                     : EstimatorOptions::ForMethod(method, implementation)) {
   if (method != Method::kModelFit) return;
   if (!model) throw InputError(source, "", "model_fit needs the robot model");
   ModelFitOptions o;
-  o.start = EstimatorOptions::ForMethod(Method::kProposed, implementation);
+  o.start = EstimatorOptions::ForRobot(Method::kProposed, implementation, *model);
   fit_ = std::make_shared<const ModelFit>(*model, o);
 }
 

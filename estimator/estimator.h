@@ -69,9 +69,12 @@ struct ColourThresholds {
 struct EstimatorOptions {
   Method method{Method::kProposed};
   Implementation implementation{Implementation::kFast};
-  // Workspace crop in B (pass-through filter), metres.
+  // Workspace crop in B (pass-through filter), metres. These defaults and the two robot
+  // dimensions below are the shipped UR5's; ForRobot() takes them from the robot's description.
   Eigen::Vector3d crop_min_m{-1.2, -1.2, -0.65};
   Eigen::Vector3d crop_max_m{1.2, 1.2, 1.3};
+  // Height of the joint-2 axis above the base (the UR's d1): where the arm leaves the base.
+  double shoulder_height_m{0.089159};
   ColourThresholds colour;
   // "Gaussian noise filtering": drop points whose mean distance to their k neighbours exceeds
   // the cluster's mean by more than alpha standard deviations (PCL's StatisticalOutlierRemoval).
@@ -91,7 +94,12 @@ struct EstimatorOptions {
   double radius_min_m{0.0};
   double radius_max_m{0.1};
   int max_iterations{10000};
-  // Radii of paper links 2, 3, 5 (URDF), for the adaptive neighbourhood.
+  // After RANSAC, the axis refitted to the cluster's wall alone: its points trimmed to a few
+  // robust sigmas of the surface, the radius free to taper (estimator/internal/wall_fit.h).
+  // proposed's addition for real links (collars, tapers, caps); original keeps the tutorial's
+  // fit over every inlier.
+  bool wall_fit{true};
+  // Radii of paper links 2, 3, 5, for the adaptive neighbourhood.
   double expected_radius_m[3]{0.060, 0.055, 0.040};
   // Orient each axis with the clusters' centre points (proximal -> distal) instead of a fixed
   // sign convention.
@@ -110,6 +118,12 @@ struct EstimatorOptions {
   // The paper's two methods as presets (see estimator.cpp for what each reconstructs).
   static EstimatorOptions ForMethod(Method method,
                                     Implementation implementation = Implementation::kFast);
+  // The preset with the robot's dimensions: the crop box around its reach (from the joint
+  // origins beyond joint 2, to the next 0.1 m, and down to 5 cm above its lowest static visual,
+  // the pedestal's foot), the joint-2 axis's height, and the painted links' radii (a cylinder's;
+  // a painted mesh part's median distance of its vertices from their principal axis).
+  static EstimatorOptions ForRobot(Method method, Implementation implementation,
+                                   const robots::KinematicModel& model);
   void Validate(const std::string& source) const;
 };
 

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "estimator/internal/pcl_stages.h"
+#include "estimator/internal/wall_fit.h"
 
 namespace cylpose::estimator::fast {
 namespace {
@@ -397,6 +398,10 @@ std::array<Eigen::Vector3d, 3> Measure(const Observation& observation, const Est
   for (int c = 0; c < 3; ++c) {
     if (ShouldFit(out, kPaintedLinks[c], o)) {
       out.cylinders[kPaintedLinks[c]] = FitCylinder(stages.points(c), stages.normals(c), o, 1 + c);
+      if (o.wall_fit) {
+        out.cylinders[kPaintedLinks[c]] =
+            FitToWall(stages.points(c), out.cylinders[kPaintedLinks[c]]);
+      }
     }
   }
   out.times.fit_ms = MsSince(t);

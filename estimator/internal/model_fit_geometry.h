@@ -62,7 +62,7 @@ struct Residuals {
 struct Workspace {
   std::array<std::vector<FitPoint>, 4> by_paint;
   std::vector<Eigen::Vector3d> p_B, eye_B;  // the paired points
-  std::vector<FitPoint> unpainted, near;
+  std::vector<FitPoint> unpainted, near, painted;
   std::vector<FitPoint> points;  // collected
   std::vector<int> visual;       // each paired point's surface
   std::array<int, 4> paired{};   // by the last Pair(), per paint

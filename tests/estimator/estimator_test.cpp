@@ -14,6 +14,7 @@
 #include "core/units.h"
 #include "estimator/internal/angles.h"
 #include "estimator/internal/pcl_stages.h"
+#include "robots/kinematic_model.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
 #include "tests/support/paper_rig.h"
@@ -419,6 +420,47 @@ TEST(Estimator, WithKinectNoiseProposedIsAtLeastAsAccurateAsOriginal) {
   EXPECT_LE(mae_proposed, mae_original);
   // Both must answer for most joints: an estimator that gives up is not accurate.
   EXPECT_GE(n[1], 140);
+}
+
+}  // namespace
+}  // namespace cylpose::estimator
+
+namespace cylpose::estimator {
+namespace {
+
+// The shipped UR5's dimensions are the presets' defaults, so ForRobot on it changes nothing; a
+// larger and a smaller arm get their own (the UR10's reach is 1.5 m beyond joint 2, the UR3's
+// 0.7 m; the radii are the generator's, robots/generate_ur.py).
+TEST(EstimatorOptions, ForRobotTakesTheDimensionsFromTheDescription) {
+  const EstimatorOptions preset = EstimatorOptions::ForMethod(Method::kProposed);
+  const EstimatorOptions ur5 =
+      EstimatorOptions::ForRobot(Method::kProposed, Implementation::kFast, cylpose::testing::Ur5());
+  EXPECT_TRUE(ur5.crop_min_m.isApprox(preset.crop_min_m, 1e-12)) << ur5.crop_min_m.transpose();
+  EXPECT_TRUE(ur5.crop_max_m.isApprox(preset.crop_max_m, 1e-12)) << ur5.crop_max_m.transpose();
+  EXPECT_DOUBLE_EQ(ur5.shoulder_height_m, preset.shoulder_height_m);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_DOUBLE_EQ(ur5.expected_radius_m[c], preset.expected_radius_m[c]);
+
+  const robots::KinematicModel ur10(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur10")));
+  const EstimatorOptions o =
+      EstimatorOptions::ForRobot(Method::kOriginal, Implementation::kFast, ur10);
+  EXPECT_FALSE(o.orient_by_centres);            // still the original method's preset
+  EXPECT_NEAR(o.crop_max_m.x(), 1.7, 1e-12);    // 0.612 + 0.5723 + 0.1639 + 0.1157 + 0.0922 + 5 cm
+  EXPECT_NEAR(o.crop_max_m.z(), 1.8, 1e-12);    // + d1 0.1273
+  EXPECT_NEAR(o.crop_min_m.z(), -0.65, 1e-12);  // the pedestal's foot at -0.7, + 5 cm
+  EXPECT_DOUBLE_EQ(o.shoulder_height_m, 0.1273);
+  // Mesh parts: the wall's vertices lie on the radius, the collars and fillets' a little off
+  // it; the median is the wall's to the tessellation's 0.1 mm.
+  EXPECT_NEAR(o.expected_radius_m[0], 0.075, 5e-4);
+  EXPECT_NEAR(o.expected_radius_m[1], 0.0625, 5e-3);
+  EXPECT_GT(o.expected_radius_m[2], 0.043 - 1e-3);
+  EXPECT_LT(o.expected_radius_m[2], 0.050 + 0.0125);
+
+  const robots::KinematicModel ur3(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur3")));
+  const EstimatorOptions small =
+      EstimatorOptions::ForRobot(Method::kProposed, Implementation::kFast, ur3);
+  EXPECT_NEAR(small.crop_max_m.x(), 0.8, 1e-12);
+  EXPECT_NEAR(small.expected_radius_m[0], 0.045, 5e-4);
 }
 
 }  // namespace

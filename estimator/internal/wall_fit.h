@@ -1,0 +1,32 @@
+#pragma once
+// The cylinder a painted cluster's wall describes, after RANSAC: a painted link is not all
+// cylinder wall (collars flare where a tube meets its housings, a forearm tapers, caps and
+// fillets round its ends), and a least-squares fit over every RANSAC inlier (5 cm of slack, the
+// PCL tutorial's) tilts the axis towards whichever of those parts the cameras see. Here the
+// points are trimmed to those within a few robust sigmas of the surface and the axis refitted to
+// them, as a cone (radius linear along the axis, which a cylinder is with slope 0) so that a
+// tapering tube seen from one side does not tilt it either; three rounds. Both implementations
+// call it after their RANSAC, so that they compute the same method. Internal to estimator/.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/joint_estimate.h"
+
+namespace cylpose::estimator {
+
+struct WallFitOptions {
+  double trim_sigmas{2.5};   // kept: |radial residual| below this many robust sigmas ...
+  double min_trim_m{0.001};  // ... or this, whichever is larger
+  int rounds{3};
+  bool cone{true};     // fit the radius's slope along the axis too
+  int min_points{20};  // fewer kept: the RANSAC fit is returned as it was
+};
+
+// `start` refitted to the wall among `points` (the whole cluster); `start` itself when it is
+// invalid or too few points stay.
+CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const CylinderFit& start,
+                      const WallFitOptions& options = {});
+
+}  // namespace cylpose::estimator
