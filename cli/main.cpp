@@ -143,8 +143,10 @@ int main(int argc, char** argv) {
   estimate->add_option("DATASET", a.path, "Dataset directory (cameras.json, frames/)")->required();
   estimate->add_option("--method", a.method, "original, proposed or model_fit")
       ->capture_default_str();
-  estimate->add_option("--robot", a.robot,
-                       "URDF of the robot model_fit fits (default: the shipped UR5)");
+  estimate->add_option(
+      "--robot", a.robot,
+      "URDF of the robot: model_fit fits it, the paper's methods take its dimensions "
+      "(default: the shipped UR5)");
   estimate->add_option("--out", a.estimate_out, "Where to write the estimates CSV")
       ->capture_default_str();
   estimate->add_option("--impl", a.impl, "fast or pcl_reference (PCL's stock classes)")

@@ -21,7 +21,9 @@ namespace cylpose::harness {
 EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
                                 const EstimateOptions& options) {
   std::unique_ptr<robots::KinematicModel> model;
-  if (options.method == estimator::Method::kModelFit) {
+  // model_fit fits the robot; the paper's methods take its dimensions (crop box, radii) from it
+  // when one is given, else the shipped UR5's.
+  if (options.method == estimator::Method::kModelFit || !options.robot_urdf.empty()) {
     model = std::make_unique<robots::KinematicModel>(robots::ParseUrdfFile(
         options.robot_urdf.empty() ? robots::ShippedUrdfPath("ur5") : options.robot_urdf));
   }

@@ -17,7 +17,9 @@ struct EstimateOptions {
   // A frame whose clouds cannot be read is bad input (InputError, nothing written), unless set:
   // then it is named on stderr, skipped and counted (a recording's dropped frames).
   bool skip_bad_frames{false};
-  std::filesystem::path robot_urdf;  // the robot model_fit fits; empty: the shipped UR5
+  // The robot model_fit fits and whose dimensions the paper's methods use; empty: the shipped
+  // UR5.
+  std::filesystem::path robot_urdf;
 };
 
 struct EstimateOutcome {

@@ -9,12 +9,14 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/files.h"
 #include "harness/fingerprint.h"
 #include "harness/interrupt.h"
 #include "harness/journal.h"
 #include "harness/progress.h"
 #include "harness/scenario_frames.h"
 #include "reports/overlay.h"
+#include "reports/report_markdown.h"
 #include "robots/kinematic_model.h"
 #include "robots/urdf.h"
 
@@ -180,10 +182,24 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
 
 EvaluateOutcome Reproduce(const std::filesystem::path& source_dir, int threads) {
   EvaluateOptions options;
-  options.out_dir = source_dir / "reports" / "paper_table1";
   options.threads = threads;
   options.implementation = estimator::Implementation::kPclReference;
-  return Evaluate(scenarios::LoadScenario(source_dir / "scenarios" / "paper_table1.yaml"), options);
+  const std::filesystem::path reports = source_dir / "reports";
+  options.out_dir = reports / "paper_table1";
+  const EvaluateOutcome ideal =
+      Evaluate(scenarios::LoadScenario(source_dir / "scenarios" / "paper_table1.yaml"), options);
+  if (ideal.status.interrupted_by != 0) return ideal;
+  options.out_dir = reports / "paper_table1_detailed";
+  const EvaluateOutcome detailed = Evaluate(
+      scenarios::LoadScenario(source_dir / "scenarios" / "paper_table1_detailed.yaml"), options);
+  if (detailed.status.interrupted_by != 0) return detailed;
+  // The cylinder UR5's report gains the two robots side by side.
+  const std::filesystem::path md = reports / "paper_table1" / "report.md";
+  WriteFileAtomically(md, ReadFileBytes(md) + "\n" +
+                              reports::RobotsMarkdown({{"cylinder UR5", ideal.result.summaries},
+                                                       {"detailed UR5 (paper_table1_detailed/)",
+                                                        detailed.result.summaries}}));
+  return ideal;
 }
 
 reports::EvaluationResult MergeEvaluations(const std::vector<std::filesystem::path>& shard_dirs,

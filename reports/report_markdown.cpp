@@ -1,5 +1,6 @@
 #include "reports/report_markdown.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -18,6 +19,49 @@ std::string Fixed(double x, int decimals) {
 }
 
 }  // namespace
+
+std::string RobotsMarkdown(
+    const std::vector<std::pair<std::string, std::map<std::string, MethodSummary>>>& robots) {
+  std::string md =
+      "## The same sweep on each robot\n\nq1-q3 pooled, degrees.\n\n| method | robot | MAE | std | "
+      "max abs | measured or compensated |\n|---|---|---|---|---|---|\n";
+  std::vector<std::string> methods;
+  for (const auto& [robot, summaries] : robots) {
+    for (const auto& [name, s] : summaries) {
+      if (std::find(methods.begin(), methods.end(), name) == methods.end()) methods.push_back(name);
+    }
+  }
+  for (const std::string& method : methods) {
+    for (const auto& [robot, summaries] : robots) {
+      const auto it = summaries.find(method);
+      if (it == summaries.end()) continue;
+      const ErrorStats& e = it->second.all;
+      const int answered = e.measured + e.compensated, total = answered + e.unmeasurable;
+      md += "| " + method + " | " + robot + " | " + Fixed(e.mae_deg, 3) + " | " +
+            Fixed(e.std_deg, 3) + " | " + Fixed(e.max_abs_deg, 3) + " | " +
+            std::to_string(answered) + " of " + std::to_string(total) + " |\n";
+    }
+  }
+  md += "\n| reduction, proposed against original | ";
+  for (const auto& [robot, summaries] : robots) md += robot + " | ";
+  md += "paper |\n|---|";
+  for (size_t i = 0; i <= robots.size(); ++i) md += "---|";
+  md += "\n";
+  for (int k = 0; k < 2; ++k) {
+    md += k == 0 ? "| MAE |" : "| std |";
+    for (const auto& [robot, summaries] : robots) {
+      double pct = kNaN;
+      if (summaries.count("original") && summaries.count("proposed")) {
+        const ErrorStats& b = summaries.at("original").all;
+        const ErrorStats& c = summaries.at("proposed").all;
+        pct = k == 0 ? ReductionPct(b.mae_deg, c.mae_deg) : ReductionPct(b.std_deg, c.std_deg);
+      }
+      md += " " + Fixed(pct, 2) + " % |";
+    }
+    md += " " + Fixed(k == 0 ? kPaperMaeReductionPct : kPaperStdReductionPct, 2) + " % |\n";
+  }
+  return md + "\n";
+}
 
 std::string ReportMarkdown(const std::string& scenario, int frames,
                            const std::map<std::string, MethodSummary>& summaries,

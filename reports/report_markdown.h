@@ -18,6 +18,12 @@ std::string ReportMarkdown(const std::string& scenario, int frames,
                            const std::vector<GateResult>& gates,
                            const std::vector<Plot>& figures = {});
 
+// The same scenario on several robots side by side (reproduce: the cylinder UR5 and the
+// detailed one): per method and robot the q1-q3 MAE, std and max, the measured share, and the
+// reductions of proposed against original beside the paper's.
+std::string RobotsMarkdown(
+    const std::vector<std::pair<std::string, std::map<std::string, MethodSummary>>>& robots);
+
 // One line for the terminal: proposed against original beside the paper's reductions; empty
 // unless both ran.
 std::string ComparisonLine(const std::map<std::string, MethodSummary>& summaries);

@@ -29,6 +29,10 @@ add_dependencies(cli_test cylpose)
 add_test(NAME smoke_evaluate
          COMMAND cylpose evaluate ${PROJECT_SOURCE_DIR}/scenarios/smoke.yaml
                  --out ${CMAKE_BINARY_DIR}/smoke_evaluate)
+# The same on the detailed UR5's meshes.
+add_test(NAME smoke_evaluate_detailed
+         COMMAND cylpose evaluate ${PROJECT_SOURCE_DIR}/scenarios/smoke_detailed.yaml
+                 --out ${CMAKE_BINARY_DIR}/smoke_evaluate_detailed)
 
 # The inputs fuzzing found crashes with (tests/fuzz_regressions/<target>/) and the seed files,
 # replayed through the fuzz targets' own code in every build.

@@ -1,5 +1,7 @@
 #include "estimator/internal/model_fit_geometry.h"
 
+#include <future>
+
 #include "core/error.h"
 #include "core/paper_link.h"
 #include "core/units.h"
@@ -30,11 +32,19 @@ FitGeometry::FitGeometry(const robots::KinematicModel& m, ModelFitOptions o)
   std::vector<Eigen::Vector3d> axis0, origin0;
   model_.JointAxes(X_BL0, &axis0, &origin0);
   wrist_radius_m_ = 0;
+  // The mesh visuals' distance fields take a few tenths of a second each: built side by side
+  // (each alone, so the result does not depend on the order).
+  std::vector<std::future<robots::SurfaceShape>> shapes;
+  for (const robots::ModelVisual& mv : model_.visuals()) {
+    shapes.push_back(std::async(mv.visual.type == robots::ShapeType::kMesh ? std::launch::async
+                                                                           : std::launch::deferred,
+                                [&mv] { return robots::SurfaceShape::Of(mv.visual); }));
+  }
   for (size_t v = 0; v < model_.visuals().size(); ++v) {
     const robots::ModelVisual& mv = model_.visuals()[v];
     FitVisual f;
     f.link = mv.link;
-    f.shape = robots::SurfaceShape::Of(mv.visual);
+    f.shape = shapes[v].get();
     for (const robots::VisualPart& part : robots::PartsOf(mv.visual)) {
       int paint = kUnpainted;
       for (int c = 0; c < 3; ++c) {

@@ -30,13 +30,23 @@ nlohmann::json Summary(const fs::path& dir) {
 TEST(Reproduce, EvaluatesPaperTableOneWithThePclReferenceStages) {
   const fs::path dir = testing::TestDir();
   fs::create_directories(dir / "scenarios");
-  std::ofstream(dir / "scenarios/paper_table1.yaml")
-      << "include: " << kSource << "/scenarios/paper_table1.yaml\n"
-      << "postures:\n  - sweep: {joint: 1, from_deg: -60, to_deg: 40, step_deg: 20, "
-         "rest_deg: [0, -90, 0, -90, 0, 0]}\n";
+  for (const std::string name : {"paper_table1", "paper_table1_detailed"}) {
+    std::ofstream(dir / "scenarios" / (name + ".yaml"))
+        << "include: " << kSource << "/scenarios/" << name << ".yaml\n"
+        << "postures:\n  - sweep: {joint: 1, from_deg: -60, to_deg: 40, step_deg: 20, "
+           "rest_deg: [0, -90, 0, -90, 0, 0]}\n";
+  }
   const EvaluateOutcome out = Reproduce(dir, 2);
   ASSERT_EQ(out.status.done, 6);
   const fs::path reports = dir / "reports/paper_table1";
+  // Both robots evaluated, and side by side in the first's report.
+  const nlohmann::json detailed = Summary(dir / "reports/paper_table1_detailed");
+  EXPECT_EQ(detailed["scenario"], "paper_table1_detailed");
+  EXPECT_EQ(detailed["frames"], 6);
+  std::ifstream md_file(reports / "report.md");
+  const std::string md((std::istreambuf_iterator<char>(md_file)), {});
+  EXPECT_NE(md.find("| proposed | detailed UR5"), std::string::npos);
+  EXPECT_NE(md.find("| proposed | cylinder UR5"), std::string::npos);
   const nlohmann::json j = Summary(reports);
   EXPECT_EQ(j["implementation"], "pcl_reference");
   EXPECT_EQ(j["run"]["implementation"], "pcl_reference");
