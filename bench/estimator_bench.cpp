@@ -18,34 +18,42 @@
 namespace cylpose::estimator {
 namespace {
 
-const robots::KinematicModel& Robot() {
+// The shipped UR5 of cylinders, or (detailed) of meshes (robots/ur5_detailed/).
+const robots::KinematicModel& Robot(bool detailed = false) {
   static const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
-  return robot;
+  static const robots::KinematicModel meshes(
+      robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5_detailed")));
+  return detailed ? meshes : robot;
 }
 
-// Eight paper postures (two from each sweep and the rest pose), rendered once.
-const std::vector<Observation>& Frames() {
-  static const std::vector<Observation> frames = [] {
-    simulator::SimulatorOptions options;
-    options.seed = 1;
-    simulator::Simulator sim(Robot(), simulator::PaperRig(), options);
-    const double postures[8][3] = {{-60, -90, 0}, {0, -90, 0},   {45, -90, 0}, {0, -150, 0},
-                                   {0, -30, 0},   {0, -90, -60}, {0, -90, 45}, {80, -90, 0}};
-    std::vector<Observation> out;
-    for (int i = 0; i < 8; ++i) {
-      Eigen::VectorXd q(6);
-      q << DegToRad(postures[i][0]), DegToRad(postures[i][1]), DegToRad(postures[i][2]),
-          DegToRad(-90), 0, 0;
-      out.push_back(sim.Render(i, q).observation);
-    }
-    return out;
-  }();
-  return frames;
+std::vector<Observation> Render(bool detailed) {
+  simulator::SimulatorOptions options;
+  options.seed = 1;
+  simulator::Simulator sim(Robot(detailed), simulator::PaperRig(), options);
+  const double postures[8][3] = {{-60, -90, 0}, {0, -90, 0},   {45, -90, 0}, {0, -150, 0},
+                                 {0, -30, 0},   {0, -90, -60}, {0, -90, 45}, {80, -90, 0}};
+  std::vector<Observation> out;
+  for (int i = 0; i < 8; ++i) {
+    Eigen::VectorXd q(6);
+    q << DegToRad(postures[i][0]), DegToRad(postures[i][1]), DegToRad(postures[i][2]),
+        DegToRad(-90), 0, 0;
+    out.push_back(sim.Render(i, q).observation);
+  }
+  return out;
 }
 
-void BM_Estimate(benchmark::State& state, Method method, Implementation implementation) {
-  const std::vector<Observation>& frames = Frames();
-  const MethodEstimator estimator(method, implementation, &Robot());
+// Eight paper postures (two from each sweep and the rest pose), rendered once per robot.
+const std::vector<Observation>& Frames(bool detailed = false) {
+  static const std::vector<Observation> cylinders = Render(false);
+  if (!detailed) return cylinders;
+  static const std::vector<Observation> meshes = Render(true);
+  return meshes;
+}
+
+void BM_Estimate(benchmark::State& state, Method method, Implementation implementation,
+                 bool detailed = false) {
+  const std::vector<Observation>& frames = Frames(detailed);
+  const MethodEstimator estimator(method, implementation, &Robot(detailed));
   size_t i = 0;
   StageTimes sum;
   double points = 0;
@@ -95,6 +103,17 @@ BENCHMARK_CAPTURE(BM_Estimate, proposed_reference, Method::kProposed, Implementa
 // model_fit starts from proposed by the same implementation; model_ms is its own part.
 BENCHMARK_CAPTURE(BM_Estimate, model_fit_fast, Method::kModelFit, Implementation::kFast)
     ->Name("BM_Estimate/model_fit/fast")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+// The same on the detailed UR5 (meshes: distance fields instead of closed forms).
+BENCHMARK_CAPTURE(BM_Estimate, proposed_fast_detailed, Method::kProposed, Implementation::kFast,
+                  true)
+    ->Name("BM_Estimate/proposed/fast/detailed")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Estimate, model_fit_fast_detailed, Method::kModelFit, Implementation::kFast,
+                  true)
+    ->Name("BM_Estimate/model_fit/fast/detailed")
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

@@ -15,6 +15,13 @@ const robots::KinematicModel& Ur5() {
   return model;
 }
 
+// The detailed UR5: meshes of about 14,000 triangles in all (robots/generate_ur.py).
+const robots::KinematicModel& Ur5Detailed() {
+  static const robots::KinematicModel model(
+      robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5_detailed")));
+  return model;
+}
+
 Eigen::VectorXd PaperPosture(int i) {
   Eigen::VectorXd q(6);
   q << DegToRad(-90 + i % 181), DegToRad(-90), 0, DegToRad(-90), 0, 0;
@@ -77,10 +84,10 @@ BENCHMARK(BM_RenderRays)
 
 // A two-view paper-rig frame, full noise and truth; arg: threads, and whether an operator stands
 // beside the arm (paper_table1 has none; occlusion scenarios do).
-void BM_RenderFrame(benchmark::State& state, bool with_operator) {
+void BM_RenderFrame(benchmark::State& state, bool with_operator, bool detailed) {
   SimulatorOptions options;
   options.threads = static_cast<int>(state.range(0));
-  Simulator sim(Ur5(), PaperRig(), options);
+  Simulator sim(detailed ? Ur5Detailed() : Ur5(), PaperRig(), options);
   Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
   X_BF.translation() = Eigen::Vector3d(0.2, -0.8, -0.7);
   const std::vector<Occluder> occluders =
@@ -95,15 +102,22 @@ void BM_RenderFrame(benchmark::State& state, bool with_operator) {
   state.counters["frames_per_s"] =
       benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK_CAPTURE(BM_RenderFrame, paper_rig, false)
+BENCHMARK_CAPTURE(BM_RenderFrame, paper_rig, false, false)
     ->Name("BM_Render/frame/paper_rig")
     ->Arg(1)
     ->Arg(2)
     ->ArgName("threads")
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_RenderFrame, paper_rig_operator, true)
+BENCHMARK_CAPTURE(BM_RenderFrame, paper_rig_operator, true, false)
     ->Name("BM_Render/frame/paper_rig_operator")
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RenderFrame, paper_rig_detailed, false, true)
+    ->Name("BM_Render/frame/paper_rig/detailed")
     ->Arg(1)
     ->Arg(2)
     ->ArgName("threads")

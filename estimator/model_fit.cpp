@@ -124,7 +124,7 @@ JointEstimate ModelFit::Estimate(const Observation& observation) const {
         if (p.paint != model_fit::kUnpainted) w.painted.push_back(p);
       }
       const std::array<bool, kJoints> arm{true, true, true, false, false, false};
-      q0 = impl_->Fit(w.painted, q0, &w, &arm).q_rad;
+      q0 = impl_->Fit(w.painted, q0, &w, &arm, /*coarse=*/true).q_rad;
       impl_->NearWrist(w.points, q0, &w.near);
       bool ambiguous = false;
       const Eigen::VectorXd start = impl_->ChooseWrist(

@@ -8,4 +8,5 @@ endfunction()
 
 cylpose_fuzzer(fuzz_scenario cylpose::scenarios)
 cylpose_fuzzer(fuzz_urdf cylpose::robots)
+cylpose_fuzzer(fuzz_mesh cylpose::robots)
 cylpose_fuzzer(fuzz_dataset cylpose::estimator cylpose::reports)

@@ -228,32 +228,60 @@ DistanceField::DistanceField(const TriangleMesh& mesh, const DistanceFieldOption
       }
     }
   }
-  phi_.resize(total);
-  for (size_t at = 0; at < total; ++at) {
-    const double d = std::isfinite(phi[at]) ? phi[at] : extent.norm();
-    phi_[at] = static_cast<float>(votes[at] >= 2 ? -d : d);
+  // 4. Into bricks, quantised.
+  const Eigen::Vector3i cells = n_ - Eigen::Vector3i::Ones();
+  for (int a = 0; a < 3; ++a) bricks_[a] = std::max(1, (cells[a] + kBrick - 1) / kBrick);
+  values_.assign(static_cast<size_t>(bricks_.x()) * bricks_.y() * bricks_.z() * kBrickValues, 0);
+  const double saturation = 32767 * kUnit_m;
+  for (int bz = 0; bz < bricks_.z(); ++bz) {
+    for (int by = 0; by < bricks_.y(); ++by) {
+      for (int bx = 0; bx < bricks_.x(); ++bx) {
+        std::int16_t* brick =
+            &values_[((static_cast<size_t>(bz) * bricks_.y() + by) * bricks_.x() + bx) *
+                     kBrickValues];
+        for (int k = 0; k < kBrickNodes; ++k) {
+          for (int j = 0; j < kBrickNodes; ++j) {
+            for (int i = 0; i < kBrickNodes; ++i) {
+              const int gi = std::min(bx * kBrick + i, nx - 1);
+              const int gj = std::min(by * kBrick + j, ny - 1);
+              const int gk = std::min(bz * kBrick + k, nz - 1);
+              const size_t at = index(gi, gj, gk);
+              const double d = std::isfinite(phi[at]) ? phi[at] : saturation;
+              const double signed_d = std::clamp(votes[at] >= 2 ? -d : d, -saturation, saturation);
+              brick[(k * kBrickNodes + j) * kBrickNodes + i] =
+                  static_cast<std::int16_t>(std::lround(signed_d / kUnit_m));
+            }
+          }
+        }
+      }
+    }
   }
 }
 
 double DistanceField::Sample(const Eigen::Vector3d& p_G, Eigen::Vector3d* n_G) const {
   const Eigen::Vector3d u = (p_G - origin_) / h_;
   Eigen::Vector3d c;  // u clamped into the grid
-  Eigen::Vector3i i;
-  Eigen::Vector3d f;
+  int b[3], l[3];     // the cell's brick and its place in it
+  double f[3];
   for (int a = 0; a < 3; ++a) {
     c[a] = std::clamp(u[a], 0.0, static_cast<double>(n_[a] - 1));
-    i[a] = std::min(static_cast<int>(c[a]), n_[a] - 2);
-    f[a] = c[a] - i[a];
+    const int cell = std::min(static_cast<int>(c[a]), std::max(0, n_[a] - 2));
+    f[a] = c[a] - cell;
+    b[a] = std::min(cell / kBrick, bricks_[a] - 1);
+    l[a] = cell - b[a] * kBrick;
   }
-  const float v000 = At(i.x(), i.y(), i.z()), v100 = At(i.x() + 1, i.y(), i.z());
-  const float v010 = At(i.x(), i.y() + 1, i.z()), v110 = At(i.x() + 1, i.y() + 1, i.z());
-  const float v001 = At(i.x(), i.y(), i.z() + 1), v101 = At(i.x() + 1, i.y(), i.z() + 1);
-  const float v011 = At(i.x(), i.y() + 1, i.z() + 1), v111 = At(i.x() + 1, i.y() + 1, i.z() + 1);
-  const double fx = f.x(), fy = f.y(), fz = f.z();
+  const std::int16_t* v =
+      &values_[((static_cast<size_t>(b[2]) * bricks_.y() + b[1]) * bricks_.x() + b[0]) *
+                   kBrickValues +
+               (l[2] * kBrickNodes + l[1]) * kBrickNodes + l[0]];
+  constexpr int dy = kBrickNodes, dz = kBrickNodes * kBrickNodes;
+  const double v000 = v[0], v100 = v[1], v010 = v[dy], v110 = v[dy + 1];
+  const double v001 = v[dz], v101 = v[dz + 1], v011 = v[dz + dy], v111 = v[dz + dy + 1];
+  const double fx = f[0], fy = f[1], fz = f[2];
   const double x00 = v000 + fx * (v100 - v000), x10 = v010 + fx * (v110 - v010);
   const double x01 = v001 + fx * (v101 - v001), x11 = v011 + fx * (v111 - v011);
   const double y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);
-  double d = y0 + fz * (y1 - y0);
+  double d = kUnit_m * (y0 + fz * (y1 - y0));
   Eigen::Vector3d g;
   g.x() = (1 - fz) * ((1 - fy) * (v100 - v000) + fy * (v110 - v010)) +
           fz * ((1 - fy) * (v101 - v001) + fy * (v111 - v011));

@@ -28,7 +28,8 @@ struct DistanceFieldOptions {
   // The grid extends this far beyond the mesh's bounds; farther points get the distance to the
   // grid's box added to the value at its boundary (an upper bound of the true distance).
   double padding_m{0.05};
-  // At most this many grid nodes (memory: 4 bytes each): a coarser spacing is chosen above it.
+  // At most this many grid nodes (memory: about 4 bytes each): a coarser spacing is chosen above
+  // it.
   std::int64_t max_nodes{16'000'000};
 };
 
@@ -44,18 +45,25 @@ class DistanceField {
   double Sample(const Eigen::Vector3d& p_G, Eigen::Vector3d* n_G) const;
 
   double resolution_m() const { return h_; }
-  Eigen::Vector3i size() const { return n_; }
-  std::size_t bytes() const { return phi_.size() * sizeof(float); }
+  Eigen::Vector3i size() const { return n_; }  // nodes per axis
+  std::size_t bytes() const { return values_.size() * sizeof(std::int16_t); }
+
+  // Values are stored in steps of kUnit_m (5 um: a tenth of the interpolation's error at the
+  // surface), saturating at +-kUnit_m 32767 = 0.16 m, four times the fit's widest gate.
+  static constexpr double kUnit_m = 5e-6;
 
  private:
-  float At(int i, int j, int k) const {
-    return phi_[(static_cast<std::size_t>(k) * n_.y() + j) * n_.x() + i];
-  }
+  // Bricks of 4 x 4 x 4 cells, each holding its 5 x 5 x 5 nodes (the shared faces twice), so
+  // that a sample's eight corners lie in one brick of 250 bytes: a few neighbouring cache lines
+  // instead of four lines a row and a slice apart.
+  static constexpr int kBrick = 4, kBrickNodes = kBrick + 1,
+                       kBrickValues = kBrickNodes * kBrickNodes * kBrickNodes;
 
   Eigen::Vector3d origin_{Eigen::Vector3d::Zero()};
   double h_{1};
-  Eigen::Vector3i n_{Eigen::Vector3i::Zero()};
-  std::vector<float> phi_;
+  Eigen::Vector3i n_{Eigen::Vector3i::Zero()};       // nodes per axis
+  Eigen::Vector3i bricks_{Eigen::Vector3i::Zero()};  // bricks per axis
+  std::vector<std::int16_t> values_;
 };
 
 // The closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).

@@ -41,6 +41,8 @@ class KinematicModel {
   int num_links() const { return static_cast<int>(links_.size()); }
   int num_joints() const { return static_cast<int>(joint_names_.size()); }
   const std::string& link_name(int link) const { return links_.at(link).name; }
+  // The link's parent link; -1 for the root. Parents come before their children.
+  int parent_link(int link) const { return links_.at(link).parent; }
   // Index of the named link; throws std::out_of_range naming it when there is none.
   int LinkIndex(const std::string& name) const;
   const std::vector<std::string>& joint_names() const { return joint_names_; }

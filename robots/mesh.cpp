@@ -5,6 +5,7 @@
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
 
+#include <cctype>
 #include <cmath>
 #include <map>
 
@@ -13,8 +14,10 @@
 namespace cylpose::robots {
 namespace {
 
-constexpr unsigned kFlags =
-    aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType;
+// No post-processing: assimp's triangulation aborts on some malformed faces (an assertion in
+// TriangulateProcess.cpp, found by fuzz/fuzz_mesh), so polygons are fanned here, and points and
+// lines dropped.
+constexpr unsigned kFlags = 0;
 
 struct Builder {
   const aiScene& scene;
@@ -75,29 +78,31 @@ struct Builder {
       const int material = Material(mesh.mMaterialIndex);
       for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
         const aiFace& face = mesh.mFaces[f];
-        if (face.mNumIndices != 3) continue;  // points and lines left after triangulation
-        const Eigen::Vector3i t(first + static_cast<int>(face.mIndices[0]),
-                                first + static_cast<int>(face.mIndices[1]),
-                                first + static_cast<int>(face.mIndices[2]));
-        bool in_range = true;
-        for (int k = 0; k < 3; ++k) {
-          in_range = in_range && face.mIndices[k] < mesh.mNumVertices;
+        if (face.mNumIndices < 3 || face.mIndices == nullptr) continue;  // points and lines
+        for (unsigned k = 0; k < face.mNumIndices; ++k) {
+          if (face.mIndices[k] >= mesh.mNumVertices) {
+            throw InputError(name, "mesh", "a face refers to a vertex it lacks");
+          }
         }
-        if (!in_range) throw InputError(name, "mesh", "a face refers to a vertex it lacks");
-        const Eigen::Vector3d a = out.vertices_G_m[t[0]].cast<double>();
-        const Eigen::Vector3d b = out.vertices_G_m[t[1]].cast<double>();
-        const Eigen::Vector3d c = out.vertices_G_m[t[2]].cast<double>();
-        if ((b - a).cross(c - a).norm() < 1e-14) {  // twice the area below 1e-14 m^2: no surface
-          ++degenerate;
-          continue;
+        for (unsigned k = 1; k + 1 < face.mNumIndices; ++k) {  // a fan over the polygon
+          const Eigen::Vector3i t(first + static_cast<int>(face.mIndices[0]),
+                                  first + static_cast<int>(face.mIndices[k]),
+                                  first + static_cast<int>(face.mIndices[k + 1]));
+          const Eigen::Vector3d a = out.vertices_G_m[t[0]].cast<double>();
+          const Eigen::Vector3d b = out.vertices_G_m[t[1]].cast<double>();
+          const Eigen::Vector3d c = out.vertices_G_m[t[2]].cast<double>();
+          if ((b - a).cross(c - a).norm() < 1e-14) {  // twice the area under 1e-14 m^2
+            ++degenerate;
+            continue;
+          }
+          if (out.triangles.size() >= limits.max_triangles) {
+            throw InputError(
+                name, "mesh",
+                "more than " + std::to_string(limits.max_triangles) + " triangles: simplify it");
+          }
+          out.triangles.push_back(t);
+          out.triangle_material.push_back(material);
         }
-        if (out.triangles.size() >= limits.max_triangles) {
-          throw InputError(
-              name, "mesh",
-              "more than " + std::to_string(limits.max_triangles) + " triangles: simplify it");
-        }
-        out.triangles.push_back(t);
-        out.triangle_material.push_back(material);
       }
     }
     for (unsigned c = 0; c < node.mNumChildren; ++c) {
@@ -123,10 +128,27 @@ TriangleMesh Build(const aiScene* scene, const Assimp::Importer& importer, const
   return std::move(builder.out);
 }
 
+// The formats robot descriptions use, whose assimp readers fuzz/fuzz_mesh runs over; assimp
+// reads some 40 more, and at least one of them (OFF, 5.2.5) crashes on a malformed file: those
+// are refused rather than trusted.
+bool SupportedFormat(std::string extension) {
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return extension == "stl" || extension == "obj" || extension == "dae" || extension == "ply";
+}
+
+void CheckFormat(const std::string& extension, const std::string& name) {
+  if (!SupportedFormat(extension)) {
+    throw InputError(name, "mesh",
+                     "format '" + extension + "' is not supported (stl, obj, dae or ply)");
+  }
+}
+
 }  // namespace
 
 TriangleMesh LoadMesh(const std::filesystem::path& path, const Eigen::Vector3d& scale,
                       const MeshLimits& limits) {
+  const std::string extension = path.extension().string();
+  CheckFormat(extension.empty() ? extension : extension.substr(1), path.string());
   std::error_code error;
   const auto bytes = std::filesystem::file_size(path, error);
   if (error) throw InputError(path.string(), "mesh", "cannot read: " + error.message());
@@ -142,6 +164,7 @@ TriangleMesh LoadMesh(const std::filesystem::path& path, const Eigen::Vector3d& 
 TriangleMesh LoadMeshFromMemory(const void* data, std::size_t size, const std::string& hint,
                                 const std::string& name, const Eigen::Vector3d& scale,
                                 const MeshLimits& limits) {
+  CheckFormat(hint, name);
   if (size > limits.max_file_bytes) throw InputError(name, "mesh", "too many bytes");
   Assimp::Importer importer;
   return Build(importer.ReadFileFromMemory(data, size, kFlags, hint.c_str()), importer, name, scale,

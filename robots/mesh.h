@@ -21,8 +21,10 @@ struct MeshLimits {
 
 // All triangles of all meshes in the file, in the file's root frame (node transforms applied),
 // each vertex multiplied component-wise by `scale`, with the file's materials (MeshMaterial).
-// Degenerate triangles (repeated or collinear vertices) are dropped. Throws InputError naming the
-// file when it cannot be read, holds no triangles, a non-finite vertex, or exceeds the limits.
+// Degenerate triangles (repeated or collinear vertices) are dropped; polygons are fanned into
+// triangles. Formats: STL, OBJ (with its MTL), DAE, PLY. Throws InputError naming the file when
+// it is of another format, cannot be read, holds no triangles or a non-finite vertex, or
+// exceeds the limits.
 TriangleMesh LoadMesh(const std::filesystem::path& path,
                       const Eigen::Vector3d& scale = Eigen::Vector3d::Ones(),
                       const MeshLimits& limits = {});

@@ -36,13 +36,14 @@ add_test(NAME smoke_evaluate_detailed
 
 # The inputs fuzzing found crashes with (tests/fuzz_regressions/<target>/) and the seed files,
 # replayed through the fuzz targets' own code in every build.
-foreach(target scenario urdf dataset)
+foreach(target scenario urdf mesh dataset)
   add_executable(fuzz_${target}_replay ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${target}.cpp
                  support/fuzz_replay.cpp)
   target_link_libraries(fuzz_${target}_replay PRIVATE cylpose_warnings)
 endforeach()
 target_link_libraries(fuzz_scenario_replay PRIVATE cylpose::scenarios)
 target_link_libraries(fuzz_urdf_replay PRIVATE cylpose::robots)
+target_link_libraries(fuzz_mesh_replay PRIVATE cylpose::robots)
 target_link_libraries(fuzz_dataset_replay PRIVATE cylpose::estimator cylpose::reports)
 add_test(NAME fuzz_scenario_regressions
          COMMAND fuzz_scenario_replay ${PROJECT_SOURCE_DIR}/tests/fuzz_regressions/fuzz_scenario
@@ -50,6 +51,9 @@ add_test(NAME fuzz_scenario_regressions
 add_test(NAME fuzz_urdf_regressions
          COMMAND fuzz_urdf_replay ${PROJECT_SOURCE_DIR}/tests/fuzz_regressions/fuzz_urdf
                  ${PROJECT_SOURCE_DIR}/robots/ur5)
+add_test(NAME fuzz_mesh_regressions
+         COMMAND fuzz_mesh_replay ${PROJECT_SOURCE_DIR}/tests/fuzz_regressions/fuzz_mesh
+                 ${PROJECT_SOURCE_DIR}/fuzz/seeds/mesh)
 add_test(NAME fuzz_dataset_regressions
          COMMAND fuzz_dataset_replay ${PROJECT_SOURCE_DIR}/tests/fuzz_regressions/fuzz_dataset
                  ${PROJECT_SOURCE_DIR}/fuzz/seeds/dataset)

@@ -48,7 +48,7 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
   const size_t pre = ThinningStride(unpainted.size(), 4 * options_.max_unpainted_points);
   for (size_t i = 0; i < unpainted.size(); i += pre) {
     double d = 0;
-    if (Nearest(static_visuals_, X_GB, unpainted[i].p_B, &d) >= 0 && d < options_.static_margin_m) {
+    if (Nearest(static_visuals_, X_GB, unpainted[i].p_B, &d, options_.static_margin_m) >= 0) {
       continue;
     }
     by[kUnpainted].push_back(unpainted[i]);
@@ -76,8 +76,7 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
     double d = 0, d_static = std::numeric_limits<double>::infinity();
     const int v = Nearest(by_paint_[p.paint], X_GB, p.p_B, &d);
     if (v < 0 || d > gate_m) continue;
-    if (p.paint == kUnpainted && Nearest(static_visuals_, X_GB, p.p_B, &d_static) >= 0 &&
-        d_static < d) {
+    if (p.paint == kUnpainted && Nearest(static_visuals_, X_GB, p.p_B, &d_static, d) >= 0) {
       continue;
     }
     w->p_B.push_back(p.p_B);

@@ -36,15 +36,22 @@ FitGeometry::FitGeometry(const robots::KinematicModel& m, ModelFitOptions o)
   // (each alone, so the result does not depend on the order).
   std::vector<std::future<robots::SurfaceShape>> shapes;
   for (const robots::ModelVisual& mv : model_.visuals()) {
-    shapes.push_back(std::async(mv.visual.type == robots::ShapeType::kMesh ? std::launch::async
-                                                                           : std::launch::deferred,
-                                [&mv] { return robots::SurfaceShape::Of(mv.visual); }));
+    shapes.push_back(std::async(
+        mv.visual.type == robots::ShapeType::kMesh ? std::launch::async : std::launch::deferred,
+        [&mv] { return robots::SurfaceShape::Of(mv.visual); }));
   }
   for (size_t v = 0; v < model_.visuals().size(); ++v) {
     const robots::ModelVisual& mv = model_.visuals()[v];
     FitVisual f;
     f.link = mv.link;
     f.shape = shapes[v].get();
+    const std::vector<Eigen::Vector3d> corners = robots::BoundsCorners(mv.visual);
+    if (!corners.empty()) {
+      Eigen::AlignedBox3d box;
+      for (const Eigen::Vector3d& c : corners) box.extend(c);
+      f.box_centre = box.center();
+      f.box_half = box.sizes() / 2;
+    }
     for (const robots::VisualPart& part : robots::PartsOf(mv.visual)) {
       int paint = kUnpainted;
       for (int c = 0; c < 3; ++c) {

@@ -108,14 +108,22 @@ class FitGeometry {
                   Eigen::Vector3d* n_G) const {
     return robots::SignedDistance(visuals_[v].shape, X_GB[v] * p_B, n_G);
   }
-  // The nearest visual among `candidates` and |distance| to it; -1 if none.
+  // The nearest visual among `candidates` and |distance| to it, if nearer than `bound`; -1 (and
+  // *abs_distance = bound) if none. A visual whose bounding box is no nearer than the best so
+  // far is not sampled: its surface lies inside the box, so it cannot be nearer either.
   int Nearest(const std::vector<int>& candidates, const std::vector<Eigen::Isometry3d>& X_GB,
-              const Eigen::Vector3d& p_B, double* abs_distance) const {
+              const Eigen::Vector3d& p_B, double* abs_distance,
+              double bound = std::numeric_limits<double>::infinity()) const {
     int best = -1;
-    *abs_distance = std::numeric_limits<double>::infinity();
+    *abs_distance = bound;
     Eigen::Vector3d n;
     for (int v : candidates) {
-      const double d = std::abs(Distance(v, X_GB, p_B, &n));
+      const Eigen::Vector3d p_G = X_GB[v] * p_B;
+      const FitVisual& f = visuals_[v];
+      if (((p_G - f.box_centre).cwiseAbs() - f.box_half).cwiseMax(0.0).norm() >= *abs_distance) {
+        continue;
+      }
+      const double d = std::abs(robots::SignedDistance(f.shape, p_G, &n));
       if (d < *abs_distance) {
         *abs_distance = d;
         best = v;
@@ -160,8 +168,9 @@ class FitGeometry {
 
   // The gates' fits from q over `points`, of the joints `allowed` (all when null), and the
   // covariance at the last gate's pairing.
+  // Coarse: the gates but the last, on their thinned points, and no covariance (a start).
   FitResult Fit(const std::vector<FitPoint>& points, Eigen::VectorXd q, Workspace* w,
-                const std::array<bool, kJoints>* allowed = nullptr) const;
+                const std::array<bool, kJoints>* allowed = nullptr, bool coarse = false) const;
 
   // --- wrist_search.cpp
 
@@ -196,7 +205,9 @@ class FitGeometry {
   struct FitVisual {
     robots::SurfaceShape shape;
     int link{0};
-    std::array<bool, 4> paints{};          // the paint classes it carries
+    std::array<bool, 4> paints{};                         // the paint classes it carries
+    Eigen::Vector3d box_centre{Eigen::Vector3d::Zero()};  // its bounding box in G
+    Eigen::Vector3d box_half{Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity())};
     bool moved{false};                     // by some joint
     std::array<bool, kJoints> moved_by{};  // by each joint
   };

@@ -94,14 +94,14 @@ struct Problem : Eigen::DenseFunctor<double> {
 }  // namespace
 
 FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd q, Workspace* w,
-                           const std::array<bool, kJoints>* allowed) const {
+                           const std::array<bool, kJoints>* allowed, bool coarse) const {
   q = Clamp(q);
   const std::vector<Eigen::Vector3d>& p_B = w->p_B;
   Residuals& r = w->r;
   std::vector<int> free;
   const int num_gates = static_cast<int>(options_.gates_m.size());
   bool paired_all = false;
-  for (int g = 0; g < num_gates; ++g) {
+  for (int g = 0; g < (coarse ? 1 : num_gates); ++g) {
     // The early gates correct the start's errors, which a quarter of the points determine as
     // well as all of them; the last one uses every point.
     const double gate = options_.gates_m[g];
@@ -131,6 +131,12 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
     q = Clamp(problem.Full(x));
   }
 
+  if (coarse) {
+    FitResult out;
+    out.q_rad = q;
+    out.sigma_rad.fill(std::numeric_limits<double>::infinity());
+    return out;
+  }
   // The covariance at the last gate's pairing (every point; made again if the gates stopped
   // early): s^2 (J^T J)^-1 over the free joints, J and the residuals robustified as the fit
   // saw them.

@@ -123,6 +123,38 @@ TEST(ModelFit, NoiseFreeRandomPosturesWithinATenthOfADegree) {
   EXPECT_GE(wrist_measured, 40);
 }
 
+// The detailed UR5 (meshes: the fit pairs points with distance fields), with Kinect v2's full
+// noise and dropouts: q1-q3 measured in every frame and within 0.5 deg (measured: 0.14 deg at
+// most over the paper sweep, `cylpose evaluate scenarios/paper_table1_detailed.yaml`), the wrist,
+// where measured, within 5 deg (the "never a joint off by more than 5 deg"; measured 1.8).
+TEST(ModelFit, FitsAMeshRobotThroughKinectNoise) {
+  const robots::KinematicModel detailed(
+      robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5_detailed")));
+  const MethodEstimator fit(Method::kModelFit, Implementation::kFast, &detailed);
+  simulator::SimulatorOptions options;
+  options.seed = 9;
+  options.threads = 2;
+  simulator::Simulator sim(detailed, simulator::PaperRig(simulator::KinectV2Sensor()), options);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> q1(-90, 90), q2(-170, -10), q3(-90, 90);
+  int wrist = 0;
+  for (int f = 0; f < 12; ++f) {
+    Eigen::VectorXd q(6);
+    q << DegToRad(q1(rng)), DegToRad(q2(rng)), DegToRad(q3(rng)), DegToRad(-90), 0, 0;
+    const JointEstimate e = fit.Estimate(sim.Render(f, q, {}).observation);
+    for (int j = 0; j < 5; ++j) {
+      if (j < 3) {
+        ASSERT_NE(e.status[j], JointStatus::kUnmeasurable) << "frame " << f << ": " << e.note;
+      }
+      if (e.status[j] == JointStatus::kUnmeasurable) continue;
+      EXPECT_LT(std::abs(WrappedErrorDeg(RadToDeg(q[j]), e.q_deg[j])), j < 3 ? 0.5 : 5.0)
+          << "frame " << f << " q" << j + 1;
+      wrist += j >= 3;
+    }
+  }
+  EXPECT_GT(wrist, 0);  // the wrist is measured at all on meshes
+}
+
 // From 10 degrees off on every joint, the fit alone finds the truth again (noise-free).
 TEST(ModelFit, ConvergesFromTenDegreesOff) {
   const ModelFit fit(Ur5());

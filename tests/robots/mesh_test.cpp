@@ -121,6 +121,17 @@ TEST(LoadMesh, DropsDegenerateTrianglesAndRefusesAMeshOfNothingElse) {
   EXPECT_THAT(ErrorOf(dir / "line.obj"), ::testing::HasSubstr("degenerate"));
 }
 
+// Formats beyond the four that robot descriptions use are refused before assimp reads them
+// (its OFF reader crashes on a malformed file: tests/fuzz_regressions/fuzz_mesh/).
+TEST(LoadMesh, RefusesFormatsItDoesNotTrust) {
+  const fs::path dir = cylpose::testing::TestDir();
+  std::ofstream(dir / "tetra.off") << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  EXPECT_THAT(ErrorOf(dir / "tetra.off"),
+              ::testing::HasSubstr("format 'off' is not supported (stl, obj, dae or ply)"));
+  WriteStl(dir / "upper.STL");  // the extension's case does not matter
+  EXPECT_EQ(LoadMesh(dir / "upper.STL").triangles.size(), 2u);
+}
+
 TEST(LoadMesh, RefusesHugeCoordinatesAndTooManyTriangles) {
   const fs::path dir = cylpose::testing::TestDir();
   // A mesh in millimetres read as metres: 150 m.
