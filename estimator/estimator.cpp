@@ -361,9 +361,21 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
   if (compensate_link2 && l3.valid) {
     const double kMinSine = std::sin(DegToRad(5));
     Eigen::Vector3d n = Eigen::Vector3d::Zero();
-    if (l5.valid && l3.axis_B.cross(l5.axis_B).norm() > kMinSine) {
-      n = Horizontal(l3.axis_B.cross(l5.axis_B));
+    // An upright upper arm (q2 near -90) gives the arm's plane by the tube's position: its axis
+    // crosses the joint-2 axis at the shoulder's height, out along it by the shoulder offset
+    // (0.136 m on the UR5), so where the fitted axis passes that height points along the joint-2
+    // axis. An axis error of 0.1 deg moves that point by 0.3 mm over the 0.2 m from the tube's
+    // middle: 0.15 deg of q1. The cross product of links 3 and 5 turns the same error into
+    // 0.1 / sin(angle between them) deg, worse below 30 deg; so upright, this comes first then.
+    const double sine35 = l5.valid ? l3.axis_B.cross(l5.axis_B).norm() : 0.0;
+    if (std::abs(l3.axis_B.z()) > 0.9 && sine35 < 0.5) {
+      const Eigen::Vector3d middle = l3.point_B + 0.5 * l3.length_m * l3.axis_B;
+      const Eigen::Vector3d at_shoulder =
+          middle + ((o.shoulder_height_m - middle.z()) / l3.axis_B.z()) * l3.axis_B;
+      const Eigen::Vector3d offset = Horizontal(at_shoulder);
+      if (offset.norm() > 0.02) n = offset.normalized();
     }
+    if (n.norm() < kMinSine && sine35 > kMinSine) n = Horizontal(l3.axis_B.cross(l5.axis_B));
     if (n.norm() < kMinSine && Eigen::Vector3d::UnitZ().cross(l3.axis_B).norm() > kMinSine) {
       n = Eigen::Vector3d::UnitZ().cross(l3.axis_B);
     }

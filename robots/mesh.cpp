@@ -5,9 +5,15 @@
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <map>
+#include <stdexcept>
 
 #include "core/error.h"
 
@@ -143,6 +149,148 @@ void CheckFormat(const std::string& extension, const std::string& name) {
   }
 }
 
+// --- The reader in a process of its own. assimp's readers are not robust to malformed files
+// (fuzz/fuzz_mesh found a segfault in its OBJ reader and one in its OFF reader, an assertion
+// abort in its triangulation, leaks): the file is read in a forked child, which sends the mesh,
+// or the InputError, back through a pipe; a child killed by a signal becomes an InputError here.
+
+void Put(std::string* out, const void* data, size_t bytes) {
+  out->append(static_cast<const char*>(data), bytes);
+}
+template <typename T>
+void Put(std::string* out, const T& value) {
+  Put(out, &value, sizeof value);
+}
+void PutString(std::string* out, const std::string& text) {
+  Put(out, static_cast<std::uint64_t>(text.size()));
+  Put(out, text.data(), text.size());
+}
+
+struct Reader {
+  const std::string& in;
+  size_t at{0};
+  void Get(void* data, size_t bytes) {
+    if (bytes > in.size() - at) throw std::runtime_error("mesh reader: truncated reply");
+    std::memcpy(data, in.data() + at, bytes);
+    at += bytes;
+  }
+  template <typename T>
+  T Get() {
+    T value;
+    Get(&value, sizeof value);
+    return value;
+  }
+  std::string GetString() {
+    const auto n = Get<std::uint64_t>();
+    if (n > in.size() - at) throw std::runtime_error("mesh reader: truncated reply");
+    std::string text(in.data() + at, n);
+    at += n;
+    return text;
+  }
+};
+
+std::string Serialize(const TriangleMesh& m) {
+  std::string out = "M";
+  Put(&out, static_cast<std::uint64_t>(m.vertices_G_m.size()));
+  Put(&out, m.vertices_G_m.data(), m.vertices_G_m.size() * sizeof(Eigen::Vector3f));
+  Put(&out, static_cast<std::uint64_t>(m.triangles.size()));
+  Put(&out, m.triangles.data(), m.triangles.size() * sizeof(Eigen::Vector3i));
+  Put(&out, m.triangle_material.data(), m.triangle_material.size() * sizeof(int));
+  Put(&out, static_cast<std::uint64_t>(m.materials.size()));
+  for (const MeshMaterial& material : m.materials) {
+    PutString(&out, material.name);
+    Put(&out, material.paper_link);
+    Put(&out, material.rgba.data(), 4 * sizeof(double));
+    Put(&out, static_cast<std::uint8_t>(material.has_colour));
+  }
+  return out;
+}
+
+TriangleMesh Deserialize(Reader* r) {
+  TriangleMesh m;
+  m.vertices_G_m.resize(r->Get<std::uint64_t>());
+  r->Get(m.vertices_G_m.data(), m.vertices_G_m.size() * sizeof(Eigen::Vector3f));
+  m.triangles.resize(r->Get<std::uint64_t>());
+  r->Get(m.triangles.data(), m.triangles.size() * sizeof(Eigen::Vector3i));
+  m.triangle_material.resize(m.triangles.size());
+  r->Get(m.triangle_material.data(), m.triangle_material.size() * sizeof(int));
+  m.materials.resize(r->Get<std::uint64_t>());
+  for (MeshMaterial& material : m.materials) {
+    material.name = r->GetString();
+    material.paper_link = r->Get<int>();
+    r->Get(material.rgba.data(), 4 * sizeof(double));
+    material.has_colour = r->Get<std::uint8_t>() != 0;
+  }
+  return m;
+}
+
+void WriteAll(int fd, const std::string& bytes) {
+  for (size_t done = 0; done < bytes.size();) {
+    const ssize_t n = write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return;
+    done += static_cast<size_t>(n);
+  }
+}
+
+// read(importer) in a forked child; the mesh built from its scene, or the InputError it threw.
+template <typename Read>
+TriangleMesh ReadIsolated(Read read, const std::string& name, const Eigen::Vector3d& scale,
+                          const MeshLimits& limits) {
+  int fds[2];
+  if (pipe(fds) != 0) throw std::runtime_error("mesh reader: no pipe");
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(fds[0]);
+    close(fds[1]);
+    throw std::runtime_error("mesh reader: cannot fork");
+  }
+  if (pid == 0) {  // the child: read, reply, and leave without running the parent's exit code
+    close(fds[0]);
+    std::string reply;
+    try {
+      Assimp::Importer importer;
+      reply = Serialize(Build(read(importer), importer, name, scale, limits));
+    } catch (const InputError& e) {
+      reply = "E";
+      PutString(&reply, e.field());
+      PutString(&reply, e.problem());
+    } catch (const std::exception& e) {
+      reply = "E";
+      PutString(&reply, "mesh");
+      PutString(&reply, std::string("cannot read: ") + e.what());
+    }
+    WriteAll(fds[1], reply);
+    close(fds[1]);
+    _exit(0);
+  }
+  close(fds[1]);
+  std::string reply;
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    reply.append(buffer, static_cast<size_t>(n));
+  }
+  close(fds[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFSIGNALED(status)) {
+    throw InputError(name, "mesh",
+                     "the mesh reader (assimp) crashed on it (signal " +
+                         std::to_string(WTERMSIG(status)) + "): a malformed file");
+  }
+  if (reply.empty()) throw InputError(name, "mesh", "the mesh reader (assimp) gave no answer");
+  Reader r{reply, 1};
+  if (reply[0] == 'E') {
+    const std::string field = r.GetString();
+    throw InputError(name, field, r.GetString());
+  }
+  return Deserialize(&r);
+}
+
 }  // namespace
 
 TriangleMesh LoadMesh(const std::filesystem::path& path, const Eigen::Vector3d& scale,
@@ -157,8 +305,9 @@ TriangleMesh LoadMesh(const std::filesystem::path& path, const Eigen::Vector3d& 
                      std::to_string(bytes) + " bytes, more than the " +
                          std::to_string(limits.max_file_bytes) + " a robot link may take");
   }
-  Assimp::Importer importer;
-  return Build(importer.ReadFile(path.string(), kFlags), importer, path.string(), scale, limits);
+  const std::string file = path.string();
+  return ReadIsolated([&](Assimp::Importer& importer) { return importer.ReadFile(file, kFlags); },
+                      file, scale, limits);
 }
 
 TriangleMesh LoadMeshFromMemory(const void* data, std::size_t size, const std::string& hint,
@@ -166,9 +315,11 @@ TriangleMesh LoadMeshFromMemory(const void* data, std::size_t size, const std::s
                                 const MeshLimits& limits) {
   CheckFormat(hint, name);
   if (size > limits.max_file_bytes) throw InputError(name, "mesh", "too many bytes");
-  Assimp::Importer importer;
-  return Build(importer.ReadFileFromMemory(data, size, kFlags, hint.c_str()), importer, name, scale,
-               limits);
+  return ReadIsolated(
+      [&](Assimp::Importer& importer) {
+        return importer.ReadFileFromMemory(data, size, kFlags, hint.c_str());
+      },
+      name, scale, limits);
 }
 
 }  // namespace cylpose::robots

@@ -1,6 +1,7 @@
 #include "robots/mesh.h"
 
 #include <fstream>
+#include <iterator>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -130,6 +131,22 @@ TEST(LoadMesh, RefusesFormatsItDoesNotTrust) {
               ::testing::HasSubstr("format 'off' is not supported (stl, obj, dae or ply)"));
   WriteStl(dir / "upper.STL");  // the extension's case does not matter
   EXPECT_EQ(LoadMesh(dir / "upper.STL").triangles.size(), 2u);
+}
+
+// A file that crashes assimp's OBJ reader (a segfault fuzz/fuzz_mesh found): read in a process
+// of its own, it is an InputError here, and this test's process lives on.
+TEST(LoadMesh, AReaderThatCrashesIsAnInputErrorNotACrash) {
+  std::ifstream file(
+      std::string(CYLPOSE_SOURCE_DIR) + "/tests/fuzz_regressions/fuzz_mesh/crash-assimp-obj-segv",
+      std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(file)), {});
+  ASSERT_GT(bytes.size(), 1u);
+  try {
+    LoadMeshFromMemory(bytes.data() + 1, bytes.size() - 1, "obj", "segv.obj");
+    ADD_FAILURE() << "loaded";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("segv.obj: mesh: the mesh reader (assimp) crashed"));
+  }
 }
 
 TEST(LoadMesh, RefusesHugeCoordinatesAndTooManyTriangles) {
