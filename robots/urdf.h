@@ -1,8 +1,8 @@
 #pragma once
 // Reading URDF with urdfdom into a RobotDescription.
 //
-// Supported: revolute, continuous and fixed joints; box, cylinder, sphere and mesh visuals (any
-// format assimp reads: STL, OBJ, DAE, ...). Mesh file names resolve as
+// Supported: revolute, continuous and fixed joints; box, cylinder, sphere and mesh visuals (STL,
+// OBJ, DAE, PLY: robots/mesh.h). Mesh file names resolve as
 //   package://PKG/REST  ->  ROOT/PKG/REST for the first ROOT of `package_search_path`, then of
 //                           the URDF's folder and its ancestors, where that file exists;
 //   file:///ABS         ->  /ABS;
