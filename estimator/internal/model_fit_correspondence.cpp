@@ -70,6 +70,10 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   w->p_B.clear();
   w->eye_B.clear();
   w->visual.clear();
+  w->linear.clear();
+  w->linear_p_G.clear();
+  w->linear_n_G.clear();
+  w->linear_d.clear();
   w->paired.fill(0);
   for (size_t i = 0; i < points.size(); i += stride) {
     const FitPoint& p = points[i];
@@ -83,6 +87,17 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
     w->eye_B.push_back(p.eye_B);
     w->visual.push_back(v);
     ++w->paired[p.paint];
+    const bool mesh = visuals_[v].shape.type == robots::ShapeType::kMesh;
+    w->linear.push_back(mesh);
+    Eigen::Vector3d p_G = Eigen::Vector3d::Zero(), n_G = Eigen::Vector3d::Zero();
+    double d_G = 0;
+    if (mesh) {
+      p_G = X_GB[v] * p.p_B;
+      d_G = robots::SignedDistance(visuals_[v].shape, p_G, &n_G);
+    }
+    w->linear_p_G.push_back(p_G);
+    w->linear_n_G.push_back(n_G);
+    w->linear_d.push_back(d_G);
   }
 }
 

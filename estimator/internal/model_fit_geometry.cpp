@@ -113,7 +113,8 @@ void FitGeometry::Sigmas(const Workspace& w, const Eigen::VectorXd& q, Residuals
 }
 
 void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::vector<int>& visual,
-                            const Eigen::VectorXd& q, bool jacobian, Residuals* r) const {
+                            const Eigen::VectorXd& q, bool jacobian, Residuals* r,
+                            const Workspace* linearised) const {
   const std::vector<Eigen::Isometry3d> X_BL = model_.LinkPoses(q);
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(X_BL);
   std::array<Eigen::Vector3d, kJoints> axis, moment;  // the joint axes' Pluecker coordinates
@@ -130,7 +131,12 @@ void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::
   Eigen::Vector3d n_G;
   for (size_t i = 0; i < p_B.size(); ++i) {
     const int v = visual[i];
-    r->d[i] = Distance(v, X_GB, p_B[i], &n_G);
+    if (linearised && linearised->linear[i]) {
+      n_G = linearised->linear_n_G[i];
+      r->d[i] = linearised->linear_d[i] + n_G.dot(X_GB[v] * p_B[i] - linearised->linear_p_G[i]);
+    } else {
+      r->d[i] = Distance(v, X_GB, p_B[i], &n_G);
+    }
     if (!jacobian) continue;
     const Eigen::Vector3d n_B = X_GB[v].linear().transpose() * n_G;
     // -n . (w x (p - o)) = -w . (p x n) - n . (o x w): one cross product per point.

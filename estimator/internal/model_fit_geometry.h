@@ -65,7 +65,13 @@ struct Workspace {
   std::vector<FitPoint> unpainted, near, painted;
   std::vector<FitPoint> points;  // collected
   std::vector<int> visual;       // each paired point's surface
-  std::array<int, 4> paired{};   // by the last Pair(), per paint
+  // For a paired point on a mesh visual, its distance linearised at the pairing's posture (the
+  // sample's value, normal and point in G): Distances with the workspace uses d + n . (p - p0)
+  // instead of sampling the field again, the point-to-plane step of ICP. Re-made by every Pair.
+  std::vector<char> linear;  // whether point i has one
+  std::vector<Eigen::Vector3d> linear_p_G, linear_n_G;
+  std::vector<double> linear_d;
+  std::array<int, 4> paired{};  // by the last Pair(), per paint
   std::vector<double> scratch;
   Residuals r;
 };
@@ -148,8 +154,11 @@ class FitGeometry {
   void Sigmas(const Workspace& w, const Eigen::VectorXd& q, Residuals* r) const;
   // The signed distance of each point to its visual at q and, with `jacobian`, the derivatives
   // (row-major, points x joints) into r.
+  // With `linearised` (the workspace whose Pair made p_B and visual), mesh visuals' distances
+  // come from its linearisation.
   void Distances(const std::vector<Eigen::Vector3d>& p_B, const std::vector<int>& visual,
-                 const Eigen::VectorXd& q, bool jacobian, Residuals* r) const;
+                 const Eigen::VectorXd& q, bool jacobian, Residuals* r,
+                 const Workspace* linearised = nullptr) const;
   // Per joint, the paired points that move with it by at least informative_m_per_rad.
   std::array<int, kJoints> Informative(const Residuals& r) const;
 

@@ -69,7 +69,7 @@ struct Problem : Eigen::DenseFunctor<double> {
     return full;
   }
   int operator()(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
-    impl.Distances(w.p_B, w.visual, Full(x), false, &r);
+    impl.Distances(w.p_B, w.visual, Full(x), false, &r, &w);
     double slope = 0;
     for (size_t i = 0; i < r.d.size(); ++i) {
       f[static_cast<Eigen::Index>(i)] =
@@ -78,7 +78,7 @@ struct Problem : Eigen::DenseFunctor<double> {
     return 0;
   }
   int df(const Eigen::VectorXd& x, Eigen::MatrixXd& fjac) {
-    impl.Distances(w.p_B, w.visual, Full(x), true, &r);
+    impl.Distances(w.p_B, w.visual, Full(x), true, &r, &w);
     double slope = 0;
     for (size_t i = 0; i < r.d.size(); ++i) {
       HuberResidual(r.d[i] / r.sigma[i], impl.options().huber_sigmas, &slope);
@@ -109,7 +109,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
     Pair(points, q, gate, stride, w);
     paired_all = stride == 1;
     Sigmas(*w, q, &r);
-    Distances(p_B, w->visual, q, true, &r);
+    Distances(p_B, w->visual, q, true, &r, w);
     const std::array<int, kJoints> informative = Informative(r);
     free.clear();
     for (int j = 0; j < kJoints; ++j) {
@@ -142,7 +142,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   // saw them.
   if (!paired_all) Pair(points, q, options_.gates_m.back(), 1, w);
   Sigmas(*w, q, &r);
-  Distances(p_B, w->visual, q, true, &r);
+  Distances(p_B, w->visual, q, true, &r, w);
   FitResult out;
   out.q_rad = q;
   out.informative = Informative(r);
