@@ -26,6 +26,15 @@ constexpr int Number(PaperLink link) { return static_cast<int>(link); }
 // The painted links in the order of their paints: blue, red, green.
 constexpr std::array<PaperLink, 3> kPaintedLinks{PaperLink::kShoulder, PaperLink::kUpperArm,
                                                  PaperLink::kForearm};
+// The index in kPaintedLinks (0 blue, 1 red, 2 green) of paper link `number`; -1 for a link
+// that carries no paint.
+constexpr int PaintIndex(int number) {
+  for (int c = 0; c < 3; ++c) {
+    if (Number(kPaintedLinks[c]) == number) return c;
+  }
+  return -1;
+}
+
 constexpr std::array<PaperLink, kNumPaperLinks> kAllPaperLinks{
     PaperLink::kBase,    PaperLink::kShoulder, PaperLink::kUpperArm, PaperLink::kElbow,
     PaperLink::kForearm, PaperLink::kWrist1,   PaperLink::kWrist2,   PaperLink::kWrist3};

@@ -176,18 +176,17 @@ EstimatorOptions EstimatorOptions::ForRobot(Method method, Implementation implem
       }
     }
     for (const robots::VisualPart& part : robots::PartsOf(mv.visual)) {
-      for (int c = 0; c < 3; ++c) {
-        if (part.paper_link != Number(kPaintedLinks[c])) continue;
-        if (mv.visual.type == robots::ShapeType::kCylinder) {
-          cylinder_radius[c] = std::max(cylinder_radius[c], mv.visual.radius_m);
-        } else if (mv.visual.type == robots::ShapeType::kMesh && mv.visual.mesh) {
-          const robots::TriangleMesh& mesh = *mv.visual.mesh;
-          for (int t : part.triangles) {
-            const Eigen::Vector3d a = mesh.vertices_G_m[mesh.triangles[t][0]].cast<double>();
-            const Eigen::Vector3d b = mesh.vertices_G_m[mesh.triangles[t][1]].cast<double>();
-            const Eigen::Vector3d c3 = mesh.vertices_G_m[mesh.triangles[t][2]].cast<double>();
-            painted[c].push_back({a, b, c3});
-          }
+      const int c = PaintIndex(part.paper_link);
+      if (c < 0) continue;
+      if (mv.visual.type == robots::ShapeType::kCylinder) {
+        cylinder_radius[c] = std::max(cylinder_radius[c], mv.visual.radius_m);
+      } else if (mv.visual.type == robots::ShapeType::kMesh && mv.visual.mesh) {
+        const robots::TriangleMesh& mesh = *mv.visual.mesh;
+        for (int t : part.triangles) {
+          const Eigen::Vector3d a = mesh.vertices_G_m[mesh.triangles[t][0]].cast<double>();
+          const Eigen::Vector3d b = mesh.vertices_G_m[mesh.triangles[t][1]].cast<double>();
+          const Eigen::Vector3d c3 = mesh.vertices_G_m[mesh.triangles[t][2]].cast<double>();
+          painted[c].push_back({a, b, c3});
         }
       }
     }

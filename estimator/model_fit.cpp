@@ -110,20 +110,20 @@ JointEstimate ModelFit::Estimate(const Observation& observation) const {
     // which a folded arm confuses): when the fit cannot pair the paint, the start with link 5's
     // axis flipped (q3 + 180), link 3's (q2 + 180, q3 + 180) or both (q2 + 180) is tried.
     const double flips[4][2] = {{0, 0}, {0, 180}, {180, 180}, {180, 0}};
+    // q1-q3 are fitted on the painted points first: the wrist's search needs its base where it
+    // is (proposed's q1-q3, a degree or so off, put it a centimetre or two away, and the search
+    // then explains the wrist's points with q4 and q5 in a minimum of their own).
+    w.painted.clear();
+    for (const model_fit::FitPoint& p : w.points) {
+      if (p.paint != model_fit::kUnpainted) w.painted.push_back(p);
+    }
+    const std::array<bool, kJoints> arm{true, true, true, false, false, false};
     for (const auto& flip : flips) {
       Eigen::VectorXd q0 = Eigen::VectorXd::Zero(kJoints);
       for (int j = 0; j < kPaperJoints; ++j) q0[j] = DegToRad(first.q_deg[j]);
       q0[1] = WrapRad(q0[1] + DegToRad(flip[0]));
       q0[2] = WrapRad(q0[2] + DegToRad(flip[1]));
       q0 = impl_->Clamp(q0);
-      // q1-q3 on the painted points first: the wrist's search needs its base where it is
-      // (proposed's q1-q3, a degree or so off, put it a centimetre or two away, and the search
-      // then explains the wrist's points with q4 and q5 in a minimum of their own).
-      w.painted.clear();
-      for (const model_fit::FitPoint& p : w.points) {
-        if (p.paint != model_fit::kUnpainted) w.painted.push_back(p);
-      }
-      const std::array<bool, kJoints> arm{true, true, true, false, false, false};
       q0 = impl_->Fit(w.painted, q0, &w, &arm, /*coarse=*/true).q_rad;
       impl_->NearWrist(w.points, q0, &w.near);
       bool ambiguous = false;

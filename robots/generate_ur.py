@@ -28,7 +28,7 @@ import sys
 SEGMENTS = 64  # around: chord error r (1 - cos(pi / 64)) = 0.09 mm at r = 0.075 m
 
 ROBOTS = {
-    # name: DH (d1, a2, a3, d4, d5, d6), joint-2-axis offsets, radii (m), pedestal
+    # name: DH (d1, a2, a3, d4, d5, d6), joint-2-axis offsets, radii, collar length, fillet (m)
     "ur5_detailed": dict(
         robot="ur5", d1=0.089159, a2=-0.425, a3=-0.39225, d4=0.10915, d5=0.09465, d6=0.0823,
         shoulder_offset=0.13585, elbow_offset=-0.1197,

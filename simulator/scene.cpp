@@ -232,7 +232,9 @@ struct Scene::Impl {
       for (const robots::VisualPart& part : robots::PartsOf(visual)) {
         std::uint8_t label = static_cast<std::uint8_t>(part.paper_link);
         if (label == 0) label = visual.name == "pedestal" ? kLabelPedestal : kLabelRobotOther;
-        robot.push_back(MakeInstance(part.triangles.empty() ? whole : Subset(whole, part.triangles),
+        // A primitive, or a mesh of one part, is the whole mesh: no copy.
+        const bool all = part.triangles.empty() || part.triangles.size() == whole.triangles.size();
+        robot.push_back(MakeInstance(all ? whole : Subset(whole, part.triangles),
                                      {label, Albedo(part.rgba)}, true));
         robot_visual.push_back(static_cast<int>(v));
       }

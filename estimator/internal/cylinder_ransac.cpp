@@ -4,16 +4,14 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
+
+#include "estimator/internal/wall_fit.h"
 
 namespace cylpose::estimator::fast {
 namespace {
 
-struct Model {
-  Eigen::Vector3d point, axis;  // axis unit
-  double radius{0};
-};
+using Model = Cone;  // a cylinder: slope 0
 
 // PCL's cylinder from two points and their normals: the axis is the common perpendicular of the
 // two normal lines, the radius the first point's distance from it.
@@ -44,64 +42,6 @@ bool IsInlier(const Model& m, const Eigen::Vector3f& p, const Eigen::Vector3f& n
   if (distance <= 0) return false;
   const double cosine = std::min(1.0, std::abs(n.cast<double>().dot(radial)) / distance);
   return w * std::acos(cosine) + euclid < threshold;
-}
-
-// Levenberg-Marquardt on sum (|radial_i| - r)^2 over the inliers, with the axis moved in its
-// normal plane and turned about two perpendicular directions (5 parameters, analytic Jacobian).
-Model Refine(const Model& start, const std::vector<Eigen::Vector3f>& points,
-             const std::vector<int>& inliers) {
-  Model m = start;
-  const auto cost = [&](const Model& model) {
-    double total = 0;
-    for (int i : inliers) {
-      const Eigen::Vector3d q = points[i].cast<double>() - model.point;
-      const double r = (q - q.dot(model.axis) * model.axis).norm() - model.radius;
-      total += r * r;
-    }
-    return total;
-  };
-  double current = cost(m), lambda = 1e-3;
-  for (int iteration = 0; iteration < 30; ++iteration) {
-    const Eigen::Vector3d u = m.axis.unitOrthogonal(), v = m.axis.cross(u);
-    Eigen::Matrix<double, 5, 5> H = Eigen::Matrix<double, 5, 5>::Zero();
-    Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
-    for (int i : inliers) {
-      const Eigen::Vector3d q = points[i].cast<double>() - m.point;
-      const double along = q.dot(m.axis);
-      const Eigen::Vector3d radial = q - along * m.axis;
-      const double distance = radial.norm();
-      if (distance <= 1e-12) continue;
-      const Eigen::Vector3d e = radial / distance;
-      Eigen::Matrix<double, 5, 1> J;
-      J << -e.dot(u), -e.dot(v), -along * e.dot(u), -along * e.dot(v), -1.0;
-      H += J * J.transpose();
-      g += J * (distance - m.radius);
-    }
-    bool improved = false;
-    for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
-      Eigen::Matrix<double, 5, 5> A = H;
-      A.diagonal() *= 1 + lambda;
-      const Eigen::Matrix<double, 5, 1> step = A.ldlt().solve(-g);
-      if (!step.allFinite()) return m;
-      Model next;
-      next.point = m.point + step[0] * u + step[1] * v;
-      next.axis = (m.axis + step[2] * u + step[3] * v).normalized();
-      next.radius = m.radius + step[4];
-      const double c = cost(next);
-      if (c < current) {
-        const bool converged = current - c < 1e-12 * (1 + current) || step.norm() < 1e-12;
-        m = next;
-        current = c;
-        lambda = std::max(1e-9, lambda / 10);
-        improved = true;
-        if (converged) return m;
-      } else {
-        lambda *= 10;
-      }
-    }
-    if (!improved) break;
-  }
-  return m;
 }
 
 std::uint64_t SplitMix64(std::uint64_t& state) {
@@ -170,7 +110,7 @@ CylinderFit FitCylinder(const std::vector<Eigen::Vector3f>& points,
   };
   std::vector<int> inliers = select(best);
   if (inliers.size() >= 5) {
-    const Model refined = Refine(best, points, inliers);
+    const Model refined = Refine(best, points, inliers, /*cone=*/false);
     if (refined.point.allFinite() && refined.axis.allFinite() && std::isfinite(refined.radius)) {
       best = refined;
       inliers = select(best);  // PCL re-selects the inliers of the refined model too

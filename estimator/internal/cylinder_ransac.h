@@ -1,9 +1,9 @@
 #pragma once
 // The fast implementation's cylinder fit: PCL's cylinder model (two points and their normals,
 // the same weighted inlier test as SACSegmentationFromNormals) found by RANSAC with adaptive
-// termination and hypotheses scored on a subsample, then refined by Gauss-Newton on the
-// point-to-surface distance over all inliers. PCL's fit (estimator/internal/pcl_stages.h) is its
-// oracle in the tests. Internal to estimator/.
+// termination and hypotheses scored on a subsample, then refined by Levenberg-Marquardt on the
+// point-to-surface distance over all inliers (wall_fit.h's Refine, the slope held at 0). PCL's fit
+// (estimator/internal/pcl_stages.h) is its oracle in the tests. Internal to estimator/.
 
 #include <cstdint>
 #include <vector>

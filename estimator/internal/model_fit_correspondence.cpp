@@ -70,7 +70,6 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   w->p_B.clear();
   w->eye_B.clear();
   w->visual.clear();
-  w->linear.clear();
   w->linear_p_G.clear();
   w->linear_n_G.clear();
   w->linear_d.clear();
@@ -78,7 +77,9 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   for (size_t i = 0; i < points.size(); i += stride) {
     const FitPoint& p = points[i];
     double d = 0, d_static = std::numeric_limits<double>::infinity();
-    const int v = Nearest(by_paint_[p.paint], X_GB, p.p_B, &d);
+    Sample sample;
+    const int v = Nearest(by_paint_[p.paint], X_GB, p.p_B, &d,
+                          std::numeric_limits<double>::infinity(), &sample);
     if (v < 0 || d > gate_m) continue;
     if (p.paint == kUnpainted && Nearest(static_visuals_, X_GB, p.p_B, &d_static, d) >= 0) {
       continue;
@@ -87,17 +88,10 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
     w->eye_B.push_back(p.eye_B);
     w->visual.push_back(v);
     ++w->paired[p.paint];
-    const bool mesh = visuals_[v].shape.type == robots::ShapeType::kMesh;
-    w->linear.push_back(mesh);
-    Eigen::Vector3d p_G = Eigen::Vector3d::Zero(), n_G = Eigen::Vector3d::Zero();
-    double d_G = 0;
-    if (mesh) {
-      p_G = X_GB[v] * p.p_B;
-      d_G = robots::SignedDistance(visuals_[v].shape, p_G, &n_G);
-    }
-    w->linear_p_G.push_back(p_G);
-    w->linear_n_G.push_back(n_G);
-    w->linear_d.push_back(d_G);
+    if (visuals_[v].shape.type != robots::ShapeType::kMesh) sample = {};  // a closed form's
+    w->linear_p_G.push_back(sample.p_G);
+    w->linear_n_G.push_back(sample.n_G);
+    w->linear_d.push_back(sample.d);
   }
 }
 

@@ -53,10 +53,8 @@ FitGeometry::FitGeometry(const robots::KinematicModel& m, ModelFitOptions o)
       f.box_half = box.sizes() / 2;
     }
     for (const robots::VisualPart& part : robots::PartsOf(mv.visual)) {
-      int paint = kUnpainted;
-      for (int c = 0; c < 3; ++c) {
-        if (part.paper_link == Number(kPaintedLinks[c])) paint = c;
-      }
+      int paint = PaintIndex(part.paper_link);
+      if (paint < 0) paint = kUnpainted;
       if (paint == kUnpainted && part.paper_link == 0) {
         const Eigen::Vector3d rgb = 255.0 * part.rgba.head<3>().cwiseMax(0.0).cwiseMin(1.0);
         paint = PaintClass(ClassifyColour(static_cast<std::uint8_t>(std::lround(rgb.x())),
@@ -84,7 +82,7 @@ FitGeometry::FitGeometry(const robots::KinematicModel& m, ModelFitOptions o)
       // How far the wrist's surfaces reach from joint 5's origin (on joint 4's axis, so q4 and
       // q5 keep the distance; q6 changes it by less than the gate added below).
       const Eigen::Isometry3d X_BG = X_BL0[f.link] * mv.visual.X_LG;
-      for (const Eigen::Vector3d& corner : robots::BoundsCorners(mv.visual)) {
+      for (const Eigen::Vector3d& corner : corners) {
         wrist_radius_m_ = std::max(wrist_radius_m_, (X_BG * corner - origin0[4]).norm());
       }
     }
@@ -131,7 +129,7 @@ void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::
   Eigen::Vector3d n_G;
   for (size_t i = 0; i < p_B.size(); ++i) {
     const int v = visual[i];
-    if (linearised && linearised->linear[i]) {
+    if (linearised && visuals_[v].shape.type == robots::ShapeType::kMesh) {
       n_G = linearised->linear_n_G[i];
       r->d[i] = linearised->linear_d[i] + n_G.dot(X_GB[v] * p_B[i] - linearised->linear_p_G[i]);
     } else {

@@ -67,8 +67,8 @@ struct Workspace {
   std::vector<int> visual;       // each paired point's surface
   // For a paired point on a mesh visual, its distance linearised at the pairing's posture (the
   // sample's value, normal and point in G): Distances with the workspace uses d + n . (p - p0)
-  // instead of sampling the field again, the point-to-plane step of ICP. Re-made by every Pair.
-  std::vector<char> linear;  // whether point i has one
+  // instead of sampling the field again, the point-to-plane step of ICP. Re-made by every Pair;
+  // zero for points on primitives, whose closed forms are evaluated exactly.
   std::vector<Eigen::Vector3d> linear_p_G, linear_n_G;
   std::vector<double> linear_d;
   std::array<int, 4> paired{};  // by the last Pair(), per paint
@@ -116,10 +116,16 @@ class FitGeometry {
   }
   // The nearest visual among `candidates` and |distance| to it, if nearer than `bound`; -1 (and
   // *abs_distance = bound) if none. A visual whose bounding box is no nearer than the best so
-  // far is not sampled: its surface lies inside the box, so it cannot be nearer either.
+  // far is not sampled: its surface lies inside the box, so it cannot be nearer either. With
+  // `best_sample`, the nearest one's sample: the point in its G, the signed distance, the normal.
+  struct Sample {
+    Eigen::Vector3d p_G{Eigen::Vector3d::Zero()}, n_G{Eigen::Vector3d::Zero()};
+    double d{0};
+  };
   int Nearest(const std::vector<int>& candidates, const std::vector<Eigen::Isometry3d>& X_GB,
               const Eigen::Vector3d& p_B, double* abs_distance,
-              double bound = std::numeric_limits<double>::infinity()) const {
+              double bound = std::numeric_limits<double>::infinity(),
+              Sample* best_sample = nullptr) const {
     int best = -1;
     *abs_distance = bound;
     Eigen::Vector3d n;
@@ -129,10 +135,12 @@ class FitGeometry {
       if (((p_G - f.box_centre).cwiseAbs() - f.box_half).cwiseMax(0.0).norm() >= *abs_distance) {
         continue;
       }
-      const double d = std::abs(robots::SignedDistance(f.shape, p_G, &n));
+      const double signed_d = robots::SignedDistance(f.shape, p_G, &n);
+      const double d = std::abs(signed_d);
       if (d < *abs_distance) {
         *abs_distance = d;
         best = v;
+        if (best_sample) *best_sample = {p_G, n, signed_d};
       }
     }
     return best;

@@ -10,23 +10,14 @@
 namespace cylpose::estimator {
 namespace {
 
-struct Cone {
-  Eigen::Vector3d point,
-      axis;  // axis unit; the radius is radius + slope t at t = (p - point) . axis
-  double radius{0}, slope{0};
-
-  double Residual(const Eigen::Vector3f& p) const {
-    const Eigen::Vector3d q = p.cast<double>() - point;
-    const double t = q.dot(axis);
-    return (q - t * axis).norm() - (radius + slope * t);
-  }
-};
-
 // Levenberg-Marquardt on sum f_i^2, f = |radial| - (r + s t): the axis moved in its normal
-// plane (2) and turned (2), the radius and, for a cone, the slope (analytic Jacobian).
-Cone Refine(Cone m, const std::vector<Eigen::Vector3f>& points, const std::vector<int>& kept,
-            bool cone) {
-  using Vec6 = Eigen::Matrix<double, 6, 1>;
+// plane (2) and turned (2), the radius and, for a cone (kCone), the slope (analytic Jacobian).
+// Without the slope the problem is the cylinder's 5 parameters, solved as such.
+template <bool kCone>
+Cone RefineTemplate(Cone m, const std::vector<Eigen::Vector3f>& points,
+                    const std::vector<int>& kept) {
+  constexpr int kN = kCone ? 6 : 5;
+  using Vec = Eigen::Matrix<double, kN, 1>;
   const auto cost = [&](const Cone& c) {
     double total = 0;
     for (int i : kept) total += std::pow(c.Residual(points[i]), 2);
@@ -35,8 +26,8 @@ Cone Refine(Cone m, const std::vector<Eigen::Vector3f>& points, const std::vecto
   double current = cost(m), lambda = 1e-3;
   for (int iteration = 0; iteration < 30; ++iteration) {
     const Eigen::Vector3d u = m.axis.unitOrthogonal(), v = m.axis.cross(u);
-    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-    Vec6 g = Vec6::Zero();
+    Eigen::Matrix<double, kN, kN> H = Eigen::Matrix<double, kN, kN>::Zero();
+    Vec g = Vec::Zero();
     for (int i : kept) {
       const Eigen::Vector3d q = points[i].cast<double>() - m.point;
       const double t = q.dot(m.axis);
@@ -45,24 +36,24 @@ Cone Refine(Cone m, const std::vector<Eigen::Vector3f>& points, const std::vecto
       if (distance <= 1e-12) continue;
       const Eigen::Vector3d e = radial / distance;
       // Turning the axis by a u changes t by a (q . u) and |radial| by -a t (e . u).
-      Vec6 J;
-      J << -e.dot(u), -e.dot(v), -t * e.dot(u) - m.slope * q.dot(u),
-          -t * e.dot(v) - m.slope * q.dot(v), -1.0, cone ? -t : 0.0;
+      Vec J;
+      J.template head<5>() << -e.dot(u), -e.dot(v), -t * e.dot(u) - m.slope * q.dot(u),
+          -t * e.dot(v) - m.slope * q.dot(v), -1.0;
+      if constexpr (kCone) J[5] = -t;
       H += J * J.transpose();
       g += J * (distance - (m.radius + m.slope * t));
     }
-    if (!cone) H(5, 5) = 1;  // the slope held at 0
     bool improved = false;
     for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
-      Eigen::Matrix<double, 6, 6> A = H;
+      Eigen::Matrix<double, kN, kN> A = H;
       A.diagonal() *= 1 + lambda;
-      const Vec6 step = A.ldlt().solve(-g);
+      const Vec step = A.ldlt().solve(-g);
       if (!step.allFinite()) return m;
       Cone next = m;
       next.point = m.point + step[0] * u + step[1] * v;
       next.axis = (m.axis + step[2] * u + step[3] * v).normalized();
       next.radius = m.radius + step[4];
-      next.slope = cone ? m.slope + step[5] : 0.0;
+      if constexpr (kCone) next.slope = m.slope + step[5];
       const double c = cost(next);
       if (c < current) {
         const bool converged = current - c < 1e-12 * (1 + current) || step.norm() < 1e-12;
@@ -81,6 +72,22 @@ Cone Refine(Cone m, const std::vector<Eigen::Vector3f>& points, const std::vecto
 }
 
 }  // namespace
+
+double Cone::Residual(const Eigen::Vector3f& p) const {
+  const Eigen::Vector3d q = p.cast<double>() - point;
+  const double t = q.dot(axis);
+  return (q - t * axis).norm() - (radius + slope * t);
+}
+
+Cone Refine(const Cone& start, const std::vector<Eigen::Vector3f>& points,
+            const std::vector<int>& kept, bool cone) {
+  if (!cone) {
+    Cone cylinder = start;
+    cylinder.slope = 0;
+    return RefineTemplate<false>(cylinder, points, kept);
+  }
+  return RefineTemplate<true>(start, points, kept);
+}
 
 CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const CylinderFit& start,
                       const WallFitOptions& options) {

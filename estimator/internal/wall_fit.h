@@ -24,6 +24,21 @@ struct WallFitOptions {
   int min_points{20};  // fewer kept: the RANSAC fit is returned as it was
 };
 
+// A cone about an axis: radius + slope t at t = (p - point) . axis; slope 0 is a cylinder.
+struct Cone {
+  Eigen::Vector3d point{Eigen::Vector3d::Zero()}, axis{Eigen::Vector3d::UnitZ()};  // axis unit
+  double radius{0}, slope{0};
+
+  // Distance from the axis minus the radius there.
+  double Residual(const Eigen::Vector3f& p) const;
+};
+
+// Levenberg-Marquardt on the squared residuals of points[kept]: the axis moved and turned, the
+// radius and, with `cone`, the slope (else held at 0). Also the RANSAC fit's refinement
+// (estimator/internal/cylinder_ransac.cpp).
+Cone Refine(const Cone& start, const std::vector<Eigen::Vector3f>& points,
+            const std::vector<int>& kept, bool cone);
+
 // `start` refitted to the wall among `points` (the whole cluster); `start` itself when it is
 // invalid or too few points stay.
 CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const CylinderFit& start,
