@@ -78,9 +78,8 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
     const FitPoint& p = points[i];
     double d = 0, d_static = std::numeric_limits<double>::infinity();
     Sample sample;
-    const int v = Nearest(by_paint_[p.paint], X_GB, p.p_B, &d,
-                          std::numeric_limits<double>::infinity(), &sample);
-    if (v < 0 || d > gate_m) continue;
+    const int v = Nearest(by_paint_[p.paint], X_GB, p.p_B, &d, gate_m, &sample);
+    if (v < 0) continue;  // none within the gate
     if (p.paint == kUnpainted && Nearest(static_visuals_, X_GB, p.p_B, &d_static, d) >= 0) {
       continue;
     }

@@ -105,7 +105,11 @@ void FitGeometry::Sigmas(const Workspace& w, const Eigen::VectorXd& q, Residuals
   Eigen::Vector3d n_G;
   for (size_t i = 0; i < w.p_B.size(); ++i) {
     const int v = w.visual[i];
-    Distance(v, X_GB, w.p_B[i], &n_G);
+    if (visuals_[v].shape.type == robots::ShapeType::kMesh) {
+      n_G = w.linear_n_G[i];  // the pairing's sample: a mesh's normal is not sampled twice
+    } else {
+      Distance(v, X_GB, w.p_B[i], &n_G);
+    }
     r->sigma[i] = NormalSigma(w.p_B[i], w.eye_B[i], X_GB[v].linear().transpose() * n_G);
   }
 }

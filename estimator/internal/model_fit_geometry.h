@@ -157,8 +157,9 @@ class FitGeometry {
     const double lateral = options_.lateral_sigma_rad * range;
     return std::sqrt(axial * axial * c * c + lateral * lateral * (1 - c * c));
   }
-  // Each paired point's noise sigma along its surface's normal at q into r->sigma. Computed
-  // once per gate: the weights stay fixed while Levenberg-Marquardt iterates.
+  // Each paired point's noise sigma along its surface's normal at q into r->sigma; on a mesh
+  // visual, along the normal its last Pair sampled (the linearisation's). Computed once per
+  // gate: the weights stay fixed while Levenberg-Marquardt iterates.
   void Sigmas(const Workspace& w, const Eigen::VectorXd& q, Residuals* r) const;
   // The signed distance of each point to its visual at q and, with `jacobian`, the derivatives
   // (row-major, points x joints) into r.

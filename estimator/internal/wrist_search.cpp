@@ -50,9 +50,10 @@ std::vector<Eigen::VectorXd> FitGeometry::SearchWrist(const std::vector<FitPoint
       const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(cell(a, b)));
       double sum = 0;
       for (size_t i = 0; i < near.size(); i += stride) {
+        // Bounded by the cap: a visual whose box is beyond it is not sampled (d = cap then).
         double d = 0;
-        Nearest(wrist_visuals_, X_GB, near[i].p_B, &d);
-        sum += std::min(d, cap) * std::min(d, cap);
+        Nearest(wrist_visuals_, X_GB, near[i].p_B, &d, cap);
+        sum += d * d;
       }
       cost[a * n5 + b] = sum;
     }
