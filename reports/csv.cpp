@@ -227,7 +227,7 @@ std::string EstimatesCsvHeader(int num_joints) {
     h += JointColumns(4, kMaxJoints, "est_deg") + JointColumns(4, kMaxJoints, "status") +
          JointColumns(1, kMaxJoints, "sigma_deg");
   }
-  return h;
+  return h + ",note";
 }
 
 std::string EstimatesCsvRow(int frame, const JointEstimate& e) {
@@ -237,7 +237,14 @@ std::string EstimatesCsvRow(int frame, const JointEstimate& e) {
   if (e.num_joints > kPaperJoints) {
     line += EstimateFields(e, kPaperJoints, kMaxJoints) + SigmaFields(e);
   }
-  return line;
+  // Why a joint is unmeasurable (or a warning), as one field: no quoting, so the separators
+  // a note may hold become '; ' and ' '.
+  std::string note = e.note;
+  for (char& c : note) {
+    if (c == ',') c = ';';
+    if (c == '\n' || c == '\r' || c == '"') c = c == '"' ? '\'' : ' ';
+  }
+  return line + "," + note;
 }
 
 ErrorRow MakeErrorRow(int frame, const std::string& method, const JointDeg& truth,

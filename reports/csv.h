@@ -24,7 +24,8 @@ std::map<int, JointDeg> ReadTruth(const std::filesystem::path& frames_csv);
 std::map<int, JointEstimate> ReadEstimates(const std::filesystem::path& estimates_csv);
 
 // estimates.csv (DESIGN.md section 5, then each cluster's points after filtering; for a method
-// of more joints, then q4..q6's estimate and status; then each joint's sigma_deg): the header
+// of more joints, then q4..q6's estimate and status; then each joint's sigma_deg; last the
+// estimator's note, why a joint is unmeasurable, commas written as semicolons): the header
 // line for a method of `num_joints` joints and one frame's row, each without the newline; an
 // unmeasurable joint is an empty field.
 std::string EstimatesCsvHeader(int num_joints = kPaperJoints);

@@ -61,9 +61,10 @@ TEST(CliEstimate, AgreesWithTheInMemoryEstimateOfTheSameFrames) {
   const auto rows = ReadCsv(dir / "estimates.csv");
   ASSERT_EQ(rows.size(), 6u);
   EXPECT_EQ(rows[0][0], "frame");
-  EXPECT_THAT(rows[0], ::testing::ElementsAre("frame", "q1_est_deg", "q2_est_deg", "q3_est_deg",
-                                              "q1_status", "q2_status", "q3_status", "ms",
-                                              "link2_points", "link3_points", "link5_points"));
+  EXPECT_THAT(rows[0],
+              ::testing::ElementsAre("frame", "q1_est_deg", "q2_est_deg", "q3_est_deg", "q1_status",
+                                     "q2_status", "q3_status", "ms", "link2_points", "link3_points",
+                                     "link5_points", "note"));
   for (int f = 0; f < 5; ++f) {
     const auto& row = rows[f + 1];
     EXPECT_EQ(row[0], std::to_string(f));
@@ -91,10 +92,10 @@ TEST(CliEstimate, ModelFitWritesSixJointsAndScoreReadsThem) {
   const auto rows = ReadCsv(dir / "estimates.csv");
   ASSERT_EQ(rows.size(), 6u);
   const std::vector<std::string> tail(rows[0].begin() + 11, rows[0].end());
-  EXPECT_THAT(
-      tail, ::testing::ElementsAre("q4_est_deg", "q5_est_deg", "q6_est_deg", "q4_status",
-                                   "q5_status", "q6_status", "q1_sigma_deg", "q2_sigma_deg",
-                                   "q3_sigma_deg", "q4_sigma_deg", "q5_sigma_deg", "q6_sigma_deg"));
+  EXPECT_THAT(tail, ::testing::ElementsAre("q4_est_deg", "q5_est_deg", "q6_est_deg", "q4_status",
+                                           "q5_status", "q6_status", "q1_sigma_deg", "q2_sigma_deg",
+                                           "q3_sigma_deg", "q4_sigma_deg", "q5_sigma_deg",
+                                           "q6_sigma_deg", "note"));
   // The in-memory fit of the frames as read back from the dataset.
   static const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
   const estimator::MethodEstimator fit(estimator::Method::kModelFit,
@@ -116,6 +117,11 @@ TEST(CliEstimate, ModelFitWritesSixJointsAndScoreReadsThem) {
       }
     }
     EXPECT_EQ(row[16], "unmeasurable");  // q6: the wrist-3 cylinder turns about its own axis
+    // The note says why, as the fit did (its commas written as semicolons).
+    std::string note = e.note;
+    std::replace(note.begin(), note.end(), ',', ';');
+    EXPECT_EQ(row[23], note) << "frame " << f;
+    EXPECT_NE(row[23].find("q6"), std::string::npos) << row[23];
   }
   run = Cylpose("score " + (dir / "data").string() + " " + (dir / "estimates.csv").string() +
                     " --method model_fit --out " + (dir / "score").string(),
