@@ -2,6 +2,7 @@
 // call one harness function, map the outcome to an exit code (0 ok, 1 a gate failed, 2 bad input
 // or usage: one line on stderr naming the file and field, 128 + the signal when interrupted).
 
+#include <cstdio>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
@@ -10,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/files.h"
+#include "harness/calibrate.h"
 #include "harness/estimate.h"
 #include "harness/evaluate.h"
 #include "harness/render.h"
@@ -74,6 +76,7 @@ int Finish(const harness::EstimateOutcome& outcome) {
 // What the command line collects before it knows which subcommand runs.
 struct Arguments {
   std::string path, out, method{"proposed"}, impl{"fast"}, robot, methods, shard, estimates;
+  std::string frame_list, joints, cameras;
   std::string estimate_out{"estimates.csv"}, score_method{"candidate"};
   std::vector<std::string> dirs;
   int frames{0}, threads{2};
@@ -88,7 +91,23 @@ int Run(const std::string& command, const Arguments& a) {
     o.out = a.estimate_out;
     o.skip_bad_frames = a.skip_bad_frames;
     o.robot_urdf = a.robot;
+    o.cameras_json = a.cameras;
     return Finish(harness::EstimateDataset(a.path, o));
+  }
+  if (command == "calibrate") {
+    harness::CalibrateOptions o;
+    o.out = a.out;
+    o.frames = a.frame_list;
+    o.joints_csv = a.joints;
+    o.robot_urdf = a.robot;
+    for (const estimator::CameraCalibration& c : harness::CalibrateDataset(a.path, o)) {
+      std::printf(
+          "%s: corrected by %.3f deg, %.2f mm; %d points of %d frames, residual RMS %.2f mm; "
+          "sigma %.4f deg, %.3f mm\n",
+          c.camera.c_str(), c.Rotation_deg(), c.Translation_mm(), c.points, c.frames,
+          c.residual_rms_mm, c.sigma_rotation_deg.maxCoeff(), c.sigma_translation_mm.maxCoeff());
+    }
+    return kExitOk;
   }
   if (command == "render") {
     harness::RenderOptions o;
@@ -151,9 +170,24 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   estimate->add_option("--impl", a.impl, "fast or pcl_reference (PCL's stock classes)")
       ->capture_default_str();
+  estimate->add_option("--cameras", a.cameras,
+                       "cameras.json to use instead of the dataset's (one from `calibrate`)");
   estimate->add_flag("--skip-bad-frames", a.skip_bad_frames,
                      "Skip (and name) frames whose clouds are missing or unreadable instead of "
                      "failing");
+
+  CLI::App* calibrate = app.add_subcommand(
+      "calibrate",
+      "Calibrate a dataset's cameras with the robot as the target, from frames of known joint "
+      "angles, into a cameras.json");
+  calibrate->add_option("DATASET", a.path, "Dataset directory (cameras.json: the start)")
+      ->required();
+  calibrate->add_option("--out", a.out, "cameras.json to write")->required();
+  calibrate->add_option("--frames", a.frame_list, "Frames to use, e.g. 0,4,10-19 (default: all)");
+  calibrate->add_option("--joints", a.joints,
+                        "CSV of each frame's joint angles, frame,q1_deg..q6_deg (default: the "
+                        "dataset's frames.csv)");
+  calibrate->add_option("--robot", a.robot, "URDF of the robot (default: the shipped UR5)");
 
   CLI::App* render =
       app.add_subcommand("render", "Render a scenario's frames into a dataset directory");

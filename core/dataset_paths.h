@@ -4,6 +4,7 @@
 //
 //   cameras.json                        the rig (nominal when the scenario injects calibration
 //                                       error)
+//   cameras_true.json                   the rig that rendered, when that is not the nominal
 //   frames.csv                          truth: q1_deg.., visible points and fractions
 //   frames/NNNNNN/<camera>.pcd          organized XYZRGB, camera frame, NaN where invalid
 //   frames/NNNNNN/<camera>_depth.png    uint16 millimetres
@@ -24,6 +25,9 @@ struct DatasetPaths {
   explicit DatasetPaths(std::filesystem::path dataset_dir) : dir(std::move(dataset_dir)) {}
 
   std::filesystem::path cameras_json() const { return dir / "cameras.json"; }
+  // The rig that really rendered, when a scenario injects calibration error (never read by
+  // the estimators: a recording has no such file).
+  std::filesystem::path true_cameras_json() const { return dir / "cameras_true.json"; }
   std::filesystem::path frames_csv() const { return dir / "frames.csv"; }
   std::filesystem::path frames_dir() const { return dir / "frames"; }
   std::filesystem::path frame_dir(int frame) const { return frames_dir() / FrameFolderName(frame); }

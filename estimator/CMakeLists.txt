@@ -1,5 +1,5 @@
 cylpose_library(estimator
-  SOURCES estimator.cpp model_fit.cpp dataset.cpp
+  SOURCES estimator.cpp model_fit.cpp dataset.cpp calibrate.cpp
           internal/model_fit_geometry.cpp internal/model_fit_correspondence.cpp
           internal/model_fit_problem.cpp internal/wrist_search.cpp internal/model_fit_verdict.cpp
           internal/pcl_stages.cpp internal/fast_stages.cpp internal/cylinder_ransac.cpp

@@ -49,11 +49,11 @@ int Integer(const json& object, const char* key, const std::string& source,
 
 }  // namespace
 
-Dataset OpenDataset(const fs::path& dir) {
+Dataset OpenDataset(const fs::path& dir, const fs::path& cameras_json) {
   Dataset dataset;
   dataset.dir = dir;
   const DatasetPaths paths(dir);
-  const fs::path path = paths.cameras_json();
+  const fs::path path = cameras_json.empty() ? paths.cameras_json() : cameras_json;
   const std::string source = path.string();
   std::error_code error;
   if (!fs::is_directory(dir, error)) throw InputError(dir.string(), "", "not a dataset directory");

@@ -26,7 +26,9 @@ struct Dataset {
 // Reads and validates cameras.json and lists the frames. InputError naming the file and field
 // for anything malformed: missing keys, wrong types, non-finite numbers, duplicate names, a
 // pose that is not rigid.
-Dataset OpenDataset(const std::filesystem::path& dir);
+// With `cameras_json`, that file instead of the dataset's (a rig from `cylpose calibrate`).
+Dataset OpenDataset(const std::filesystem::path& dir,
+                    const std::filesystem::path& cameras_json = {});
 
 // One frame's observation: every camera's cloud, with the dataset's intrinsics and poses.
 // InputError naming the file when a cloud is missing, unreadable or not the camera's size.

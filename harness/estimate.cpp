@@ -28,7 +28,7 @@ EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
         options.robot_urdf.empty() ? robots::ShippedUrdfPath("ur5") : options.robot_urdf));
   }
   const estimator::MethodEstimator estimator(options.method, options.implementation, model.get());
-  const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir);
+  const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir, options.cameras_json);
   std::ostringstream csv;
   csv << reports::EstimatesCsvHeader(estimator::NumJoints(options.method)) << "\n";
   EstimateOutcome out;

@@ -20,6 +20,9 @@ struct EstimateOptions {
   // The robot model_fit fits and whose dimensions the paper's methods use; empty: the shipped
   // UR5.
   std::filesystem::path robot_urdf;
+  // The rig to use instead of the dataset's cameras.json (one written by `calibrate`); empty:
+  // the dataset's.
+  std::filesystem::path cameras_json;
 };
 
 struct EstimateOutcome {

@@ -16,7 +16,8 @@ RunStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions
   status.total = FramesToRun(scenario, options.max_frames);
   simulator::DatasetWriter writer(options.out_dir, sim.nominal_rig(), model.num_joints(),
                                   options.resume ? simulator::DatasetWriter::Mode::kResume
-                                                 : simulator::DatasetWriter::Mode::kNew);
+                                                 : simulator::DatasetWriter::Mode::kNew,
+                                  &sim.true_rig());
   InstallInterruptHandlers();
   const Progress progress(status.total);
   simulator::RenderedFrame frame;

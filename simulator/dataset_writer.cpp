@@ -54,11 +54,15 @@ std::string CamerasJson(const Rig& rig) {
 }
 
 DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int joint_count,
-                             Mode mode)
-    : paths_(dir), rig_(nominal_rig), joint_count_(joint_count) {
+                             Mode mode, const Rig* true_rig)
+    : paths_(dir),
+      rig_(nominal_rig),
+      true_cameras_(true_rig ? CamerasJson(*true_rig) : ""),
+      joint_count_(joint_count) {
   const fs::path cameras_json = paths_.cameras_json(), frames_csv = paths_.frames_csv(),
-                 frames = paths_.frames_dir();
+                 frames = paths_.frames_dir(), true_json = paths_.true_cameras_json();
   const std::string cameras = CamerasJson(rig_);
+  if (true_cameras_ == cameras) true_cameras_.clear();  // no error injected: one file
   const bool exists = fs::exists(cameras_json) || fs::exists(frames_csv) ||
                       (fs::exists(frames) && !fs::is_empty(frames));
   if (exists && mode == Mode::kNew) {
@@ -66,7 +70,8 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int jo
                      "already holds a dataset; --resume completes it, or remove it first");
   }
   if (exists) {
-    if (ReadFileBytes(cameras_json) != cameras) {
+    if (ReadFileBytes(cameras_json) != cameras ||
+        (fs::exists(true_json) ? ReadFileBytes(true_json) : "") != true_cameras_) {
       throw InputError(cameras_json.string(), "",
                        "is not the scenario's rig; not resuming into another dataset");
     }
@@ -102,6 +107,7 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int jo
   }
   fs::create_directories(frames);
   WriteFileAtomically(cameras_json, cameras);
+  if (!true_cameras_.empty()) WriteFileAtomically(true_json, true_cameras_);
 }
 
 std::string DatasetWriter::FramesCsvHeader(int joint_count) {

@@ -1,6 +1,7 @@
 #pragma once
 // Writes a dataset directory (DESIGN.md section 5):
 //   cameras.json                       nominal intrinsics and X_BC of every camera
+//   cameras_true.json                  the rig that rendered, when it is not the nominal one
 //   frames.csv                         truth per frame, sorted by frame
 //   frames/NNNNNN/<camera>.pcd         organized XYZRGB, camera frame, binary_compressed
 //   frames/NNNNNN/<camera>_depth.png   uint16 millimetres
@@ -33,8 +34,10 @@ class DatasetWriter {
   // number of q*_deg columns in frames.csv (6 for the UR5). Resuming, cameras.json and
   // frames.csv's header must be what this rig and joint count write (InputError otherwise);
   // finished frames are kept (Finished()), the rest of an interrupted write is removed.
+  // With `true_rig` (the rig that really renders, when the scenario injects calibration error),
+  // cameras_true.json too; resuming, it must match as cameras.json must.
   DatasetWriter(const std::filesystem::path& dir, const Rig& nominal_rig, int joint_count,
-                Mode mode = Mode::kNew);
+                Mode mode = Mode::kNew, const Rig* true_rig = nullptr);
 
   bool Finished(int frame) const { return rows_.count(frame) > 0; }
   int finished_count() const { return static_cast<int>(rows_.size()); }
@@ -48,6 +51,7 @@ class DatasetWriter {
  private:
   DatasetPaths paths_;
   Rig rig_;
+  std::string true_cameras_;  // cameras_true.json's text, empty without one
   int joint_count_;
   std::map<int, std::string> rows_;  // frames.csv rows of the finished frames
 };

@@ -70,6 +70,9 @@ FitGeometry::FitGeometry(const robots::KinematicModel& m, ModelFitOptions o)
     }
     visuals_.push_back(f);
     if (!f.shape.has_distance()) continue;
+    for (int paint = 0; paint < 4; ++paint) {
+      if (f.paints[paint]) of_paint_[paint].push_back(static_cast<int>(v));
+    }
     if (f.moved) {
       for (int paint = 0; paint < 4; ++paint) {
         if (f.paints[paint]) by_paint_[paint].push_back(static_cast<int>(v));

@@ -104,6 +104,9 @@ class FitGeometry {
   const robots::KinematicModel& model() const { return model_; }
   const ModelFitOptions& options() const { return options_; }
   int num_visuals() const { return static_cast<int>(visuals_.size()); }
+  // Every visual with a distance that carries paint class `paint`, moved or static: a
+  // calibration pairs the pedestal's points too (estimator/calibrate.h).
+  const std::vector<int>& SurfacesOfPaint(int paint) const { return of_paint_[paint]; }
   Eigen::VectorXd Clamp(Eigen::VectorXd q) const { return q.cwiseMax(lower_).cwiseMin(upper_); }
 
   // --- model_fit_geometry.cpp
@@ -235,8 +238,9 @@ class FitGeometry {
   std::vector<FitVisual> visuals_;            // indexed like the model's visuals
   std::array<std::vector<int>, 4> by_paint_;  // moved visuals of each paint class
   std::vector<int> static_visuals_;
-  std::vector<int> wrist_visuals_;  // moved by joint 4
-  double wrist_radius_m_{0};        // their reach from joint 5's origin, plus the first gate
+  std::array<std::vector<int>, 4> of_paint_;  // moved and static visuals of each paint class
+  std::vector<int> wrist_visuals_;            // moved by joint 4
+  double wrist_radius_m_{0};  // their reach from joint 5's origin, plus the first gate
   Eigen::VectorXd lower_, upper_;
 };
 

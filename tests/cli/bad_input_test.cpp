@@ -1,7 +1,7 @@
 // Bad input through the command line, one table across every reader: URDF, scenario YAML,
-// cameras.json, frames.csv, PCD and estimates CSV. Each case changes one file of an otherwise
-// valid setup; the command must exit 2 with exactly one line on stderr naming the file and the
-// field (or line), and write nothing.
+// cameras.json, frames.csv, PCD and estimates CSV, and calibrate's own refusals. Each case changes
+// one file of an otherwise valid setup; the command must exit 2 with exactly one line on stderr
+// naming the file and the field (or line), and write nothing.
 #include <algorithm>
 #include <fstream>
 #include <map>
@@ -78,6 +78,7 @@ std::ostream& operator<<(std::ostream& os, const BadInput& b) { return os << b.n
 const std::string kEstimate = "estimate {dir}/data --out {out}";
 const std::string kScore = "score {dir}/data {dir}/estimates.csv --out {out}";
 const std::string kEvaluate = "evaluate {dir}/s.yaml --out {out}";
+const std::string kCalibrate = "calibrate {dir}/data --out {out}";
 
 std::vector<BadInput> Cases() {
   const std::string I = "[1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]";
@@ -203,6 +204,21 @@ std::vector<BadInput> Cases() {
        kEvaluate, "s.yaml:2: postures[0].random.count"},
       {"scenario_include_missing", "s.yaml", "include: nowhere.yaml\n", kEvaluate,
        "nowhere.yaml: file not found"},
+      // calibrate: frames without truth, a frame list the dataset does not hold, a camera that
+      // sees no robot (the setup's twelve points float 1.5 m in front of it)
+      {"calibrate_without_truth", "data/frames.csv", "<delete>", kCalibrate,
+       "frames.csv: file not found: calibration needs each frame's joint angles"},
+      {"calibrate_truth_without_the_wrist", "data/frames.csv",
+       "frame,q1_deg,q2_deg,q3_deg\n0,10,-90,0\n", kCalibrate,
+       "frames.csv: q4_deg: frame 0: calibration needs every joint's angle"},
+      {"calibrate_frame_not_in_dataset", "", "", kCalibrate + " --frames 0,5",
+       "data: --frames: frame 5 is not in the dataset"},
+      {"calibrate_frames_backwards", "", "", kCalibrate + " --frames 3-1",
+       "--frames: range '3-1' runs backwards"},
+      {"calibrate_frames_not_numbers", "", "", kCalibrate + " --frames 0,x",
+       "--frames: 'x' is not a frame number"},
+      {"calibrate_camera_sees_no_robot", "", "", kCalibrate,
+       "cameras.json: camera 'c': sees no robot"},
       {"threads_zero", "", "", "evaluate {dir}/s.yaml --threads 0 --out {out}",
        "--threads: must be >= 1"},
   };

@@ -6,6 +6,10 @@
 
 #include "core/dataset_paths.h"
 #include "core/error.h"
+#include "core/files.h"
+#include "harness/scenario_frames.h"
+#include "simulator/dataset_writer.h"
+#include "simulator/rig.h"
 #include "tests/support/temp_dir.h"
 
 namespace cylpose::harness {
@@ -38,6 +42,33 @@ TEST(RenderDataset, WritesTheFirstFramesAndRefusesToOverwriteWithoutResume) {
   EXPECT_EQ(RenderDataset(Smoke(), o).done, 3);
   EXPECT_EQ(fs::last_write_time(paths.cloud(0, "camera1")), written);
   EXPECT_TRUE(fs::exists(paths.cloud(2, "camera1")));
+}
+
+// cameras.json is the nominal rig (what the calibration claims), cameras_true.json the one that
+// rendered: the nominal perturbed by the scenario's error and seed. Without error, no second file.
+TEST(RenderDataset, WritesTheTrueRigBesideTheNominalWhenCalibrationErrorIsInjected) {
+  scenarios::Scenario s = Smoke();
+  RenderOptions o;
+  o.max_frames = 1;
+  o.threads = 1;
+  o.out_dir = testing::TestDir() / "exact";
+  RenderDataset(s, o);
+  EXPECT_TRUE(fs::exists(DatasetPaths(o.out_dir).cameras_json()));
+  EXPECT_FALSE(fs::exists(DatasetPaths(o.out_dir).true_cameras_json()));
+
+  s.calibration_error = {1.0, 0.01};
+  o.out_dir = testing::TestDir() / "perturbed";
+  RenderDataset(s, o);
+  const DatasetPaths paths(o.out_dir);
+  const simulator::Rig truth =
+      simulator::PerturbRig(s.rig, s.calibration_error, SimulatorOptionsFor(s, 1).seed);
+  EXPECT_EQ(ReadFileBytes(paths.cameras_json()), simulator::CamerasJson(s.rig));
+  EXPECT_EQ(ReadFileBytes(paths.true_cameras_json()), simulator::CamerasJson(truth));
+  EXPECT_NE(simulator::CamerasJson(truth), simulator::CamerasJson(s.rig));
+  // Resuming checks the true rig too: another error is another dataset.
+  o.resume = true;
+  s.calibration_error = {2.0, 0.01};
+  EXPECT_THROW(RenderDataset(s, o), InputError);
 }
 
 }  // namespace
