@@ -1,0 +1,44 @@
+#pragma once
+// One camera's pose from its points on the posed robot: Gauss-Newton on a 6-DoF correction (a
+// rotation about the camera's centre and a translation), re-pairing each point with the
+// nearest surface of its paint (static visuals included) every iteration, Huber-weighted
+// signed distances in depth-noise sigmas. `calibrate`'s solver (many frames, known joints);
+// model_fit's per-frame camera refinement (issue 18) is not built on it yet: see README.
+// Internal to estimator/.
+
+#include <limits>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "estimator/internal/model_fit_geometry.h"
+
+namespace cylpose::estimator::model_fit {
+
+struct CameraPoint {
+  Eigen::Vector3d p_C;  // in the camera's frame
+  int frame{0};         // index into the X_GB list
+  int paint{kUnpainted};
+};
+
+struct CameraFitOptions {
+  std::vector<double> gates_m;
+  int iterations_per_gate{8};
+  double huber_sigmas{2.0};
+  int min_points{6};
+};
+
+struct CameraFit {
+  Eigen::Isometry3d X_BC{Eigen::Isometry3d::Identity()};
+  int paired{0};             // at the last gate
+  double residual_rms_m{0};  // of the paired points inside the Huber threshold
+  Eigen::Matrix<double, 6, 6> covariance{Eigen::Matrix<double, 6, 6>::Constant(
+      std::numeric_limits<double>::infinity())};  // (rotation, translation), rad and m
+};
+
+// From X_BC_start, the pose that best explains `points` at frames' X_GB.
+CameraFit FitCameraPose(const FitGeometry& geometry, const std::vector<CameraPoint>& points,
+                        const std::vector<std::vector<Eigen::Isometry3d>>& X_GB,
+                        const Eigen::Isometry3d& X_BC_start, const CameraFitOptions& options);
+
+}  // namespace cylpose::estimator::model_fit
