@@ -2,7 +2,9 @@
 // call one harness function, map the outcome to an exit code (0 ok, 1 a gate failed, 2 bad input
 // or usage: one line on stderr naming the file and field, 128 + the signal when interrupted).
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
@@ -76,7 +78,8 @@ int Finish(const harness::EstimateOutcome& outcome) {
 // What the command line collects before it knows which subcommand runs.
 struct Arguments {
   std::string path, out, method{"proposed"}, impl{"fast"}, robot, methods, shard, estimates;
-  std::string frame_list, joints, cameras;
+  std::string frame_list, joints, cameras, camera_sigma;
+  bool no_camera_refinement{false};
   std::string estimate_out{"estimates.csv"}, score_method{"candidate"};
   std::vector<std::string> dirs;
   int frames{0}, threads{2};
@@ -92,6 +95,21 @@ int Run(const std::string& command, const Arguments& a) {
     o.skip_bad_frames = a.skip_bad_frames;
     o.robot_urdf = a.robot;
     o.cameras_json = a.cameras;
+    o.cameras.refine = !a.no_camera_refinement;
+    if (!a.camera_sigma.empty()) {
+      const std::vector<std::string> v = SplitComma(a.camera_sigma);
+      char* end = nullptr;
+      const double deg = v.size() == 2 ? std::strtod(v[0].c_str(), &end) : -1;
+      const bool deg_ok = end && *end == '\0';
+      const double mm = v.size() == 2 ? std::strtod(v[1].c_str(), &end) : -1;
+      if (!(deg_ok && end && *end == '\0' && deg > 0 && mm > 0 && std::isfinite(deg) &&
+            std::isfinite(mm))) {
+        throw InputError("--camera-sigma", "",
+                         "'" + a.camera_sigma + "' is not DEG,MM (two numbers > 0)");
+      }
+      o.cameras.rotation_deg = deg;
+      o.cameras.translation_mm = mm;
+    }
     return Finish(harness::EstimateDataset(a.path, o));
   }
   if (command == "calibrate") {
@@ -172,6 +190,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   estimate->add_option("--cameras", a.cameras,
                        "cameras.json to use instead of the dataset's (one from `calibrate`)");
+  estimate->add_option("--camera-sigma", a.camera_sigma,
+                       "model_fit: the rig's calibration uncertainty per camera, DEG,MM (one "
+                       "sigma; default 1,10), the camera refinement's prior");
+  estimate->add_flag("--no-camera-refinement", a.no_camera_refinement,
+                     "model_fit: take cameras.json as exact (no per-frame camera correction)");
   estimate->add_flag("--skip-bad-frames", a.skip_bad_frames,
                      "Skip (and name) frames whose clouds are missing or unreadable instead of "
                      "failing");

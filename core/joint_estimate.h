@@ -63,6 +63,12 @@ struct JointEstimate {
   PerPaperLink<CylinderFit> cylinders{};
   StageTimes times;
   std::string note;  // why a joint is unmeasurable, for a person reading the CSV
+  // With camera refinement (model_fit): the largest camera correction this frame's fit found
+  // (rotation about the camera's centre, the centre's shift) and the corrections' Wald
+  // statistic; 0, 0 and the statistic when it judged the rig the nominal one; NaN without.
+  double camera_rotation_deg{kNaN};
+  double camera_translation_mm{kNaN};
+  double camera_chi2{kNaN};
 };
 
 }  // namespace cylpose

@@ -421,13 +421,18 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
 }
 
 MethodEstimator::MethodEstimator(Method method, Implementation implementation,
-                                 const robots::KinematicModel* model, const std::string& source)
+                                 const robots::KinematicModel* model, const std::string& source,
+                                 const CameraRefinement& cameras)
     : options_(model ? EstimatorOptions::ForRobot(method, implementation, *model)
                      : EstimatorOptions::ForMethod(method, implementation)) {
   if (method != Method::kModelFit) return;
   if (!model) throw InputError(source, "", "model_fit needs the robot model");
   ModelFitOptions o;
   o.start = EstimatorOptions::ForRobot(Method::kProposed, implementation, *model);
+  o.refine_cameras = cameras.refine;
+  o.camera_sigma_deg = cameras.rotation_deg;
+  o.camera_sigma_mm = cameras.translation_mm;
+  o.Validate(source);
   fit_ = std::make_shared<const ModelFit>(*model, o);
 }
 

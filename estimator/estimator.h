@@ -134,11 +134,20 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
 // The one entry point of every method: the paper's methods need only their options; model_fit
 // needs the robot model (`model` may be null for the others and must outlive the estimator).
 // Estimate is const and safe to call from several threads at once.
+// model_fit's camera refinement (ModelFitOptions::refine_cameras, estimator/model_fit.h): on or
+// off, and the rig's stated calibration uncertainty (one sigma per camera of rotation about its
+// centre and of its centre's position per axis), the refinement's prior.
+struct CameraRefinement {
+  bool refine{true};
+  double rotation_deg{1.0};
+  double translation_mm{10.0};
+};
+
 class MethodEstimator {
  public:
-  // InputError naming `source` when model_fit has no model.
+  // InputError naming `source` when model_fit has no model or `cameras` is invalid.
   MethodEstimator(Method method, Implementation implementation, const robots::KinematicModel* model,
-                  const std::string& source = "--method");
+                  const std::string& source = "--method", const CameraRefinement& cameras = {});
   JointEstimate Estimate(const Observation& observation) const;
 
  private:

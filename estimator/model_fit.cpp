@@ -1,6 +1,8 @@
 #include "estimator/model_fit.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "core/error.h"
@@ -18,8 +20,72 @@ using model_fit::Verdict;
 using model_fit::Workspace;
 using model_fit::WrapRad;
 
+namespace {
+
+// Chi-square's 99.9 % quantile for 6 per camera degrees of freedom (Wilson and Hilferty's
+// approximation: within 1 % for 6 to 60 degrees of freedom).
+double ChiSquare999(size_t cameras) {
+  const double k = 6.0 * static_cast<double>(cameras), z = 3.090;  // z: 99.9 % of the normal
+  const double a = 2 / (9 * k);
+  return k * std::pow(1 - a + z * std::sqrt(a), 3);
+}
+
+}  // namespace
+
 struct ModelFit::Impl : FitGeometry {
   using FitGeometry::FitGeometry;
+
+  // The whole fit of `points` from q and its verdict. With camera refinement, the cameras'
+  // corrections are kept only when significant (a Wald test at 0.1 %); else the rig is taken as
+  // calibrated and the joints fitted through it alone, which a frame's 12 extra unknowns would
+  // otherwise make about twice as noisy (robustness_base.yaml's perfect rig: q1-q3 MAE 0.048
+  // deg against 0.025). The estimate reports the largest correction and the statistic.
+  Verdict FitAndJudge(const std::vector<model_fit::FitPoint>& points, const Eigen::VectorXd& q,
+                      Workspace* w) const {
+    model_fit::FitResult fitted = Fit(points, q, w);
+    double rotation_deg = 0, translation_mm = 0;
+    for (const model_fit::CameraState& c : w->cameras) {
+      rotation_deg = std::max(rotation_deg, RadToDeg(c.xi.head<3>().norm()));
+      translation_mm = std::max(translation_mm, 1e3 * c.xi.tail<3>().norm());
+    }
+    const double chi2 = fitted.camera_chi2;
+    // Corrections the stated uncertainty makes implausible (beyond its 99.9 % region): the fit
+    // found a wrong posture and rig together, or the rig is worse than stated; either way no
+    // measurement.
+    double prior_chi2 = 0;
+    for (const model_fit::CameraState& c : w->cameras) {
+      prior_chi2 += (c.xi.head<3>() / DegToRad(options().camera_sigma_deg)).squaredNorm() +
+                    (c.xi.tail<3>() / (1e-3 * options().camera_sigma_mm)).squaredNorm();
+    }
+    if (!w->cameras.empty() && prior_chi2 > ChiSquare999(w->cameras.size())) {
+      Verdict rejected;
+      rejected.rejected = true;
+      rejected.estimate.num_joints = model_fit::kJoints;
+      rejected.estimate.camera_rotation_deg = rotation_deg;
+      rejected.estimate.camera_translation_mm = translation_mm;
+      rejected.estimate.camera_chi2 = chi2;
+      char text[200];
+      std::snprintf(text, sizeof text,
+                    "the cameras' corrections (up to %.2f deg, %.1f mm) lie beyond the stated "
+                    "calibration uncertainty (%.2f deg, %.1f mm per camera)",
+                    rotation_deg, translation_mm, options().camera_sigma_deg,
+                    options().camera_sigma_mm);
+      rejected.estimate.note = text;
+      return rejected;
+    }
+    if (!w->cameras.empty() && !(std::isfinite(chi2) && chi2 > ChiSquare999(w->cameras.size()))) {
+      w->cameras.clear();
+      fitted = Fit(points, fitted.q_rad, w);
+      rotation_deg = translation_mm = 0;
+    }
+    Verdict verdict = Judge(points, fitted, w);
+    if (options().refine_cameras) {
+      verdict.estimate.camera_rotation_deg = rotation_deg;
+      verdict.estimate.camera_translation_mm = translation_mm;
+      verdict.estimate.camera_chi2 = chi2;
+    }
+    return verdict;
+  }
 };
 
 void ModelFitOptions::Validate(const std::string& source) const {
@@ -49,6 +115,8 @@ void ModelFitOptions::Validate(const std::string& source) const {
   if (min_informative_points < 1)
     throw InputError(source, "min_informative_points", "must be >= 1");
   positive(max_spread_sigmas, "max_spread_sigmas");
+  positive(camera_sigma_deg, "camera_sigma_deg");
+  positive(camera_sigma_mm, "camera_sigma_mm");
   if (!(min_paired_fraction >= 0 && min_paired_fraction <= 1)) {
     throw InputError(source, "min_paired_fraction", "must be in [0, 1]");
   }
@@ -86,7 +154,7 @@ JointEstimate ModelFit::FitFrom(const Observation& observation,
   const auto start = Clock::now();
   Workspace& w = ThreadWorkspace();
   impl_->Collect(observation, &w);
-  JointEstimate out = impl_->Judge(w.points, impl_->Fit(w.points, q0_rad, &w), &w).estimate;
+  JointEstimate out = impl_->FitAndJudge(w.points, q0_rad, &w).estimate;
   out.times.total_ms = MsSince(start);
   return out;
 }
@@ -113,23 +181,33 @@ JointEstimate ModelFit::Estimate(const Observation& observation) const {
     // q1-q3 are fitted on the painted points first: the wrist's search needs its base where it
     // is (proposed's q1-q3, a degree or so off, put it a centimetre or two away, and the search
     // then explains the wrist's points with q4 and q5 in a minimum of their own).
+    // (With camera refinement the anchors too: they fix the cameras while the arm is fitted.)
     w.painted.clear();
-    for (const model_fit::FitPoint& p : w.points) {
-      if (p.paint != model_fit::kUnpainted) w.painted.push_back(p);
+    for (size_t i = 0; i < w.points.size(); ++i) {
+      if (w.points[i].paint != model_fit::kUnpainted || i + w.num_anchors >= w.points.size()) {
+        w.painted.push_back(w.points[i]);
+      }
     }
     const std::array<bool, kJoints> arm{true, true, true, false, false, false};
+    const std::vector<model_fit::CameraState> nominal = w.cameras;
     for (const auto& flip : flips) {
       Eigen::VectorXd q0 = Eigen::VectorXd::Zero(kJoints);
       for (int j = 0; j < kPaperJoints; ++j) q0[j] = DegToRad(first.q_deg[j]);
       q0[1] = WrapRad(q0[1] + DegToRad(flip[0]));
       q0[2] = WrapRad(q0[2] + DegToRad(flip[1]));
       q0 = impl_->Clamp(q0);
+      w.cameras = nominal;  // each start from the nominal rig
       q0 = impl_->Fit(w.painted, q0, &w, &arm, /*coarse=*/true).q_rad;
-      impl_->NearWrist(w.points, q0, &w.near);
+      if (w.cameras.empty()) {
+        impl_->NearWrist(w.points, q0, &w.near);
+      } else {  // the wrist searched through the cameras as the arm's fit corrected them
+        impl_->Corrected(w.points, w, &w.corrected);
+        impl_->NearWrist(w.corrected, q0, &w.near);
+      }
       bool ambiguous = false;
       const Eigen::VectorXd start = impl_->ChooseWrist(
           impl_->SearchWrist(w.near, q0, impl_->options().wrist_alternatives + 1), &w, &ambiguous);
-      const Verdict verdict = impl_->Judge(w.points, impl_->Fit(w.points, start, &w), &w);
+      const Verdict verdict = impl_->FitAndJudge(w.points, start, &w);
       out = verdict.estimate;
       if (verdict.rejected) continue;
       if (ambiguous &&

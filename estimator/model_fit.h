@@ -78,6 +78,16 @@ struct ModelFitOptions {
   // The robust spread (1.4826 x median) of the paired points' distances in noise sigmas must
   // stay below this for anything to be measured.
   double max_spread_sigmas{2.0};
+  // Camera refinement: every camera's pose correction (a rotation about its centre and a
+  // translation, 6 per camera) fitted in each frame together with the joints, in one
+  // Levenberg-Marquardt problem over the normal equations (estimator/internal/
+  // model_fit_cameras.cpp), the points on the static pedestal and base kept as anchors, and a
+  // Gaussian prior: the rig's stated calibration uncertainty, one sigma of rotation and of the
+  // centre's position per axis. A direction the points do not fix stays near the nominal pose;
+  // the joints' sigmas include the cameras' uncertainty.
+  bool refine_cameras{true};
+  double camera_sigma_deg{1.0};
+  double camera_sigma_mm{10.0};
 
   void Validate(const std::string& source) const;
 };

@@ -27,7 +27,8 @@ EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
     model = std::make_unique<robots::KinematicModel>(robots::ParseUrdfFile(
         options.robot_urdf.empty() ? robots::ShippedUrdfPath("ur5") : options.robot_urdf));
   }
-  const estimator::MethodEstimator estimator(options.method, options.implementation, model.get());
+  const estimator::MethodEstimator estimator(options.method, options.implementation, model.get(),
+                                             "--camera-sigma", options.cameras);
   const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir, options.cameras_json);
   std::ostringstream csv;
   csv << reports::EstimatesCsvHeader(estimator::NumJoints(options.method)) << "\n";

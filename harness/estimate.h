@@ -23,6 +23,8 @@ struct EstimateOptions {
   // The rig to use instead of the dataset's cameras.json (one written by `calibrate`); empty:
   // the dataset's.
   std::filesystem::path cameras_json;
+  // model_fit's camera refinement and the rig's stated calibration uncertainty.
+  estimator::CameraRefinement cameras;
 };
 
 struct EstimateOutcome {

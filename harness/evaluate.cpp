@@ -28,10 +28,14 @@ using reports::ErrorRow;
 // One estimator per method, in the order given.
 std::vector<estimator::MethodEstimator> EstimatorsFor(const std::vector<std::string>& methods,
                                                       estimator::Implementation impl,
-                                                      const robots::KinematicModel& model) {
+                                                      const robots::KinematicModel& model,
+                                                      const scenarios::Scenario& scenario) {
+  const auto& u = scenario.calibration_uncertainty;
+  const estimator::CameraRefinement cameras{u.refine, u.rotation_deg, 1e3 * u.translation_m};
   std::vector<estimator::MethodEstimator> out;
   for (const std::string& m : methods) {
-    out.emplace_back(estimator::ParseMethod(m, "--methods", ""), impl, &model);
+    out.emplace_back(estimator::ParseMethod(m, "--methods", ""), impl, &model, "--methods",
+                     cameras);
   }
   return out;
 }
@@ -138,7 +142,7 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
   const std::string run = RunDescription(scenario, robot, num_frames, methods, implementation);
   const robots::KinematicModel model(std::move(robot));
   const std::vector<estimator::MethodEstimator> estimators =
-      EstimatorsFor(methods, options.implementation, model);
+      EstimatorsFor(methods, options.implementation, model, scenario);
 
   reports::Evaluation evaluation;
   evaluation.scenario = scenario.name;

@@ -158,6 +158,9 @@ std::string RunDescription(const scenarios::Scenario& scenario,
                   {"path", path}}}};
   j["calibration_error"] = {{"rotation_deg", scenario.calibration_error.rotation_deg},
                             {"translation_m", scenario.calibration_error.translation_m}};
+  j["calibration_uncertainty"] = {{"rotation_deg", scenario.calibration_uncertainty.rotation_deg},
+                                  {"translation_m", scenario.calibration_uncertainty.translation_m},
+                                  {"refine", scenario.calibration_uncertainty.refine}};
   j["methods"] = methods;
   j["implementation"] = impl;
   j["build"] = BuildId();

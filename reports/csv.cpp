@@ -132,10 +132,14 @@ struct EstimateColumns {
       sigma[j] = t.OptionalColumn(n + "_sigma_deg");
     }
     ms = t.Column("ms");
+    camera[0] = t.OptionalColumn("camera_rotation_deg");
+    camera[1] = t.OptionalColumn("camera_translation_mm");
+    camera[2] = t.OptionalColumn("camera_chi2");
   }
   JointEstimate Read(const Table& t, const Table::Row& row) const;
   std::array<int, kMaxJoints> q, status, sigma;
   int ms;
+  std::array<int, 3> camera;  // model_fit's camera refinement, optional
 };
 
 JointEstimate EstimateColumns::Read(const Table& t, const Table::Row& row) const {
@@ -162,6 +166,10 @@ JointEstimate EstimateColumns::Read(const Table& t, const Table::Row& row) const
     }
   }
   e.times.total_ms = t.Number(row, ms);
+  double* value[3] = {&e.camera_rotation_deg, &e.camera_translation_mm, &e.camera_chi2};
+  for (int k = 0; k < 3; ++k) {
+    if (camera[k] >= 0 && !row.fields[camera[k]].empty()) *value[k] = t.Number(row, camera[k]);
+  }
   return e;
 }
 
@@ -198,6 +206,12 @@ std::string EstimateFields(const JointEstimate& e, int first, int last) {
   return q + status;
 }
 
+// model_fit's camera refinement: the largest correction and the Wald statistic, empty without.
+std::string CameraFields(const JointEstimate& e) {
+  return "," + Fixed(e.camera_rotation_deg, 4) + "," + Fixed(e.camera_translation_mm, 3) + "," +
+         Fixed(e.camera_chi2, 1);
+}
+
 std::string SigmaFields(const JointEstimate& e) {
   std::string out;
   for (double s : e.sigma_deg) out += "," + Fixed(s, 6);
@@ -225,7 +239,8 @@ std::string EstimatesCsvHeader(int num_joints) {
       "link2_points,link3_points,link5_points";
   if (num_joints > kPaperJoints) {
     h += JointColumns(4, kMaxJoints, "est_deg") + JointColumns(4, kMaxJoints, "status") +
-         JointColumns(1, kMaxJoints, "sigma_deg");
+         JointColumns(1, kMaxJoints, "sigma_deg") +
+         ",camera_rotation_deg,camera_translation_mm,camera_chi2";
   }
   return h + ",note";
 }
@@ -235,7 +250,7 @@ std::string EstimatesCsvRow(int frame, const JointEstimate& e) {
   line += "," + Fixed(e.times.total_ms, 3);
   for (PaperLink link : kPaintedLinks) line += "," + std::to_string(e.filtered_points[link]);
   if (e.num_joints > kPaperJoints) {
-    line += EstimateFields(e, kPaperJoints, kMaxJoints) + SigmaFields(e);
+    line += EstimateFields(e, kPaperJoints, kMaxJoints) + SigmaFields(e) + CameraFields(e);
   }
   // Why a joint is unmeasurable (or a warning), as one field: no quoting, so the separators
   // a note may hold become '; ' and ' '.
@@ -265,6 +280,16 @@ ErrorRow MakeErrorRow(int frame, const std::string& method, const JointDeg& trut
     }
   }
   row.estimate.times.total_ms = AsWritten(estimate.times.total_ms, 3);
+  const double camera[3] = {estimate.camera_rotation_deg, estimate.camera_translation_mm,
+                            estimate.camera_chi2};
+  double* written[3] = {&row.estimate.camera_rotation_deg, &row.estimate.camera_translation_mm,
+                        &row.estimate.camera_chi2};
+  for (int k = 0; k < 3; ++k) {
+    *written[k] = std::isfinite(camera[k]) ? AsWritten(camera[k], k == 0   ? 4
+                                                                  : k == 1 ? 3
+                                                                           : 1)
+                                           : kNaN;
+  }
   row.link2_visible_points = link2_visible_points;
   row.swept_joint = swept_joint;
   return row;
@@ -274,7 +299,8 @@ std::string ErrorsCsvHeader() {
   return "frame,method,q1_true_deg,q2_true_deg,q3_true_deg,q1_est_deg,q2_est_deg,q3_est_deg,"
          "q1_status,q2_status,q3_status,ms,link2_visible_points,swept_joint" +
          JointColumns(4, kMaxJoints, "true_deg") + JointColumns(4, kMaxJoints, "est_deg") +
-         JointColumns(4, kMaxJoints, "status") + JointColumns(1, kMaxJoints, "sigma_deg");
+         JointColumns(4, kMaxJoints, "status") + JointColumns(1, kMaxJoints, "sigma_deg") +
+         ",camera_rotation_deg,camera_translation_mm,camera_chi2";
 }
 
 std::string ErrorsCsvRow(const ErrorRow& r) {
@@ -284,7 +310,8 @@ std::string ErrorsCsvRow(const ErrorRow& r) {
   line += "," + Fixed(r.estimate.times.total_ms, 3) + "," + std::to_string(r.link2_visible_points) +
           "," + std::to_string(r.swept_joint);
   for (int j = kPaperJoints; j < kMaxJoints; ++j) line += "," + Fixed(r.truth_deg[j], 6);
-  line += EstimateFields(r.estimate, kPaperJoints, kMaxJoints) + SigmaFields(r.estimate);
+  line += EstimateFields(r.estimate, kPaperJoints, kMaxJoints) + SigmaFields(r.estimate) +
+          CameraFields(r.estimate);
   return line;
 }
 

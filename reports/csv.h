@@ -24,7 +24,8 @@ std::map<int, JointDeg> ReadTruth(const std::filesystem::path& frames_csv);
 std::map<int, JointEstimate> ReadEstimates(const std::filesystem::path& estimates_csv);
 
 // estimates.csv (DESIGN.md section 5, then each cluster's points after filtering; for a method
-// of more joints, then q4..q6's estimate and status; then each joint's sigma_deg; last the
+// of more joints, then q4..q6's estimate and status, each joint's sigma_deg, and the camera
+// refinement's largest rotation and translation and its statistic (empty without); last the
 // estimator's note, why a joint is unmeasurable, commas written as semicolons): the header
 // line for a method of `num_joints` joints and one frame's row, each without the newline; an
 // unmeasurable joint is an empty field.
@@ -48,7 +49,8 @@ ErrorRow MakeErrorRow(int frame, const std::string& method, const JointDeg& trut
                       const JointEstimate& estimate, int link2_visible_points, int swept_joint);
 
 // errors.csv (DESIGN.md section 5; then q4..q6's truth, estimate and status, empty for methods
-// of the paper's three joints; then each joint's sigma_deg): the header line and one row, each
+// of the paper's three joints; then each joint's sigma_deg; then model_fit's camera refinement,
+// as in estimates.csv, empty without): the header line and one row, each
 // without the newline.
 std::string ErrorsCsvHeader();
 std::string ErrorsCsvRow(const ErrorRow& row);

@@ -372,8 +372,8 @@ void ApplyFile(const fs::path& path, int depth, Scenario* s, std::vector<ReadGat
   }
   const Reader r(path);
   r.RequireMap(root, "",
-               {"name", "include", "robot", "seed", "rig", "scene", "calibration_error", "postures",
-                "methods", "gates"});
+               {"name", "include", "robot", "seed", "rig", "scene", "calibration_error",
+                "calibration_uncertainty", "postures", "methods", "gates"});
   if (root["include"]) {
     ApplyFile(path.parent_path() / r.String(root["include"], "include"), depth + 1, s, gates);
   }
@@ -401,6 +401,24 @@ void ApplyFile(const fs::path& path, int depth, Scenario* s, std::vector<ReadGat
       s->calibration_error.Validate("calibration_error");
     } catch (const InputError& e) {
       r.Fail(c, "calibration_error." + e.field(), e.problem());
+    }
+  }
+  if (root["calibration_uncertainty"]) {
+    const YAML::Node& c = root["calibration_uncertainty"];
+    r.RequireMap(c, "calibration_uncertainty", {"rotation_deg", "translation_m", "refine"});
+    auto& u = s->calibration_uncertainty;
+    if (c["rotation_deg"])
+      u.rotation_deg = r.Number(c["rotation_deg"], "calibration_uncertainty.rotation_deg");
+    if (c["translation_m"])
+      u.translation_m = r.Number(c["translation_m"], "calibration_uncertainty.translation_m");
+    if (c["refine"]) u.refine = r.Bool(c["refine"], "calibration_uncertainty.refine");
+    if (!(u.rotation_deg > 0 && u.rotation_deg <= 90)) {
+      r.Fail(c["rotation_deg"] ? c["rotation_deg"] : c, "calibration_uncertainty.rotation_deg",
+             "must be in (0, 90]");
+    }
+    if (!(u.translation_m > 0 && u.translation_m <= 10)) {
+      r.Fail(c["translation_m"] ? c["translation_m"] : c, "calibration_uncertainty.translation_m",
+             "must be in (0, 10]");
     }
   }
   if (root["postures"]) ReadPostures(r, root["postures"], s);

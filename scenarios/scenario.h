@@ -17,6 +17,9 @@
 //     operator: {height_m: 1.75, path: [[x, y, yaw_deg], ...]}   # feet on the floor; the path
 //                                                                # runs once over the frames
 //   calibration_error: {rotation_deg: 0, translation_m: 0}
+//   calibration_uncertainty: {rotation_deg: 1, translation_m: 0.01, refine: true}
+//                                 # what the rig's calibration claims (one sigma per camera):
+//                                 # model_fit's camera refinement and its prior
 //   postures:                     # concatenated in order
 //     - sweep: {joint: 1, from_deg: -90, to_deg: 90, step_deg: 1, rest_deg: [0, -90, 0, -90, 0, 0]}
 //     - random: {count: 20, seed: 3, min_deg: [6 numbers], max_deg: [6 numbers]}
@@ -57,6 +60,13 @@ struct Scenario {
   simulator::SceneOptions scene;
   OperatorSpec operator_spec;
   simulator::CalibrationError calibration_error;
+  // The stated calibration uncertainty, model_fit's camera refinement's prior (and whether it
+  // refines at all); not what the simulator injects (calibration_error).
+  struct CalibrationUncertainty {
+    double rotation_deg{1.0};
+    double translation_m{0.01};
+    bool refine{true};
+  } calibration_uncertainty;
   std::vector<Eigen::VectorXd> postures_rad;  // one per frame
   std::vector<int> swept_joint;               // per frame: the joint (1-6) its sweep moves, or 0
   std::vector<std::string> methods{"original", "proposed"};

@@ -30,7 +30,9 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
     v->resize(k);
     stride[paint] *= 2;
   };
+  int camera = -1;
   for (const View& view : observation.views) {
+    ++camera;
     if (!view.cloud) continue;
     const Eigen::Matrix3f R = view.X_BC.linear().cast<float>();
     const Eigen::Vector3f t = view.X_BC.translation().cast<float>();
@@ -40,15 +42,20 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
       const Eigen::Vector3f p_B = R * p.getVector3fMap() + t;
       if (!InBox(p_B, lo, hi)) continue;
       const int paint = PaintClass(ClassifyColour(p.r, p.g, p.b, o.colour));
-      keep(paint == kUnpainted ? &unpainted : &by[paint], paint, {p_B.cast<double>(), eye, paint});
+      keep(paint == kUnpainted ? &unpainted : &by[paint], paint,
+           {p_B.cast<double>(), eye, paint, camera});
     }
   }
   // Most unpainted points are the pedestal's: thin them to a few times the quota before the
   // distance test that drops them, then to the quota.
+  // With camera refinement the static ones are kept, thinned alike, as the cameras' anchors.
   const size_t pre = ThinningStride(unpainted.size(), 4 * options_.max_unpainted_points);
+  std::vector<FitPoint>& anchors = w->near;  // scratch until NearWrist
+  anchors.clear();
   for (size_t i = 0; i < unpainted.size(); i += pre) {
     double d = 0;
     if (Nearest(static_visuals_, X_GB, unpainted[i].p_B, &d, options_.static_margin_m) >= 0) {
+      if (options_.refine_cameras) anchors.push_back(unpainted[i]);
       continue;
     }
     by[kUnpainted].push_back(unpainted[i]);
@@ -62,6 +69,14 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
                                                           : options_.max_points_per_paint);
     for (size_t i = 0; i < points.size(); i += stride) out.push_back(points[i]);
   }
+  const size_t before = out.size();
+  const size_t every = ThinningStride(anchors.size(), options_.max_unpainted_points);
+  for (size_t i = 0; i < anchors.size(); i += every) out.push_back(anchors[i]);
+  w->num_anchors = out.size() - before;
+  w->cameras.assign(options_.refine_cameras ? observation.views.size() : 0, CameraState{});
+  for (size_t c = 0; c < w->cameras.size(); ++c) {
+    w->cameras[c].eye = observation.views[c].X_BC.translation();
+  }
 }
 
 void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,
@@ -73,18 +88,27 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   w->linear_p_G.clear();
   w->linear_n_G.clear();
   w->linear_d.clear();
+  w->camera.clear();
   w->paired.fill(0);
+  // With camera refinement a point is moved by its camera's correction first, and may pair with
+  // a static visual (an anchor: it moves with no joint, only with its camera).
+  const bool refine = !w->cameras.empty();
   for (size_t i = 0; i < points.size(); i += stride) {
     const FitPoint& p = points[i];
+    const bool corrected = refine && p.camera >= 0;
+    const Eigen::Vector3d p_B = corrected ? w->cameras[p.camera].T * p.p_B : p.p_B;
     double d = 0, d_static = std::numeric_limits<double>::infinity();
     Sample sample;
-    const int v = Nearest(by_paint_[p.paint], X_GB, p.p_B, &d, gate_m, &sample);
+    const int v =
+        Nearest(refine ? of_paint_[p.paint] : by_paint_[p.paint], X_GB, p_B, &d, gate_m, &sample);
     if (v < 0) continue;  // none within the gate
-    if (p.paint == kUnpainted && Nearest(static_visuals_, X_GB, p.p_B, &d_static, d) >= 0) {
+    if (!refine && p.paint == kUnpainted &&
+        Nearest(static_visuals_, X_GB, p_B, &d_static, d) >= 0) {
       continue;
     }
-    w->p_B.push_back(p.p_B);
-    w->eye_B.push_back(p.eye_B);
+    w->p_B.push_back(p_B);
+    w->eye_B.push_back(corrected ? w->cameras[p.camera].T * p.eye_B : p.eye_B);
+    w->camera.push_back(corrected ? p.camera : -1);
     w->visual.push_back(v);
     ++w->paired[p.paint];
     if (visuals_[v].shape.type != robots::ShapeType::kMesh) sample = {};  // a closed form's

@@ -131,6 +131,7 @@ void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::
       moment[j] = o[j].cross(a[j]);
     }
     r->J.assign(kJoints * p_B.size(), 0.0);
+    r->n_B.resize(p_B.size());
   }
   r->d.resize(p_B.size());
   Eigen::Vector3d n_G;
@@ -144,6 +145,7 @@ void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::
     }
     if (!jacobian) continue;
     const Eigen::Vector3d n_B = X_GB[v].linear().transpose() * n_G;
+    r->n_B[i] = n_B;
     // -n . (w x (p - o)) = -w . (p x n) - n . (o x w): one cross product per point.
     const Eigen::Vector3d m = p_B[i].cross(n_B);
     double* row = &r->J[kJoints * i];

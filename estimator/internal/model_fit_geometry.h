@@ -41,6 +41,19 @@ inline int PaintClass(Paint paint) {
   return p < 0 ? kUnpainted : p;
 }
 
+// Huber's cost as a square-rooted residual: f = d inside k, sign(d) sqrt(2 k |d| - k^2)
+// beyond, so that f^2 / 2 is Huber's rho(d); df / dd = 1, then k / |f|.
+inline double HuberResidual(double d, double k, double* slope) {
+  const double a = std::abs(d);
+  if (a <= k) {
+    *slope = 1;
+    return d;
+  }
+  const double f = std::sqrt(2 * k * a - k * k);
+  *slope = k / f;
+  return d >= 0 ? f : -f;
+}
+
 // x wrapped to [-pi, pi].
 double WrapRad(double x);
 
@@ -48,12 +61,23 @@ struct FitPoint {
   Eigen::Vector3d p_B;
   Eigen::Vector3d eye_B;  // the camera that saw it
   int paint{kUnpainted};
+  int camera{-1};  // the view's index; -1: not to be corrected (already, or no camera)
 };
 
 struct Residuals {
   std::vector<double> d;      // signed distances, m
   std::vector<double> sigma;  // their standard deviations by the noise model, m (1 without one)
   std::vector<double> J;      // their derivatives, row-major points x joints, m / rad
+  std::vector<Eigen::Vector3d> n_B;  // with the derivatives: each point's surface normal in B
+};
+
+// A camera's correction while a frame is fitted: points it saw are moved by T (in B) before
+// pairing; xi is the correction's (rotation vector, centre shift) from the nominal pose, which
+// the prior sees.
+struct CameraState {
+  Eigen::Vector3d eye{Eigen::Vector3d::Zero()};  // the nominal centre, in B
+  Eigen::Isometry3d T{Eigen::Isometry3d::Identity()};
+  Eigen::Matrix<double, 6, 1> xi{Eigen::Matrix<double, 6, 1>::Zero()};
 };
 
 // A frame's buffers, kept per thread across frames: allocating and freeing them (megabytes per
@@ -63,8 +87,14 @@ struct Workspace {
   std::array<std::vector<FitPoint>, 4> by_paint;
   std::vector<Eigen::Vector3d> p_B, eye_B;  // the paired points
   std::vector<FitPoint> unpainted, near, painted;
-  std::vector<FitPoint> points;  // collected
-  std::vector<int> visual;       // each paired point's surface
+  std::vector<FitPoint> points;  // collected (with refinement, the anchors last)
+  // With camera refinement: one state per view, identity at each start; empty without.
+  std::vector<CameraState> cameras;
+  size_t num_anchors{0};               // the anchors at the end of points
+  std::vector<FitPoint> corrected;     // points moved by the corrections (the wrist search's)
+  std::vector<int> camera;             // each paired point's camera (-1: none)
+  std::vector<Eigen::Vector3d> moved;  // the paired points moved by a trial step
+  std::vector<int> visual;             // each paired point's surface
   // For a paired point on a mesh visual, its distance linearised at the pairing's posture (the
   // sample's value, normal and point in G): Distances with the workspace uses d + n . (p - p0)
   // instead of sampling the field again, the point-to-plane step of ICP. Re-made by every Pair;
@@ -87,6 +117,9 @@ struct FitResult {
   std::array<double, kJoints> sigma_rad{};
   // Per joint, the paired points that move with it by at least informative_m_per_rad.
   std::array<int, kJoints> informative{};
+  // With camera refinement: the corrections' Wald statistic xi^T Cov^-1 xi (chi-square with
+  // 6 per camera degrees of freedom if the rig is the nominal one); NaN without.
+  double camera_chi2{std::numeric_limits<double>::quiet_NaN()};
 };
 
 // A fit judged: the estimate, and whether the fit was rejected whole (a wrong posture or views
@@ -185,13 +218,25 @@ class FitGeometry {
   void Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,
             size_t stride, Workspace* w) const;
 
+  // --- model_fit_cameras.cpp
+
+  // Fit with w->cameras' corrections free beside the joints (see ModelFitOptions::
+  // refine_cameras); the corrections found are left in w->cameras.
+  FitResult FitWithCameras(const std::vector<FitPoint>& points, Eigen::VectorXd q, Workspace* w,
+                           const std::array<bool, kJoints>* allowed, bool coarse) const;
+  // `points` moved by w->cameras' corrections, each marked as corrected (camera -1).
+  void Corrected(const std::vector<FitPoint>& points, const Workspace& w,
+                 std::vector<FitPoint>* out) const;
+
   // --- model_fit_problem.cpp
 
   // The gates' fits from q over `points`, of the joints `allowed` (all when null), and the
   // covariance at the last gate's pairing.
   // Coarse: the gates but the last, on their thinned points, and no covariance (a start).
+  // With camera refinement on (w->cameras not empty) and `cameras`, FitWithCameras.
   FitResult Fit(const std::vector<FitPoint>& points, Eigen::VectorXd q, Workspace* w,
-                const std::array<bool, kJoints>* allowed = nullptr, bool coarse = false) const;
+                const std::array<bool, kJoints>* allowed = nullptr, bool coarse = false,
+                bool cameras = true) const;
 
   // --- wrist_search.cpp
 

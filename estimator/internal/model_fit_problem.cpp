@@ -8,19 +8,6 @@
 namespace cylpose::estimator::model_fit {
 namespace {
 
-// Huber's cost as a square-rooted residual: f = d inside k, sign(d) sqrt(2 k |d| - k^2)
-// beyond, so that f^2 / 2 is Huber's rho(d); df / dd = 1, then k / |f|.
-inline double HuberResidual(double d, double k, double* slope) {
-  const double a = std::abs(d);
-  if (a <= k) {
-    *slope = 1;
-    return d;
-  }
-  const double f = std::sqrt(2 * k * a - k * k);
-  *slope = k / f;
-  return d >= 0 ? f : -f;
-}
-
 // Eigen's Levenberg-Marquardt factors the Jacobian into a new QR object every iteration; with
 // thousands of residuals that is a few hundred kilobytes allocated and freed each time, and
 // glibc returns such blocks to the system and faults them in again (40 % of the fit's time,
@@ -94,7 +81,9 @@ struct Problem : Eigen::DenseFunctor<double> {
 }  // namespace
 
 FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd q, Workspace* w,
-                           const std::array<bool, kJoints>* allowed, bool coarse) const {
+                           const std::array<bool, kJoints>* allowed, bool coarse,
+                           bool cameras) const {
+  if (cameras && !w->cameras.empty()) return FitWithCameras(points, q, w, allowed, coarse);
   q = Clamp(q);
   const std::vector<Eigen::Vector3d>& p_B = w->p_B;
   Residuals& r = w->r;

@@ -95,7 +95,8 @@ TEST(CliEstimate, ModelFitWritesSixJointsAndScoreReadsThem) {
   EXPECT_THAT(tail, ::testing::ElementsAre("q4_est_deg", "q5_est_deg", "q6_est_deg", "q4_status",
                                            "q5_status", "q6_status", "q1_sigma_deg", "q2_sigma_deg",
                                            "q3_sigma_deg", "q4_sigma_deg", "q5_sigma_deg",
-                                           "q6_sigma_deg", "note"));
+                                           "q6_sigma_deg", "camera_rotation_deg",
+                                           "camera_translation_mm", "camera_chi2", "note"));
   // The in-memory fit of the frames as read back from the dataset.
   static const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
   const estimator::MethodEstimator fit(estimator::Method::kModelFit,
@@ -120,8 +121,14 @@ TEST(CliEstimate, ModelFitWritesSixJointsAndScoreReadsThem) {
     // The note says why, as the fit did (its commas written as semicolons).
     std::string note = e.note;
     std::replace(note.begin(), note.end(), ',', ';');
-    EXPECT_EQ(row[23], note) << "frame " << f;
-    EXPECT_NE(row[23].find("q6"), std::string::npos) << row[23];
+    EXPECT_EQ(row[26], note) << "frame " << f;
+    EXPECT_NE(row[26].find("q6"), std::string::npos) << row[26];
+    // A calibrated rig: whatever correction the refinement applies is within a frame's noise
+    // (0.05 deg and 1-2 mm typical on robustness_base.yaml's perfect rig; usually none, the
+    // Wald test finding it insignificant), and the statistic it judged by is written.
+    EXPECT_LT(std::stod(row[23]), 0.3) << "frame " << f;
+    EXPECT_LT(std::stod(row[24]), 3.0) << "frame " << f;
+    EXPECT_NEAR(std::stod(row[25]), e.camera_chi2, 0.05);
   }
   run = Cylpose("score " + (dir / "data").string() + " " + (dir / "estimates.csv").string() +
                     " --method model_fit --out " + (dir / "score").string(),

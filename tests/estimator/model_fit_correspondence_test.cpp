@@ -19,7 +19,14 @@ TEST(Correspondence, PaintedPointsPairWithTheirLinksAtTheTruth) {
     EXPECT_GT(collected[paint], 300) << "paint " << paint;
     EXPECT_LE(collected[paint], g.options().max_points_per_paint) << "paint " << paint;
   }
-  EXPECT_LE(collected[kUnpainted], g.options().max_unpainted_points);
+  // The unpainted ones thinned to the quota, the static visuals' (the cameras' anchors, kept
+  // with camera refinement) to the quota too.
+  EXPECT_LE(w.num_anchors, static_cast<size_t>(g.options().max_unpainted_points));
+  EXPECT_LE(collected[kUnpainted] - static_cast<int>(w.num_anchors),
+            g.options().max_unpainted_points);
+  if (g.options().refine_cameras) {
+    EXPECT_GT(w.num_anchors, 100u);  // the pedestal is in view
+  }
   g.Pair(w.points, q, g.options().gates_m.back(), 1, &w);
   for (int paint = 0; paint < kUnpainted; ++paint) {
     EXPECT_GE(w.paired[paint], 0.97 * collected[paint]) << "paint " << paint;

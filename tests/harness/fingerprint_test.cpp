@@ -93,13 +93,24 @@ std::vector<KeyChange> KeyChanges() {
        "calibration_error.rotation_deg"},
       {"calibration_error.translation_m", "", "calibration_error: {translation_m: 0.005}",
        "calibration_error.translation_m"},
+      {"calibration_uncertainty.rotation_deg", "", "calibration_uncertainty: {rotation_deg: 2}",
+       "calibration_uncertainty.rotation_deg"},
+      {"calibration_uncertainty.translation_m", "",
+       "calibration_uncertainty: {translation_m: 0.02}", "calibration_uncertainty.translation_m"},
+      {"calibration_uncertainty.refine", "", "calibration_uncertainty: {refine: false}",
+       "calibration_uncertainty.refine"},
   };
 }
 
 // Keys that change no errors.csv row: how a file is put together, and the gates (judged on the
 // rows after the run, so changing one and resuming is correct).
-const std::set<std::string> kNotInTheRun{"include",           "gates",    "rig", "scene",
-                                         "calibration_error", "rig.noise"};
+const std::set<std::string> kNotInTheRun{"include",
+                                         "gates",
+                                         "rig",
+                                         "scene",
+                                         "rig.noise",
+                                         "calibration_error",
+                                         "calibration_uncertainty"};
 
 class RunDescriptionTest : public ::testing::Test {
  protected:
@@ -164,7 +175,8 @@ TEST_F(RunDescriptionTest, ListsEveryKeyTheLoaderAccepts) {
            {"rig: {cameras: [{bogus: 1}]}\n", "rig.cameras[0]."},
            {"scene: {bogus: 1}\n", "scene."},
            {"scene: {operator: {bogus: 1}}\n", "scene.operator."},
-           {"calibration_error: {bogus: 1}\n", "calibration_error."}}) {
+           {"calibration_error: {bogus: 1}\n", "calibration_error."},
+           {"calibration_uncertainty: {bogus: 1}\n", "calibration_uncertainty."}}) {
     const std::set<std::string> keys = AllowedKeys(yaml, prefix);
     EXPECT_FALSE(keys.empty()) << yaml;
     allowed.insert(keys.begin(), keys.end());

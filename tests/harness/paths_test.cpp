@@ -3,6 +3,7 @@
 // and model_fit refusing, not guessing, through a miscalibrated rig.
 #include <cmath>
 #include <fstream>
+#include <map>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -110,29 +111,39 @@ TEST(ModelFitSigma, MatchesTheSpreadOfItsErrors) {
   EXPECT_LT(rms_z, 2.0);
 }
 
-// Through a rig whose cameras are 1 deg / 10 mm from their calibration (reports/robustness:
-// model_fit measures nothing there) model_fit must say it cannot measure rather than report
-// guesses: smoke's coverage gate fails, and what it does report is not a gross error.
-TEST(ModelFitUnderCalibrationError, RefusesRatherThanGuesses) {
-  const fs::path dir = testing::TestDir();
-  std::ofstream(dir / "s.yaml") << "include: " << kSource << "/scenarios/smoke.yaml\n"
-                                << "calibration_error: {rotation_deg: 1, translation_m: 0.01}\n";
-  EvaluateOptions options;
-  options.out_dir = dir / "out";
-  options.methods = {"model_fit"};
-  options.max_frames = 8;
-  const EvaluateOutcome out = Evaluate(scenarios::LoadScenario(dir / "s.yaml"), options);
-  const reports::MethodSummary& m = out.result.summaries.at("model_fit");
-  std::printf("model_fit through 1 deg / 10 mm: %d of %d q1-q3 measured, %d beyond 5 deg\n",
-              m.all.measured + m.all.compensated,
-              m.all.measured + m.all.compensated + m.all.unmeasurable, m.all.over_5_deg);
-  EXPECT_GT(m.all.unmeasurable, 2);  // smoke's coverage gate: fails
-  EXPECT_EQ(m.all.over_5_deg, 0);
-  bool coverage_failed = false;
-  for (const reports::GateResult& g : out.result.gates) {
-    if (g.gate.name == "model_fit coverage") coverage_failed = !g.passed;
+// Through a rig whose cameras are 1 deg / 10 mm from their calibration, model_fit without its
+// camera refinement must say it cannot measure rather than report guesses (smoke's coverage gate
+// fails, what it does report is not a gross error); with the refinement (the default) it
+// measures: the coverage gate passes, the MAE within the 0.2 deg (robustness_base.yaml
+// at this level: 97 % measured, MAE 0.047 deg; these 8 frames 0.063).
+TEST(ModelFitUnderCalibrationError, RefusesWithoutCameraRefinementAndMeasuresWithIt) {
+  for (const bool refine : {false, true}) {
+    const fs::path dir = testing::TestDir() / (refine ? "refine" : "plain");
+    fs::create_directories(dir);
+    std::ofstream(dir / "s.yaml") << "include: " << kSource << "/scenarios/smoke.yaml\n"
+                                  << "calibration_error: {rotation_deg: 1, translation_m: 0.01}\n"
+                                  << "calibration_uncertainty: {refine: "
+                                  << (refine ? "true" : "false") << "}\n";
+    EvaluateOptions options;
+    options.out_dir = dir / "out";
+    options.methods = {"model_fit"};
+    options.max_frames = 8;
+    const EvaluateOutcome out = Evaluate(scenarios::LoadScenario(dir / "s.yaml"), options);
+    const reports::MethodSummary& m = out.result.summaries.at("model_fit");
+    std::printf("model_fit through 1 deg / 10 mm, refine %d: %d of %d q1-q3 measured, MAE %.3f\n",
+                refine, m.all.measured + m.all.compensated,
+                m.all.measured + m.all.compensated + m.all.unmeasurable, m.all.mae_deg);
+    EXPECT_EQ(m.all.over_5_deg, 0);
+    std::map<std::string, bool> passed;
+    for (const reports::GateResult& g : out.result.gates) passed[g.gate.name] = g.passed;
+    if (!refine) {
+      EXPECT_GT(m.all.unmeasurable, 2);  // smoke's coverage gate: fails
+      EXPECT_FALSE(passed.at("model_fit coverage"));
+    } else {
+      EXPECT_TRUE(passed.at("model_fit coverage"));
+      EXPECT_LE(m.all.mae_deg, 0.2);  // the goal at this level
+    }
   }
-  EXPECT_TRUE(coverage_failed);
 }
 
 }  // namespace
