@@ -26,9 +26,10 @@ const robots::KinematicModel& Robot(bool detailed = false) {
   return detailed ? meshes : robot;
 }
 
-std::vector<Observation> Render(bool detailed) {
+std::vector<Observation> Render(bool detailed, bool miscalibrated = false) {
   simulator::SimulatorOptions options;
   options.seed = 1;
+  if (miscalibrated) options.calibration_error = {1.0, 0.01};
   simulator::Simulator sim(Robot(detailed), simulator::PaperRig(), options);
   const double postures[8][3] = {{-60, -90, 0}, {0, -90, 0},   {45, -90, 0}, {0, -150, 0},
                                  {0, -30, 0},   {0, -90, -60}, {0, -90, 45}, {80, -90, 0}};
@@ -42,8 +43,13 @@ std::vector<Observation> Render(bool detailed) {
   return out;
 }
 
-// Eight paper postures (two from each sweep and the rest pose), rendered once per robot.
-const std::vector<Observation>& Frames(bool detailed = false) {
+// Eight paper postures (two from each sweep and the rest pose), rendered once per robot; or
+// (miscalibrated) the cylinder UR5's through cameras 1 deg / 10 mm from their calibration.
+const std::vector<Observation>& Frames(bool detailed = false, bool miscalibrated = false) {
+  if (miscalibrated) {
+    static const std::vector<Observation> off = Render(false, true);
+    return off;
+  }
   static const std::vector<Observation> cylinders = Render(false);
   if (!detailed) return cylinders;
   static const std::vector<Observation> meshes = Render(true);
@@ -51,9 +57,11 @@ const std::vector<Observation>& Frames(bool detailed = false) {
 }
 
 void BM_Estimate(benchmark::State& state, Method method, Implementation implementation,
-                 bool detailed = false) {
-  const std::vector<Observation>& frames = Frames(detailed);
-  const MethodEstimator estimator(method, implementation, &Robot(detailed));
+                 bool detailed = false, bool miscalibrated = false, bool refine = true) {
+  const std::vector<Observation>& frames = Frames(detailed, miscalibrated);
+  CameraRefinement cameras;
+  cameras.refine = refine;
+  const MethodEstimator estimator(method, implementation, &Robot(detailed), "bench", cameras);
   size_t i = 0;
   StageTimes sum;
   double points = 0;
@@ -114,6 +122,18 @@ BENCHMARK_CAPTURE(BM_Estimate, proposed_fast_detailed, Method::kProposed, Implem
 BENCHMARK_CAPTURE(BM_Estimate, model_fit_fast_detailed, Method::kModelFit, Implementation::kFast,
                   true)
     ->Name("BM_Estimate/model_fit/fast/detailed")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+// Camera refinement: model_fit (refining, as by default) through a rig 1 deg / 10 mm off, and on
+// the calibrated frames without it (what the refinement's test and fallback cost there).
+BENCHMARK_CAPTURE(BM_Estimate, model_fit_fast_miscalibrated, Method::kModelFit,
+                  Implementation::kFast, false, true)
+    ->Name("BM_Estimate/model_fit/fast/miscalibrated")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Estimate, model_fit_fast_no_refinement, Method::kModelFit,
+                  Implementation::kFast, false, false, false)
+    ->Name("BM_Estimate/model_fit/fast/no_refinement")
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
