@@ -73,7 +73,14 @@ struct ModelFit::Impl : FitGeometry {
       rejected.estimate.note = text;
       return rejected;
     }
-    if (!w->cameras.empty() && !(std::isfinite(chi2) && chi2 > ChiSquare999(w->cameras.size()))) {
+    // The statistic runs about twice chi-square on calibrated rigs (median 21 for 12 degrees of
+    // freedom, where chi-square's is 11.3, on robustness_base.yaml's calibrated 100 frames: the
+    // noise model and the pairing are not exact), so the test's quantile is doubled; that set
+    // chose the factor, paper_table1 was not looked at. A correction of 0.05 deg / 0.5 mm
+    // still gives 700-1,800.
+    constexpr double kInflation = 2.0;
+    if (!w->cameras.empty() &&
+        !(std::isfinite(chi2) && chi2 > kInflation * ChiSquare999(w->cameras.size()))) {
       w->cameras.clear();
       fitted = Fit(points, fitted.q_rad, w);
       rotation_deg = translation_mm = 0;
