@@ -16,12 +16,6 @@ namespace {
 using model_fit::CameraPoint;
 using model_fit::FitGeometry;
 
-std::string Fixed(double x, int digits) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", digits, x);
-  return text;
-}
-
 }  // namespace
 
 void CalibrationOptions::Validate(const std::string& source) const {
@@ -102,12 +96,12 @@ std::vector<CameraCalibration> CalibrateCameras(const robots::KinematicModel& mo
     const model_fit::CameraFit pose =
         model_fit::FitCameraPose(geometry, points, X_GB, result.X_BC_start, fit);
     if (pose.paired < options.min_points) {
-      throw InputError(name, "",
-                       "sees no robot: " + std::to_string(pose.paired) + " of its " +
-                           std::to_string(points.size()) + " points in the crop box lie within " +
-                           Fixed(1e3 * options.gates_m.back(), 0) +
-                           " mm of the posed model (at least " +
-                           std::to_string(options.min_points) + " needed)");
+      char text[200];
+      std::snprintf(text, sizeof text,
+                    "sees no robot: %d of its %zu points in the crop box lie within %.0f mm of "
+                    "the posed model (at least %d needed)",
+                    pose.paired, points.size(), 1e3 * options.gates_m.back(), options.min_points);
+      throw InputError(name, "", text);
     }
     result.X_BC = pose.X_BC;
     result.points = pose.paired;
@@ -120,12 +114,13 @@ std::vector<CameraCalibration> CalibrateCameras(const robots::KinematicModel& mo
     const double worst_deg = result.sigma_rotation_deg.maxCoeff(),
                  worst_mm = result.sigma_translation_mm.maxCoeff();
     if (!(worst_deg <= options.max_sigma_deg && worst_mm <= options.max_sigma_mm)) {
-      throw InputError(name, "",
-                       "its pose is not determined by its " + std::to_string(pose.paired) +
-                           " points on the robot (sigma " + Fixed(worst_deg, 3) + " deg, " +
-                           Fixed(worst_mm, 2) + " mm; at most " + Fixed(options.max_sigma_deg, 3) +
-                           " deg and " + Fixed(options.max_sigma_mm, 2) +
-                           " mm): the view needs more of the robot, or more postures");
+      char text[240];
+      std::snprintf(text, sizeof text,
+                    "its pose is not determined by its %d points on the robot (sigma %.3f deg, "
+                    "%.2f mm; at most %.3f deg and %.2f mm): the view needs more of the robot, "
+                    "or more postures",
+                    pose.paired, worst_deg, worst_mm, options.max_sigma_deg, options.max_sigma_mm);
+      throw InputError(name, "", text);
     }
     out.push_back(result);
   }

@@ -52,10 +52,10 @@ struct ModelFit::Impl : FitGeometry {
     // Corrections the stated uncertainty makes implausible (beyond its 99.9 % region): the fit
     // found a wrong posture and rig together, or the rig is worse than stated; either way no
     // measurement.
+    const Eigen::Matrix<double, 6, 1> precision = CameraPrecision();
     double prior_chi2 = 0;
     for (const model_fit::CameraState& c : w->cameras) {
-      prior_chi2 += (c.xi.head<3>() / DegToRad(options().camera_sigma_deg)).squaredNorm() +
-                    (c.xi.tail<3>() / (1e-3 * options().camera_sigma_mm)).squaredNorm();
+      prior_chi2 += c.xi.cwiseProduct(precision).dot(c.xi);
     }
     if (!w->cameras.empty() && prior_chi2 > ChiSquare999(w->cameras.size())) {
       Verdict rejected;

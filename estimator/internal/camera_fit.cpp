@@ -34,11 +34,7 @@ Normal Accumulate(const FitGeometry& geometry, const std::vector<CameraPoint>& p
     const double sigma = geometry.NormalSigma(p_B, eye, n_B);
     const double r = sample.d / sigma;
     const double w = std::abs(r) <= huber ? 1.0 : huber / std::abs(r);
-    // A left increment about the camera's centre: p' = p + w x (p - eye) + t, so
-    // d(distance) / d(w, t) = ((p - eye) x n, n).
-    Eigen::Matrix<double, 6, 1> J;
-    J.head<3>() = (p_B - eye).cross(n_B) / sigma;
-    J.tail<3>() = n_B / sigma;
+    const Eigen::Matrix<double, 6, 1> J = CameraJacobian(p_B, eye, n_B) / sigma;
     out.H.noalias() += w * J * J.transpose();
     out.g.noalias() += w * r * J;
     out.weighted_sq += w * r * r;
@@ -53,11 +49,7 @@ Normal Accumulate(const FitGeometry& geometry, const std::vector<CameraPoint>& p
 
 Eigen::Isometry3d Apply(const Eigen::Isometry3d& X_BC, const Eigen::Matrix<double, 6, 1>& step) {
   Eigen::Isometry3d out = X_BC;
-  const double angle = step.head<3>().norm();
-  if (angle > 0) {
-    out.linear() =
-        Eigen::AngleAxisd(angle, step.head<3>() / angle).toRotationMatrix() * X_BC.linear();
-  }
+  out.linear() = RotationFromVector(step.head<3>()) * X_BC.linear();
   out.translation() += step.tail<3>();
   return out;
 }

@@ -15,6 +15,25 @@
 
 namespace cylpose::estimator::model_fit {
 
+// The rotation whose vector (axis times angle, radians) is w: the exponential map.
+inline Eigen::Matrix3d RotationFromVector(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  return angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix()
+                   : Eigen::Matrix3d::Identity();
+}
+
+// A camera's left increment (w, t) about its centre e moves a point p it saw to
+// R(w) (p - e) + e + t; the signed distance d along the surface normal n then changes by
+// d(d) / d(w, t) = ((p - e) x n, n) at w = 0.
+inline Eigen::Matrix<double, 6, 1> CameraJacobian(const Eigen::Vector3d& p,
+                                                  const Eigen::Vector3d& e,
+                                                  const Eigen::Vector3d& n) {
+  Eigen::Matrix<double, 6, 1> J;
+  J.head<3>() = (p - e).cross(n);
+  J.tail<3>() = n;
+  return J;
+}
+
 struct CameraPoint {
   Eigen::Vector3d p_C;  // in the camera's frame
   int frame{0};         // index into the X_GB list

@@ -14,18 +14,12 @@
 #include <Eigen/Cholesky>
 
 #include "core/units.h"
-#include "estimator/internal/model_fit_geometry.h"
+#include "estimator/internal/camera_fit.h"
 
 namespace cylpose::estimator::model_fit {
 namespace {
 
 constexpr int kCam = 6;
-
-Eigen::Matrix3d Rotation(const Eigen::Vector3d& w) {
-  const double angle = w.norm();
-  return angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix()
-                   : Eigen::Matrix3d::Identity();
-}
 
 }  // namespace
 
@@ -43,6 +37,13 @@ void FitGeometry::Corrected(const std::vector<FitPoint>& points, const Workspace
   }
 }
 
+Eigen::Matrix<double, 6, 1> FitGeometry::CameraPrecision() const {
+  Eigen::Matrix<double, 6, 1> precision;
+  precision.head<3>().setConstant(1 / std::pow(DegToRad(options_.camera_sigma_deg), 2));
+  precision.tail<3>().setConstant(1 / std::pow(1e-3 * options_.camera_sigma_mm, 2));
+  return precision;
+}
+
 FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen::VectorXd q,
                                       Workspace* w, const std::array<bool, kJoints>* allowed,
                                       bool coarse) const {
@@ -50,9 +51,7 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
   const int C = static_cast<int>(w->cameras.size());
   const int P = kJoints + kCam * C;
   const double k = options_.huber_sigmas;
-  Eigen::Matrix<double, kCam, 1> prior;  // 1 / sigma^2 of the correction's components
-  prior.head<3>().setConstant(1 / std::pow(DegToRad(options_.camera_sigma_deg), 2));
-  prior.tail<3>().setConstant(1 / std::pow(1e-3 * options_.camera_sigma_mm, 2));
+  const Eigen::Matrix<double, kCam, 1> prior = CameraPrecision();
   Residuals& r = w->r;
   std::array<bool, kJoints> free{};
 
@@ -65,7 +64,7 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
   bool cameras_free = true;
   auto evaluate = [&](const Eigen::VectorXd& x, double* points_sq) {
     std::vector<Eigen::Matrix3d> R(C);
-    for (int c = 0; c < C; ++c) R[c] = Rotation(x.segment<3>(kJoints + kCam * c));
+    for (int c = 0; c < C; ++c) R[c] = RotationFromVector(x.segment<3>(kJoints + kCam * c));
     const size_t n = w->p_B.size();
     w->moved.resize(n);
     for (size_t i = 0; i < n; ++i) {
@@ -98,8 +97,7 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
         continue;
       }
       const Eigen::Vector3d e = w->eye_B[i] + x.segment<3>(kJoints + kCam * c + 3);
-      v.segment<3>(6) = s * (w->moved[i] - e).cross(r.n_B[i]);
-      v.segment<3>(9) = s * r.n_B[i];
+      v.tail<6>() = s * CameraJacobian(w->moved[i], e, r.n_B[i]);
       Hc[c].noalias() += v * v.transpose();
       gc[c].noalias() += f * v;
     }
@@ -205,7 +203,7 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
       const Eigen::Matrix<double, kCam, 1> step = x.segment<kCam>(kJoints + kCam * c);
       const Eigen::Vector3d e = s.T * s.eye;
       Eigen::Isometry3d increment = Eigen::Isometry3d::Identity();
-      increment.linear() = Rotation(step.head<3>());
+      increment.linear() = RotationFromVector(step.head<3>());
       increment.translation() = e + step.tail<3>() - increment.linear() * e;
       s.T = increment * s.T;
       s.xi += step;

@@ -50,7 +50,7 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
   // distance test that drops them, then to the quota.
   // With camera refinement the static ones are kept, thinned alike, as the cameras' anchors.
   const size_t pre = ThinningStride(unpainted.size(), 4 * options_.max_unpainted_points);
-  std::vector<FitPoint>& anchors = w->near;  // scratch until NearWrist
+  std::vector<FitPoint>& anchors = w->anchors;
   anchors.clear();
   for (size_t i = 0; i < unpainted.size(); i += pre) {
     double d = 0;

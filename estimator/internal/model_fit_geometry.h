@@ -87,7 +87,8 @@ struct Workspace {
   std::array<std::vector<FitPoint>, 4> by_paint;
   std::vector<Eigen::Vector3d> p_B, eye_B;  // the paired points
   std::vector<FitPoint> unpainted, near, painted;
-  std::vector<FitPoint> points;  // collected (with refinement, the anchors last)
+  std::vector<FitPoint> anchors;  // Collect's: unpainted points on static visuals
+  std::vector<FitPoint> points;   // collected (with refinement, the anchors last)
   // With camera refinement: one state per view, identity at each start; empty without.
   std::vector<CameraState> cameras;
   size_t num_anchors{0};               // the anchors at the end of points
@@ -224,6 +225,9 @@ class FitGeometry {
   // refine_cameras); the corrections found are left in w->cameras.
   FitResult FitWithCameras(const std::vector<FitPoint>& points, Eigen::VectorXd q, Workspace* w,
                            const std::array<bool, kJoints>* allowed, bool coarse) const;
+  // The prior's precision (1 / sigma^2) of a camera correction's (rotation vector, centre
+  // shift), from the stated calibration uncertainty.
+  Eigen::Matrix<double, 6, 1> CameraPrecision() const;
   // `points` moved by w->cameras' corrections, each marked as corrected (camera -1).
   void Corrected(const std::vector<FitPoint>& points, const Workspace& w,
                  std::vector<FitPoint>* out) const;
