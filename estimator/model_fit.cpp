@@ -81,8 +81,10 @@ struct ModelFit::Impl : FitGeometry {
     constexpr double kInflation = 2.0;
     if (!w->cameras.empty() &&
         !(std::isfinite(chi2) && chi2 > kInflation * ChiSquare999(w->cameras.size()))) {
+      // The refined joints are within the last gate of the nominal fit's (the corrections
+      // being insignificant), so that gate alone re-fits them through the nominal rig.
       w->cameras.clear();
-      fitted = Fit(points, fitted.q_rad, w);
+      fitted = Fit(points, fitted.q_rad, w, nullptr, Gates::kLast);
       rotation_deg = translation_mm = 0;
     }
     Verdict verdict = Judge(points, fitted, w);
@@ -204,7 +206,7 @@ JointEstimate ModelFit::Estimate(const Observation& observation) const {
       q0[2] = WrapRad(q0[2] + DegToRad(flip[1]));
       q0 = impl_->Clamp(q0);
       w.cameras = nominal;  // each start from the nominal rig
-      q0 = impl_->Fit(w.painted, q0, &w, &arm, /*coarse=*/true).q_rad;
+      q0 = impl_->Fit(w.painted, q0, &w, &arm, model_fit::FitGeometry::Gates::kCoarse).q_rad;
       if (w.cameras.empty()) {
         impl_->NearWrist(w.points, q0, &w.near);
       } else {  // the wrist searched through the cameras as the arm's fit corrected them

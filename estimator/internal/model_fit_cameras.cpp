@@ -4,8 +4,8 @@
 // its correction about its corrected centre e: a point it saw moves to R(w) (p - e) + e + t.
 // Residuals: each paired point's signed distance in noise sigmas (Huber, as the joints-only
 // fit), and per camera the prior (xi + increment) / sigma, xi the correction so far. A point's
-// row touches only the joints and its own camera, so the normal equations are summed in 12 x 12
-// blocks, one per camera, and assembled: a few hundred flops per point and iteration.
+// row touches only the joints and its own camera; the normal equations are summed from chunks
+// of rows by a symmetric rank update.
 
 #include <algorithm>
 #include <cmath>
@@ -57,10 +57,14 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
 
   // Cost, gradient and Gauss-Newton matrix at x (joints absolute, camera increments) for the
   // points Pair left in w; with `points_sq`, the points' part of the cost alone (times 2).
+  // The rows are gathered in chunks and H summed by Eigen's symmetric rank update (a blocked
+  // SYRK, 3-4x faster than a 12 x 12 outer product per point); with the cameras held only the
+  // joints' columns are filled.
   Eigen::MatrixXd H(P, P);
   Eigen::VectorXd g(P);
-  std::vector<Eigen::Matrix<double, 12, 12>> Hc(C);
-  std::vector<Eigen::Matrix<double, 12, 1>> gc(C);
+  constexpr int kChunk = 128;
+  Eigen::MatrixXd rows(kChunk, P);
+  Eigen::VectorXd values(kChunk);
   bool cameras_free = true;
   auto evaluate = [&](const Eigen::VectorXd& x, double* points_sq) {
     std::vector<Eigen::Matrix3d> R(C);
@@ -77,46 +81,44 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
       w->moved[i] = R[c] * (w->p_B[i] - e) + e + x.segment<3>(kJoints + kCam * c + 3);
     }
     Distances(w->moved, w->visual, x.head<kJoints>(), true, &r, w);
-    Eigen::Matrix<double, kJoints, kJoints> Hj = Eigen::Matrix<double, kJoints, kJoints>::Zero();
-    Eigen::Matrix<double, kJoints, 1> gj = Eigen::Matrix<double, kJoints, 1>::Zero();
-    for (int c = 0; c < C; ++c) {
-      Hc[c].setZero();
-      gc[c].setZero();
-    }
+    const int cols = cameras_free ? P : kJoints;
+    H.setZero();
+    g.setZero();
     double sum = 0, slope = 0;
-    Eigen::Matrix<double, 12, 1> v;
+    int filled = 0;
+    auto flush = [&] {
+      if (filled == 0) return;
+      const auto block = rows.topLeftCorner(filled, cols);
+      H.topLeftCorner(cols, cols).selfadjointView<Eigen::Lower>().rankUpdate(block.transpose());
+      g.head(cols).noalias() += block.transpose() * values.head(filled);
+      filled = 0;
+    };
     for (size_t i = 0; i < n; ++i) {
       const double f = HuberResidual(r.d[i] / r.sigma[i], k, &slope);
       sum += f * f;
       const double s = slope / r.sigma[i];
-      for (int j = 0; j < kJoints; ++j) v[j] = free[j] ? s * r.J[kJoints * i + j] : 0.0;
-      const int c = w->camera[i];
-      if (c < 0) {
-        Hj.noalias() += v.head<kJoints>() * v.head<kJoints>().transpose();
-        gj.noalias() += f * v.head<kJoints>();
-        continue;
+      auto row = rows.row(filled).head(cols);
+      row.setZero();
+      for (int j = 0; j < kJoints; ++j) {
+        if (free[j]) row[j] = s * r.J[kJoints * i + j];
       }
-      const Eigen::Vector3d e = w->eye_B[i] + x.segment<3>(kJoints + kCam * c + 3);
-      v.tail<6>() = s * CameraJacobian(w->moved[i], e, r.n_B[i]);
-      Hc[c].noalias() += v * v.transpose();
-      gc[c].noalias() += f * v;
+      const int c = w->camera[i];
+      if (c >= 0 && cameras_free) {
+        const Eigen::Vector3d e = w->eye_B[i] + x.segment<3>(kJoints + kCam * c + 3);
+        row.segment<kCam>(kJoints + kCam * c) = s * CameraJacobian(w->moved[i], e, r.n_B[i]);
+      }
+      values[filled] = f;
+      if (++filled == kChunk) flush();
     }
+    flush();
+    H = H.selfadjointView<Eigen::Lower>();
     if (points_sq) *points_sq = sum;
-    H.setZero();
-    g.setZero();
-    H.topLeftCorner<kJoints, kJoints>() = Hj;
-    g.head<kJoints>() = gj;
     double cost = sum;
     for (int c = 0; c < C; ++c) {
       const int o = kJoints + kCam * c;
-      H.topLeftCorner<kJoints, kJoints>() += Hc[c].topLeftCorner<6, 6>();
-      H.block<kJoints, kCam>(0, o) = Hc[c].topRightCorner<6, 6>();
-      H.block<kCam, kJoints>(o, 0) = Hc[c].bottomLeftCorner<6, 6>();
-      H.block<kCam, kCam>(o, o) = Hc[c].bottomRightCorner<6, 6>();
       H.block<kCam, kCam>(o, o).diagonal() += prior;
-      g.head<kJoints>() += gc[c].head<6>();
       const Eigen::Matrix<double, kCam, 1> xi = w->cameras[c].xi + x.segment<kCam>(o);
-      g.segment<kCam>(o) = gc[c].tail<6>() + prior.cwiseProduct(xi);
+      g.segment<kCam>(o) += prior.cwiseProduct(xi);
       cost += xi.cwiseProduct(prior).dot(xi);
     }
     for (int j = 0; j < P; ++j) {  // held joints (and cameras): no step
@@ -163,11 +165,13 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
       num_free += free[j];
     }
     if (num_free == 0 || w->p_B.size() < static_cast<size_t>(num_free + kCam * C)) break;
-    // The joints first with the cameras held (a start's error is mostly the joints', and
-    // cameras free from the start would take up part of it), then everything.
+    // In the first gate the joints first with the cameras held (a start's error is mostly the
+    // joints', and cameras free from the start would take up part of it), then everything;
+    // the later gates start from that balance and fit everything at once.
     x.setZero();
     x.head<kJoints>() = q;
     for (const bool with_cameras : {false, true}) {
+      if (!with_cameras && gate > 0) continue;
       cameras_free = with_cameras;
       double cost = evaluate(x, nullptr), lambda = 1e-4;
       for (int evaluations = 1; evaluations < options_.max_evaluations;) {

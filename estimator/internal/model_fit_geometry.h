@@ -234,12 +234,15 @@ class FitGeometry {
 
   // --- model_fit_problem.cpp
 
+  // Which of the gates a fit runs: all; the first alone, on its thinned points, and no
+  // covariance (a start); the last alone (a start already within the last gate).
+  enum class Gates { kAll, kCoarse, kLast };
   // The gates' fits from q over `points`, of the joints `allowed` (all when null), and the
   // covariance at the last gate's pairing.
-  // Coarse: the gates but the last, on their thinned points, and no covariance (a start).
-  // With camera refinement on (w->cameras not empty) and `cameras`, FitWithCameras.
+  // With camera refinement on (w->cameras not empty) and `cameras`, FitWithCameras (kLast is
+  // then kAll).
   FitResult Fit(const std::vector<FitPoint>& points, Eigen::VectorXd q, Workspace* w,
-                const std::array<bool, kJoints>* allowed = nullptr, bool coarse = false,
+                const std::array<bool, kJoints>* allowed = nullptr, Gates gates = Gates::kAll,
                 bool cameras = true) const;
 
   // --- wrist_search.cpp

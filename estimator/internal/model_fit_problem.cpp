@@ -81,8 +81,9 @@ struct Problem : Eigen::DenseFunctor<double> {
 }  // namespace
 
 FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd q, Workspace* w,
-                           const std::array<bool, kJoints>* allowed, bool coarse,
+                           const std::array<bool, kJoints>* allowed, Gates gates,
                            bool cameras) const {
+  const bool coarse = gates == Gates::kCoarse;
   if (cameras && !w->cameras.empty()) return FitWithCameras(points, q, w, allowed, coarse);
   q = Clamp(q);
   const std::vector<Eigen::Vector3d>& p_B = w->p_B;
@@ -90,7 +91,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   std::vector<int> free;
   const int num_gates = static_cast<int>(options_.gates_m.size());
   bool paired_all = false;
-  for (int g = 0; g < (coarse ? 1 : num_gates); ++g) {
+  for (int g = gates == Gates::kLast ? num_gates - 1 : 0; g < (coarse ? 1 : num_gates); ++g) {
     // The early gates correct the start's errors, which a quarter of the points determine as
     // well as all of them; the last one uses every point.
     const double gate = options_.gates_m[g];

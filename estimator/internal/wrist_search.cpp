@@ -89,7 +89,7 @@ Eigen::VectorXd FitGeometry::ChooseWrist(const std::vector<Eigen::VectorXd>& sta
   wrist[3] = wrist[4] = true;
   std::vector<std::pair<double, Eigen::VectorXd>> fits;
   for (const Eigen::VectorXd& start : starts) {
-    const Eigen::VectorXd q = Fit(near, start, w, &wrist, false, /*cameras=*/false).q_rad;
+    const Eigen::VectorXd q = Fit(near, start, w, &wrist, Gates::kAll, /*cameras=*/false).q_rad;
     fits.push_back({WristCost(near, q), q});
   }
   std::sort(fits.begin(), fits.end(),
