@@ -68,6 +68,16 @@ int Finish(const harness::RunStatus& status) {
 }
 
 int Finish(const harness::EstimateOutcome& outcome) {
+  if (!outcome.tracked_rotation_deg.empty()) {
+    std::string line = "tracked rig after the last frame, relative to cameras.json:";
+    for (size_t c = 0; c < outcome.tracked_rotation_deg.size(); ++c) {
+      char text[80];
+      std::snprintf(text, sizeof text, "%s camera %zu %.3f deg %.2f mm", c ? "," : "", c,
+                    outcome.tracked_rotation_deg[c], outcome.tracked_translation_mm[c]);
+      line += text;
+    }
+    std::cerr << line << "; " << outcome.tracker_resets << " resets\n";
+  }
   if (outcome.skipped > 0) {
     std::cerr << "estimated " << outcome.frames - outcome.skipped << " of " << outcome.frames
               << " frames; " << outcome.skipped << " skipped\n";
@@ -79,7 +89,7 @@ int Finish(const harness::EstimateOutcome& outcome) {
 struct Arguments {
   std::string path, out, method{"proposed"}, impl{"fast"}, robot, methods, shard, estimates;
   std::string frame_list, joints, cameras, camera_sigma;
-  bool no_camera_refinement{false};
+  bool no_camera_refinement{false}, track_cameras{false};
   std::string estimate_out{"estimates.csv"}, score_method{"candidate"};
   std::vector<std::string> dirs;
   int frames{0}, threads{2};
@@ -96,6 +106,7 @@ int Run(const std::string& command, const Arguments& a) {
     o.robot_urdf = a.robot;
     o.cameras_json = a.cameras;
     o.cameras.refine = !a.no_camera_refinement;
+    o.track_cameras = a.track_cameras;
     if (!a.camera_sigma.empty()) {
       const std::vector<std::string> v = SplitComma(a.camera_sigma);
       char* end = nullptr;
@@ -195,6 +206,9 @@ int main(int argc, char** argv) {
                        "sigma; default 1,10), the camera refinement's prior");
   estimate->add_flag("--no-camera-refinement", a.no_camera_refinement,
                      "model_fit: take cameras.json as exact (no per-frame camera correction)");
+  estimate->add_flag("--track-cameras", a.track_cameras,
+                     "model_fit: the rig is static; carry its corrections from frame to frame "
+                     "(a running estimate, in frame order)");
   estimate->add_flag("--skip-bad-frames", a.skip_bad_frames,
                      "Skip (and name) frames whose clouds are missing or unreadable instead of "
                      "failing");

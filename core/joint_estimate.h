@@ -7,6 +7,7 @@
 #include <array>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -30,6 +31,14 @@ struct CylinderFit {
   double length_m{0.0};
   double radius_m{0.0};
   int inliers{0};
+};
+
+// One camera's pose correction as a fit with camera refinement found it, about the camera's
+// centre: the rotation vector (rad) and the centre's shift (m) in B, and their covariance
+// (the prior the fit was given included).
+struct CameraCorrection {
+  Eigen::Matrix<double, 6, 1> xi{Eigen::Matrix<double, 6, 1>::Zero()};
+  Eigen::Matrix<double, 6, 6> covariance{Eigen::Matrix<double, 6, 6>::Zero()};
 };
 
 struct StageTimes {
@@ -69,6 +78,10 @@ struct JointEstimate {
   double camera_rotation_deg{kNaN};
   double camera_translation_mm{kNaN};
   double camera_chi2{kNaN};
+  // Per view, the corrections the refined fit found, whether or not the Wald test kept them
+  // (a rig tracker fuses them over frames); empty without refinement or when the fit was
+  // rejected.
+  std::vector<CameraCorrection> camera_corrections;
 };
 
 }  // namespace cylpose

@@ -29,6 +29,11 @@ struct View {
   CameraIntrinsics intrinsics;
   // The camera's pose as calibrated (what a real rig knows), not necessarily the true one.
   Eigen::Isometry3d X_BC{Eigen::Isometry3d::Identity()};
+  // How uncertain X_BC is, where the caller knows better than the estimator's stated
+  // uncertainty (a rig tracked over a sequence, estimator/rig_tracker.h): the covariance of a
+  // correction (rotation vector in rad, then the camera centre's shift in m, in B) about the
+  // camera's centre. Zero (the default): not given.
+  Eigen::Matrix<double, 6, 6> X_BC_covariance{Eigen::Matrix<double, 6, 6>::Zero()};
   // Organized width x height cloud in the camera frame C; NaN where there is no return.
   std::shared_ptr<CloudXYZRGB> cloud;
   // Row-major images on the same grid: z-depth in millimetres (0 = no return) and 8-bit RGB.

@@ -3,7 +3,7 @@ cylpose_library(estimator
           internal/model_fit_geometry.cpp internal/model_fit_correspondence.cpp
           internal/model_fit_problem.cpp internal/model_fit_cameras.cpp internal/wrist_search.cpp internal/model_fit_verdict.cpp
           internal/pcl_stages.cpp internal/fast_stages.cpp internal/cylinder_ransac.cpp
-          internal/wall_fit.cpp internal/camera_fit.cpp
+          internal/wall_fit.cpp internal/camera_fit.cpp rig_tracker.cpp
           internal/pcd.cpp
   PUBLIC cylpose::core
   PRIVATE cylpose::robots ${PCL_LIBRARIES} nlohmann_json::nlohmann_json)

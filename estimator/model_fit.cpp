@@ -52,10 +52,11 @@ struct ModelFit::Impl : FitGeometry {
     // Corrections the stated uncertainty makes implausible (beyond its 99.9 % region): the fit
     // found a wrong posture and rig together, or the rig is worse than stated; either way no
     // measurement.
-    const Eigen::Matrix<double, 6, 1> precision = CameraPrecision();
-    double prior_chi2 = 0;
+    double prior_chi2 = 0, sigma_deg = 0, sigma_mm = 0;
     for (const model_fit::CameraState& c : w->cameras) {
-      prior_chi2 += c.xi.cwiseProduct(precision).dot(c.xi);
+      prior_chi2 += c.xi.dot(c.precision * c.xi);
+      sigma_deg = std::max(sigma_deg, RadToDeg(c.sigma_rad));
+      sigma_mm = std::max(sigma_mm, 1e3 * c.sigma_m);
     }
     if (!w->cameras.empty() && prior_chi2 > ChiSquare999(w->cameras.size())) {
       Verdict rejected;
@@ -68,8 +69,7 @@ struct ModelFit::Impl : FitGeometry {
       std::snprintf(text, sizeof text,
                     "the cameras' corrections (up to %.2f deg, %.1f mm) lie beyond the stated "
                     "calibration uncertainty (%.2f deg, %.1f mm per camera)",
-                    rotation_deg, translation_mm, options().camera_sigma_deg,
-                    options().camera_sigma_mm);
+                    rotation_deg, translation_mm, sigma_deg, sigma_mm);
       rejected.estimate.note = text;
       return rejected;
     }
@@ -79,6 +79,7 @@ struct ModelFit::Impl : FitGeometry {
     // chose the factor, paper_table1 was not looked at. A correction of 0.05 deg / 0.5 mm
     // still gives 700-1,800.
     constexpr double kInflation = 2.0;
+    const std::vector<CameraCorrection> corrections = fitted.corrections;
     if (!w->cameras.empty() &&
         !(std::isfinite(chi2) && chi2 > kInflation * ChiSquare999(w->cameras.size()))) {
       // The refined joints are within the last gate of the nominal fit's (the corrections
@@ -89,6 +90,7 @@ struct ModelFit::Impl : FitGeometry {
     }
     Verdict verdict = Judge(points, fitted, w);
     if (options().refine_cameras) {
+      if (!verdict.rejected) verdict.estimate.camera_corrections = corrections;
       verdict.estimate.camera_rotation_deg = rotation_deg;
       verdict.estimate.camera_translation_mm = translation_mm;
       verdict.estimate.camera_chi2 = chi2;

@@ -8,7 +8,9 @@
 #include "core/dataset_paths.h"
 #include "core/error.h"
 #include "core/files.h"
+#include "core/units.h"
 #include "estimator/dataset.h"
+#include "estimator/rig_tracker.h"
 #include "harness/progress.h"
 #include "reports/csv.h"
 #include "reports/summary.h"
@@ -30,6 +32,18 @@ EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
   const estimator::MethodEstimator estimator(options.method, options.implementation, model.get(),
                                              "--camera-sigma", options.cameras);
   const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir, options.cameras_json);
+  std::unique_ptr<estimator::RigTracker> tracker;
+  if (options.track_cameras) {
+    if (options.method != estimator::Method::kModelFit || !options.cameras.refine) {
+      throw InputError("--track-cameras", "", "needs --method model_fit with camera refinement");
+    }
+    estimator::RigTrackerOptions t;
+    t.rotation_deg = options.cameras.rotation_deg;
+    t.translation_mm = options.cameras.translation_mm;
+    std::vector<Eigen::Isometry3d> stated;
+    for (const auto& camera : dataset.cameras) stated.push_back(camera.X_BC);
+    tracker = std::make_unique<estimator::RigTracker>(stated, t);
+  }
   std::ostringstream csv;
   csv << reports::EstimatesCsvHeader(estimator::NumJoints(options.method)) << "\n";
   EstimateOutcome out;
@@ -47,9 +61,22 @@ EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
       ++out.skipped;
       continue;
     }
-    csv << reports::EstimatesCsvRow(frame, estimator.Estimate(observation)) << "\n";
+    if (tracker) tracker->Prepare(&observation);
+    JointEstimate estimate = estimator.Estimate(observation);
+    if (tracker) tracker->Update(&estimate);
+    csv << reports::EstimatesCsvRow(frame, estimate) << "\n";
   }
   progress.Update(done);
+  if (tracker) {
+    for (const Eigen::Isometry3d& T : tracker->corrections()) {
+      out.tracked_rotation_deg.push_back(RadToDeg(Eigen::AngleAxisd(T.linear()).angle()));
+    }
+    for (size_t c = 0; c < dataset.cameras.size(); ++c) {
+      const Eigen::Vector3d e = dataset.cameras[c].X_BC.translation();
+      out.tracked_translation_mm.push_back(1e3 * (tracker->corrections()[c] * e - e).norm());
+    }
+    out.tracker_resets = tracker->resets();
+  }
   WriteFileAtomically(options.out, csv.str());
   return out;
 }

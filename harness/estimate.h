@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "estimator/estimator.h"
 
@@ -25,11 +26,18 @@ struct EstimateOptions {
   std::filesystem::path cameras_json;
   // model_fit's camera refinement and the rig's stated calibration uncertainty.
   estimator::CameraRefinement cameras;
+  // model_fit with refinement only: the rig taken as static and its corrections carried from
+  // frame to frame in dataset order (estimator/rig_tracker.h).
+  bool track_cameras{false};
 };
 
 struct EstimateOutcome {
   int frames{0};   // frames in the dataset
   int skipped{0};  // of those, unreadable and skipped
+  // With track_cameras: the tracked rig after the last frame (per camera the correction's
+  // rotation in deg and centre shift in mm relative to the dataset's rig) and the resets.
+  std::vector<double> tracked_rotation_deg, tracked_translation_mm;
+  int tracker_resets{0};
 };
 
 EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,

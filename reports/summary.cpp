@@ -1,6 +1,7 @@
 #include "reports/summary.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 namespace cylpose::reports {
@@ -13,6 +14,8 @@ void MethodResults::Add(const JointDeg& truth, const JointEstimate& e) {
     status[j].push_back(e.status[j]);
   }
   ms.push_back(e.times.total_ms);
+  camera_rotation_deg.push_back(e.camera_rotation_deg);
+  camera_translation_mm.push_back(e.camera_translation_mm);
 }
 
 namespace {
@@ -29,6 +32,40 @@ ErrorStats Pooled(const MethodResults& r, int first, int last) {
   return ScoreJoint(truth, estimate, status);
 }
 
+double Median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
+}
+
+CorrectionSummary Corrections(const MethodResults& r) {
+  CorrectionSummary s;
+  std::vector<double> rotation, translation;
+  for (size_t i = 0; i < r.camera_rotation_deg.size(); ++i) {
+    const double a = r.camera_rotation_deg[i], t = r.camera_translation_mm[i];
+    if (!std::isfinite(a) || !std::isfinite(t)) continue;
+    ++s.frames;
+    bool measured = false;  // a fit rejected whole reports the corrections it refused
+    for (int j = 0; j < kMaxJoints; ++j) measured |= r.status[j][i] != JointStatus::kUnmeasurable;
+    if (!measured) {
+      ++s.refused;
+      continue;
+    }
+    if (a == 0 && t == 0) continue;
+    rotation.push_back(a);
+    translation.push_back(t);
+  }
+  s.corrected = static_cast<int>(rotation.size());
+  if (!rotation.empty()) {
+    s.rotation_deg_median = Median(rotation);
+    s.rotation_deg_max = *std::max_element(rotation.begin(), rotation.end());
+    s.translation_mm_median = Median(translation);
+    s.translation_mm_max = *std::max_element(translation.begin(), translation.end());
+  }
+  return s;
+}
+
 }  // namespace
 
 MethodSummary Summarize(const MethodResults& r) {
@@ -43,11 +80,9 @@ MethodSummary Summarize(const MethodResults& r) {
     const double total = std::accumulate(r.ms.begin(), r.ms.end(), 0.0);
     s.frames = static_cast<int>(r.ms.size());
     s.frames_per_second = total > 0 ? 1000.0 * static_cast<double>(r.ms.size()) / total : kNaN;
-    std::vector<double> sorted = r.ms;
-    std::sort(sorted.begin(), sorted.end());
-    const size_t n = sorted.size();
-    s.ms_per_frame_median = n % 2 ? sorted[n / 2] : (sorted[n / 2 - 1] + sorted[n / 2]) / 2;
+    s.ms_per_frame_median = Median(r.ms);
   }
+  s.cameras = Corrections(r);
   return s;
 }
 

@@ -55,6 +55,16 @@ std::string SummaryJson(const std::string& scenario, int frames,
     if (s.num_joints > kPaperJoints) m["wrist"] = StatsJson(s.wrist);
     m["frames_per_second"] = Number(s.frames_per_second);
     m["ms_per_frame_median"] = Number(s.ms_per_frame_median);
+    if (s.cameras.frames > 0) {
+      const CorrectionSummary& c = s.cameras;
+      m["camera_corrections"] = {{"frames", c.frames},
+                                 {"refused", c.refused},
+                                 {"corrected", c.corrected},
+                                 {"rotation_deg_median", Number(c.rotation_deg_median)},
+                                 {"rotation_deg_max", Number(c.rotation_deg_max)},
+                                 {"translation_mm_median", Number(c.translation_mm_median)},
+                                 {"translation_mm_max", Number(c.translation_mm_max)}};
+    }
     methods[name] = m;
   }
   root["methods"] = methods;

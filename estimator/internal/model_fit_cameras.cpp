@@ -51,7 +51,6 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
   const int C = static_cast<int>(w->cameras.size());
   const int P = kJoints + kCam * C;
   const double k = options_.huber_sigmas;
-  const Eigen::Matrix<double, kCam, 1> prior = CameraPrecision();
   Residuals& r = w->r;
   std::array<bool, kJoints> free{};
 
@@ -116,10 +115,11 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
     double cost = sum;
     for (int c = 0; c < C; ++c) {
       const int o = kJoints + kCam * c;
-      H.block<kCam, kCam>(o, o).diagonal() += prior;
+      const Eigen::Matrix<double, kCam, kCam>& prior = w->cameras[c].precision;
+      H.block<kCam, kCam>(o, o) += prior;
       const Eigen::Matrix<double, kCam, 1> xi = w->cameras[c].xi + x.segment<kCam>(o);
-      g.segment<kCam>(o) += prior.cwiseProduct(xi);
-      cost += xi.cwiseProduct(prior).dot(xi);
+      g.segment<kCam>(o) += prior * xi;
+      cost += xi.dot(prior * xi);
     }
     for (int j = 0; j < P; ++j) {  // held joints (and cameras): no step
       if (j < kJoints ? free[j] : cameras_free) continue;
@@ -144,8 +144,10 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
       std::nth_element(range.begin(), range.begin() + range.size() / 2, range.end());
       median = range[range.size() / 2];
     }
-    const double wide = 2 * (DegToRad(options_.camera_sigma_deg) * median +
-                             std::sqrt(3.0) * 1e-3 * options_.camera_sigma_mm);
+    double wide = 0;
+    for (const CameraState& c : w->cameras) {
+      wide = std::max(wide, 2 * (c.sigma_rad * median + std::sqrt(3.0) * c.sigma_m));
+    }
     gates = {std::max(wide, gates.front()), gates.front()};
   }
   const int num_gates = static_cast<int>(gates.size());
@@ -249,6 +251,11 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
   for (int c = 0; c < C; ++c) xi.segment<kCam>(kCam * c) = w->cameras[c].xi;
   const Eigen::MatrixXd cov_cameras = cov.bottomRightCorner(kCam * C, kCam * C);
   out.camera_chi2 = xi.dot(cov_cameras.ldlt().solve(xi));
+  out.corrections.resize(C);
+  for (int c = 0; c < C; ++c) {
+    out.corrections[c].xi = w->cameras[c].xi;
+    out.corrections[c].covariance = cov_cameras.block<kCam, kCam>(kCam * c, kCam * c);
+  }
   return out;
 }
 

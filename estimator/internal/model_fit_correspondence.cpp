@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <limits>
 
+#include "core/error.h"
 #include "estimator/internal/model_fit_geometry.h"
 #include "estimator/internal/pcl_stages.h"
 
@@ -74,8 +75,24 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
   for (size_t i = 0; i < anchors.size(); i += every) out.push_back(anchors[i]);
   w->num_anchors = out.size() - before;
   w->cameras.assign(options_.refine_cameras ? observation.views.size() : 0, CameraState{});
+  const Eigen::Matrix<double, 6, 1> stated = CameraPrecision();
   for (size_t c = 0; c < w->cameras.size(); ++c) {
-    w->cameras[c].eye = observation.views[c].X_BC.translation();
+    CameraState& s = w->cameras[c];
+    const View& view = observation.views[c];
+    s.eye = view.X_BC.translation();
+    Eigen::Matrix<double, 6, 6> covariance = stated.cwiseInverse().asDiagonal();
+    s.precision = stated.asDiagonal();
+    if (!view.X_BC_covariance.isZero()) {
+      covariance = view.X_BC_covariance;
+      const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(covariance);
+      if (!covariance.allFinite() || ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
+        throw InputError(view.camera_name, "X_BC_covariance", "is not a positive covariance");
+      }
+      s.precision = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
+      s.precision = (s.precision + s.precision.transpose()).eval() / 2;
+    }
+    s.sigma_rad = std::sqrt(covariance.diagonal().head<3>().maxCoeff());
+    s.sigma_m = std::sqrt(covariance.diagonal().tail<3>().maxCoeff());
   }
 }
 

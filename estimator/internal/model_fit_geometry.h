@@ -78,6 +78,10 @@ struct CameraState {
   Eigen::Vector3d eye{Eigen::Vector3d::Zero()};  // the nominal centre, in B
   Eigen::Isometry3d T{Eigen::Isometry3d::Identity()};
   Eigen::Matrix<double, 6, 1> xi{Eigen::Matrix<double, 6, 1>::Zero()};
+  // The prior on xi: its precision (the view's X_BC_covariance inverted, else the stated
+  // uncertainty's), and the largest one-sigma rotation (rad) and centre shift (m) it allows.
+  Eigen::Matrix<double, 6, 6> precision{Eigen::Matrix<double, 6, 6>::Identity()};
+  double sigma_rad{0}, sigma_m{0};
 };
 
 // A frame's buffers, kept per thread across frames: allocating and freeing them (megabytes per
@@ -121,6 +125,8 @@ struct FitResult {
   // With camera refinement: the corrections' Wald statistic xi^T Cov^-1 xi (chi-square with
   // 6 per camera degrees of freedom if the rig is the nominal one); NaN without.
   double camera_chi2{std::numeric_limits<double>::quiet_NaN()};
+  // With camera refinement: per camera the correction and its covariance (the prior included).
+  std::vector<CameraCorrection> corrections;
 };
 
 // A fit judged: the estimate, and whether the fit was rejected whole (a wrong posture or views

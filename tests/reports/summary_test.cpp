@@ -37,5 +37,33 @@ TEST(Summarize, OverNoFrameHasNoSpeed) {
   EXPECT_TRUE(std::isnan(s.all.mae_deg));
 }
 
+TEST(Summarize, CountsTheCameraCorrectionsOfTheFramesMeasuredThroughThem) {
+  MethodResults r;
+  auto with = [](double deg, double mm, bool measured) {
+    JointEstimate e = testing::PaperEstimate(0, -90, 0, 10);
+    if (!measured) e.status.fill(JointStatus::kUnmeasurable);
+    e.camera_rotation_deg = deg;
+    e.camera_translation_mm = mm;
+    return e;
+  };
+  r.Add({0, -90, 0}, testing::PaperEstimate(0, -90, 0, 10));  // no refinement: NaN
+  r.Add({0, -90, 0}, with(0, 0, true));                       // judged calibrated
+  r.Add({0, -90, 0}, with(1.0, 10, true));
+  r.Add({0, -90, 0}, with(3.0, 20, true));
+  r.Add({0, -90, 0}, with(20.0, 300, false));  // refused: not among the corrections
+  const CorrectionSummary c = Summarize(r).cameras;
+  EXPECT_EQ(c.frames, 4);
+  EXPECT_EQ(c.refused, 1);
+  EXPECT_EQ(c.corrected, 2);
+  EXPECT_DOUBLE_EQ(c.rotation_deg_median, 2.0);
+  EXPECT_DOUBLE_EQ(c.rotation_deg_max, 3.0);
+  EXPECT_DOUBLE_EQ(c.translation_mm_median, 15.0);
+  EXPECT_DOUBLE_EQ(c.translation_mm_max, 20.0);
+  // Without refinement there is nothing to summarise, and no number.
+  const CorrectionSummary none = Summarize(MethodResults{}).cameras;
+  EXPECT_EQ(none.frames, 0);
+  EXPECT_TRUE(std::isnan(none.rotation_deg_median));
+}
+
 }  // namespace
 }  // namespace cylpose::reports
