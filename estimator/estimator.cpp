@@ -429,6 +429,7 @@ MethodEstimator::MethodEstimator(Method method, Implementation implementation,
   if (!model) throw InputError(source, "", "model_fit needs the robot model");
   ModelFitOptions o;
   o.start = EstimatorOptions::ForRobot(Method::kProposed, implementation, *model);
+  o.start.wall_fit = ModelFitOptions{}.start.wall_fit;
   o.refine_cameras = cameras.refine;
   o.camera_sigma_deg = cameras.rotation_deg;
   o.camera_sigma_mm = cameras.translation_mm;

@@ -37,7 +37,17 @@ namespace cylpose::estimator {
 
 struct ModelFitOptions {
   // The method the start comes from; its crop box and colour thresholds are also the fit's.
-  EstimatorOptions start{EstimatorOptions::ForMethod(Method::kProposed)};
+  // proposed without its wall fit: the fit needs a start inside its first gate, not proposed's
+  // best axes, and the wall fit is 2-3 ms of a frame. Measured without it: paper_table1, ur10,
+  // ur3, occlusion_heavy and robustness_base (calibrated, 1 deg / 10 mm) the same q1-q3 MAE
+  // within 0.002 deg, as many or more joints measured; occlusion_heavy_detailed 3 joints more
+  // at 0.0423 against 0.0409 deg; robustness_base at 2 deg / 20 mm: detailed UR5 82 % instead
+  // of 79 % measured at 0.088 against 0.079 deg, cylinder UR5 98 % instead of 99 % at 0.058.
+  EstimatorOptions start{[] {
+    EstimatorOptions o = EstimatorOptions::ForMethod(Method::kProposed);
+    o.wall_fit = false;
+    return o;
+  }()};
   // Points kept per paint (blue, red, green) and of the unpainted ones, taken evenly in cloud
   // order. A paper-rig frame's painted links hold 1,500-3,000 points each, all kept: the noise
   // averages over them. Unpainted points are mostly the grey links' and cost more to pair

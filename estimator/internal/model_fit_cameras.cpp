@@ -4,8 +4,8 @@
 // its correction about its corrected centre e: a point it saw moves to R(w) (p - e) + e + t.
 // Residuals: each paired point's signed distance in noise sigmas (Huber, as the joints-only
 // fit), and per camera the prior (xi + increment) / sigma, xi the correction so far. A point's
-// row touches only the joints and its own camera; the normal equations are summed from chunks
-// of rows by a symmetric rank update.
+// row touches only the joints and its own camera; the normal equations are summed in 12 x 12
+// blocks, one per camera, from chunks of rows, and assembled.
 
 #include <algorithm>
 #include <cmath>
@@ -56,14 +56,19 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
 
   // Cost, gradient and Gauss-Newton matrix at x (joints absolute, camera increments) for the
   // points Pair left in w; with `points_sq`, the points' part of the cost alone (times 2).
-  // The rows are gathered in chunks and H summed by Eigen's symmetric rank update (a blocked
-  // SYRK, 3-4x faster than a 12 x 12 outer product per point); with the cameras held only the
-  // joints' columns are filled.
+  // A point's row has 12 columns, the joints' and its camera's: the rows are gathered in
+  // chunks per camera and each camera's 12 x 12 block summed by one matrix product per chunk
+  // (3-4x faster than an outer product per point); with the cameras held, or for a point of
+  // no camera, the joints' 6 columns alone, in a chunk of their own.
+  constexpr int kChunk = 64, kRow = kJoints + kCam;
+  using Chunk = Eigen::Matrix<double, kChunk, kRow>;
   Eigen::MatrixXd H(P, P);
   Eigen::VectorXd g(P);
-  constexpr int kChunk = 128;
-  Eigen::MatrixXd rows(kChunk, P);
-  Eigen::VectorXd values(kChunk);
+  std::vector<Chunk> rows(C + 1);
+  std::vector<Eigen::Matrix<double, kChunk, 1>> values(C + 1);
+  std::vector<int> filled(C + 1);
+  std::vector<Eigen::Matrix<double, kRow, kRow>> Hc(C + 1);
+  std::vector<Eigen::Matrix<double, kRow, 1>> gc(C + 1);
   bool cameras_free = true;
   auto evaluate = [&](const Eigen::VectorXd& x, double* points_sq) {
     std::vector<Eigen::Matrix3d> R(C);
@@ -80,45 +85,58 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
       w->moved[i] = R[c] * (w->p_B[i] - e) + e + x.segment<3>(kJoints + kCam * c + 3);
     }
     Distances(w->moved, w->visual, x.head<kJoints>(), true, &r, w);
-    const int cols = cameras_free ? P : kJoints;
-    H.setZero();
-    g.setZero();
-    double sum = 0, slope = 0;
-    int filled = 0;
-    auto flush = [&] {
-      if (filled == 0) return;
-      const auto block = rows.topLeftCorner(filled, cols);
-      H.topLeftCorner(cols, cols).selfadjointView<Eigen::Lower>().rankUpdate(block.transpose());
-      g.head(cols).noalias() += block.transpose() * values.head(filled);
-      filled = 0;
+    for (int b = 0; b <= C; ++b) {
+      Hc[b].setZero();
+      gc[b].setZero();
+      filled[b] = 0;
+    }
+    auto flush = [&](int b) {
+      const int m = filled[b];
+      if (m == 0) return;
+      if (b < C) {
+        Hc[b].noalias() += rows[b].topRows(m).transpose() * rows[b].topRows(m);
+        gc[b].noalias() += rows[b].topRows(m).transpose() * values[b].head(m);
+      } else {
+        const auto joints = rows[b].topLeftCorner(m, kJoints);
+        Hc[b].topLeftCorner<kJoints, kJoints>().noalias() += joints.transpose() * joints;
+        gc[b].head<kJoints>().noalias() += joints.transpose() * values[b].head(m);
+      }
+      filled[b] = 0;
     };
+    double sum = 0, slope = 0;
     for (size_t i = 0; i < n; ++i) {
       const double f = HuberResidual(r.d[i] / r.sigma[i], k, &slope);
       sum += f * f;
       const double s = slope / r.sigma[i];
-      auto row = rows.row(filled).head(cols);
-      row.setZero();
-      for (int j = 0; j < kJoints; ++j) {
-        if (free[j]) row[j] = s * r.J[kJoints * i + j];
-      }
       const int c = w->camera[i];
-      if (c >= 0 && cameras_free) {
+      const int b = c >= 0 && cameras_free ? c : C;
+      auto row = rows[b].row(filled[b]);
+      for (int j = 0; j < kJoints; ++j) row[j] = free[j] ? s * r.J[kJoints * i + j] : 0.0;
+      if (b < C) {
         const Eigen::Vector3d e = w->eye_B[i] + x.segment<3>(kJoints + kCam * c + 3);
-        row.segment<kCam>(kJoints + kCam * c) = s * CameraJacobian(w->moved[i], e, r.n_B[i]);
+        row.tail<kCam>() = s * CameraJacobian(w->moved[i], e, r.n_B[i]);
       }
-      values[filled] = f;
-      if (++filled == kChunk) flush();
+      values[b][filled[b]] = f;
+      if (++filled[b] == kChunk) flush(b);
     }
-    flush();
-    H = H.selfadjointView<Eigen::Lower>();
+    for (int b = 0; b <= C; ++b) flush(b);
     if (points_sq) *points_sq = sum;
+    H.setZero();
+    g.setZero();
+    H.topLeftCorner<kJoints, kJoints>() = Hc[C].topLeftCorner<kJoints, kJoints>();
+    g.head<kJoints>() = gc[C].head<kJoints>();
     double cost = sum;
     for (int c = 0; c < C; ++c) {
       const int o = kJoints + kCam * c;
+      H.topLeftCorner<kJoints, kJoints>() += Hc[c].topLeftCorner<kJoints, kJoints>();
+      H.block<kJoints, kCam>(0, o) = Hc[c].topRightCorner<kJoints, kCam>();
+      H.block<kCam, kJoints>(o, 0) = Hc[c].bottomLeftCorner<kCam, kJoints>();
+      H.block<kCam, kCam>(o, o) = Hc[c].bottomRightCorner<kCam, kCam>();
+      g.head<kJoints>() += gc[c].head<kJoints>();
       const Eigen::Matrix<double, kCam, kCam>& prior = w->cameras[c].precision;
       H.block<kCam, kCam>(o, o) += prior;
       const Eigen::Matrix<double, kCam, 1> xi = w->cameras[c].xi + x.segment<kCam>(o);
-      g.segment<kCam>(o) += prior * xi;
+      g.segment<kCam>(o) = gc[c].tail<kCam>() + prior * xi;
       cost += xi.dot(prior * xi);
     }
     for (int j = 0; j < P; ++j) {  // held joints (and cameras): no step

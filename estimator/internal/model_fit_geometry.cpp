@@ -130,7 +130,7 @@ void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::
       axis[j] = a[j];
       moment[j] = o[j].cross(a[j]);
     }
-    r->J.assign(kJoints * p_B.size(), 0.0);
+    r->J.resize(kJoints * p_B.size());  // every entry written below
     r->n_B.resize(p_B.size());
   }
   r->d.resize(p_B.size());
@@ -150,7 +150,7 @@ void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::
     const Eigen::Vector3d m = p_B[i].cross(n_B);
     double* row = &r->J[kJoints * i];
     for (int j = 0; j < kJoints; ++j) {
-      if (visuals_[v].moved_by[j]) row[j] = -axis[j].dot(m) - n_B.dot(moment[j]);
+      row[j] = visuals_[v].moved_by[j] ? -axis[j].dot(m) - n_B.dot(moment[j]) : 0.0;
     }
   }
 }
