@@ -172,23 +172,19 @@ JointEstimate ModelFit::FitFrom(const Observation& observation,
 
 JointEstimate ModelFit::Estimate(const Observation& observation) const {
   const auto start = Clock::now();
-  const JointEstimate first = estimator::Estimate(observation, impl_->options().start);
+  EstimatorOptions start_options = impl_->options().start;
+  const JointEstimate first = estimator::Estimate(observation, start_options);
   JointEstimate out;
   out.num_joints = kJoints;
   for (int j = 0; j < kPaperJoints; ++j) {
     if (first.status[j] != JointStatus::kUnmeasurable) continue;
-    out.note = "no start: " + std::string(ToString(impl_->options().start.method)) +
-               " did not measure q" + std::to_string(j + 1) +
-               (first.note.empty() ? "" : " (" + first.note + ")");
+    out.note = "no start: " + std::string(ToString(start_options.method)) + " did not measure q" +
+               std::to_string(j + 1) + (first.note.empty() ? "" : " (" + first.note + ")");
   }
   const auto model_start = Clock::now();
   if (out.note.empty()) {
     Workspace& w = ThreadWorkspace();
     impl_->Collect(observation, &w);
-    // The start's axes may point the wrong way (proposed orients them by the clusters' centres,
-    // which a folded arm confuses): when the fit cannot pair the paint, the start with link 5's
-    // axis flipped (q3 + 180), link 3's (q2 + 180, q3 + 180) or both (q2 + 180) is tried.
-    const double flips[4][2] = {{0, 0}, {0, 180}, {180, 180}, {180, 0}};
     // q1-q3 are fitted on the painted points first: the wrist's search needs its base where it
     // is (proposed's q1-q3, a degree or so off, put it a centimetre or two away, and the search
     // then explains the wrist's points with q4 and q5 in a minimum of their own).
@@ -201,36 +197,56 @@ JointEstimate ModelFit::Estimate(const Observation& observation) const {
     }
     const std::array<bool, kJoints> arm{true, true, true, false, false, false};
     const std::vector<model_fit::CameraState> nominal = w.cameras;
-    for (const auto& flip : flips) {
-      Eigen::VectorXd q0 = Eigen::VectorXd::Zero(kJoints);
-      for (int j = 0; j < kPaperJoints; ++j) q0[j] = DegToRad(first.q_deg[j]);
-      q0[1] = WrapRad(q0[1] + DegToRad(flip[0]));
-      q0[2] = WrapRad(q0[2] + DegToRad(flip[1]));
-      q0 = impl_->Clamp(q0);
-      w.cameras = nominal;  // each start from the nominal rig
-      q0 = impl_->Fit(w.painted, q0, &w, &arm, model_fit::FitGeometry::Gates::kCoarse).q_rad;
-      if (w.cameras.empty()) {
-        impl_->NearWrist(w.points, q0, &w.near);
-      } else {  // the wrist searched through the cameras as the arm's fit corrected them
-        impl_->Corrected(w.points, w, &w.corrected);
-        impl_->NearWrist(w.corrected, q0, &w.near);
-      }
-      bool ambiguous = false;
-      const Eigen::VectorXd start = impl_->ChooseWrist(
-          impl_->SearchWrist(w.near, q0, impl_->options().wrist_alternatives + 1), &w, &ambiguous);
-      const Verdict verdict = impl_->FitAndJudge(w.points, start, &w);
-      out = verdict.estimate;
-      if (verdict.rejected) continue;
-      if (ambiguous &&
-          (out.status[3] == JointStatus::kMeasured || out.status[4] == JointStatus::kMeasured)) {
-        for (int j = 3; j <= 4; ++j) {
-          out.status[j] = JointStatus::kUnmeasurable;
-          out.q_deg[j] = out.sigma_deg[j] = kNaN;
+    // The fit from a start's q1-q3; false when every flip of it was rejected. The start's axes
+    // may point the wrong way (proposed orients them by the clusters' centres, which a folded
+    // arm confuses): when the fit cannot pair the paint, the start with link 5's axis flipped
+    // (q3 + 180), link 3's (q2 + 180, q3 + 180) or both (q2 + 180) is tried.
+    auto fit_from = [&](const JointEstimate& from) {
+      const double flips[4][2] = {{0, 0}, {0, 180}, {180, 180}, {180, 0}};
+      for (const auto& flip : flips) {
+        Eigen::VectorXd q0 = Eigen::VectorXd::Zero(kJoints);
+        for (int j = 0; j < kPaperJoints; ++j) q0[j] = DegToRad(from.q_deg[j]);
+        q0[1] = WrapRad(q0[1] + DegToRad(flip[0]));
+        q0[2] = WrapRad(q0[2] + DegToRad(flip[1]));
+        q0 = impl_->Clamp(q0);
+        w.cameras = nominal;  // each start from the nominal rig
+        q0 = impl_->Fit(w.painted, q0, &w, &arm, model_fit::FitGeometry::Gates::kCoarse).q_rad;
+        if (w.cameras.empty()) {
+          impl_->NearWrist(w.points, q0, &w.near);
+        } else {  // the wrist searched through the cameras as the arm's fit corrected them
+          impl_->Corrected(w.points, w, &w.corrected);
+          impl_->NearWrist(w.corrected, q0, &w.near);
         }
-        out.note += std::string(out.note.empty() ? "" : "; ") +
-                    "q4, q5: ambiguous, another wrist posture fits the wrist's points as well";
+        bool ambiguous = false;
+        const Eigen::VectorXd wrist = impl_->ChooseWrist(
+            impl_->SearchWrist(w.near, q0, impl_->options().wrist_alternatives + 1), &w,
+            &ambiguous);
+        const Verdict verdict = impl_->FitAndJudge(w.points, wrist, &w);
+        out = verdict.estimate;
+        if (verdict.rejected) continue;
+        if (ambiguous &&
+            (out.status[3] == JointStatus::kMeasured || out.status[4] == JointStatus::kMeasured)) {
+          for (int j = 3; j <= 4; ++j) {
+            out.status[j] = JointStatus::kUnmeasurable;
+            out.q_deg[j] = out.sigma_deg[j] = kNaN;
+          }
+          out.note += std::string(out.note.empty() ? "" : "; ") +
+                      "q4, q5: ambiguous, another wrist posture fits the wrist's points as well";
+        }
+        return true;
       }
-      break;
+      return false;
+    };
+    // A start without proposed's wall fit (ModelFitOptions::start) is faster and as good in
+    // nearly every frame; where every fit from it is rejected, proposed's full start is tried.
+    if (!fit_from(first) && !start_options.wall_fit) {
+      start_options.wall_fit = true;
+      const JointEstimate second = estimator::Estimate(observation, start_options);
+      bool measured = true;
+      for (int j = 0; j < kPaperJoints; ++j) {
+        measured &= second.status[j] != JointStatus::kUnmeasurable;
+      }
+      if (measured) fit_from(second);
     }
   }
   out.cluster_points = first.cluster_points;

@@ -38,7 +38,9 @@ namespace cylpose::estimator {
 struct ModelFitOptions {
   // The method the start comes from; its crop box and colour thresholds are also the fit's.
   // proposed without its wall fit: the fit needs a start inside its first gate, not proposed's
-  // best axes, and the wall fit is 2-3 ms of a frame. Measured without it: paper_table1, ur10,
+  // best axes, and the wall fit is 2-3 ms of a frame; where every fit from that start is
+  // rejected, Estimate tries proposed with its wall fit. Measured without it (before that
+  // fallback existed): paper_table1, ur10,
   // ur3, occlusion_heavy and robustness_base (calibrated, 1 deg / 10 mm) the same q1-q3 MAE
   // within 0.002 deg, as many or more joints measured; occlusion_heavy_detailed 3 joints more
   // at 0.0423 against 0.0409 deg; robustness_base at 2 deg / 20 mm: detailed UR5 82 % instead
