@@ -22,17 +22,11 @@ Matrix6 Diagonal(double rotation_rad, double translation_m) {
   return d.asDiagonal();
 }
 
-// The increment xi = (w, t) about the centre e as an isometry of B: p -> R(w) (p - e) + e + t.
-Eigen::Isometry3d Increment(const Eigen::Matrix<double, 6, 1>& xi, const Eigen::Vector3d& e) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = model_fit::RotationFromVector(xi.head<3>());
-  T.translation() = e + xi.tail<3>() - T.linear() * e;
-  return T;
-}
-
-// The symmetric matrix's inverse with its eigenvalues clipped at zero (a pseudo-inverse where
-// the matrix is singular), for information that rounding made slightly indefinite.
+// The symmetric part of m.
 Matrix6 Symmetric(const Matrix6& m) { return (m + m.transpose()) / 2; }
+// The symmetric part of m with its negative eigenvalues set to zero: the nearest positive
+// semi-definite matrix, for a difference of informations that noise or rounding made
+// indefinite.
 Matrix6 ClipNegative(const Matrix6& m) {
   const Eigen::SelfAdjointEigenSolver<Matrix6> eig(Symmetric(m));
   return eig.eigenvectors() * eig.eigenvalues().cwiseMax(0).asDiagonal() *
@@ -40,6 +34,12 @@ Matrix6 ClipNegative(const Matrix6& m) {
 }
 
 }  // namespace
+
+CorrectionSize SizeOf(const Eigen::Isometry3d& correction, const Eigen::Isometry3d& stated_X_BC) {
+  const Eigen::Vector3d e = stated_X_BC.translation();
+  return {RadToDeg(Eigen::AngleAxisd(correction.linear()).angle()),
+          1e3 * (correction * e - e).norm()};
+}
 
 void RigTrackerOptions::Validate(const std::string& source) const {
   auto positive = [&](double v, const char* field) {
@@ -86,11 +86,10 @@ void RigTracker::Update(JointEstimate* estimate) {
     const Eigen::Vector3d e = (correction_[c] * stated_[c]).translation();
     // The rig this frame was measured through, relative to the stated one.
     const Eigen::Isometry3d used =
-        fused && kept ? Increment(found[c].xi, e) * correction_[c] : correction_[c];
-    rotation_deg = std::max(rotation_deg, RadToDeg(Eigen::AngleAxisd(used.linear()).angle()));
-    translation_mm =
-        std::max(translation_mm,
-                 1e3 * ((used * stated_[c]).translation() - stated_[c].translation()).norm());
+        fused && kept ? model_fit::IncrementAbout(found[c].xi, e) * correction_[c] : correction_[c];
+    const CorrectionSize size = SizeOf(used, stated_[c]);
+    rotation_deg = std::max(rotation_deg, size.rotation_deg);
+    translation_mm = std::max(translation_mm, size.shift_mm);
     if (!fused) continue;
     // The fit's posterior information less the prior's is the frame's own evidence; the
     // prior's mean is the tracked correction (increment 0), so the information-weighted
@@ -104,7 +103,7 @@ void RigTracker::Update(JointEstimate* estimate) {
         information.ldlt().solve(posterior_information * found[c].xi) /
         options_.information_divisor;
     if (!delta.allFinite() || !found[c].covariance.allFinite()) continue;
-    correction_[c] = Increment(delta, e) * correction_[c];
+    correction_[c] = model_fit::IncrementAbout(delta, e) * correction_[c];
     covariance_[c] = Symmetric(information.inverse());
   }
   if (!std::isnan(estimate->camera_rotation_deg)) {

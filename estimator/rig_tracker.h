@@ -39,6 +39,14 @@ struct RigTrackerOptions {
   void Validate(const std::string& source) const;
 };
 
+// How large a correction (X_BC = correction * stated) is: its rotation and how far it moves
+// the camera's centre.
+struct CorrectionSize {
+  double rotation_deg{0};
+  double shift_mm{0};
+};
+CorrectionSize SizeOf(const Eigen::Isometry3d& correction, const Eigen::Isometry3d& stated_X_BC);
+
 class RigTracker {
  public:
   // One camera per view of the observations to come, at its stated pose.
@@ -53,8 +61,11 @@ class RigTracker {
   // the stated rig.
   void Update(JointEstimate* estimate);
 
-  // Per camera, the tracked correction relative to the stated pose.
+  // Per camera, the tracked correction relative to the stated pose, and its size.
   const std::vector<Eigen::Isometry3d>& corrections() const { return correction_; }
+  CorrectionSize TrackedSize(size_t camera) const {
+    return SizeOf(correction_.at(camera), stated_.at(camera));
+  }
   // Per camera, the tracked covariance (rotation vector rad, centre shift m).
   const std::vector<Eigen::Matrix<double, 6, 6>>& covariances() const { return covariance_; }
   int resets() const { return resets_; }

@@ -8,7 +8,6 @@
 #include "core/dataset_paths.h"
 #include "core/error.h"
 #include "core/files.h"
-#include "core/units.h"
 #include "estimator/dataset.h"
 #include "estimator/rig_tracker.h"
 #include "harness/progress.h"
@@ -68,12 +67,10 @@ EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
   }
   progress.Update(done);
   if (tracker) {
-    for (const Eigen::Isometry3d& T : tracker->corrections()) {
-      out.tracked_rotation_deg.push_back(RadToDeg(Eigen::AngleAxisd(T.linear()).angle()));
-    }
     for (size_t c = 0; c < dataset.cameras.size(); ++c) {
-      const Eigen::Vector3d e = dataset.cameras[c].X_BC.translation();
-      out.tracked_translation_mm.push_back(1e3 * (tracker->corrections()[c] * e - e).norm());
+      const estimator::CorrectionSize size = tracker->TrackedSize(c);
+      out.tracked_rotation_deg.push_back(size.rotation_deg);
+      out.tracked_translation_mm.push_back(size.shift_mm);
     }
     out.tracker_resets = tracker->resets();
   }

@@ -22,6 +22,15 @@ inline Eigen::Matrix3d RotationFromVector(const Eigen::Vector3d& w) {
                    : Eigen::Matrix3d::Identity();
 }
 
+// The left increment (w, t) about the centre e as an isometry of B: p -> R(w) (p - e) + e + t.
+inline Eigen::Isometry3d IncrementAbout(const Eigen::Matrix<double, 6, 1>& xi,
+                                        const Eigen::Vector3d& e) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = RotationFromVector(xi.head<3>());
+  T.translation() = e + xi.tail<3>() - T.linear() * e;
+  return T;
+}
+
 // A camera's left increment (w, t) about its centre e moves a point p it saw to
 // R(w) (p - e) + e + t; the signed distance d along the surface normal n then changes by
 // d(d) / d(w, t) = ((p - e) x n, n) at w = 0.

@@ -225,11 +225,7 @@ FitResult FitGeometry::FitWithCameras(const std::vector<FitPoint>& points, Eigen
     for (int c = 0; c < C; ++c) {
       CameraState& s = w->cameras[c];
       const Eigen::Matrix<double, kCam, 1> step = x.segment<kCam>(kJoints + kCam * c);
-      const Eigen::Vector3d e = s.T * s.eye;
-      Eigen::Isometry3d increment = Eigen::Isometry3d::Identity();
-      increment.linear() = RotationFromVector(step.head<3>());
-      increment.translation() = e + step.tail<3>() - increment.linear() * e;
-      s.T = increment * s.T;
+      s.T = IncrementAbout(step, s.T * s.eye) * s.T;
       s.xi += step;
     }
     q = Clamp(x.head<kJoints>());
