@@ -83,9 +83,11 @@ struct ModelFit::Impl : FitGeometry {
     if (!w->cameras.empty() &&
         !(std::isfinite(chi2) && chi2 > kInflation * ChiSquare999(w->cameras.size()))) {
       // The refined joints are within the last gate of the nominal fit's (the corrections
-      // being insignificant), so that gate alone re-fits them through the nominal rig.
+      // being insignificant), so that gate alone re-fits them through the nominal rig, from
+      // the refined fit's pairing.
       w->cameras.clear();
-      fitted = Fit(points, fitted.q_rad, w, nullptr, Gates::kLast);
+      Unrefine(points, fitted.q_rad, w);
+      fitted = Fit(points, fitted.q_rad, w, nullptr, Gates::kLastPaired);
       rotation_deg = translation_mm = 0;
     }
     Verdict verdict = Judge(points, fitted, w);

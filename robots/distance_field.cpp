@@ -2,11 +2,38 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <new>
+
+#include <sys/mman.h>
 
 #include "core/error.h"
 
 namespace cylpose::robots {
+
+namespace {
+constexpr std::size_t kLargePage = std::size_t{2} << 20;
+std::size_t LargeBytes(std::size_t bytes) {
+  return (bytes + kLargePage - 1) / kLargePage * kLargePage;
+}
+}  // namespace
+
+void* AllocateLarge(std::size_t bytes) {
+  if (bytes < kLargePage) return ::operator new(bytes);
+  void* p = std::aligned_alloc(kLargePage, LargeBytes(bytes));
+  if (!p) throw std::bad_alloc();
+  madvise(p, LargeBytes(bytes), MADV_HUGEPAGE);  // a hint: ignored where huge pages are off
+  return p;
+}
+
+void FreeLarge(void* p, std::size_t bytes) {
+  if (bytes < kLargePage) {
+    ::operator delete(p);
+  } else {
+    std::free(p);
+  }
+}
 namespace {
 
 using Vec3 = Eigen::Vector3d;
@@ -102,6 +129,7 @@ DistanceField::DistanceField(const TriangleMesh& mesh, const DistanceFieldOption
     h_ *= 1.1;
     n_ = nodes(h_);
   }
+  inv_h_ = 1 / h_;
   origin_ = lo - Vec3::Constant(options.padding_m);
   const int nx = n_.x(), ny = n_.y(), nz = n_.z();
   const size_t total = static_cast<size_t>(nx) * ny * nz;
@@ -258,8 +286,8 @@ DistanceField::DistanceField(const TriangleMesh& mesh, const DistanceFieldOption
   }
 }
 
-const std::int16_t* DistanceField::Cell(const Eigen::Vector3d& u, Eigen::Vector3d* c,
-                                        double f[3]) const {
+inline const std::int16_t* DistanceField::Cell(const Eigen::Vector3d& u, Eigen::Vector3d* c,
+                                               double f[3]) const {
   int b[3], l[3];  // the cell's brick and its place in it
   for (int a = 0; a < 3; ++a) {
     (*c)[a] = std::clamp(u[a], 0.0, static_cast<double>(n_[a] - 1));
@@ -277,14 +305,14 @@ void DistanceField::Prefetch(const Eigen::Vector3d& p_G) const {
   if (values_.empty()) return;
   Eigen::Vector3d c;
   double f[3];
-  const std::int16_t* v = Cell((p_G - origin_) / h_, &c, f);
+  const std::int16_t* v = Cell((p_G - origin_) * inv_h_, &c, f);
   // The eight corners span 62 bytes from v: one or two cache lines.
   __builtin_prefetch(v);
   __builtin_prefetch(v + kBrickNodes * kBrickNodes + kBrickNodes + 1);
 }
 
 double DistanceField::Sample(const Eigen::Vector3d& p_G, Eigen::Vector3d* n_G) const {
-  const Eigen::Vector3d u = (p_G - origin_) / h_;
+  const Eigen::Vector3d u = (p_G - origin_) * inv_h_;
   Eigen::Vector3d c;  // u clamped into the grid
   double f[3];
   const std::int16_t* v = Cell(u, &c, f);

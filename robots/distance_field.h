@@ -11,6 +11,7 @@
 // does not turn a node inside out. Overlapping closed shells in one mesh make the overlap read as
 // outside; each closed part is best a visual (or a mesh) of its own.
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -31,6 +32,27 @@ struct DistanceFieldOptions {
   // At most this many grid nodes (memory: about 4 bytes each): a coarser spacing is chosen above
   // it.
   std::int64_t max_nodes{16'000'000};
+};
+
+// Memory for a field's values: blocks of 2 MB or more on 2 MB boundaries and marked for the
+// kernel's transparent huge pages (madvise; where they are off this is plain memory). A
+// field's samples fall on random pages of some megabytes: with 4 KB pages nearly each one also
+// missed the TLB, and the prefetches waited for the page walks (68 % of Prefetch's time on the
+// detailed UR5).
+void* AllocateLarge(std::size_t bytes);
+void FreeLarge(void* p, std::size_t bytes);
+template <class T>
+struct LargeAllocator {
+  using value_type = T;
+  LargeAllocator() = default;
+  template <class U>
+  LargeAllocator(const LargeAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(AllocateLarge(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t n) { FreeLarge(p, n * sizeof(T)); }
+  template <class U>
+  bool operator==(const LargeAllocator<U>&) const {
+    return true;
+  }
 };
 
 class DistanceField {
@@ -65,13 +87,15 @@ class DistanceField {
 
   // The first of the eight corners of the cell holding u (p in grid units), u clamped into the
   // grid (c) and the place in the cell (f).
-  const std::int16_t* Cell(const Eigen::Vector3d& u, Eigen::Vector3d* c, double f[3]) const;
+  // Inlined into Sample and Prefetch (as a call it delayed the read the sample waits for).
+  [[gnu::always_inline]] inline const std::int16_t* Cell(const Eigen::Vector3d& u,
+                                                         Eigen::Vector3d* c, double f[3]) const;
 
   Eigen::Vector3d origin_{Eigen::Vector3d::Zero()};
-  double h_{1};
+  double h_{1}, inv_h_{1};  // inv_h_ = 1 / h_: a product where a division would delay the read
   Eigen::Vector3i n_{Eigen::Vector3i::Zero()};       // nodes per axis
   Eigen::Vector3i bricks_{Eigen::Vector3i::Zero()};  // bricks per axis
-  std::vector<std::int16_t> values_;
+  std::vector<std::int16_t, LargeAllocator<std::int16_t>> values_;
 };
 
 // The closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).

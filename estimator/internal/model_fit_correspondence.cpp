@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "core/error.h"
@@ -108,6 +109,7 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   w->linear_n_G.clear();
   w->linear_d.clear();
   w->camera.clear();
+  w->source.clear();
   w->paired.fill(0);
   // With camera refinement a point is moved by its camera's correction first, and may pair with
   // a static visual (an anchor: it moves with no joint, only with its camera).
@@ -121,7 +123,6 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   };
   // The mesh samples of the point kAhead on asked for now, so that their waits for memory
   // overlap this point's work.
-  constexpr size_t kAhead = 4;
   for (size_t i = 0; i < points.size(); i += stride) {
     if (i + kAhead * stride < points.size()) {
       const FitPoint& next = points[i + kAhead * stride];
@@ -141,12 +142,59 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
     w->eye_B.push_back(corrected(p) ? w->cameras[p.camera].T * p.eye_B : p.eye_B);
     w->camera.push_back(corrected(p) ? p.camera : -1);
     w->visual.push_back(v);
+    w->source.push_back(static_cast<int>(i));
     ++w->paired[p.paint];
     if (visuals_[v].shape.type != robots::ShapeType::kMesh) sample = {};  // a closed form's
     w->linear_p_G.push_back(sample.p_G);
     w->linear_n_G.push_back(sample.n_G);
     w->linear_d.push_back(sample.d);
   }
+}
+
+void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::VectorXd& q,
+                           Workspace* w) const {
+  const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
+  const double gate_m = options_.gates_m.back();
+  w->paired.fill(0);
+  size_t kept = 0;
+  for (size_t k = 0; k < w->p_B.size(); ++k) {
+    if (k + kAhead < w->p_B.size()) {
+      const int next = w->visual[k + kAhead];
+      if (visuals_[next].moved) {
+        robots::PrefetchDistance(visuals_[next].shape,
+                                 X_GB[next] * points[w->source[k + kAhead]].p_B);
+      }
+    }
+    const FitPoint& p = points[w->source[k]];
+    int v = w->visual[k];
+    Sample sample;
+    if (visuals_[v].moved) {
+      sample.p_G = X_GB[v] * p.p_B;
+      sample.d = robots::SignedDistance(visuals_[v].shape, sample.p_G, &sample.n_G);
+      if (!(std::abs(sample.d) < gate_m)) continue;
+    } else {
+      if (p.paint == kUnpainted) continue;
+      double d = 0;
+      v = Nearest(by_paint_[p.paint], X_GB, p.p_B, &d, gate_m, &sample);
+      if (v < 0) continue;
+    }
+    if (visuals_[v].shape.type != robots::ShapeType::kMesh) sample = {};
+    w->p_B[kept] = p.p_B;
+    w->eye_B[kept] = p.eye_B;
+    w->camera[kept] = -1;
+    w->visual[kept] = v;
+    w->source[kept] = w->source[k];
+    w->linear_p_G[kept] = sample.p_G;
+    w->linear_n_G[kept] = sample.n_G;
+    w->linear_d[kept] = sample.d;
+    ++w->paired[p.paint];
+    ++kept;
+  }
+  for (auto* v : {&w->p_B, &w->eye_B, &w->linear_p_G, &w->linear_n_G}) v->resize(kept);
+  w->camera.resize(kept);
+  w->visual.resize(kept);
+  w->source.resize(kept);
+  w->linear_d.resize(kept);
 }
 
 }  // namespace cylpose::estimator::model_fit

@@ -114,6 +114,7 @@ struct Workspace {
   std::vector<int> camera;             // each paired point's camera (-1: none)
   std::vector<Eigen::Vector3d> moved;  // the paired points moved by a trial step
   std::vector<int> visual;             // each paired point's surface
+  std::vector<int> source;             // each paired point's index in the points Pair was given
   // For a paired point on a mesh visual, its distance linearised at the pairing's posture (the
   // sample's value, normal and point in G): Distances with the workspace uses d + n . (p - p0)
   // instead of sampling the field again, the point-to-plane step of ICP. Re-made by every Pair;
@@ -193,7 +194,7 @@ class FitGeometry {
     for (int v : candidates) {
       const Eigen::Vector3d p_G = X_GB[v] * p_B;
       const FitVisual& f = visuals_[v];
-      if (f.BoxDistance(p_G) >= *abs_distance) continue;
+      if (f.BoxDistanceSq(p_G) >= *abs_distance * *abs_distance) continue;
       const double signed_d = robots::SignedDistance(f.shape, p_G, &n);
       const double d = std::abs(signed_d);
       if (d < *abs_distance) {
@@ -206,13 +207,16 @@ class FitGeometry {
   }
   // Asks ahead for the samples Nearest(candidates, X_GB, p_B, bound) will likely take: the
   // fields of the mesh visuals whose boxes lie within `bound` of p_B (robots::PrefetchDistance).
+  // A sample of a field waits for main memory (a third of DistanceField::Sample's time on the
+  // detailed UR5 when not asked ahead): the loops over points ask kAhead points ahead.
+  static constexpr size_t kAhead = 4;
   void Prefetch(const std::vector<int>& candidates, const std::vector<Eigen::Isometry3d>& X_GB,
                 const Eigen::Vector3d& p_B, double bound) const {
     for (int v : candidates) {
       const FitVisual& f = visuals_[v];
       if (f.shape.type != robots::ShapeType::kMesh) continue;
       const Eigen::Vector3d p_G = X_GB[v] * p_B;
-      if (f.BoxDistance(p_G) < bound) robots::PrefetchDistance(f.shape, p_G);
+      if (f.BoxDistanceSq(p_G) < bound * bound) robots::PrefetchDistance(f.shape, p_G);
     }
   }
   // The depth noise's standard deviation along the surface normal n_B of a point seen from
@@ -257,6 +261,14 @@ class FitGeometry {
   // only, for the early, coarse gates.
   void Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,
             size_t stride, Workspace* w, bool static_only = false) const;
+  // The pairing a camera-refined Fit of `points` left in w (every point's, at its last gate),
+  // as Pair through the nominal rig would make it at q: each paired point back where its
+  // camera saw it, with the surface it was paired with (a correction found insignificant moves
+  // it by far less than the noise), sampled again there (one sample instead of the candidates'
+  // search); a point paired with a static surface dropped (an anchor: without the cameras
+  // nothing moves it), or if painted, paired again among the moved surfaces of its paint.
+  // Saves the refit through the nominal rig most of a pairing of every point.
+  void Unrefine(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, Workspace* w) const;
 
   // --- model_fit_cameras.cpp
 
@@ -268,7 +280,9 @@ class FitGeometry {
 
   // Which of the gates a fit runs: all; the first alone, on its thinned points, and no
   // covariance (a start); the last alone (a start already within the last gate).
-  enum class Gates { kAll, kCoarse, kLast };
+  // kLastPaired: the last alone from the pairing w holds (Unrefine's), paired again only where
+  // the fit moves a point by more than half the gate.
+  enum class Gates { kAll, kCoarse, kLast, kLastPaired };
   // The gates' fits from q over `points`, of the joints `allowed` (all when null), and the
   // covariance at the last gate's pairing.
   // With camera refinement on (w->cameras not empty) and `cameras`, w->cameras' corrections
@@ -330,9 +344,11 @@ class FitGeometry {
     bool moved{false};                     // by some joint
     std::array<bool, kJoints> moved_by{};  // by each joint
     int mask{0};                           // moved_by's index in masks_
-    // The distance from p_G to the bounding box (0 inside), a lower bound of the surface's.
-    double BoxDistance(const Eigen::Vector3d& p_G) const {
-      return ((p_G - box_centre).cwiseAbs() - box_half).cwiseMax(0.0).norm();
+    // The squared distance from p_G to the bounding box (0 inside), a lower bound of the
+    // surface's: compared squared, it costs no square root (whose latency was a quarter of
+    // Pair's own time on the detailed UR5).
+    double BoxDistanceSq(const Eigen::Vector3d& p_G) const {
+      return ((p_G - box_centre).cwiseAbs() - box_half).cwiseMax(0.0).squaredNorm();
     }
   };
 

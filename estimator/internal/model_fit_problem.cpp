@@ -25,7 +25,8 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
                            bool cameras) const {
   q = Clamp(q);
   const int C = cameras ? static_cast<int>(w->cameras.size()) : 0;
-  if (C > 0 && gates == Gates::kLast) gates = Gates::kAll;
+  if (C > 0 && (gates == Gates::kLast || gates == Gates::kLastPaired)) gates = Gates::kAll;
+  const bool paired_already = gates == Gates::kLastPaired;
   const bool coarse = gates == Gates::kCoarse;
   const int P = kJoints + kCam * C;
   const double k = options_.huber_sigmas;
@@ -80,11 +81,23 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
       const double s = slope / r.sigma[i];
       const int c = w->camera[i];
       const int group = (c >= 0 && c < C && cameras_free ? c : C) * K + MaskOf(w->visual[i]);
-      Vector6 su;
-      su << s * w->moved[i].cross(r.n_B[i]), s * r.n_B[i];
-      S[group].noalias() += su * su.transpose();
-      v[group].noalias() += f * su;
+      // The upper triangle of s^2 u u^T alone, from scalars: Eigen's outer product went
+      // through the stack and waited on a store it read back wider (a fifth of the fit's
+      // time); the lower triangle is copied once below, the same sums.
+      const Eigen::Vector3d pn = s * w->moved[i].cross(r.n_B[i]), sn = s * r.n_B[i];
+      const double u[6] = {pn.x(), pn.y(), pn.z(), sn.x(), sn.y(), sn.z()};
+      double* Sg = S[group].data();  // column-major: (a, b) at a + 6 b
+      double* vg = v[group].data();
+      for (int b = 0; b < 6; ++b) {
+        vg[b] += f * u[b];
+        for (int a = 0; a <= b; ++a) Sg[a + 6 * b] += u[a] * u[b];
+      }
       ++count[group];
+    }
+    for (Matrix6& m : S) {
+      for (int b = 0; b < 6; ++b) {
+        for (int a = b + 1; a < 6; ++a) m(a, b) = m(b, a);
+      }
     }
     for (int b = 0; b <= C; ++b) {
       Hc[b].setZero();
@@ -151,7 +164,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   // coarse fit (the first of a frame, from the nominal rig) opens with one as wide as two
   // sigmas of the stated uncertainty move a point at the views' median range.
   std::vector<double> gates_m = options_.gates_m;
-  if (gates == Gates::kLast) gates_m = {gates_m.back()};
+  if (gates == Gates::kLast || paired_already) gates_m = {gates_m.back()};
   if (coarse) gates_m = {gates_m.front()};
   if (coarse && C > 0) {
     std::vector<double> range;
@@ -181,7 +194,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   int repairs = 0;
   for (int gate = 0; gate < num_gates; ++gate) {
     const size_t stride = size_t{1} << (coarse ? coarse_shift : std::min(2, num_gates - 1 - gate));
-    Pair(points, q, gates_m[gate], stride, w, static_only);
+    if (!paired_already || repairs > 0) Pair(points, q, gates_m[gate], stride, w, static_only);
     paired_all = stride == 1;
     Distances(w->p_B, w->visual, q, Derivatives::kJacobian, &r, w);
     Sigmas(*w, &r);

@@ -80,7 +80,11 @@ double FitGeometry::WristCost(const std::vector<FitPoint>& near, const Eigen::Ve
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
   double cost = 0;
   Eigen::Vector3d n_G;
-  for (const FitPoint& p : near) {
+  for (size_t i = 0; i < near.size(); ++i) {
+    const FitPoint& p = near[i];
+    if (i + kAhead < near.size()) {
+      Prefetch(wrist_visuals_, X_GB, near[i + kAhead].p_B, std::numeric_limits<double>::infinity());
+    }
     double d = 0;
     const int v = Nearest(wrist_visuals_, X_GB, p.p_B, &d);
     Distance(v, X_GB, p.p_B, &n_G);
@@ -110,6 +114,11 @@ std::vector<Eigen::VectorXd> FitGeometry::SearchWrist(const std::vector<FitPoint
       const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(cell(a, b)));
       double sum = 0;
       for (size_t i = 0; i < near.size(); i += stride) {
+        // The samples of the point kAhead on asked for now, as Pair does (the fields' reads
+        // wait for memory: most of the search's time).
+        if (i + kAhead * stride < near.size()) {
+          Prefetch(wrist_visuals_, X_GB, near[i + kAhead * stride].p_B, cap);
+        }
         // Bounded by the cap: a visual whose box is beyond it is not sampled (d = cap then).
         double d = 0;
         Nearest(wrist_visuals_, X_GB, near[i].p_B, &d, cap);

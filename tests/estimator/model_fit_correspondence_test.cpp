@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include "core/units.h"
+#include "estimator/internal/camera_fit.h"
 #include "tests/support/model_fit_frames.h"
 
 namespace cylpose::estimator::model_fit {
@@ -35,6 +37,43 @@ TEST(Correspondence, PaintedPointsPairWithTheirLinksAtTheTruth) {
   const int all_paired = w.paired[0];
   g.Pair(w.points, q, g.options().gates_m.back(), 2, &w);
   EXPECT_NEAR(w.paired[0], all_paired / 2.0, 0.02 * all_paired);
+}
+
+// A correction too small to matter (0.01 deg, 0.1 mm: the noise moves a point by millimetres)
+// on one camera: Unrefine's pairing through the nominal rig, made from the corrected pairing, is
+// the one Pair makes through the nominal rig but for the few points on a gate's or a surface's
+// edge that 0.1 mm moves across it. Allowed: 1 % of the pairs differing (the test frame has a
+// few hundred silhouette points grazing the surfaces within a millimetre of the gate).
+TEST(Correspondence, UnrefineGivesThePairingOfTheNominalRig) {
+  const FitGeometry& g = cylpose::testing::Ur5Geometry();
+  ASSERT_TRUE(g.options().refine_cameras);
+  const Eigen::VectorXd q = cylpose::testing::ModelFitPosture();
+  Workspace w;
+  g.Collect(cylpose::testing::NoiseFreeFrame(q), &w);
+  ASSERT_GE(w.cameras.size(), 1u);
+  Eigen::Matrix<double, 6, 1> xi;
+  xi << DegToRad(0.01), 0, 0, 0, 1e-4, 0;
+  w.cameras[0].T = IncrementAbout(xi, w.cameras[0].eye);
+  const double gate = g.options().gates_m.back();
+  g.Pair(w.points, q, gate, 1, &w);
+  w.cameras.clear();
+  g.Unrefine(w.points, q, &w);
+  const std::vector<int> source = w.source, visual = w.visual;
+  const std::array<int, 4> paired = w.paired;
+  for (size_t k = 0; k < source.size(); ++k) {
+    ASSERT_EQ(w.p_B[k], w.points[source[k]].p_B);  // back where its camera saw it
+    ASSERT_EQ(w.camera[k], -1);
+  }
+  g.Pair(w.points, q, gate, 1, &w);
+  std::vector<int> nominal(w.points.size(), -1);
+  for (size_t k = 0; k < w.source.size(); ++k) nominal[w.source[k]] = w.visual[k];
+  size_t differ = 0;
+  for (size_t k = 0; k < source.size(); ++k) differ += nominal[source[k]] != visual[k];
+  differ += w.source.size() > source.size() ? w.source.size() - source.size() : 0;
+  EXPECT_LE(differ, 0.01 * w.source.size());
+  for (int paint = 0; paint < 4; ++paint) {
+    EXPECT_NEAR(paired[paint], w.paired[paint], 0.01 * w.paired[paint] + 1) << "paint " << paint;
+  }
 }
 
 TEST(Correspondence, AnEmptyObservationCollectsNothing) {
