@@ -153,48 +153,57 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
 
 void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::VectorXd& q,
                            Workspace* w) const {
+  std::vector<int>& surface = w->hint;  // each point's moved surface in the refined pairing
+  surface.assign(points.size(), -1);
+  for (size_t k = 0; k < w->source.size(); ++k) {
+    if (visuals_[w->visual[k]].moved) surface[w->source[k]] = w->visual[k];
+  }
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
   const double gate_m = options_.gates_m.back();
+  w->p_B.clear();
+  w->eye_B.clear();
+  w->visual.clear();
+  w->linear_p_G.clear();
+  w->linear_n_G.clear();
+  w->linear_d.clear();
+  w->camera.clear();
+  w->source.clear();
   w->paired.fill(0);
-  size_t kept = 0;
-  for (size_t k = 0; k < w->p_B.size(); ++k) {
-    if (k + kAhead < w->p_B.size()) {
-      const int next = w->visual[k + kAhead];
-      if (visuals_[next].moved) {
-        robots::PrefetchDistance(visuals_[next].shape,
-                                 X_GB[next] * points[w->source[k + kAhead]].p_B);
-      }
+  auto ahead = [&](const FitPoint& p, int v) {
+    if (v >= 0) {
+      robots::PrefetchDistance(visuals_[v].shape, X_GB[v] * p.p_B);
+    } else {
+      Prefetch(by_paint_[p.paint], X_GB, p.p_B, gate_m);
     }
-    const FitPoint& p = points[w->source[k]];
-    int v = w->visual[k];
+  };
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (i + kAhead < points.size()) ahead(points[i + kAhead], surface[i + kAhead]);
+    const FitPoint& p = points[i];
     Sample sample;
-    if (visuals_[v].moved) {
+    int v = surface[i];
+    if (v >= 0) {  // its surface known: sampled there, kept if within the gate
       sample.p_G = X_GB[v] * p.p_B;
       sample.d = robots::SignedDistance(visuals_[v].shape, sample.p_G, &sample.n_G);
       if (!(std::abs(sample.d) < gate_m)) continue;
-    } else {
-      if (p.paint == kUnpainted) continue;
-      double d = 0;
+    } else {  // else as Pair pairs it without cameras
+      double d = 0, d_static = 0;
       v = Nearest(by_paint_[p.paint], X_GB, p.p_B, &d, gate_m, &sample);
       if (v < 0) continue;
+      if (p.paint == kUnpainted && Nearest(static_visuals_, X_GB, p.p_B, &d_static, d) >= 0) {
+        continue;
+      }
     }
     if (visuals_[v].shape.type != robots::ShapeType::kMesh) sample = {};
-    w->p_B[kept] = p.p_B;
-    w->eye_B[kept] = p.eye_B;
-    w->camera[kept] = -1;
-    w->visual[kept] = v;
-    w->source[kept] = w->source[k];
-    w->linear_p_G[kept] = sample.p_G;
-    w->linear_n_G[kept] = sample.n_G;
-    w->linear_d[kept] = sample.d;
+    w->p_B.push_back(p.p_B);
+    w->eye_B.push_back(p.eye_B);
+    w->camera.push_back(-1);
+    w->visual.push_back(v);
+    w->source.push_back(static_cast<int>(i));
     ++w->paired[p.paint];
-    ++kept;
+    w->linear_p_G.push_back(sample.p_G);
+    w->linear_n_G.push_back(sample.n_G);
+    w->linear_d.push_back(sample.d);
   }
-  for (auto* v : {&w->p_B, &w->eye_B, &w->linear_p_G, &w->linear_n_G}) v->resize(kept);
-  w->camera.resize(kept);
-  w->visual.resize(kept);
-  w->source.resize(kept);
-  w->linear_d.resize(kept);
 }
 
 }  // namespace cylpose::estimator::model_fit

@@ -115,6 +115,7 @@ struct Workspace {
   std::vector<Eigen::Vector3d> moved;  // the paired points moved by a trial step
   std::vector<int> visual;             // each paired point's surface
   std::vector<int> source;             // each paired point's index in the points Pair was given
+  std::vector<int> hint;               // Unrefine's: each point's surface in the refined pairing
   // For a paired point on a mesh visual, its distance linearised at the pairing's posture (the
   // sample's value, normal and point in G): Distances with the workspace uses d + n . (p - p0)
   // instead of sampling the field again, the point-to-plane step of ICP. Re-made by every Pair;
@@ -261,13 +262,11 @@ class FitGeometry {
   // only, for the early, coarse gates.
   void Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,
             size_t stride, Workspace* w, bool static_only = false) const;
-  // The pairing a camera-refined Fit of `points` left in w (every point's, at its last gate),
-  // as Pair through the nominal rig would make it at q: each paired point back where its
-  // camera saw it, with the surface it was paired with (a correction found insignificant moves
-  // it by far less than the noise), sampled again there (one sample instead of the candidates'
-  // search); a point paired with a static surface dropped (an anchor: without the cameras
-  // nothing moves it), or if painted, paired again among the moved surfaces of its paint.
-  // Saves the refit through the nominal rig most of a pairing of every point.
+  // Pair(points, q, last gate, 1, w) through the nominal rig, from the pairing a
+  // camera-refined Fit of the same points left in w: a point that was paired with a moved
+  // surface is sampled on that surface alone (a correction found insignificant moves it by far
+  // less than the noise) and kept if within the gate; every other point is paired as Pair
+  // pairs it. Saves the refit through the nominal rig most of the candidates' search.
   void Unrefine(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, Workspace* w) const;
 
   // --- model_fit_cameras.cpp

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <limits>
 #include <utility>
 
 #include "core/units.h"
@@ -79,16 +80,16 @@ void FitGeometry::WithWrist(const Eigen::VectorXd& q, Workspace* w,
 double FitGeometry::WristCost(const std::vector<FitPoint>& near, const Eigen::VectorXd& q) const {
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
   double cost = 0;
-  Eigen::Vector3d n_G;
-  for (size_t i = 0; i < near.size(); ++i) {
-    const FitPoint& p = near[i];
-    if (i + kAhead < near.size()) {
-      Prefetch(wrist_visuals_, X_GB, near[i + kAhead].p_B, std::numeric_limits<double>::infinity());
-    }
+  for (const FitPoint& p : near) {
     double d = 0;
-    const int v = Nearest(wrist_visuals_, X_GB, p.p_B, &d);
-    Distance(v, X_GB, p.p_B, &n_G);
-    const double e = d / NormalSigma(p.p_B, p.eye_B, X_GB[v].linear().transpose() * n_G);
+    Sample nearest;
+    const int v =
+        Nearest(wrist_visuals_, X_GB, p.p_B, &d, std::numeric_limits<double>::infinity(), &nearest);
+    if (v < 0) {  // no wrist surface to measure it from: the cap
+      cost += 9.0;
+      continue;
+    }
+    const double e = d / NormalSigma(p.p_B, p.eye_B, X_GB[v].linear().transpose() * nearest.n_G);
     cost += std::min(e * e, 9.0);
   }
   return cost;
@@ -114,11 +115,6 @@ std::vector<Eigen::VectorXd> FitGeometry::SearchWrist(const std::vector<FitPoint
       const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(cell(a, b)));
       double sum = 0;
       for (size_t i = 0; i < near.size(); i += stride) {
-        // The samples of the point kAhead on asked for now, as Pair does (the fields' reads
-        // wait for memory: most of the search's time).
-        if (i + kAhead * stride < near.size()) {
-          Prefetch(wrist_visuals_, X_GB, near[i + kAhead * stride].p_B, cap);
-        }
         // Bounded by the cap: a visual whose box is beyond it is not sampled (d = cap then).
         double d = 0;
         Nearest(wrist_visuals_, X_GB, near[i].p_B, &d, cap);
