@@ -78,7 +78,7 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int jo
     // Finished frames: a frames.csv row and a folder.
     std::ifstream csv(frames_csv);
     std::string line;
-    if (csv && std::getline(csv, line) && line != FramesCsvHeader(joint_count_)) {
+    if (csv && std::getline(csv, line) && line != FramesCsvHeader(joint_count_, CameraNames())) {
       throw InputError(frames_csv.string() + ":1", "",
                        "is not the header this robot's frames.csv has");
     }
@@ -110,25 +110,55 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int jo
   if (!true_cameras_.empty()) WriteFileAtomically(true_json, true_cameras_);
 }
 
-std::string DatasetWriter::FramesCsvHeader(int joint_count) {
+namespace {
+
+// The merged columns' order: the painted links first (the contract's columns), then the rest.
+std::vector<PaperLink> MergedColumnsOrder() {
+  std::vector<PaperLink> order(kPaintedLinks.begin(), kPaintedLinks.end());
+  for (PaperLink link : kAllPaperLinks) {
+    if (PaintIndex(Number(link)) < 0) order.push_back(link);
+  }
+  return order;
+}
+
+}  // namespace
+
+std::vector<std::string> DatasetWriter::CameraNames() const {
+  std::vector<std::string> names;
+  for (const RigCamera& camera : rig_.cameras) names.push_back(camera.name);
+  return names;
+}
+
+std::string DatasetWriter::FramesCsvHeader(int joint_count,
+                                           const std::vector<std::string>& cameras) {
   std::string header = "frame";
   for (int j = 1; j <= joint_count; ++j) header += ",q" + std::to_string(j) + "_deg";
-  for (PaperLink link : kPaintedLinks) {
+  auto link_columns = [&](PaperLink link, const std::string& suffix) {
     const std::string l = "link" + std::to_string(Number(link));
-    header += "," + l + "_visible_points," + l + "_visible_fraction";
+    header += "," + l + "_visible_points" + suffix + "," + l + "_visible_fraction" + suffix;
+  };
+  for (PaperLink link : MergedColumnsOrder()) link_columns(link, "");
+  for (const std::string& camera : cameras) {
+    for (PaperLink link : kAllPaperLinks) link_columns(link, "_" + camera);
   }
   return header;
 }
 
-std::string DatasetWriter::FramesCsvRow(const FrameTruth& truth) {
+std::string DatasetWriter::FramesCsvRow(const FrameTruth& truth, size_t num_cameras) {
   std::ostringstream row;
   row << truth.frame;
   // 17 significant digits: a double read back is the same double.
   row << std::setprecision(17);
   for (int j = 0; j < truth.q_rad.size(); ++j) row << "," << RadToDeg(truth.q_rad[j]);
   row << std::setprecision(6);
-  for (PaperLink link : kPaintedLinks) {
-    row << "," << truth.links[link].visible_points << "," << truth.links[link].visible_fraction;
+  auto link_columns = [&](const LinkTruth& t) {
+    row << "," << t.visible_points << "," << t.visible_fraction;
+  };
+  for (PaperLink link : MergedColumnsOrder()) link_columns(truth.links[link]);
+  for (size_t c = 0; c < num_cameras; ++c) {
+    for (PaperLink link : kAllPaperLinks) {
+      link_columns(c < truth.views.size() ? truth.views[c][link] : LinkTruth{});
+    }
   }
   return row.str();
 }
@@ -160,8 +190,8 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
   fs::remove_all(final_dir);
   fs::rename(temp_dir, final_dir);
 
-  rows_[frame.truth.frame] = FramesCsvRow(frame.truth);
-  std::string csv = FramesCsvHeader(joint_count_) + "\n";
+  rows_[frame.truth.frame] = FramesCsvRow(frame.truth, rig_.cameras.size());
+  std::string csv = FramesCsvHeader(joint_count_, CameraNames()) + "\n";
   for (const auto& [index, row] : rows_) csv += row + "\n";
   WriteFileAtomically(paths_.frames_csv(), csv);
 }

@@ -45,10 +45,16 @@ class DatasetWriter {
   // Writes the frame's folder and the updated frames.csv. Not thread-safe.
   void Write(const RenderedFrame& frame);
 
-  static std::string FramesCsvHeader(int joint_count);
-  static std::string FramesCsvRow(const FrameTruth& truth);
+  // frames.csv's columns: frame, q1_deg.., then per paper link its visible points and fraction
+  // summed over the cameras (links 2, 3 and 5 first, as DESIGN.md fixes them, then 1, 4, 6, 7,
+  // 8), then per camera of `cameras` (its name a suffix) per link 1-8 the same two.
+  static std::string FramesCsvHeader(int joint_count, const std::vector<std::string>& cameras);
+  // A row under that header; truth.views has one entry per camera (missing ones written as 0).
+  static std::string FramesCsvRow(const FrameTruth& truth, size_t num_cameras);
 
  private:
+  std::vector<std::string> CameraNames() const;
+
   DatasetPaths paths_;
   Rig rig_;
   std::string true_cameras_;  // cameras_true.json's text, empty without one

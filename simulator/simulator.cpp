@@ -36,6 +36,7 @@ void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
   out->truth = FrameTruth{};
   out->truth.frame = frame;
   out->truth.q_rad = q_rad;
+  out->truth.views.resize(num_views);
   std::vector<RenderedView> rendered(num_views);
   // Views in parallel when there are threads for it: each view's passes then run on one thread,
   // which wastes less than splitting every pass. Results do not depend on the split.
@@ -69,16 +70,18 @@ void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
     view.rgb = std::move(r.rgb);
     out->labels[c] = std::move(r.label);
     for (PaperLink link : kAllPaperLinks) {  // the label of a paper link is its number
+      LinkTruth& in_view = out->truth.views[c][link];
+      in_view.visible_points = r.visible_points[Number(link)];
+      in_view.visible_pixels = r.labelled_pixels[Number(link)];
+      in_view.alone_pixels = r.alone_pixels[Number(link)];
+      in_view.SetFraction();
       LinkTruth& t = out->truth.links[link];
-      t.visible_points += r.visible_points[Number(link)];
-      t.visible_pixels += r.labelled_pixels[Number(link)];
-      t.alone_pixels += r.alone_pixels[Number(link)];
+      t.visible_points += in_view.visible_points;
+      t.visible_pixels += in_view.visible_pixels;
+      t.alone_pixels += in_view.alone_pixels;
     }
   }
-  for (LinkTruth& t : out->truth.links.by_number) {
-    t.visible_fraction =
-        t.alone_pixels > 0 ? static_cast<double>(t.visible_pixels) / t.alone_pixels : 0.0;
-  }
+  for (LinkTruth& t : out->truth.links.by_number) t.SetFraction();
 }
 
 }  // namespace cylpose::simulator

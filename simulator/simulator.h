@@ -18,17 +18,23 @@
 
 namespace cylpose::simulator {
 
+// One paper link's visibility in a view, or summed over views (the merged truth).
 struct LinkTruth {
-  int visible_points{0};       // pixels of the link with a return, summed over views
+  int visible_points{0};       // pixels of the link with a return
   int visible_pixels{0};       // pixels whose ray hit the link, returned or not
   int alone_pixels{0};         // pixels it would cover alone (occluders, other links removed)
   double visible_fraction{0};  // visible_pixels / alone_pixels (BOP's visib_fract); 0 if unseen
+
+  void SetFraction() {
+    visible_fraction = alone_pixels > 0 ? static_cast<double>(visible_pixels) / alone_pixels : 0.0;
+  }
 };
 
 struct FrameTruth {
   int frame{0};
   Eigen::VectorXd q_rad;
-  PerPaperLink<LinkTruth> links{};
+  PerPaperLink<LinkTruth> links{};               // merged: summed over the views
+  std::vector<PerPaperLink<LinkTruth>> views{};  // per camera, in the rig's order
 };
 
 struct RenderedFrame {

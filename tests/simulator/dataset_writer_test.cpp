@@ -1,5 +1,6 @@
 #include "simulator/dataset_writer.h"
 
+#include <algorithm>
 #include <fstream>
 
 #include <gmock/gmock.h>
@@ -20,16 +21,65 @@ RenderedFrame Frame(Simulator& sim, int f) {
   return sim.Render(f, cylpose::testing::Posture(10 * f, -90, 0), {});
 }
 
-TEST(DatasetWriter, FramesCsvHasTheContractsColumns) {
-  EXPECT_EQ(DatasetWriter::FramesCsvHeader(6),
+// The contract's columns first, in its order; then every other paper link merged, then each
+// camera's: per link 1-8 its points and fraction, the camera's name a suffix.
+TEST(DatasetWriter, FramesCsvHasTheContractsColumnsThenEveryLinkPerCamera) {
+  const std::string header = DatasetWriter::FramesCsvHeader(6, {"left", "right"});
+  EXPECT_EQ(header.substr(0, header.find(",link1_")),
             "frame,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,link2_visible_points,"
             "link2_visible_fraction,link3_visible_points,link3_visible_fraction,"
             "link5_visible_points,link5_visible_fraction");
+  EXPECT_THAT(header, HasSubstr(",link5_visible_fraction,link1_visible_points,"
+                                "link1_visible_fraction,link4_visible_points,"));
+  EXPECT_THAT(header, HasSubstr(",link8_visible_fraction,link1_visible_points_left,"
+                                "link1_visible_fraction_left,link2_visible_points_left,"));
+  EXPECT_THAT(header, HasSubstr("link8_visible_fraction_left,link1_visible_points_right,"));
+  const size_t columns = std::count(header.begin(), header.end(), ',') + 1;
+  EXPECT_EQ(columns, 1 + 6 + 2 * 8 + 2 * 2 * 8);
+
   FrameTruth truth;
   truth.frame = 4;
   truth.q_rad = Eigen::VectorXd::Zero(2);
   truth.links[PaperLink::kUpperArm].visible_points = 12;
-  EXPECT_EQ(DatasetWriter::FramesCsvRow(truth), "4,0,0,0,0,12,0,0,0");
+  truth.links[PaperLink::kWrist3].visible_points = 3;
+  truth.views.resize(1);
+  truth.views[0][PaperLink::kBase].visible_points = 7;
+  truth.views[0][PaperLink::kBase].visible_fraction = 0.5;
+  // Merged 2, 3, 5, then 1, 4, 6, 7, 8; camera 0's links 1-8; camera 1 absent: zeros.
+  EXPECT_EQ(DatasetWriter::FramesCsvRow(truth, 2),
+            "4,0,0,0,0,12,0,0,0,0,0,0,0,0,0,0,0,3,0"
+            ",7,0.5,0,0,0,0,0,0,0,0,0,0,0,0,0,0"
+            ",0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0");
+}
+
+// Rendered truth per camera adds up to the merged truth, and a fraction is the view's own
+// visible pixels over its alone pixels.
+TEST(DatasetWriter, EachCamerasTruthSumsToTheMergedTruth) {
+  Simulator sim(cylpose::testing::Ur5(), PaperRig(), SimulatorOptions{});
+  const RenderedFrame frame = Frame(sim, 3);
+  ASSERT_EQ(frame.truth.views.size(), sim.nominal_rig().cameras.size());
+  int seen_in_both = 0;
+  for (PaperLink link : kAllPaperLinks) {
+    LinkTruth sum;
+    for (const auto& view : frame.truth.views) {
+      const LinkTruth& t = view[link];
+      sum.visible_points += t.visible_points;
+      sum.visible_pixels += t.visible_pixels;
+      sum.alone_pixels += t.alone_pixels;
+      EXPECT_GE(t.visible_fraction, 0);
+      EXPECT_LE(t.visible_fraction, 1);
+      if (t.alone_pixels > 0) {
+        EXPECT_DOUBLE_EQ(t.visible_fraction,
+                         static_cast<double>(t.visible_pixels) / t.alone_pixels);
+      }
+    }
+    EXPECT_EQ(sum.visible_points, frame.truth.links[link].visible_points) << Number(link);
+    EXPECT_EQ(sum.visible_pixels, frame.truth.links[link].visible_pixels) << Number(link);
+    EXPECT_EQ(sum.alone_pixels, frame.truth.links[link].alone_pixels) << Number(link);
+    seen_in_both += frame.truth.views[0][link].visible_points > 0 &&
+                    frame.truth.views[1][link].visible_points > 0;
+  }
+  EXPECT_GE(seen_in_both, 3);  // the paper's cameras both see the painted links at least
 }
 
 // A new dataset refuses a folder that holds one; resuming keeps the finished frames, removes an

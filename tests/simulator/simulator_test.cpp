@@ -213,14 +213,16 @@ TEST(Simulator, DatasetFilesAreWhatTheirReadersExpect) {
   const cv::Mat rgb =
       cv::imread((dir / "frames/000001/camera1_rgb.png").string(), cv::IMREAD_UNCHANGED);
   EXPECT_EQ(rgb.type(), CV_8UC3);
-  // frames.csv: the contract's columns and one row per frame.
+  // frames.csv: the contract's columns first (more follow: every link, per camera) and one row
+  // per frame.
   std::istringstream csv(Slurp(dir / "frames.csv"));
   std::string line;
   std::getline(csv, line);
-  EXPECT_EQ(line,
+  EXPECT_EQ(line.substr(0, line.find(",link1_")),
             "frame,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,link2_visible_points,"
             "link2_visible_fraction,link3_visible_points,link3_visible_fraction,"
             "link5_visible_points,link5_visible_fraction");
+  EXPECT_NE(line.find(",link8_visible_fraction_camera2"), std::string::npos);
   std::getline(csv, line);
   EXPECT_EQ(line.substr(0, 6), "0,-40,");
   std::getline(csv, line);
