@@ -99,9 +99,7 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
   }
 }
 
-void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,
-                       size_t stride, Workspace* w, bool static_only) const {
-  const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
+void FitGeometry::ClearPairing(Workspace* w) {
   w->p_B.clear();
   w->eye_B.clear();
   w->visual.clear();
@@ -111,6 +109,28 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   w->camera.clear();
   w->source.clear();
   w->paired.fill(0);
+}
+
+void FitGeometry::AddPair(const Eigen::Vector3d& p_B, const Eigen::Vector3d& eye_B, int camera,
+                          int visual, size_t source, int paint, const Sample& sample,
+                          Workspace* w) const {
+  w->p_B.push_back(p_B);
+  w->eye_B.push_back(eye_B);
+  w->camera.push_back(camera);
+  w->visual.push_back(visual);
+  w->source.push_back(static_cast<int>(source));
+  ++w->paired[paint];
+  // The linearisation is a mesh's alone; a closed form is evaluated exactly.
+  const bool mesh = visuals_[visual].shape.type == robots::ShapeType::kMesh;
+  w->linear_p_G.push_back(mesh ? sample.p_G : Eigen::Vector3d::Zero());
+  w->linear_n_G.push_back(mesh ? sample.n_G : Eigen::Vector3d::Zero());
+  w->linear_d.push_back(mesh ? sample.d : 0.0);
+}
+
+void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,
+                       size_t stride, Workspace* w, bool static_only) const {
+  const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
+  ClearPairing(w);
   // With camera refinement a point is moved by its camera's correction first, and may pair with
   // a static visual (an anchor: it moves with no joint, only with its camera).
   const bool refine = !w->cameras.empty();
@@ -138,16 +158,8 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
         Nearest(static_visuals_, X_GB, p_B, &d_static, d) >= 0) {
       continue;
     }
-    w->p_B.push_back(p_B);
-    w->eye_B.push_back(corrected(p) ? w->cameras[p.camera].T * p.eye_B : p.eye_B);
-    w->camera.push_back(corrected(p) ? p.camera : -1);
-    w->visual.push_back(v);
-    w->source.push_back(static_cast<int>(i));
-    ++w->paired[p.paint];
-    if (visuals_[v].shape.type != robots::ShapeType::kMesh) sample = {};  // a closed form's
-    w->linear_p_G.push_back(sample.p_G);
-    w->linear_n_G.push_back(sample.n_G);
-    w->linear_d.push_back(sample.d);
+    AddPair(p_B, corrected(p) ? w->cameras[p.camera].T * p.eye_B : p.eye_B,
+            corrected(p) ? p.camera : -1, v, i, p.paint, sample, w);
   }
 }
 
@@ -160,15 +172,7 @@ void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::Vec
   }
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
   const double gate_m = options_.gates_m.back();
-  w->p_B.clear();
-  w->eye_B.clear();
-  w->visual.clear();
-  w->linear_p_G.clear();
-  w->linear_n_G.clear();
-  w->linear_d.clear();
-  w->camera.clear();
-  w->source.clear();
-  w->paired.fill(0);
+  ClearPairing(w);
   auto ahead = [&](const FitPoint& p, int v) {
     if (v >= 0) {
       robots::PrefetchDistance(visuals_[v].shape, X_GB[v] * p.p_B);
@@ -193,16 +197,7 @@ void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::Vec
         continue;
       }
     }
-    if (visuals_[v].shape.type != robots::ShapeType::kMesh) sample = {};
-    w->p_B.push_back(p.p_B);
-    w->eye_B.push_back(p.eye_B);
-    w->camera.push_back(-1);
-    w->visual.push_back(v);
-    w->source.push_back(static_cast<int>(i));
-    ++w->paired[p.paint];
-    w->linear_p_G.push_back(sample.p_G);
-    w->linear_n_G.push_back(sample.n_G);
-    w->linear_d.push_back(sample.d);
+    AddPair(p.p_B, p.eye_B, -1, v, i, p.paint, sample, w);
   }
 }
 

@@ -334,6 +334,11 @@ class FitGeometry {
   Verdict Judge(const std::vector<FitPoint>& points, const FitResult& fit, Workspace* w) const;
 
  private:
+  // The pairing's buffers emptied; one pair appended (a primitive's linearisation zero).
+  static void ClearPairing(Workspace* w);
+  void AddPair(const Eigen::Vector3d& p_B, const Eigen::Vector3d& eye_B, int camera, int visual,
+               size_t source, int paint, const Sample& sample, Workspace* w) const;
+
   struct FitVisual {
     robots::SurfaceShape shape;
     int link{0};
