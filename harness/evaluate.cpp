@@ -13,6 +13,7 @@
 #include "harness/fingerprint.h"
 #include "harness/interrupt.h"
 #include "harness/journal.h"
+#include "harness/occlusion_plan.h"
 #include "harness/progress.h"
 #include "harness/scenario_frames.h"
 #include "reports/overlay.h"
@@ -58,6 +59,7 @@ std::vector<reports::Gate> JudgedGates(const std::vector<reports::Gate>& gates,
 // What the workers share: the run's inputs and the rows they fill.
 struct FrameRun {
   const scenarios::Scenario& scenario;
+  const OcclusionPlan& plan;
   const robots::KinematicModel& model;
   const std::vector<std::string>& methods;
   const std::vector<estimator::MethodEstimator>& estimators;
@@ -83,13 +85,16 @@ int EvaluateFrames(const FrameRun& run, int threads, int already_done) {
       for (int t = next++; t < static_cast<int>(run.todo.size()) && !stop; t = next++) {
         if (InterruptSignal() != 0) break;
         const int k = run.todo[t], f = run.frames[k];
-        sim.Render(f, run.scenario.postures_rad[f], run.scenario.OccludersAt(f), &frame);
+        sim.Render(f, run.scenario.postures_rad[f], run.plan.OccludersAt(f), &frame);
         const JointDeg truth = TruthDeg(frame);
         const int link2 = frame.truth.links[PaperLink::kShoulder].visible_points;
+        reports::PerLinkFraction fraction = reports::NoFractions();
+        for (PaperLink l : kAllPaperLinks)
+          fraction[Number(l)] = frame.truth.links[l].visible_fraction;
         for (size_t m = 0; m < run.methods.size(); ++m) {
           const JointEstimate e = run.estimators[m].Estimate(frame.observation);
           run.rows[k].push_back(reports::MakeErrorRow(f, run.methods[m], truth, e, link2,
-                                                      run.scenario.swept_joint[f]));
+                                                      run.scenario.swept_joint[f], fraction));
         }
         run.journal.Append(run.rows[k]);
         ++done;
@@ -115,7 +120,7 @@ int EvaluateFrames(const FrameRun& run, int threads, int already_done) {
 
 // The overlay of the frame with the fewest link 2 points, rendered again, as the last method
 // saw it; empty without rows or colour.
-std::vector<std::uint8_t> OverlayPng(const scenarios::Scenario& scenario,
+std::vector<std::uint8_t> OverlayPng(const scenarios::Scenario& scenario, const OcclusionPlan& plan,
                                      const robots::KinematicModel& model,
                                      const std::vector<std::string>& methods,
                                      const std::vector<estimator::MethodEstimator>& estimators,
@@ -124,7 +129,7 @@ std::vector<std::uint8_t> OverlayPng(const scenarios::Scenario& scenario,
   if (f < 0) return {};
   simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, threads));
   const simulator::RenderedFrame frame =
-      sim.Render(f, scenario.postures_rad[f], scenario.OccludersAt(f));
+      sim.Render(f, scenario.postures_rad[f], plan.OccludersAt(f));
   const JointEstimate e = estimators.back().Estimate(frame.observation);
   return reports::OverlayPng(frame.observation.views[0], e, TruthDeg(frame),
                              scenario.name + " frame " + std::to_string(f) + ", " + methods.back());
@@ -144,6 +149,14 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
   const std::vector<estimator::MethodEstimator> estimators =
       EstimatorsFor(methods, options.implementation, model, scenario);
 
+  // Before anything is written: a band out of reach is bad input.
+  InstallInterruptHandlers();
+  const OcclusionPlan plan(scenario, model, num_frames, options.threads);
+  EvaluateOutcome out;
+  out.status.interrupted_by = InterruptSignal();
+  if (out.status.interrupted_by != 0) return out;
+  std::cerr << plan.Summary();
+
   reports::Evaluation evaluation;
   evaluation.scenario = scenario.name;
   evaluation.implementation = implementation;
@@ -160,12 +173,10 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
     if (!journal.finished().count(frames[k])) todo.push_back(k);
   }
 
-  InstallInterruptHandlers();
   std::vector<std::vector<ErrorRow>> rows(frames.size());
-  EvaluateOutcome out;
   out.status.total = static_cast<int>(frames.size());
   out.status.done =
-      EvaluateFrames({scenario, model, methods, estimators, frames, todo, journal, rows},
+      EvaluateFrames({scenario, plan, model, methods, estimators, frames, todo, journal, rows},
                      options.threads, out.status.total - static_cast<int>(todo.size()));
   out.status.interrupted_by = InterruptSignal();
   if (out.status.interrupted_by != 0) return out;
@@ -178,8 +189,9 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
   }
   evaluation.frames = out.status.total;
   evaluation.overlay_png =
-      OverlayPng(scenario, model, methods, estimators, evaluation.rows, options.threads);
+      OverlayPng(scenario, plan, model, methods, estimators, evaluation.rows, options.threads);
   out.result = reports::WriteEvaluation(options.out_dir, evaluation);
+  if (!plan.empty()) WriteFileAtomically(options.out_dir / "occlusion.json", plan.Json());
   journal.Remove();
   return out;
 }

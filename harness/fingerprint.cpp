@@ -181,6 +181,31 @@ std::string RunDescription(const scenarios::Scenario& scenario,
                  {{"enabled", scenario.operator_spec.enabled},
                   {"height_m", scenario.operator_spec.height_m},
                   {"path", path}}}};
+  json occluders = json::array();
+  for (const simulator::Occluder& o : scenario.fixed_occluders) {
+    occluders.push_back({{"shape", static_cast<int>(o.shape)},
+                         {"box_size_m", Vector(o.box_size_m)},
+                         {"radius_m", o.radius_m},
+                         {"length_m", o.length_m},
+                         {"X_BO", Matrix(o.X_BO)},
+                         {"rgb", Vector(o.rgb)}});
+  }
+  j["scene"]["occluders"] = occluders;
+  json targets = json::array();
+  for (const scenarios::Scenario::Occlusion& o : scenario.occlusion) {
+    const simulator::OcclusionTarget& t = o.target;
+    json kinds = json::array();
+    for (simulator::OccluderKind k : t.kinds) kinds.push_back(simulator::OccluderKindName(k));
+    const bool visible = t.measure == simulator::OcclusionTarget::Measure::kVisibleFraction;
+    targets.push_back({{"link", Number(t.link)},
+                       {visible ? "visible_fraction" : "occluded_fraction", {t.lo, t.hi}},
+                       {"occluders", kinds},
+                       {"confusers", t.confusers},
+                       {"seed", t.seed},
+                       {"max_tries", t.max_tries},
+                       {"unreachable", t.next_when_unreachable ? "next" : "error"}});
+  }
+  j["occlusion"] = targets;
   j["calibration_error"] = {{"rotation_deg", scenario.calibration_error.rotation_deg},
                             {"translation_m", scenario.calibration_error.translation_m}};
   j["calibration_uncertainty"] = {{"rotation_deg", scenario.calibration_uncertainty.rotation_deg},

@@ -263,7 +263,8 @@ std::string EstimatesCsvRow(int frame, const JointEstimate& e) {
 }
 
 ErrorRow MakeErrorRow(int frame, const std::string& method, const JointDeg& truth,
-                      const JointEstimate& estimate, int link2_visible_points, int swept_joint) {
+                      const JointEstimate& estimate, int link2_visible_points, int swept_joint,
+                      const PerLinkFraction& visible_fraction) {
   ErrorRow row;
   row.frame = frame;
   row.method = method;
@@ -292,15 +293,32 @@ ErrorRow MakeErrorRow(int frame, const std::string& method, const JointDeg& trut
   }
   row.link2_visible_points = link2_visible_points;
   row.swept_joint = swept_joint;
+  for (int l = 1; l <= kNumPaperLinks; ++l) {
+    const double v = visible_fraction[l];
+    row.visible_fraction[l] = std::isfinite(v) ? AsWritten(v, 6) : kNaN;
+  }
   return row;
 }
+
+namespace {
+
+// ",link1_visible_fraction,...,link8_visible_fraction".
+std::string FractionColumns() {
+  std::string out;
+  for (int l = 1; l <= kNumPaperLinks; ++l) {
+    out += ",link" + std::to_string(l) + "_visible_fraction";
+  }
+  return out;
+}
+
+}  // namespace
 
 std::string ErrorsCsvHeader() {
   return "frame,method,q1_true_deg,q2_true_deg,q3_true_deg,q1_est_deg,q2_est_deg,q3_est_deg,"
          "q1_status,q2_status,q3_status,ms,link2_visible_points,swept_joint" +
          JointColumns(4, kMaxJoints, "true_deg") + JointColumns(4, kMaxJoints, "est_deg") +
          JointColumns(4, kMaxJoints, "status") + JointColumns(1, kMaxJoints, "sigma_deg") +
-         ",camera_rotation_deg,camera_translation_mm,camera_chi2";
+         ",camera_rotation_deg,camera_translation_mm,camera_chi2" + FractionColumns();
 }
 
 std::string ErrorsCsvRow(const ErrorRow& r) {
@@ -312,6 +330,7 @@ std::string ErrorsCsvRow(const ErrorRow& r) {
   for (int j = kPaperJoints; j < kMaxJoints; ++j) line += "," + Fixed(r.truth_deg[j], 6);
   line += EstimateFields(r.estimate, kPaperJoints, kMaxJoints) + SigmaFields(r.estimate) +
           CameraFields(r.estimate);
+  for (int l = 1; l <= kNumPaperLinks; ++l) line += "," + Fixed(r.visible_fraction[l], 6);
   return line;
 }
 
@@ -325,9 +344,21 @@ std::vector<ErrorRow> ReadErrors(const std::filesystem::path& path) {
     truth[j] = j < kPaperJoints ? t.Column(name) : t.OptionalColumn(name);
   }
   const EstimateColumns columns(t);
+  std::array<int, kNumPaperLinks + 1> fraction{};
+  for (int l = 1; l <= kNumPaperLinks; ++l) {
+    fraction[l] = t.OptionalColumn("link" + std::to_string(l) + "_visible_fraction");
+  }
   std::vector<ErrorRow> out;
   for (const auto& row : t.rows()) {
     ErrorRow r;
+    for (int l = 1; l <= kNumPaperLinks; ++l) {
+      if (fraction[l] < 0 || row.fields[fraction[l]].empty()) continue;
+      const double v = t.Number(row, fraction[l]);
+      if (!(v >= 0 && v <= 1)) {
+        t.Fail(row, "link" + std::to_string(l) + "_visible_fraction", "must be in [0, 1]");
+      }
+      r.visible_fraction[l] = v;
+    }
     r.frame = t.Frame(row, frame);
     r.method = row.fields[method];
     if (r.method.empty()) t.Fail(row, "method", "empty");

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/joint_estimate.h"
+#include "core/paper_link.h"
 
 namespace cylpose::reports {
 
@@ -33,6 +34,13 @@ std::string EstimatesCsvHeader(int num_joints = kPaperJoints);
 std::string EstimatesCsvRow(int frame, const JointEstimate& estimate);
 
 // One row of errors.csv: one frame as one method saw it.
+using PerLinkFraction = std::array<double, kNumPaperLinks + 1>;
+inline PerLinkFraction NoFractions() {
+  PerLinkFraction f;
+  f.fill(kNaN);
+  return f;
+}
+
 struct ErrorRow {
   int frame{0};
   std::string method;
@@ -40,18 +48,22 @@ struct ErrorRow {
   JointEstimate estimate;  // num_joints, q_deg, status, sigma_deg and times.total_ms
   int link2_visible_points{0};
   int swept_joint{0};  // the joint the scenario's sweep moves at this frame, 0 outside sweeps
+  // Each paper link's visible fraction (frames.csv's link<N>_visible_fraction), by link number;
+  // NaN where unknown (index 0, and errors.csv files written before the columns).
+  PerLinkFraction visible_fraction = NoFractions();
 };
 
 // A row with its numbers rounded as errors.csv writes them (angles to 1e-6 degrees, ms to
 // 1e-3), so that a summary of rows read back from errors.csv (a merge of shards) equals the
 // summary of the rows as evaluated.
 ErrorRow MakeErrorRow(int frame, const std::string& method, const JointDeg& truth,
-                      const JointEstimate& estimate, int link2_visible_points, int swept_joint);
+                      const JointEstimate& estimate, int link2_visible_points, int swept_joint,
+                      const PerLinkFraction& visible_fraction = NoFractions());
 
 // errors.csv (DESIGN.md section 5; then q4..q6's truth, estimate and status, empty for methods
 // of the paper's three joints; then each joint's sigma_deg; then model_fit's camera refinement,
-// as in estimates.csv, empty without): the header line and one row, each
-// without the newline.
+// as in estimates.csv, empty without; then link1_visible_fraction .. link8_visible_fraction,
+// empty where unknown): the header line and one row, each without the newline.
 std::string ErrorsCsvHeader();
 std::string ErrorsCsvRow(const ErrorRow& row);
 

@@ -96,7 +96,7 @@ EvaluationResult WriteEvaluation(const fs::path& dir, const Evaluation& e) {
   const ReductionIntervals intervals = BootstrapReductions(e.rows, "original", "proposed");
   WriteFileAtomically(dir / "summary.json",
                       SummaryJson(e.scenario, e.frames, summaries, gates, e.shard, e.implementation,
-                                  e.run, intervals));
+                                  e.run, intervals, ByOcclusion(e.rows)));
   WriteFileAtomically(dir / "report.md",
                       ReportMarkdown(e.scenario + " (" + e.implementation + ")", e.frames,
                                      summaries, gates, figures, intervals));

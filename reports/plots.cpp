@@ -9,6 +9,7 @@
 #include <map>
 #include <sstream>
 
+#include "reports/by_occlusion.h"
 #include "reports/scoring.h"
 
 namespace cylpose::reports {
@@ -198,6 +199,50 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
                   "500-point threshold; %ld points beyond %.3g deg not shown",
                   outside, limit);
     plots->push_back({"error_vs_link2_points.png", text});
+  }
+  // Per link, each method's q1-q3 MAE and share answered against the link's visible fraction.
+  const std::map<std::string, std::vector<LinkOcclusion>> occlusion = ByOcclusion(rows);
+  for (int link = 1; link <= 8; ++link) {
+    std::vector<std::string> series;
+    for (size_t m = 0; m < methods.size(); ++m) {
+      const auto it = occlusion.find(methods[m]);
+      if (it == occlusion.end()) continue;
+      for (const LinkOcclusion& l : it->second) {
+        if (l.link != link) continue;
+        std::vector<Point> mae, share;
+        for (const OcclusionBin& b : l.bins) {
+          const double x = 100 * (b.lo + b.hi) / 2;
+          if (std::isfinite(b.all.mae_deg)) mae.push_back({x, b.all.mae_deg});
+          const int asked = b.all.scored() + b.all.unmeasurable;
+          if (asked > 0) share.push_back({x, 100.0 * b.all.scored() / asked});
+        }
+        const std::string block = "o" + std::to_string(link) + "_" + std::to_string(m);
+        series.push_back(Series(block + "m", mae,
+                                "linespoints pt 7 ps 0.9 lc " + std::to_string(m + 1),
+                                methods[m] + " MAE", s));
+        series.push_back(Series(block + "s", share,
+                                "linespoints dt 2 pt 6 lc " + std::to_string(m + 1) + " axes x1y2",
+                                methods[m] + " answered", s));
+      }
+    }
+    if (series.empty()) continue;
+    const std::string file = "error_vs_link" + std::to_string(link) + "_visibility.png";
+    output(file);
+    s << "set title "
+      << Quoted("q1-q3 against link " + std::to_string(link) + "'s visible fraction") << "\n"
+      << "set xlabel "
+      << Quoted("link " + std::to_string(link) + " visible fraction, both cameras (%, bins of 10)")
+      << "\nset ylabel 'MAE of q1-q3 (deg, log)'\nset y2label 'q1-q3 answered (%)'\n"
+      << "set logscale y\nunset logscale x\nset xrange [0:100]\nset yrange [*:*]\n"
+      << "set y2range [0:105]\nset y2tics\nset ytics nomirror\n"
+      << PlotCommand(series, "plot 1 notitle") << "\n"
+      << "unset y2tics\nunset y2label\nset ytics mirror\nunset logscale y\n";
+    std::snprintf(text, sizeof text,
+                  "Each method's MAE of q1-q3 (solid, left) and share of q1-q3 it answered "
+                  "(dashed, right) against link %d's visible fraction (BOP's visib_fract, both "
+                  "cameras), in bins of 0.1; summary.json's by_occlusion has every joint",
+                  link);
+    plots->push_back({file, text});
   }
   s << "unset output\n";
   return s.str();

@@ -6,6 +6,9 @@
 //   error_histogram.png                 signed error pooled over q1-q3, per method
 //   error_vs_link2_points.png           |q1 error| against link 2's visible points, with the
 //                                       500-point compensation threshold (the paper's Fig 9)
+//   error_vs_link<N>_visibility.png     per paper link whose visible fraction the rows know:
+//                                       each method's q1-q3 MAE and share answered in bins of
+//                                       it (reports/by_occlusion.h)
 
 #include <filesystem>
 #include <string>

@@ -29,13 +29,26 @@ ordered_json StatsJson(const ErrorStats& s) {
   return j;
 }
 
+// A bin's joint: how well, and how often, the method answered.
+ordered_json BinStatsJson(const ErrorStats& s) {
+  const int asked = s.scored() + s.unmeasurable;
+  return {{"mae_deg", Number(s.mae_deg)},
+          {"std_deg", Number(s.std_deg)},
+          {"scored", s.scored()},
+          {"unmeasurable", s.unmeasurable},
+          {"measured_share",
+           asked > 0 ? Number(static_cast<double>(s.scored()) / asked) : ordered_json(nullptr)},
+          {"over_5_deg", s.over_5_deg}};
+}
+
 }  // namespace
 
 std::string SummaryJson(const std::string& scenario, int frames,
                         const std::map<std::string, MethodSummary>& summaries,
                         const std::vector<GateResult>& gates, const Shard& shard,
                         const std::string& implementation, const std::string& run,
-                        const ReductionIntervals& intervals) {
+                        const ReductionIntervals& intervals,
+                        const std::map<std::string, std::vector<LinkOcclusion>>& by_occlusion) {
   ordered_json root;
   root["scenario"] = scenario;
   root["frames"] = frames;
@@ -82,6 +95,28 @@ std::string SummaryJson(const std::string& scenario, int frames,
     c["paper_mae_reduction_pct"] = kPaperMaeReductionPct;
     c["paper_std_reduction_pct"] = kPaperStdReductionPct;
     root["comparison"] = c;
+  }
+  if (!by_occlusion.empty()) {
+    ordered_json occlusion = ordered_json::object();
+    for (const auto& [method, links] : by_occlusion) {
+      ordered_json per_link = ordered_json::object();
+      for (const LinkOcclusion& l : links) {
+        ordered_json bins = ordered_json::array();
+        for (const OcclusionBin& b : l.bins) {
+          ordered_json j;
+          j["visible_fraction"] = {b.lo, b.hi};
+          j["frames"] = b.frames;
+          for (size_t q = 0; q < b.joints.size(); ++q) {
+            j["q" + std::to_string(q + 1)] = BinStatsJson(b.joints[q]);
+          }
+          j["all"] = BinStatsJson(b.all);
+          bins.push_back(j);
+        }
+        per_link["link" + std::to_string(l.link)] = bins;
+      }
+      occlusion[method] = per_link;
+    }
+    root["by_occlusion"] = occlusion;
   }
   ordered_json g = ordered_json::array();
   bool passed = true;

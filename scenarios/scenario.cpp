@@ -252,8 +252,83 @@ Eigen::Isometry3d FeetPose(const Eigen::Vector3d& xy_yaw, double floor_z) {
   return X;
 }
 
+Eigen::Vector3d Rgb(const Reader& r, const YAML::Node& node, const std::string& field) {
+  const Eigen::Vector3d rgb = r.Vec3(node, field);
+  if ((rgb.array() < 0).any() || (rgb.array() > 1).any()) r.Fail(node, field, "must be in [0, 1]");
+  return rgb;
+}
+
+// One of scene.occluders.
+std::vector<simulator::Occluder> ReadOccluder(const Reader& r, const YAML::Node& node,
+                                              const std::string& field) {
+  if (!node.IsMap() || !node["kind"]) r.Fail(node, field, "needs a kind");
+  const std::string kind = r.String(node["kind"], field + ".kind");
+  std::set<std::string> keys = {"kind", "position_m", "yaw_deg", "rgb"};
+  if (kind == "box") keys.insert("size_m");
+  if (kind == "cylinder") keys.insert({"radius_m", "height_m"});
+  if (kind == "person") keys.insert("height_m");
+  if (kind == "table") keys.insert({"size_m", "height_m"});
+  if (keys.size() == 4)
+    r.Fail(node["kind"], field + ".kind", "must be box, cylinder, person or table");
+  r.RequireMap(node, field, keys);
+  auto need = [&](const char* key) -> const YAML::Node {
+    if (!node[key]) r.Fail(node, field + "." + key, "is missing");
+    return node[key];
+  };
+  const Eigen::Vector3d at = r.Vec3(need("position_m"), field + ".position_m");
+  const double yaw = node["yaw_deg"] ? DegToRad(r.Number(node["yaw_deg"], field + ".yaw_deg")) : 0;
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+  X_BF.translation() = at;
+  X_BF.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d rgb =
+      node["rgb"] ? Rgb(r, node["rgb"], field + ".rgb") : Eigen::Vector3d(0.45, 0.42, 0.38);
+  std::vector<simulator::Occluder> out;
+  if (kind == "box" || kind == "cylinder") {
+    simulator::Occluder o;
+    if (kind == "box") {
+      o.shape = simulator::OccluderShape::kBox;
+      o.box_size_m = r.Vec3(need("size_m"), field + ".size_m");
+    } else {
+      o.shape = simulator::OccluderShape::kCylinder;
+      o.radius_m = r.Positive(need("radius_m"), field + ".radius_m");
+      o.length_m = r.Positive(need("height_m"), field + ".height_m");
+    }
+    const double h = kind == "box" ? o.box_size_m.z() : o.length_m;
+    o.X_BO = X_BF * Eigen::Translation3d(0, 0, h / 2);
+    o.rgb = rgb;
+    out.push_back(o);
+  } else if (kind == "person") {
+    const double h = node["height_m"] ? r.Positive(node["height_m"], field + ".height_m") : 1.75;
+    if (h > 3) r.Fail(node["height_m"], field + ".height_m", "must be <= 3");
+    out = simulator::HumanOperator(X_BF, h, rgb);
+  } else {
+    const std::vector<double> size = r.Numbers(need("size_m"), field + ".size_m", 2);
+    const double h = r.Positive(need("height_m"), field + ".height_m");
+    if (!(size[0] > 0.1 && size[1] > 0.1))
+      r.Fail(node["size_m"], field + ".size_m", "must be > 0.1");
+    out = simulator::Table(X_BF, Eigen::Vector2d(size[0], size[1]), h, rgb);
+  }
+  for (const simulator::Occluder& o : out) {
+    try {
+      o.Validate(r.Where(node));
+    } catch (const InputError& e) {
+      r.Fail(node, field + "." + e.field(), e.problem());
+    }
+  }
+  return out;
+}
+
 void ApplyScene(const Reader& r, const YAML::Node& node, Scenario* s) {
-  r.RequireMap(node, "scene", {"floor", "floor_z_m", "operator"});
+  r.RequireMap(node, "scene", {"floor", "floor_z_m", "operator", "occluders"});
+  if (node["occluders"]) {
+    const YAML::Node& list = node["occluders"];
+    if (!list.IsSequence()) r.Fail(list, "scene.occluders", "must be a list");
+    s->fixed_occluders.clear();
+    for (size_t i = 0; i < list.size(); ++i) {
+      const auto parts = ReadOccluder(r, list[i], "scene.occluders[" + std::to_string(i) + "]");
+      s->fixed_occluders.insert(s->fixed_occluders.end(), parts.begin(), parts.end());
+    }
+  }
   if (node["floor"]) s->scene.floor = r.Bool(node["floor"], "scene.floor");
   if (node["floor_z_m"]) s->scene.floor_z_m = r.Number(node["floor_z_m"], "scene.floor_z_m");
   if (node["operator"]) {
@@ -275,6 +350,72 @@ void ApplyScene(const Reader& r, const YAML::Node& node, Scenario* s) {
       s->operator_spec.path.push_back(FeetPose(
           r.Vec3(path[i], "scene.operator.path[" + std::to_string(i) + "]"), s->scene.floor_z_m));
     }
+  }
+}
+
+// occlusion: one target or a list of them.
+void ReadOcclusion(const Reader& r, const YAML::Node& node, Scenario* s) {
+  s->occlusion.clear();
+  const bool list = node.IsSequence();
+  if (list && node.size() == 0) r.Fail(node, "occlusion", "must be a target or a non-empty list");
+  for (size_t i = 0; i < (list ? node.size() : 1); ++i) {
+    const YAML::Node& n = list ? node[i] : node;
+    const std::string field = list ? "occlusion[" + std::to_string(i) + "]" : "occlusion";
+    r.RequireMap(n, field,
+                 {"link", "visible_fraction", "occluded_fraction", "occluders", "confusers", "seed",
+                  "max_tries", "unreachable"});
+    Scenario::Occlusion o;
+    o.where = r.Where(n);
+    o.field = field;
+    simulator::OcclusionTarget& t = o.target;
+    if (!n["link"]) r.Fail(n, field + ".link", "is missing");
+    t.link = static_cast<PaperLink>(r.Integer(n["link"], field + ".link", 1, kNumPaperLinks));
+    if (static_cast<bool>(n["visible_fraction"]) == static_cast<bool>(n["occluded_fraction"])) {
+      r.Fail(n, field, "needs exactly one of visible_fraction, occluded_fraction");
+    }
+    const bool visible = static_cast<bool>(n["visible_fraction"]);
+    const std::string band_field = field + (visible ? ".visible_fraction" : ".occluded_fraction");
+    const YAML::Node& band = n[visible ? "visible_fraction" : "occluded_fraction"];
+    const std::vector<double> b = r.Numbers(band, band_field, 2);
+    if (!(b[0] >= 0 && b[0] <= b[1] && b[1] <= 1)) {
+      r.Fail(band, band_field, "must be [lo, hi] with 0 <= lo <= hi <= 1");
+    }
+    t.measure = visible ? simulator::OcclusionTarget::Measure::kVisibleFraction
+                        : simulator::OcclusionTarget::Measure::kOccludedFraction;
+    t.lo = b[0];
+    t.hi = b[1];
+    if (n["occluders"]) {
+      const YAML::Node& kinds = n["occluders"];
+      if (!kinds.IsSequence() || kinds.size() == 0) {
+        r.Fail(kinds, field + ".occluders", "must be a non-empty list");
+      }
+      t.kinds.clear();
+      for (size_t k = 0; k < kinds.size(); ++k) {
+        const std::string kf = field + ".occluders[" + std::to_string(k) + "]";
+        simulator::OccluderKind kind;
+        if (!simulator::ParseOccluderKind(r.String(kinds[k], kf), &kind)) {
+          r.Fail(kinds[k], kf, "must be box, cylinder, person, table or arm");
+        }
+        t.kinds.push_back(kind);
+      }
+    }
+    if (n["confusers"]) {
+      t.confusers = r.Number(n["confusers"], field + ".confusers");
+      if (!(t.confusers >= 0 && t.confusers <= 1))
+        r.Fail(n["confusers"], field + ".confusers", "must be a chance in [0, 1]");
+    }
+    t.seed = n["seed"]
+                 ? static_cast<std::uint64_t>(r.Integer(n["seed"], field + ".seed", 0, 1LL << 62))
+                 : s->seed + 7919 * (i + 1);
+    if (n["max_tries"])
+      t.max_tries = static_cast<int>(r.Integer(n["max_tries"], field + ".max_tries", 1, 1000000));
+    if (n["unreachable"]) {
+      const std::string u = r.String(n["unreachable"], field + ".unreachable");
+      if (u != "error" && u != "next")
+        r.Fail(n["unreachable"], field + ".unreachable", "must be error or next");
+      t.next_when_unreachable = u == "next";
+    }
+    s->occlusion.push_back(o);
   }
 }
 
@@ -407,7 +548,7 @@ void ApplyFile(const fs::path& path, int depth, Scenario* s, std::vector<ReadGat
   const Reader r(path);
   r.RequireMap(root, "",
                {"name", "include", "robot", "seed", "rig", "scene", "calibration_error",
-                "calibration_uncertainty", "postures", "methods", "gates"});
+                "calibration_uncertainty", "postures", "occlusion", "methods", "gates"});
   if (root["include"]) {
     ApplyFile(path.parent_path() / r.String(root["include"], "include"), depth + 1, s, gates);
   }
@@ -456,6 +597,7 @@ void ApplyFile(const fs::path& path, int depth, Scenario* s, std::vector<ReadGat
     }
   }
   if (root["postures"]) ReadPostures(r, root["postures"], s);
+  if (root["occlusion"]) ReadOcclusion(r, root["occlusion"], s);
   if (root["methods"]) {
     const YAML::Node& m = root["methods"];
     if (!m.IsSequence() || m.size() == 0) r.Fail(m, "methods", "must be a non-empty list");
@@ -500,10 +642,14 @@ Scenario LoadScenario(const fs::path& path) {
 }
 
 std::vector<simulator::Occluder> Scenario::OccludersAt(int frame) const {
-  if (!operator_spec.enabled || operator_spec.path.empty()) return {};
-  const double s = num_frames() > 1 ? static_cast<double>(frame) / (num_frames() - 1) : 0.0;
-  return simulator::HumanOperator(simulator::InterpolatePath(operator_spec.path, s),
-                                  operator_spec.height_m);
+  std::vector<simulator::Occluder> out;
+  if (operator_spec.enabled && !operator_spec.path.empty()) {
+    const double s = num_frames() > 1 ? static_cast<double>(frame) / (num_frames() - 1) : 0.0;
+    out = simulator::HumanOperator(simulator::InterpolatePath(operator_spec.path, s),
+                                   operator_spec.height_m);
+  }
+  out.insert(out.end(), fixed_occluders.begin(), fixed_occluders.end());
+  return out;
 }
 
 }  // namespace cylpose::scenarios

@@ -23,6 +23,18 @@
 //     floor: true
 //     operator: {height_m: 1.75, path: [[x, y, yaw_deg], ...]}   # feet on the floor; the path
 //                                                                # runs once over the frames
+//     occluders:                  # in every frame; position_m: the middle of what it stands on
+//       - {kind: box, size_m: [x, y, z], position_m: [x, y, z], yaw_deg: 0, rgb: [r, g, b]}
+//       - {kind: cylinder, radius_m: 0.1, height_m: 1, position_m: [x, y, z], rgb: [...]}
+//       - {kind: person, height_m: 1.75, position_m: [x, y, z], yaw_deg: 0, rgb: [...]}  # shirt
+//       - {kind: table, size_m: [l, w], height_m: 0.75, position_m: [...], yaw_deg: 0, rgb: [...]}
+//   occlusion:                    # occluders drawn per frame until a link's visibility is in a
+//                                 # band (simulator/occlusion_sampler.h); one target or a list,
+//                                 # frame f taking target f mod (their number)
+//     - {link: 3, visible_fraction: [0.4, 0.8],   # or occluded_fraction: [lo, hi]
+//        occluders: [box, cylinder, person, table, arm], confusers: 0.3, seed: 11,
+//        max_tries: 2000, unreachable: error}   # or next: a frame that cannot meet the band
+//                                               # takes the next target it can meet
 //   calibration_error: {rotation_deg: 0, translation_m: 0}
 //   calibration_uncertainty: {rotation_deg: 1, translation_m: 0.01, refine: true}
 //                                 # what the rig's calibration claims (one sigma per camera):
@@ -47,6 +59,7 @@
 
 #include "reports/gates.h"
 #include "simulator/occluder.h"
+#include "simulator/occlusion_sampler.h"
 #include "simulator/rig.h"
 #include "simulator/scene.h"
 
@@ -76,12 +89,24 @@ struct Scenario {
   } calibration_uncertainty;
   std::vector<Eigen::VectorXd> postures_rad;  // one per frame
   std::vector<int> swept_joint;               // per frame: the joint (1-6) its sweep moves, or 0
+  std::vector<simulator::Occluder> fixed_occluders;  // scene.occluders
+  struct Occlusion {
+    simulator::OcclusionTarget target;
+    std::string where;  // "file:line" of the target, for the error of a band out of reach
+    std::string field;  // "occlusion[k]"
+  };
+  std::vector<Occlusion> occlusion;
   std::vector<std::string> methods{"original", "proposed"};
   std::vector<reports::Gate> gates;
 
   int num_frames() const { return static_cast<int>(postures_rad.size()); }
-  // The occluders at a frame: the operator moved along its path (empty without an operator).
+  // The occluders at a frame: the operator moved along its path, then the fixed ones (without the
+  // ones an occlusion target draws: harness/occlusion_plan.h).
   std::vector<simulator::Occluder> OccludersAt(int frame) const;
+  // The index of a frame's first occlusion target, frame mod their number; -1 without targets.
+  int OcclusionAt(int frame) const {
+    return occlusion.empty() ? -1 : frame % static_cast<int>(occlusion.size());
+  }
 };
 
 Scenario LoadScenario(const std::filesystem::path& path);

@@ -1,5 +1,5 @@
 cylpose_library(simulator
-  SOURCES occluder.cpp scene.cpp sensor.cpp view_renderer.cpp rig.cpp simulator.cpp dataset_writer.cpp
+  SOURCES occluder.cpp occlusion_sampler.cpp scene.cpp sensor.cpp view_renderer.cpp rig.cpp simulator.cpp dataset_writer.cpp
           internal/pixel_kernels.cpp internal/frustum_grid.cpp internal/link_visibility.cpp
           internal/multipath.cpp
   PUBLIC cylpose::core cylpose::robots

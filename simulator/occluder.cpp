@@ -39,8 +39,13 @@ void Occluder::Validate(const std::string& source) const {
 }
 
 std::vector<Occluder> HumanOperator(const Eigen::Isometry3d& X_BF, double height_m) {
+  return HumanOperator(X_BF, height_m, Eigen::Vector3d(0.45, 0.42, 0.38));
+}
+
+std::vector<Occluder> HumanOperator(const Eigen::Isometry3d& X_BF, double height_m,
+                                    const Eigen::Vector3d& shirt) {
   const double s = height_m / 1.75;  // proportions of a 1.75 m person
-  const Eigen::Vector3d shirt(0.45, 0.42, 0.38), skin(0.80, 0.62, 0.52), trousers(0.25, 0.25, 0.28);
+  const Eigen::Vector3d skin(0.80, 0.62, 0.52), trousers(0.25, 0.25, 0.28);
   // A capsule from a to b (in F) of radius r.
   auto capsule = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r,
                      const Eigen::Vector3d& rgb) {
@@ -70,6 +75,75 @@ std::vector<Occluder> HumanOperator(const Eigen::Isometry3d& X_BF, double height
   head.X_BO = X_BF * Eigen::Translation3d(0, 0, 1.64 * s);
   head.rgb = skin;
   parts.push_back(head);
+  return parts;
+}
+
+namespace {
+
+// A capsule from a_B to b_B of radius r.
+Occluder CapsuleBetween(const Eigen::Vector3d& a_B, const Eigen::Vector3d& b_B, double r,
+                        const Eigen::Vector3d& rgb) {
+  Occluder o;
+  o.shape = OccluderShape::kCapsule;
+  o.radius_m = r;
+  o.length_m = (b_B - a_B).norm();
+  o.X_BO.translation() = (a_B + b_B) / 2;
+  if (o.length_m > 0) {
+    o.X_BO.linear() =
+        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), b_B - a_B).toRotationMatrix();
+  }
+  o.rgb = rgb;
+  return o;
+}
+
+}  // namespace
+
+std::vector<Occluder> ReachingOperator(const Eigen::Isometry3d& X_BF, double height_m,
+                                       const Eigen::Vector3d& shirt_rgb,
+                                       const Eigen::Vector3d& hand_B) {
+  const double s = height_m / 1.75;
+  const Eigen::Vector3d skin(0.80, 0.62, 0.52);
+  std::vector<Occluder> parts = HumanOperator(X_BF, height_m, shirt_rgb);
+  const Eigen::Vector3d shoulder_B = X_BF * Eigen::Vector3d(0, -0.26 * s, 1.42 * s);
+  const double upper = 0.31 * s, fore = 0.27 * s;
+  Eigen::Vector3d to_hand = hand_B - shoulder_B;
+  const double reach = std::min(to_hand.norm(), upper + fore);
+  to_hand = to_hand.norm() > 0 ? to_hand.normalized() : X_BF.linear().col(0);
+  const Eigen::Vector3d elbow_B = shoulder_B + upper * to_hand;
+  const Eigen::Vector3d wrist_B = shoulder_B + std::max(reach, upper) * to_hand;
+  parts[2] = CapsuleBetween(shoulder_B, elbow_B, 0.05 * s, shirt_rgb);  // the right arm
+  parts[4] = CapsuleBetween(elbow_B, wrist_B, 0.04 * s, skin);
+  Occluder hand;
+  hand.shape = OccluderShape::kSphere;
+  hand.radius_m = 0.05 * s;
+  hand.X_BO = Eigen::Translation3d(wrist_B + 0.04 * s * to_hand) * Eigen::Isometry3d::Identity();
+  hand.rgb = skin;
+  parts.push_back(hand);
+  return parts;
+}
+
+std::vector<Occluder> Table(const Eigen::Isometry3d& X_BF, const Eigen::Vector2d& size_m,
+                            double height_m, const Eigen::Vector3d& rgb) {
+  constexpr double kThickness = 0.04, kLeg = 0.05;
+  std::vector<Occluder> parts;
+  Occluder top;
+  top.shape = OccluderShape::kBox;
+  top.box_size_m = Eigen::Vector3d(size_m.x(), size_m.y(), kThickness);
+  top.X_BO = X_BF * Eigen::Translation3d(0, 0, height_m - kThickness / 2);
+  top.rgb = rgb;
+  parts.push_back(top);
+  const double leg_h = std::max(height_m - kThickness, 1e-3);
+  for (const double sx : {-1.0, 1.0}) {
+    for (const double sy : {-1.0, 1.0}) {
+      Occluder leg;
+      leg.shape = OccluderShape::kBox;
+      leg.box_size_m = Eigen::Vector3d(kLeg, kLeg, leg_h);
+      leg.X_BO = X_BF * Eigen::Translation3d(sx * (size_m.x() - kLeg) / 2,
+                                             sy * (size_m.y() - kLeg) / 2, leg_h / 2);
+      leg.rgb = rgb;
+      parts.push_back(leg);
+    }
+  }
   return parts;
 }
 

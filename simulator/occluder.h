@@ -29,6 +29,21 @@ struct Occluder {
 // torso, head, two upper arms, two lower arms and two legs, each a capsule or sphere, in
 // clothes of a dull colour that no colour threshold for blue, red or green should take.
 std::vector<Occluder> HumanOperator(const Eigen::Isometry3d& X_BF, double height_m = 1.75);
+// The same person in a shirt of the given colour (a blue shirt is a colour confuser).
+std::vector<Occluder> HumanOperator(const Eigen::Isometry3d& X_BF, double height_m,
+                                    const Eigen::Vector3d& shirt_rgb);
+// The same person with the right arm (the side of F's -y) reaching for hand_B: the upper arm
+// and forearm straightened towards it, as far as they reach (0.62 m from the shoulder at
+// 1.75 m), a hand at the end.
+std::vector<Occluder> ReachingOperator(const Eigen::Isometry3d& X_BF, double height_m,
+                                       const Eigen::Vector3d& shirt_rgb,
+                                       const Eigen::Vector3d& hand_B);
+
+// A table whose feet frame F is on the floor at the middle of its footprint (z up): a top of
+// size_m (length along x, width along y, 0.04 m thick) whose upper face is height_m above the
+// floor, on four legs 0.05 m square.
+std::vector<Occluder> Table(const Eigen::Isometry3d& X_BF, const Eigen::Vector2d& size_m,
+                            double height_m, const Eigen::Vector3d& rgb);
 
 // Piecewise-linear interpolation of a path of poses (positions linearly, rotations by slerp) at
 // s in [0, 1]; s is clamped. One waypoint gives a static pose.

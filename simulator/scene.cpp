@@ -252,9 +252,9 @@ struct Scene::Impl {
     rtcReleaseDevice(device);
   }
 
-  RTCScene NewScene() const {
+  RTCScene NewScene(RTCBuildQuality quality = RTC_BUILD_QUALITY_HIGH) const {
     RTCScene scene = rtcNewScene(device);
-    rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
+    rtcSetSceneBuildQuality(scene, quality);
     return scene;
   }
 
@@ -296,7 +296,12 @@ struct Scene::Impl {
     objects.push_back(object);
     R_BG_of_object.push_back(Eigen::Matrix3f::Identity());
     for (const auto& v : mesh.vertices) inst.bounds_G.extend(v);
-    inst.shape = NewScene();
+    // Robot visuals are built once, at their best; occluders change shape with every draw of an
+    // occlusion target (simulator/occlusion_sampler.h): planning 100 frames of
+    // occlusion_sweep.yaml took 8.6 s on 2 threads with the high-quality build (a person is 64 k
+    // triangles), 1.7 s with the low one (Morton codes). The BVH changes the time of a cast, not
+    // its hit: occlusion_heavy.yaml's 200 frames rendered byte for byte the same with either.
+    inst.shape = NewScene(with_label_scene ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_LOW);
     RTCGeometry g = NewTriangles(mesh);
     rtcAttachGeometry(inst.shape, g);
     rtcReleaseGeometry(g);

@@ -84,4 +84,31 @@ void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
   for (LinkTruth& t : out->truth.links.by_number) t.SetFraction();
 }
 
+FrameTruth Simulator::LinkVisibility(int frame, const Eigen::VectorXd& q_rad,
+                                     const std::vector<Occluder>& occluders, PaperLink link,
+                                     std::vector<LinkRays>* rays) {
+  scene_.SetPosture(q_rad);
+  scene_.SetOccluders(occluders);
+  const int num_views = static_cast<int>(nominal_.cameras.size());
+  FrameTruth truth;
+  truth.frame = frame;
+  truth.q_rad = q_rad;
+  truth.views.resize(num_views);
+  if (rays != nullptr) rays->resize(num_views);
+  LinkTruth& merged = truth.links[link];
+  for (int c = 0; c < num_views; ++c) {
+    const LinkCount count = CountLinkInView(
+        scene_, nominal_.cameras[c].sensor, true_.cameras[c].X_BC, options_.seed, frame, c,
+        Number(link), &workspaces_[c], rays != nullptr ? &(*rays)[c] : nullptr);
+    LinkTruth& in_view = truth.views[c][link];
+    in_view.visible_pixels = count.labelled_pixels;
+    in_view.alone_pixels = count.alone_pixels;
+    in_view.SetFraction();
+    merged.visible_pixels += in_view.visible_pixels;
+    merged.alone_pixels += in_view.alone_pixels;
+  }
+  merged.SetFraction();
+  return truth;
+}
+
 }  // namespace cylpose::simulator

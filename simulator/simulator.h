@@ -63,6 +63,14 @@ class Simulator {
   void Render(int frame, const Eigen::VectorXd& q_rad, const std::vector<Occluder>& occluders,
               RenderedFrame* out);
 
+  // What Render(frame, q_rad, occluders) would give as the truth of one paper link, per view
+  // (in the rig's order) and merged, at a small part of its cost: CountLinkInView per camera.
+  // With `rays`, one LinkRays per view. Not thread-safe, as Render.
+  FrameTruth LinkVisibility(int frame, const Eigen::VectorXd& q_rad,
+                            const std::vector<Occluder>& occluders, PaperLink link,
+                            std::vector<LinkRays>* rays = nullptr);
+
+  const Scene& scene() const { return scene_; }
   const Rig& nominal_rig() const { return nominal_; }
   const Rig& true_rig() const { return true_; }
 

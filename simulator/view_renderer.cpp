@@ -776,4 +776,67 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
   return out;
 }
 
+LinkCount CountLinkInView(const Scene& scene, const SensorModel& sensor,
+                          const Eigen::Isometry3d& X_BC, std::uint64_t seed, int frame, int camera,
+                          int link, ViewWorkspace* workspace, LinkRays* rays) {
+  ViewWorkspace::Impl& w = workspace->impl();
+  const ViewSetup s = PrepareView(scene, sensor, X_BC, seed, frame, camera, &w);
+  if (rays != nullptr) {
+    rays->origin_B = s.origin_B;
+    rays->dirs_B.clear();
+    rays->t.clear();
+  }
+  LinkCount count;
+  const auto box = std::find_if(s.alone_boxes.begin(), s.alone_boxes.end(),
+                                [&](const AloneBox& b) { return b.link == link; });
+  if (box == s.alone_boxes.end()) return count;
+  Chunk& c = w.chunks.local();
+  const int n = box->u1 - box->u0 + 1;
+  if (c.lo.size() < static_cast<size_t>(std::max(n, kChunkRows * s.W))) {
+    c.Resize(std::max(n, kChunkRows * s.W));
+  }
+  std::vector<Eigen::Vector3f>& alone = c.alone.dirs;
+  alone.clear();
+  // RenderSpan's first passes over each row of the box: the same keys, draws and casts.
+  for (int v = box->v0; v <= box->v1; ++v) {
+    const int base = v * s.W + box->u0;
+    for (int j = 0; j < n; ++j) {
+      const std::uint64_t key = Mix64(s.view_key ^ static_cast<std::uint64_t>(base + j));
+      c.lo[j] = static_cast<std::uint32_t>(key);
+      c.hi[j] = static_cast<std::uint32_t>(key >> 32);
+    }
+    const bool lateral = s.sensor.noise.lateral;
+    if (lateral) {
+      NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralU, n, c.bits.data(), c.nu.data());
+      NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralV, n, c.bits.data(), c.nv.data());
+    } else {
+      std::fill_n(c.nu.begin(), n, 0.0f);
+      std::fill_n(c.nv.begin(), n, 0.0f);
+    }
+    std::fill_n(c.sigma.begin(), n, kLateralSigma0);
+    CastRays(s, c, base, n, true, 0);
+    if (lateral) RecastGrazing(s, c, base, n);
+    for (int j = 0; j < n; ++j) {
+      const std::uint8_t l = s.materials.label[c.object[j] + 1];
+      if (l == link) {
+        ++count.labelled_pixels;
+        if (rays != nullptr) {
+          rays->dirs_B.emplace_back(c.dx[j], c.dy[j], c.dz[j]);
+          rays->t.push_back(c.t[j]);
+        }
+      } else if (l != kLabelNothing && !(l == kLabelFloor && box->floor_hides_nothing)) {
+        alone.emplace_back(c.dx[j], c.dy[j], c.dz[j]);  // as CountAloneHits selects them
+      }
+    }
+  }
+  count.alone_pixels = count.labelled_pixels;
+  if (!alone.empty()) {
+    bool* hit = c.alone.Hit(alone.size());
+    scene.IntersectLabelAlone(static_cast<std::uint8_t>(link), s.origin_B, alone.data(),
+                              static_cast<int>(alone.size()), hit);
+    count.alone_pixels += static_cast<int>(std::count(hit, hit + alone.size(), true));
+  }
+  return count;
+}
+
 }  // namespace cylpose::simulator

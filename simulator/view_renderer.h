@@ -79,4 +79,23 @@ RenderedView RenderView(const Scene& scene, const SensorModel& sensor,
                         const Eigen::Isometry3d& X_BC, std::uint64_t seed, int frame, int camera,
                         int threads = 1);
 
+// What RenderView counts of one paper link, without rendering the rest of the view: the rays of
+// the link's box (the pixels it may cover, widened for the jitter) cast exactly as RenderView
+// casts them, then those that did not hit it cast against it alone. Equal to RenderView's
+// labelled_pixels[link] and alone_pixels[link] for the same scene, seed, frame and camera
+// (occlusion targets search with it; tests/simulator/occlusion_test.cpp holds it to RenderView).
+// With `rays`, the directions (B) and depths of the rays that hit the link.
+struct LinkCount {
+  int labelled_pixels{0};
+  int alone_pixels{0};
+};
+struct LinkRays {
+  Eigen::Vector3f origin_B{Eigen::Vector3f::Zero()};
+  std::vector<Eigen::Vector3f> dirs_B;
+  std::vector<float> t;  // origin_B + t dirs_B is the hit
+};
+LinkCount CountLinkInView(const Scene& scene, const SensorModel& sensor,
+                          const Eigen::Isometry3d& X_BC, std::uint64_t seed, int frame, int camera,
+                          int link, ViewWorkspace* workspace, LinkRays* rays = nullptr);
+
 }  // namespace cylpose::simulator

@@ -231,6 +231,15 @@ std::vector<BadInput> Cases() {
       {"scenario_uncertainty_unknown_key", "s.yaml",
        std::string(kScenario) + "calibration_uncertainty: {sigma: 1}\n", kEvaluate,
        "s.yaml:5: calibration_uncertainty"},
+      // Link 2 of the UR5 shows at most about half of itself: found when the frames are planned,
+      // before anything is written (evaluate and render alike).
+      {"occlusion_band_out_of_reach", "s.yaml",
+       std::string(kScenario) + "occlusion: {link: 2, visible_fraction: [0.9, 1]}\n", kEvaluate,
+       "s.yaml:5: occlusion.visible_fraction: band [0.9, 1] of link 2 not met in frame 0"},
+      {"occlusion_band_out_of_reach_render", "s.yaml",
+       std::string(kScenario) + "occlusion: {link: 2, visible_fraction: [0.9, 1]}\n",
+       "render {dir}/s.yaml --out {out}",
+       "s.yaml:5: occlusion.visible_fraction: band [0.9, 1] of link 2 not met in frame 0"},
       {"threads_zero", "", "", "evaluate {dir}/s.yaml --threads 0 --out {out}",
        "--threads: must be >= 1"},
   };

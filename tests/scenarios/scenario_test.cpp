@@ -51,6 +51,50 @@ TEST(Scenario, AVariantIncludesAndOverridesInAFewLines) {
   EXPECT_EQ(cal.seed, LoadScenario(kShipped / "paper_table1.yaml").seed);
 }
 
+// The sweep's fifteen bands, links 2, 3 and 5 by five, in order; fixed occluders and the
+// operator are absent, so every occluder of a frame comes from its target.
+TEST(Scenario, TheOcclusionSweepStratifiesThreeLinksIntoFiveBands) {
+  const Scenario s = LoadScenario(kShipped / "occlusion_sweep.yaml");
+  EXPECT_EQ(s.num_frames(), 1000);
+  ASSERT_EQ(s.occlusion.size(), 15u);
+  const double edges[] = {0.0, 0.2, 0.4, 0.6, 0.8, 0.95};
+  const int links[] = {2, 3, 5};
+  for (int k = 0; k < 15; ++k) {
+    const simulator::OcclusionTarget& t = s.occlusion[k].target;
+    EXPECT_EQ(Number(t.link), links[k / 5]);
+    EXPECT_EQ(t.measure, simulator::OcclusionTarget::Measure::kOccludedFraction);
+    EXPECT_EQ(t.lo, edges[k % 5]);
+    EXPECT_EQ(t.hi, edges[k % 5 + 1]);
+    EXPECT_EQ(t.kinds.size(), 5u);  // every kind
+    EXPECT_GT(t.confusers, 0);
+    EXPECT_TRUE(t.next_when_unreachable);
+    EXPECT_EQ(s.occlusion[k].field, "occlusion[" + std::to_string(k) + "]");
+  }
+  EXPECT_EQ(s.OcclusionAt(16), 1);
+  EXPECT_TRUE(s.OccludersAt(0).empty());
+}
+
+// Fixed occluders stand where they are put: a box's base on position_m, a table's top at its
+// height, in every frame.
+TEST(Scenario, FixedOccludersStandOnTheirPosition) {
+  const fs::path file = TestDir() / "s.yaml";
+  std::ofstream(file)
+      << testing::kOnePosture
+      << "scene:\n  occluders:\n"
+         "    - {kind: box, size_m: [0.2, 0.4, 1.0], position_m: [0.5, -0.6, -0.7], "
+         "yaw_deg: 90, rgb: [0.1, 0.2, 0.9]}\n"
+         "    - {kind: table, size_m: [1.0, 0.6], height_m: 0.75, "
+         "position_m: [-0.5, -0.8, -0.7]}\n";
+  const Scenario s = LoadScenario(file);
+  ASSERT_EQ(s.OccludersAt(0).size(), 1u + 5u);  // the box, the table's top and four legs
+  const simulator::Occluder& box = s.OccludersAt(0)[0];
+  EXPECT_TRUE(box.X_BO.translation().isApprox(Eigen::Vector3d(0.5, -0.6, -0.2)));
+  EXPECT_NEAR(box.X_BO.linear()(1, 0), 1.0, 1e-12);  // yawed 90 degrees
+  EXPECT_EQ(box.rgb, Eigen::Vector3d(0.1, 0.2, 0.9));
+  const simulator::Occluder& top = s.OccludersAt(0)[1];
+  EXPECT_NEAR(top.X_BO.translation().z() + top.box_size_m.z() / 2, -0.7 + 0.75, 1e-12);
+}
+
 TEST(Scenario, SmokeHasAnOperatorWalkingPast) {
   const Scenario s = LoadScenario(kShipped / "smoke.yaml");
   EXPECT_EQ(s.num_frames(), 20);
