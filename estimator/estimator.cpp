@@ -95,6 +95,8 @@ EstimatorOptions EstimatorOptions::ForMethod(Method method, Implementation imple
     o.orient_by_centres = false;
     o.compensation = false;
     o.wall_fit = false;
+    o.reach_gate = false;
+    o.kinematic_check = false;
   }
   return o;
 }
@@ -137,6 +139,137 @@ double RadiusAboutPrincipalAxis(const std::vector<std::array<Eigen::Vector3d, 3>
     if (below >= total / 2) return radius;
   }
   return r.back().first;
+}
+
+// A painted part's axis in B: a point on it, its direction, and the part's extent along it from
+// that point.
+struct PartLine {
+  Eigen::Vector3d point{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d dir{Eigen::Vector3d::Zero()};
+  double lo{0}, hi{0};
+  bool valid{false};
+};
+
+// The principal axis (as RadiusAboutPrincipalAxis takes it) of triangles in B, spanning their
+// vertices.
+PartLine PrincipalLine(const std::vector<std::array<Eigen::Vector3d, 3>>& triangles) {
+  PartLine out;
+  double total = 0;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+  for (const auto& [a, b, c] : triangles) {
+    const double A = (b - a).cross(c - a).norm() / 2;
+    const Eigen::Vector3d sum = a + b + c;
+    total += A;
+    first += A * sum / 3;
+    second += A / 12 *
+              (a * a.transpose() + b * b.transpose() + c * c.transpose() + sum * sum.transpose());
+  }
+  if (!(total > 0)) return out;
+  out.point = first / total;
+  out.dir = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(second / total -
+                                                           out.point * out.point.transpose())
+                .eigenvectors()
+                .col(2);
+  out.lo = std::numeric_limits<double>::infinity();
+  out.hi = -out.lo;
+  for (const auto& t : triangles) {
+    for (const Eigen::Vector3d& v : t) {
+      const double s = (v - out.point).dot(out.dir);
+      out.lo = std::min(out.lo, s);
+      out.hi = std::max(out.hi, s);
+    }
+  }
+  out.valid = true;
+  return out;
+}
+
+// The line through `line` oriented by `towards` (its direction made to point that way), its
+// extent measured from the foot of `p` on it; the distance of p from it in *offset.
+PartLine FromFoot(PartLine line, const Eigen::Vector3d& p, const Eigen::Vector3d& towards,
+                  double* offset) {
+  if (line.dir.dot(towards) < 0) {
+    line.dir = -line.dir;
+    std::swap(line.lo, line.hi);
+    line.lo = -line.lo;
+    line.hi = -line.hi;
+  }
+  const double s = (p - line.point).dot(line.dir);
+  const Eigen::Vector3d foot = line.point + s * line.dir;
+  *offset = (p - foot).norm();
+  line.point = foot;
+  line.lo -= s;
+  line.hi -= s;
+  return line;
+}
+
+// The arm's geometry for the reach gate and the kinematic check (EstimatorOptions::arm), from
+// the model at q = 0; `known` false when the arm is not of the shape they assume.
+EstimatorOptions::ArmGeometry ArmGeometryOf(const robots::KinematicModel& model,
+                                            const std::vector<Eigen::Isometry3d>& X_BL,
+                                            const std::vector<Eigen::Vector3d>& axis,
+                                            const std::vector<Eigen::Vector3d>& origin) {
+  EstimatorOptions::ArmGeometry arm;
+  if (model.num_joints() < 3) return arm;
+  // S: where the joint-2 axis meets the joint-1 axis (closest points of the two lines).
+  const Eigen::Vector3d a1 = axis[0].normalized(), a2 = axis[1].normalized();
+  const Eigen::Vector3d w = origin[0] - origin[1];
+  const double b = a1.dot(a2), denom = 1 - b * b;
+  if (denom < 1e-6) return arm;
+  const double t1 = (b * a2.dot(w) - a1.dot(w)) / denom, t2 = (a2.dot(w) - b * a1.dot(w)) / denom;
+  const Eigen::Vector3d on1 = origin[0] + t1 * a1, on2 = origin[1] + t2 * a2;
+  if ((on1 - on2).norm() > 1e-3) return arm;
+  const Eigen::Vector3d S = on2, E = origin[2];
+  std::array<std::vector<std::array<Eigen::Vector3d, 3>>, 3> triangles;
+  std::array<PartLine, 3> cylinder;
+  std::array<double, 3> reach{0, 0, 0};
+  for (const robots::ModelVisual& mv : model.visuals()) {
+    const Eigen::Isometry3d X_BG = X_BL[mv.link] * mv.visual.X_LG;
+    for (const robots::VisualPart& part : robots::PartsOf(mv.visual)) {
+      const int c = PaintIndex(part.paper_link);
+      if (c < 0) continue;
+      // Link 2 moves with q1 alone, link 3 with q1 and q2, link 5 with q1 to q3.
+      for (int j = c + 1; j < model.num_joints(); ++j) {
+        if (model.MovedBy(mv.link, j)) return arm;
+      }
+      for (const Eigen::Vector3d& corner : robots::BoundsCorners(mv.visual)) {
+        const Eigen::Vector3d p = X_BG * corner;
+        reach[c] = std::max(reach[c], c < 2 ? (p - S).norm() : (E - S).norm() + (p - E).norm());
+      }
+      if (mv.visual.type == robots::ShapeType::kCylinder) {
+        cylinder[c] = {X_BG.translation(), X_BG.linear().col(2), -mv.visual.length_m / 2,
+                       mv.visual.length_m / 2, true};
+      } else if (mv.visual.type == robots::ShapeType::kMesh && mv.visual.mesh) {
+        const robots::TriangleMesh& mesh = *mv.visual.mesh;
+        for (int t : part.triangles) {
+          std::array<Eigen::Vector3d, 3> tri;
+          for (int k = 0; k < 3; ++k) {
+            tri[k] = X_BG * mesh.vertices_G_m[mesh.triangles[t][k]].cast<double>();
+          }
+          triangles[c].push_back(tri);
+        }
+      }
+    }
+  }
+  std::array<PartLine, 3> line;
+  for (int c = 0; c < 3; ++c) {
+    line[c] = cylinder[c].valid ? cylinder[c] : PrincipalLine(triangles[c]);
+    if (!line[c].valid || !(reach[c] > 0)) return arm;
+  }
+  const PartLine l3 = FromFoot(line[1], S, E - S, &arm.link3_offset_m);
+  Eigen::Vector3d z1 = a2;
+  if (z1.dot(l3.point - S) < 0) z1 = -z1;
+  const Eigen::Vector3d e = E - l3.point;
+  arm.elbow_in_arm_m = {e.dot(l3.dir), e.dot(z1), e.dot(l3.dir.cross(z1))};
+  const PartLine l5 = FromFoot(line[2], E, line[2].point - E, &arm.link5_offset_m);
+  arm.link3_range_m[0] = l3.lo;
+  arm.link3_range_m[1] = l3.hi;
+  arm.link5_range_m[0] = l5.lo;
+  arm.link5_range_m[1] = l5.hi;
+  arm.shoulder_m = S;
+  for (int c = 0; c < 3; ++c) arm.reach_m[c] = reach[c];
+  arm.known = true;
+  return arm;
 }
 
 }  // namespace
@@ -198,6 +331,7 @@ EstimatorOptions EstimatorOptions::ForRobot(Method method, Implementation implem
         cylinder_radius[c] > 0 ? cylinder_radius[c] : RadiusAboutPrincipalAxis(painted[c]);
     if (r > 0) o.expected_radius_m[c] = r;
   }
+  o.arm = ArmGeometryOf(model, X_BL, axis, origin);
   return o;
 }
 
@@ -237,6 +371,16 @@ void EstimatorOptions::Validate(const std::string& source) const {
   if (max_cluster_points < min_cluster_points) {
     throw InputError(source, "max_cluster_points", "must be >= min_cluster_points");
   }
+  if (!(reach_margin_m >= 0 && std::isfinite(reach_margin_m))) {
+    throw InputError(source, "reach_margin_m", "must be >= 0");
+  }
+  if (!(kinematic_tolerance_m > 0 && std::isfinite(kinematic_tolerance_m))) {
+    throw InputError(source, "kinematic_tolerance_m", "must be > 0");
+  }
+  if (!(calibration_rotation_deg >= 0 && calibration_rotation_deg <= 90 &&
+        calibration_translation_m >= 0 && std::isfinite(calibration_translation_m))) {
+    throw InputError(source, "calibration_uncertainty", "must be >= 0 (rotation at most 90 deg)");
+  }
 }
 
 namespace {
@@ -255,6 +399,15 @@ std::array<Eigen::Vector3d, 3> MeasureWithPcl(const Observation& observation,
 
   t = Clock::now();
   std::array<Cloud::Ptr, 3> clusters = SegmentByColour(*cropped, o.colour);
+  const ReachGate gate(o);
+  for (int c = 0; c < 3; ++c) {
+    Cloud::Ptr& cluster = clusters[c];
+    auto kept = std::make_shared<Cloud>();
+    for (const pcl::PointXYZRGB& p : *cluster) {
+      if (gate.Within(c, p.getVector3fMap())) kept->push_back(p);
+    }
+    cluster = kept;
+  }
   for (Cloud::Ptr& cluster : clusters) {
     const size_t stride = ThinningStride(cluster->size(), o.max_cluster_points);
     if (stride == 1) continue;
@@ -351,44 +504,94 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
     if (l5.valid && l3.valid) flip_unless(&l5, l5.axis_B.dot(l3.axis_B) >= 0);
   }
 
+  // The kinematic check (EstimatorOptions::kinematic_check): whether a fit's axis passes `offset`
+  // from p and its fitted part lies within `range` along it from the foot of p.
+  const bool check = o.kinematic_check && o.arm.known;
+  // Widened by how far the rig's stated calibration uncertainty moves the arm's points: a
+  // camera's shift plus its rotation over its distance to the shoulder.
+  double lever_m = 0;
+  for (const View& view : observation.views) {
+    lever_m = std::max(lever_m, (view.X_BC.translation() - o.arm.shoulder_m).norm());
+  }
+  const double tol = o.kinematic_tolerance_m + o.calibration_translation_m +
+                     DegToRad(o.calibration_rotation_deg) * lever_m;
+  std::array<bool, 3> refused{};
+  auto fits_the_arm = [&](const CylinderFit& f, const Eigen::Vector3d& p, double offset,
+                          const double range[2]) {
+    const double s = (p - f.point_B).dot(f.axis_B);
+    const double from = -s, to = f.length_m - s;  // the fitted part, from the foot of p
+    // The fitted part's ends are its inliers', any of which may lie the RANSAC's distance
+    // threshold off the surface: past the painted part's end by that much.
+    const double slack = tol + o.distance_threshold_m;
+    return std::abs((p - (f.point_B + s * f.axis_B)).norm() - offset) <= tol &&
+           from >= range[0] - slack && to <= range[1] + slack;
+  };
+  auto refuse = [&](int c) {
+    out.cylinders[kPaintedLinks[c]].valid = false;
+    refused[c] = true;
+  };
+  if (check) {
+    // Link 2's axis is the joint-2 axis, through S; link 3's passes its offset from S.
+    const Eigen::Vector3d& S = o.arm.shoulder_m;
+    if (l2.valid && (S - l2.point_B).cross(l2.axis_B).norm() > tol) refuse(0);
+    if (l3.valid && !fits_the_arm(l3, S, o.arm.link3_offset_m, o.arm.link3_range_m)) refuse(1);
+  }
+
   // Link 2's axis: fitted, or compensated from links 3 and 5: perpendicular to link 1's axis
   // (z_B) and to the arm plane that links 3 and 5 span.
   Eigen::Vector3d z1 = Eigen::Vector3d::Zero();
   JointStatus q1_status = JointStatus::kUnmeasurable;
-  // A fitted link-2 axis counts only within 60 degrees of horizontal: the joint-2 axis is.
-  const bool fitted2 = l2.valid && Horizontal(l2.axis_B).norm() > 0.5;
-  if (compensate_link2 && l3.valid) {
-    const double kMinSine = std::sin(DegToRad(5));
-    Eigen::Vector3d n = Eigen::Vector3d::Zero();
-    // An upright upper arm (q2 near -90) gives the arm's plane by the tube's position: its axis
-    // crosses the joint-2 axis at the shoulder's height, out along it by the shoulder offset
-    // (0.136 m on the UR5), so where the fitted axis passes that height points along the joint-2
-    // axis. An axis error of 0.1 deg moves that point by 0.3 mm over the 0.2 m from the tube's
-    // middle: 0.15 deg of q1. The cross product of links 3 and 5 turns the same error into
-    // 0.1 / sin(angle between them) deg, worse below 30 deg; so upright, this comes first then.
-    const double sine35 = l5.valid ? l3.axis_B.cross(l5.axis_B).norm() : 0.0;
-    if (std::abs(l3.axis_B.z()) > 0.9 && sine35 < 0.5) {
-      const Eigen::Vector3d middle = l3.point_B + 0.5 * l3.length_m * l3.axis_B;
-      const Eigen::Vector3d at_shoulder =
-          middle + ((o.shoulder_height_m - middle.z()) / l3.axis_B.z()) * l3.axis_B;
-      const Eigen::Vector3d offset = Horizontal(at_shoulder);
-      if (offset.norm() > 0.02) n = offset.normalized();
+  auto solve_z1 = [&] {
+    z1 = Eigen::Vector3d::Zero();
+    q1_status = JointStatus::kUnmeasurable;
+    // A fitted link-2 axis counts only within 60 degrees of horizontal: the joint-2 axis is.
+    const bool fitted2 = l2.valid && Horizontal(l2.axis_B).norm() > 0.5;
+    if (compensate_link2 && l3.valid) {
+      const double kMinSine = std::sin(DegToRad(5));
+      Eigen::Vector3d n = Eigen::Vector3d::Zero();
+      // An upright upper arm (q2 near -90) gives the arm's plane by the tube's position: its axis
+      // crosses the joint-2 axis at the shoulder's height, out along it by the shoulder offset
+      // (0.136 m on the UR5), so where the fitted axis passes that height points along the joint-2
+      // axis. An axis error of 0.1 deg moves that point by 0.3 mm over the 0.2 m from the tube's
+      // middle: 0.15 deg of q1. The cross product of links 3 and 5 turns the same error into
+      // 0.1 / sin(angle between them) deg, worse below 30 deg; so upright, this comes first then.
+      const double sine35 = l5.valid ? l3.axis_B.cross(l5.axis_B).norm() : 0.0;
+      if (std::abs(l3.axis_B.z()) > 0.9 && sine35 < 0.5) {
+        const Eigen::Vector3d middle = l3.point_B + 0.5 * l3.length_m * l3.axis_B;
+        const Eigen::Vector3d at_shoulder =
+            middle + ((o.shoulder_height_m - middle.z()) / l3.axis_B.z()) * l3.axis_B;
+        const Eigen::Vector3d offset = Horizontal(at_shoulder);
+        if (offset.norm() > 0.02) n = offset.normalized();
+      }
+      if (n.norm() < kMinSine && sine35 > kMinSine) n = Horizontal(l3.axis_B.cross(l5.axis_B));
+      if (n.norm() < kMinSine && Eigen::Vector3d::UnitZ().cross(l3.axis_B).norm() > kMinSine) {
+        n = Eigen::Vector3d::UnitZ().cross(l3.axis_B);
+      }
+      if (n.norm() >= kMinSine) {
+        // The upper-arm tube sits 0.136 m out along the joint-2 axis from the arm's plane through
+        // the base: that fixes the sign.
+        z1 = n.normalized();
+        if (z1.dot(Horizontal(centre[1])) < 0) z1 = -z1;
+        q1_status = JointStatus::kCompensated;
+      }
     }
-    if (n.norm() < kMinSine && sine35 > kMinSine) n = Horizontal(l3.axis_B.cross(l5.axis_B));
-    if (n.norm() < kMinSine && Eigen::Vector3d::UnitZ().cross(l3.axis_B).norm() > kMinSine) {
-      n = Eigen::Vector3d::UnitZ().cross(l3.axis_B);
+    if (q1_status == JointStatus::kUnmeasurable && fitted2) {
+      z1 = Horizontal(l2.axis_B).normalized();
+      q1_status = JointStatus::kMeasured;
     }
-    if (n.norm() >= kMinSine) {
-      // The upper-arm tube sits 0.136 m out along the joint-2 axis from the arm's plane through
-      // the base: that fixes the sign.
-      z1 = n.normalized();
-      if (z1.dot(Horizontal(centre[1])) < 0) z1 = -z1;
-      q1_status = JointStatus::kCompensated;
+  };
+  solve_z1();
+  // Link 5's axis passes its offset from the elbow, which link 3's axis and z1 place.
+  if (check && l5.valid && l3.valid && q1_status != JointStatus::kUnmeasurable) {
+    const Eigen::Vector3d& S = o.arm.shoulder_m;
+    const Eigen::Vector3d foot3 = l3.point_B + (S - l3.point_B).dot(l3.axis_B) * l3.axis_B;
+    const Eigen::Vector3d& e = o.arm.elbow_in_arm_m;
+    const Eigen::Vector3d elbow =
+        foot3 + e.x() * l3.axis_B + e.y() * z1 + e.z() * l3.axis_B.cross(z1);
+    if (!fits_the_arm(l5, elbow, o.arm.link5_offset_m, o.arm.link5_range_m)) {
+      refuse(2);
+      solve_z1();  // a compensated z1 may have leant on link 5
     }
-  }
-  if (q1_status == JointStatus::kUnmeasurable && fitted2) {
-    z1 = Horizontal(l2.axis_B).normalized();
-    q1_status = JointStatus::kMeasured;
   }
   if (q1_status != JointStatus::kUnmeasurable) {
     out.q_deg[0] = RadToDeg(Q1FromAxes(z1));
@@ -412,10 +615,11 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
       continue;
     }
     if (!out.note.empty()) out.note += "; ";
-    out.note +=
-        "link " + std::to_string(Number(link)) +
-        (fit_it[c] ? ": no cylinder found"
-                   : ": " + std::to_string(out.filtered_points[link]) + " points, too few to fit");
+    out.note += "link " + std::to_string(Number(link)) +
+                (refused[c]  ? ": its cylinder is not where the arm's joints can put it"
+                 : fit_it[c] ? ": no cylinder found"
+                             : ": " + std::to_string(out.filtered_points[link]) +
+                                   " points, too few to fit");
   }
   return out;
 }
@@ -425,11 +629,15 @@ MethodEstimator::MethodEstimator(Method method, Implementation implementation,
                                  const CameraRefinement& cameras)
     : options_(model ? EstimatorOptions::ForRobot(method, implementation, *model)
                      : EstimatorOptions::ForMethod(method, implementation)) {
+  options_.calibration_rotation_deg = cameras.rotation_deg;
+  options_.calibration_translation_m = cameras.translation_mm / 1000;
   if (method != Method::kModelFit) return;
   if (!model) throw InputError(source, "", "model_fit needs the robot model");
   ModelFitOptions o;
   o.start = EstimatorOptions::ForRobot(Method::kProposed, implementation, *model);
   o.start.wall_fit = ModelFitOptions{}.start.wall_fit;
+  o.start.calibration_rotation_deg = options_.calibration_rotation_deg;
+  o.start.calibration_translation_m = options_.calibration_translation_m;
   o.refine_cameras = cameras.refine;
   o.camera_sigma_deg = cameras.rotation_deg;
   o.camera_sigma_mm = cameras.translation_mm;

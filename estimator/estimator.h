@@ -108,6 +108,42 @@ struct EstimatorOptions {
   // and 5 instead of fitted.
   bool compensation{true};
   int compensation_min_points{500};
+  // Where the arm's joints can put the painted links, from the robot's description (ForRobot;
+  // `known` false otherwise, and for an arm whose joint-2 axis misses joint 1's or whose links 3
+  // and 5 move with other joints than 1-3). S, the shoulder: the joint-2 axis's point on the
+  // joint-1 axis, fixed whatever q. Rotations about axes through S keep each point of links 2 and
+  // 3 at its distance from S, and link 3's axis line at its distance `link3_offset_m` from S;
+  // link 5 keeps its distances from the elbow E (joint 3's origin), which moves with link 3.
+  struct ArmGeometry {
+    bool known{false};
+    Eigen::Vector3d shoulder_m{Eigen::Vector3d::Zero()};
+    double reach_m[3]{0, 0, 0};  // links 2, 3, 5: the farthest any of their points is from S
+    // Link 3's axis passes link3_offset_m from S; its painted part spans link3_range_m along it
+    // (shoulder -> elbow) from the foot of S.
+    double link3_offset_m{0}, link3_range_m[2]{0, 0};
+    // E from that foot, along (d3, z1, d3 x z1) (d3 shoulder -> elbow; z1 the joint-2 axis
+    // towards link 3's offset side).
+    Eigen::Vector3d elbow_in_arm_m{Eigen::Vector3d::Zero()};
+    // Link 5's axis passes link5_offset_m from E and spans link5_range_m (elbow -> wrist) from
+    // the foot of E.
+    double link5_offset_m{0}, link5_range_m[2]{0, 0};
+  } arm;
+  // proposed's additions against things painted like the links (colour confusers), with `arm`:
+  // colour points farther from S than a link reaches (plus reach_margin_m: noise, calibration)
+  // are not that link's; a fitted cylinder whose axis is not where the arm's kinematics allow
+  // (by kinematic_tolerance_m: a link's radius, within which a partly seen link's fit stays; its
+  // ends by that plus distance_threshold_m, the RANSAC's inlier band) is no link, its joints
+  // unmeasurable rather than a guess.
+  bool reach_gate{true};
+  double reach_margin_m{0.05};
+  // The tolerance grows by what the rig's stated calibration uncertainty (one sigma per camera;
+  // MethodEstimator takes it from CameraRefinement) moves a point of the arm: the shift plus the
+  // rotation over the farthest camera's distance to S. Under a miscalibrated rig the views of a
+  // link disagree by about that much, and the merged fit sits between them.
+  bool kinematic_check{true};
+  double kinematic_tolerance_m{0.04};
+  double calibration_rotation_deg{0.0};
+  double calibration_translation_m{0.0};
   // A cluster with fewer points than this is not fitted at all.
   int min_cluster_points{20};
   // A cluster with more is thinned to about this many by keeping every n-th point (in cloud

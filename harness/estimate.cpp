@@ -21,13 +21,10 @@ namespace cylpose::harness {
 
 EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
                                 const EstimateOptions& options) {
-  std::unique_ptr<robots::KinematicModel> model;
-  // model_fit fits the robot; the paper's methods take its dimensions (crop box, radii) from it
-  // when one is given, else the shipped UR5's.
-  if (options.method == estimator::Method::kModelFit || !options.robot_urdf.empty()) {
-    model = std::make_unique<robots::KinematicModel>(robots::ParseUrdfFile(
-        options.robot_urdf.empty() ? robots::ShippedUrdfPath("ur5") : options.robot_urdf));
-  }
+  // model_fit fits the robot; the paper's methods take its dimensions (crop box, radii, where
+  // its joints can put the links) from it: the given one, else the shipped UR5, as evaluate does.
+  const auto model = std::make_unique<robots::KinematicModel>(robots::ParseUrdfFile(
+      options.robot_urdf.empty() ? robots::ShippedUrdfPath("ur5") : options.robot_urdf));
   const estimator::MethodEstimator estimator(options.method, options.implementation, model.get(),
                                              "--camera-sigma", options.cameras);
   const estimator::Dataset dataset = estimator::OpenDataset(dataset_dir, options.cameras_json);

@@ -172,6 +172,7 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
   for (Cluster& c : s.clusters) c.Clear();
   s.grids.resize(observation.views.size());
   const Eigen::Vector3f lo = o.crop_min_m.cast<float>(), hi = o.crop_max_m.cast<float>();
+  const ReachGate gate(o);
   for (size_t v = 0; v < observation.views.size(); ++v) {
     const View& view = observation.views[v];
     Grid& grid = s.grids[v];
@@ -192,6 +193,7 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
       const Eigen::Vector3f q = R * p.getVector3fMap() + t;
       if (!InBox(q, lo, hi)) continue;
       const int c = static_cast<int>(paint);
+      if (!gate.Within(c, q)) continue;
       Cluster& cluster = s.clusters[c];
       grid.label[i] = static_cast<std::int8_t>(c);
       grid.slot[i] = static_cast<std::int32_t>(cluster.p.size());

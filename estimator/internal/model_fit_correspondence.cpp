@@ -32,6 +32,7 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
     v->resize(k);
     stride[paint] *= 2;
   };
+  const ReachGate gate(o);
   int camera = -1;
   for (const View& view : observation.views) {
     ++camera;
@@ -44,6 +45,9 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
       const Eigen::Vector3f p_B = R * p.getVector3fMap() + t;
       if (!InBox(p_B, lo, hi)) continue;
       const int paint = PaintClass(ClassifyColour(p.r, p.g, p.b, o.colour));
+      // A point painted like a link but beyond that link's reach is something else painted so
+      // (a colour confuser): neither the fit's nor its coverage's.
+      if (paint != kUnpainted && !gate.Within(paint, p_B)) continue;
       keep(paint == kUnpainted ? &unpainted : &by[paint], paint,
            {p_B.cast<double>(), eye, paint, camera});
     }

@@ -93,6 +93,28 @@ int AdaptiveNeighbourCount(const Points& points, double radius_m, double patch_f
   return std::clamp(static_cast<int>(std::lround(density * patch)), k_min, k_max);
 }
 
+// proposed's reach gate (EstimatorOptions::reach_gate): whether a point of colour cluster c may
+// be its link's, within the link's reach of the shoulder (plus the margin). Every point passes
+// when the gate is off or the arm's geometry unknown.
+class ReachGate {
+ public:
+  explicit ReachGate(const EstimatorOptions& o) : on_(o.reach_gate && o.arm.known) {
+    shoulder_ = o.arm.shoulder_m.cast<float>();
+    for (int c = 0; c < 3; ++c) {
+      const double r = o.arm.reach_m[c] + o.reach_margin_m;
+      reach_sq_[c] = static_cast<float>(r * r);
+    }
+  }
+  bool Within(int c, const Eigen::Vector3f& p_B) const {
+    return !on_ || (p_B - shoulder_).squaredNorm() <= reach_sq_[c];
+  }
+
+ private:
+  bool on_;
+  Eigen::Vector3f shoulder_;
+  float reach_sq_[3];
+};
+
 // Keeping every stride-th point of n leaves at most `max` (EstimatorOptions::max_cluster_points).
 inline size_t ThinningStride(size_t n, int max) {
   const auto m = static_cast<size_t>(max);

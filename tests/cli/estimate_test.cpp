@@ -29,7 +29,9 @@ using ::testing::HasSubstr;
 using testing::ReadCsv;
 using testing::TestDir;
 
-// Renders 5 frames to `dir` and returns the in-memory estimates of the same frames.
+// Renders 5 frames to `dir` and returns the in-memory estimates of the same frames, by the
+// estimator `cylpose estimate` builds without --robot: the method on the shipped UR5 with the
+// default stated calibration uncertainty.
 std::vector<JointEstimate> RenderFive(const fs::path& dir, estimator::Method method) {
   static const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
   simulator::SimulatorOptions options;
@@ -43,8 +45,8 @@ std::vector<JointEstimate> RenderFive(const fs::path& dir, estimator::Method met
         0;
     const simulator::RenderedFrame frame = sim.Render(f, q);
     writer.Write(frame);
-    estimates.push_back(
-        estimator::Estimate(frame.observation, estimator::EstimatorOptions::ForMethod(method)));
+    estimates.push_back(estimator::MethodEstimator(method, estimator::Implementation::kFast, &robot)
+                            .Estimate(frame.observation));
   }
   return estimates;
 }

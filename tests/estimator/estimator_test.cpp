@@ -463,5 +463,114 @@ TEST(EstimatorOptions, ForRobotTakesTheDimensionsFromTheDescription) {
   EXPECT_NEAR(small.expected_radius_m[0], 0.045, 5e-4);
 }
 
+// The arm geometry proposed checks its fits against is the kinematics' own: at random postures
+// the posed links keep the distances ForRobot measured at q = 0 (pure rigid motions: rounding).
+TEST(EstimatorOptions, TheArmsGeometryHoldsAtEveryPosture) {
+  int axes_checked = 0;
+  for (const char* robot : {"ur5", "ur10", "ur5_detailed"}) {
+    const robots::KinematicModel model(robots::ParseUrdfFile(robots::ShippedUrdfPath(robot)));
+    const EstimatorOptions o =
+        EstimatorOptions::ForRobot(Method::kProposed, Implementation::kFast, model);
+    const EstimatorOptions::ArmGeometry& arm = o.arm;
+    ASSERT_TRUE(arm.known) << robot;
+    EXPECT_NEAR(arm.shoulder_m.z(), o.shoulder_height_m, 1e-9) << robot;
+    EXPECT_NEAR(arm.shoulder_m.head<2>().norm(), 0, 1e-9) << robot;
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> any(-kPi, kPi);
+    for (int trial = 0; trial < 20; ++trial) {
+      Eigen::VectorXd q(6);
+      for (int i = 0; i < 6; ++i) q[i] = any(rng);
+      const std::vector<Eigen::Isometry3d> X = model.LinkPoses(q);
+      std::vector<Eigen::Vector3d> axis, origin;
+      model.JointAxes(X, &axis, &origin);
+      // Every corner of links 2 and 3's visuals within their reach of S.
+      for (const robots::ModelVisual& mv : model.visuals()) {
+        for (const robots::VisualPart& part : robots::PartsOf(mv.visual)) {
+          const int c = PaintIndex(part.paper_link);
+          if (c < 0) continue;
+          for (const Eigen::Vector3d& corner : robots::BoundsCorners(mv.visual)) {
+            const Eigen::Vector3d p = X[mv.link] * mv.visual.X_LG * corner;
+            EXPECT_LE((p - arm.shoulder_m).norm(), arm.reach_m[c] + 1e-9) << robot << " " << c;
+          }
+        }
+      }
+      // Where the painted parts are cylinders (the shipped UR5), their axes posed: link
+      // 3's passes its offset from S; the elbow placed from it and z1 lies on the joint-3 axis,
+      // link 5's offset from it.
+      std::array<Eigen::Vector3d, 3> point, dir;
+      std::array<bool, 3> cylinder{};
+      for (const robots::ModelVisual& mv : model.visuals()) {
+        const int c = PaintIndex(mv.visual.paper_link);
+        if (c < 0 || mv.visual.type != robots::ShapeType::kCylinder) continue;
+        const Eigen::Isometry3d X_BG = X[mv.link] * mv.visual.X_LG;
+        point[c] = X_BG.translation();
+        dir[c] = X_BG.linear().col(2);
+        cylinder[c] = true;
+      }
+      if (!cylinder[1] || !cylinder[2]) continue;
+      const Eigen::Vector3d& S = arm.shoulder_m;
+      const Eigen::Vector3d j3 = axis[2].normalized();
+      Eigen::Vector3d d3 = dir[1];
+      if (d3.dot(origin[2] - S) < 0) d3 = -d3;
+      const Eigen::Vector3d foot3 = point[1] + (S - point[1]).dot(d3) * d3;
+      EXPECT_NEAR((S - foot3).norm(), arm.link3_offset_m, 1e-9) << robot;
+      Eigen::Vector3d z1 = axis[1].normalized();
+      if (z1.dot(foot3 - S) < 0) z1 = -z1;
+      const Eigen::Vector3d& e = arm.elbow_in_arm_m;
+      const Eigen::Vector3d elbow = foot3 + e.x() * d3 + e.y() * z1 + e.z() * d3.cross(z1);
+      EXPECT_NEAR((elbow - origin[2]).cross(j3).norm(), 0, 1e-9) << robot;
+      EXPECT_NEAR((elbow - point[2]).cross(dir[2]).norm(), arm.link5_offset_m, 1e-9) << robot;
+      ++axes_checked;
+    }
+  }
+  EXPECT_EQ(axes_checked, 20);  // the cylinder UR5 (the UR10 and the detailed UR5 are meshes)
+}
+
+// A red cylinder of the upper arm's radius leans 0.4 m from the shoulder, within link 3's reach,
+// longer than the arm shows itself: the red cluster's RANSAC takes it. Without the kinematic
+// check proposed reports the confuser's axis as q2 and q3; with it, the fit is refused (its axis
+// does not pass link 3's offset from the shoulder) and q2 and q3 are unmeasurable, or the arm's
+// own tube is fitted and they are right: never a guess.
+TEST(Estimator, AConfuserWhereTheArmCannotBeIsNoLink) {
+  simulator::SimulatorOptions options;
+  options.seed = 4;
+  simulator::Simulator sim(Ur5(), simulator::PaperRig(), options);
+  simulator::Occluder confuser;
+  confuser.shape = simulator::OccluderShape::kCylinder;
+  confuser.radius_m = 0.055;
+  confuser.length_m = 0.6;
+  confuser.X_BO.translation() = Eigen::Vector3d(0.3, -0.25, 0.1);
+  // Leaning 40 degrees in the arm's plane (x z at q1 = 0): a fit of it is no q2 of -90.
+  confuser.X_BO.linear() =
+      Eigen::AngleAxisd(DegToRad(40), Eigen::Vector3d::UnitY()).toRotationMatrix();
+  confuser.rgb = Eigen::Vector3d(0.8, 0.1, 0.1);  // the upper arm's paint
+  const double truth_deg[3] = {0, -90, 0};
+  const simulator::RenderedFrame frame = sim.Render(0, Posture(0, -90, 0), {confuser});
+  EstimatorOptions o = EstimatorOptions::ForRobot(Method::kProposed, Implementation::kFast, Ur5());
+  ASSERT_TRUE(o.arm.known);
+  o.kinematic_check = false;
+  const JointEstimate unchecked = Estimate(frame.observation, o);
+  // The confuser more than doubles the red points the arm shows.
+  ASSERT_GT(unchecked.cluster_points[PaperLink::kUpperArm],
+            2 * frame.truth.links[PaperLink::kUpperArm].visible_points);
+  ASSERT_NE(unchecked.status[1], JointStatus::kUnmeasurable);
+  EXPECT_GT(std::abs(WrappedErrorDeg(truth_deg[1], unchecked.q_deg[1])), 5);
+  o.kinematic_check = true;
+  for (Implementation impl : kImplementations) {
+    o.implementation = impl;
+    const JointEstimate checked = Estimate(frame.observation, o);
+    for (int j = 1; j < 3; ++j) {
+      if (checked.status[j] == JointStatus::kUnmeasurable) {
+        EXPECT_NE(checked.note.find("link 3: its cylinder is not where the arm's joints can put "
+                                    "it"),
+                  std::string::npos)
+            << checked.note;
+      } else {
+        EXPECT_LT(std::abs(WrappedErrorDeg(truth_deg[j], checked.q_deg[j])), 1) << j;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace cylpose::estimator
