@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -42,6 +43,7 @@ OcclusionPlan::OcclusionPlan(const scenarios::Scenario& scenario,
                              const robots::KinematicModel& model, int num_frames, int threads)
     : scenario_(&scenario) {
   if (scenario.occlusion.empty() || num_frames <= 0) return;
+  const auto start = std::chrono::steady_clock::now();
   frames_.resize(num_frames);
   occluders_.resize(num_frames);
   std::atomic<int> next{0}, done{0};
@@ -97,6 +99,7 @@ OcclusionPlan::OcclusionPlan(const scenarios::Scenario& scenario,
     }
   };
   const int workers = std::max(1, std::min(threads, num_frames));
+  threads_ = workers;
   {
     const Progress progress(num_frames);
     std::vector<std::thread> pool;
@@ -108,6 +111,7 @@ OcclusionPlan::OcclusionPlan(const scenarios::Scenario& scenario,
     }
     for (std::thread& t : pool) t.join();
   }
+  seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (error) std::rethrow_exception(error);
   if (failed != std::numeric_limits<int>::max()) {
     const int f = failed;
@@ -216,6 +220,12 @@ std::string OcclusionPlan::Summary() const {
              Format(t["achieved"]["max"].get<double>());
     }
     out += "\n";
+  }
+  if (!j["acceptance_rate"].is_null()) {
+    out += "occlusion: " + std::to_string(j["frames"].get<int>()) + " frames planned from " +
+           std::to_string(j["draws"].get<long long>()) + " draws (acceptance " +
+           Format(100 * j["acceptance_rate"].get<double>()) + " %) in " + Format(seconds_) +
+           " s on " + std::to_string(threads_) + " threads\n";
   }
   return out;
 }

@@ -41,13 +41,15 @@ class OcclusionPlan {
   // target out of their reach), draws, acceptance rate (frames over draws) and the achieved
   // measure's range and histogram (ten bins over the band), then every frame's record.
   std::string Json() const;
-  // One line per target for the terminal.
+  // One line per target for the terminal, then the draws over all and the time the plan took.
   std::string Summary() const;
 
  private:
   const scenarios::Scenario* scenario_;
   std::vector<Frame> frames_;  // empty without targets
   std::vector<std::vector<simulator::Occluder>> occluders_;
+  double seconds_{0};  // wall time of the planning (the terminal's, never occlusion.json's)
+  int threads_{1};
 };
 
 }  // namespace cylpose::harness

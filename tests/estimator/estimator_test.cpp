@@ -526,6 +526,27 @@ TEST(EstimatorOptions, TheArmsGeometryHoldsAtEveryPosture) {
   EXPECT_EQ(axes_checked, 20);  // the cylinder UR5 (the UR10 and the detailed UR5 are meshes)
 }
 
+// The reach gate passes a link's points up to its reach plus the margin from the shoulder,
+// and every point when it is off or the arm unknown.
+TEST(EstimatorOptions, TheReachGateEndsAtTheReachPlusTheMargin) {
+  EstimatorOptions o = EstimatorOptions::ForRobot(Method::kProposed, Implementation::kFast, Ur5());
+  const Eigen::Vector3f S = o.arm.shoulder_m.cast<float>();
+  for (int c = 0; c < 3; ++c) {
+    const float edge = static_cast<float>(o.arm.reach_m[c] + o.reach_margin_m);
+    const ReachGate gate(o);
+    EXPECT_TRUE(gate.Within(c, S + Eigen::Vector3f(0, 0, edge - 1e-4f))) << c;
+    EXPECT_FALSE(gate.Within(c, S + Eigen::Vector3f(edge + 1e-4f, 0, 0))) << c;
+  }
+  // Link 2 keeps to its housing; link 5 reaches past the upper arm's length (0.425 m).
+  EXPECT_LT(o.arm.reach_m[0], 0.25);
+  EXPECT_GT(o.arm.reach_m[2], 0.425 + 0.3);
+  const Eigen::Vector3f far = S + Eigen::Vector3f(3, 0, 0);
+  o.reach_gate = false;
+  EXPECT_TRUE(ReachGate(o).Within(0, far));
+  EXPECT_FALSE(EstimatorOptions::ForMethod(Method::kProposed).arm.known);
+  EXPECT_TRUE(ReachGate(EstimatorOptions::ForMethod(Method::kProposed)).Within(0, far));
+}
+
 // A red cylinder of the upper arm's radius leans 0.4 m from the shoulder, within link 3's reach,
 // longer than the arm shows itself: the red cluster's RANSAC takes it. Without the kinematic
 // check proposed reports the confuser's axis as q2 and q3; with it, the fit is refused (its axis

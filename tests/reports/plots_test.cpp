@@ -36,6 +36,27 @@ TEST(Plots, TheScriptDrawsEveryPlotAndCountsWhatFallsOutside) {
   EXPECT_THAT(script, HasSubstr("set arrow 1 from 500"));
 }
 
+// With visible fractions a plot per link that has them, its series each method's bins: here
+// link 3's, the MAE of bin 0.3-0.4 (two frames of 0.1 and 0.3 deg on q1) at 35 %.
+TEST(Plots, APlotPerLinkAgainstItsVisibleFraction) {
+  std::vector<ErrorRow> rows;
+  for (int f = 0; f < 2; ++f) {
+    PerLinkFraction fraction = NoFractions();
+    fraction[3] = 0.3 + 0.05 * f;
+    rows.push_back(MakeErrorRow(f, "proposed", {10, -90, 0},
+                                testing::MeasuredAndCompensated(10 - 0.1 - 0.2 * f, -90, 0, 5), 0,
+                                0, fraction));
+  }
+  std::vector<Plot> plots;
+  const std::string script = PlotScript("/out", rows, &plots);
+  ASSERT_EQ(plots.size(), 6u);
+  EXPECT_EQ(plots[5].file, "error_vs_link3_visibility.png");
+  EXPECT_THAT(plots[5].caption, HasSubstr("link 3's visible fraction"));
+  // q1-q3 pooled: errors 0.1, 0, 0, 0.3, 0, 0 over 6: MAE 0.0666...; all answered.
+  EXPECT_THAT(script, HasSubstr("$o3_0m << EOD\n35 0.0666666"));
+  EXPECT_THAT(script, HasSubstr("$o3_0s << EOD\n35 100\n"));
+}
+
 // gnuplot's enhanced text would print model_fit as "model" with a subscript "f".
 TEST(Plots, NamesPrintAsWritten) {
   const std::vector<ErrorRow> rows = {MakeErrorRow(
