@@ -2,7 +2,7 @@ cylpose_library(estimator
   SOURCES estimator.cpp model_fit.cpp dataset.cpp calibrate.cpp
           internal/model_fit_geometry.cpp internal/model_fit_correspondence.cpp
           internal/model_fit_problem.cpp internal/model_fit_cameras.cpp internal/wrist_search.cpp internal/model_fit_verdict.cpp
-          internal/pcl_stages.cpp internal/fast_stages.cpp internal/cylinder_ransac.cpp
+          internal/pcl_stages.cpp internal/fast_stages.cpp internal/cylinder_ransac.cpp internal/arm_geometry.cpp
           internal/wall_fit.cpp internal/camera_fit.cpp rig_tracker.cpp
           internal/pcd.cpp
   PUBLIC cylpose::core

@@ -16,6 +16,7 @@
 #include "harness/occlusion_plan.h"
 #include "harness/progress.h"
 #include "harness/scenario_frames.h"
+#include "harness/workers.h"
 #include "reports/overlay.h"
 #include "reports/report_markdown.h"
 #include "robots/kinematic_model.h"
@@ -72,50 +73,33 @@ struct FrameRun {
 // Renders and estimates the frames of `run.todo` on `threads` workers; returns how many of the
 // shard's frames are finished. The first worker's exception is rethrown after all have stopped.
 int EvaluateFrames(const FrameRun& run, int threads, int already_done) {
-  const int total = static_cast<int>(run.frames.size());
-  const int workers = std::max(1, std::min(threads, static_cast<int>(run.todo.size())));
-  std::atomic<int> next{0}, done{already_done};
-  std::atomic<bool> stop{false};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto work = [&] {
-    try {
-      simulator::Simulator sim(run.model, run.scenario.rig, SimulatorOptionsFor(run.scenario, 1));
-      simulator::RenderedFrame frame;
-      for (int t = next++; t < static_cast<int>(run.todo.size()) && !stop; t = next++) {
-        if (InterruptSignal() != 0) break;
+  struct Worker {
+    simulator::Simulator sim;
+    simulator::RenderedFrame frame;
+  };
+  return RunOnWorkers(
+      static_cast<int>(run.todo.size()), threads, static_cast<int>(run.frames.size()), already_done,
+      [&] {
+        return Worker{
+            simulator::Simulator(run.model, run.scenario.rig, SimulatorOptionsFor(run.scenario, 1)),
+            {}};
+      },
+      [&](Worker& w, int t) {
         const int k = run.todo[t], f = run.frames[k];
-        sim.Render(f, run.scenario.postures_rad[f], run.plan.OccludersAt(f), &frame);
-        const JointDeg truth = TruthDeg(frame);
-        const int link2 = frame.truth.links[PaperLink::kShoulder].visible_points;
+        w.sim.Render(f, run.scenario.postures_rad[f], run.plan.OccludersAt(f), &w.frame);
+        const JointDeg truth = TruthDeg(w.frame);
+        const int link2 = w.frame.truth.links[PaperLink::kShoulder].visible_points;
         reports::PerLinkFraction fraction = reports::NoFractions();
         for (PaperLink l : kAllPaperLinks)
-          fraction[Number(l)] = frame.truth.links[l].visible_fraction;
+          fraction[Number(l)] = w.frame.truth.links[l].visible_fraction;
         for (size_t m = 0; m < run.methods.size(); ++m) {
-          const JointEstimate e = run.estimators[m].Estimate(frame.observation);
+          const JointEstimate e = run.estimators[m].Estimate(w.frame.observation);
           run.rows[k].push_back(reports::MakeErrorRow(f, run.methods[m], truth, e, link2,
                                                       run.scenario.swept_joint[f], fraction));
         }
         run.journal.Append(run.rows[k]);
-        ++done;
-      }
-    } catch (...) {
-      const std::lock_guard<std::mutex> lock(failure_mutex);
-      if (!failure) failure = std::current_exception();
-      stop = true;
-    }
-  };
-  const Progress progress(total);
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w) pool.emplace_back(work);
-  while (done < total && !stop && InterruptSignal() == 0) {
-    progress.Update(done);
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  for (std::thread& t : pool) t.join();
-  progress.Update(done);
-  if (failure) std::rethrow_exception(failure);
-  return done;
+        return true;
+      });
 }
 
 // The overlay of the frame with the fewest link 2 points, rendered again, as the last method

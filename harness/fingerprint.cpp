@@ -196,9 +196,8 @@ std::string RunDescription(const scenarios::Scenario& scenario,
     const simulator::OcclusionTarget& t = o.target;
     json kinds = json::array();
     for (simulator::OccluderKind k : t.kinds) kinds.push_back(simulator::OccluderKindName(k));
-    const bool visible = t.measure == simulator::OcclusionTarget::Measure::kVisibleFraction;
     targets.push_back({{"link", Number(t.link)},
-                       {visible ? "visible_fraction" : "occluded_fraction", {t.lo, t.hi}},
+                       {simulator::MeasureName(t.measure), {t.lo, t.hi}},
                        {"occluders", kinds},
                        {"confusers", t.confusers},
                        {"seed", t.seed},

@@ -5,6 +5,7 @@
 // written.
 
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,17 @@ class OcclusionPlan {
   std::string Summary() const;
 
  private:
+  // One target's frames, as occlusion.json and the terminal give them.
+  struct TargetStats {
+    int frames{0}, passed{0};  // passed: of the frames, those that came from another target
+    long long draws{0}, exact{0};
+    double lo{std::numeric_limits<double>::infinity()};
+    double hi{-std::numeric_limits<double>::infinity()};
+    double sum{0};
+    std::vector<int> histogram = std::vector<int>(10, 0);
+  };
+  std::vector<TargetStats> Stats() const;
+
   const scenarios::Scenario* scenario_;
   std::vector<Frame> frames_;  // empty without targets
   std::vector<std::vector<simulator::Occluder>> occluders_;

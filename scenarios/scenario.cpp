@@ -245,13 +245,6 @@ void ApplyRig(const Reader& r, const YAML::Node& node, Scenario* s) {
   }
 }
 
-Eigen::Isometry3d FeetPose(const Eigen::Vector3d& xy_yaw, double floor_z) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.translation() = Eigen::Vector3d(xy_yaw.x(), xy_yaw.y(), floor_z);
-  X.linear() = Eigen::AngleAxisd(DegToRad(xy_yaw.z()), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return X;
-}
-
 Eigen::Vector3d Rgb(const Reader& r, const YAML::Node& node, const std::string& field) {
   const Eigen::Vector3d rgb = r.Vec3(node, field);
   if ((rgb.array() < 0).any() || (rgb.array() > 1).any()) r.Fail(node, field, "must be in [0, 1]");
@@ -277,26 +270,18 @@ std::vector<simulator::Occluder> ReadOccluder(const Reader& r, const YAML::Node&
   };
   const Eigen::Vector3d at = r.Vec3(need("position_m"), field + ".position_m");
   const double yaw = node["yaw_deg"] ? DegToRad(r.Number(node["yaw_deg"], field + ".yaw_deg")) : 0;
-  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
-  X_BF.translation() = at;
-  X_BF.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Isometry3d X_BF = simulator::FeetFrame(at.x(), at.y(), at.z(), yaw);
   const Eigen::Vector3d rgb =
       node["rgb"] ? Rgb(r, node["rgb"], field + ".rgb") : Eigen::Vector3d(0.45, 0.42, 0.38);
   std::vector<simulator::Occluder> out;
-  if (kind == "box" || kind == "cylinder") {
-    simulator::Occluder o;
-    if (kind == "box") {
-      o.shape = simulator::OccluderShape::kBox;
-      o.box_size_m = r.Vec3(need("size_m"), field + ".size_m");
-    } else {
-      o.shape = simulator::OccluderShape::kCylinder;
-      o.radius_m = r.Positive(need("radius_m"), field + ".radius_m");
-      o.length_m = r.Positive(need("height_m"), field + ".height_m");
-    }
-    const double h = kind == "box" ? o.box_size_m.z() : o.length_m;
-    o.X_BO = X_BF * Eigen::Translation3d(0, 0, h / 2);
-    o.rgb = rgb;
-    out.push_back(o);
+  if (kind == "box") {
+    out.push_back(simulator::Upright(simulator::OccluderShape::kBox, at, yaw,
+                                     r.Vec3(need("size_m"), field + ".size_m"), rgb));
+  } else if (kind == "cylinder") {
+    const double radius = r.Positive(need("radius_m"), field + ".radius_m");
+    const double height = r.Positive(need("height_m"), field + ".height_m");
+    out.push_back(simulator::Upright(simulator::OccluderShape::kCylinder, at, yaw,
+                                     Eigen::Vector3d(2 * radius, 2 * radius, height), rgb));
   } else if (kind == "person") {
     const double h = node["height_m"] ? r.Positive(node["height_m"], field + ".height_m") : 1.75;
     if (h > 3) r.Fail(node["height_m"], field + ".height_m", "must be <= 3");
@@ -347,8 +332,10 @@ void ApplyScene(const Reader& r, const YAML::Node& node, Scenario* s) {
     }
     s->operator_spec.path.clear();
     for (size_t i = 0; i < path.size(); ++i) {
-      s->operator_spec.path.push_back(FeetPose(
-          r.Vec3(path[i], "scene.operator.path[" + std::to_string(i) + "]"), s->scene.floor_z_m));
+      const Eigen::Vector3d xy_yaw =
+          r.Vec3(path[i], "scene.operator.path[" + std::to_string(i) + "]");
+      s->operator_spec.path.push_back(
+          simulator::FeetFrame(xy_yaw.x(), xy_yaw.y(), s->scene.floor_z_m, DegToRad(xy_yaw.z())));
     }
   }
 }

@@ -38,6 +38,29 @@ void Occluder::Validate(const std::string& source) const {
   }
 }
 
+Eigen::Isometry3d FeetFrame(double x, double y, double z, double yaw_rad) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X.translation() = Eigen::Vector3d(x, y, z);
+  return X;
+}
+
+Occluder Upright(OccluderShape shape, const Eigen::Vector3d& base_B, double yaw_rad,
+                 const Eigen::Vector3d& size_m, const Eigen::Vector3d& rgb) {
+  Occluder o;
+  o.shape = shape;
+  const double h = size_m.z();
+  if (shape == OccluderShape::kBox) {
+    o.box_size_m = size_m;
+  } else {
+    o.radius_m = size_m.x() / 2;
+    o.length_m = h;
+  }
+  o.X_BO = FeetFrame(base_B.x(), base_B.y(), base_B.z() + h / 2, yaw_rad);
+  o.rgb = rgb;
+  return o;
+}
+
 std::vector<Occluder> HumanOperator(const Eigen::Isometry3d& X_BF, double height_m) {
   return HumanOperator(X_BF, height_m, Eigen::Vector3d(0.45, 0.42, 0.38));
 }

@@ -25,6 +25,14 @@ struct Occluder {
   void Validate(const std::string& source) const;
 };
 
+// A frame standing at (x, y, z) (on the floor, a table top) with z up, turned yaw_rad about it.
+Eigen::Isometry3d FeetFrame(double x, double y, double z, double yaw_rad);
+
+// An upright box (kBox: size_m x, y, height) or cylinder (kCylinder: radius size_m.x() / 2, height
+// size_m.z()) standing with the middle of its base at base_B, turned yaw_rad about z.
+Occluder Upright(OccluderShape shape, const Eigen::Vector3d& base_B, double yaw_rad,
+                 const Eigen::Vector3d& size_m, const Eigen::Vector3d& rgb);
+
 // A standing person whose feet frame F is on the floor (z up, facing +x), `height_m` tall:
 // torso, head, two upper arms, two lower arms and two legs, each a capsule or sphere, in
 // clothes of a dull colour that no colour threshold for blue, red or green should take.

@@ -23,28 +23,12 @@ class Draws {
   std::uint64_t next_{0};
 };
 
-Eigen::Isometry3d FeetFrame(double x, double y, double floor_z, double yaw) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  X.translation() = Eigen::Vector3d(x, y, floor_z);
-  return X;
-}
-
 // An upright box or cylinder from the floor (or a table top) at `bottom_z` up to `top_z`.
 Occluder Standing(OccluderShape shape, const Eigen::Vector2d& xy, double bottom_z, double top_z,
                   double half_a, double half_b, double yaw, const Eigen::Vector3d& rgb) {
-  Occluder o;
-  o.shape = shape;
   const double h = std::max(top_z - bottom_z, 0.02);
-  if (shape == OccluderShape::kBox) {
-    o.box_size_m = Eigen::Vector3d(2 * half_a, 2 * half_b, h);
-  } else {
-    o.radius_m = half_a;
-    o.length_m = h;
-  }
-  o.X_BO = FeetFrame(xy.x(), xy.y(), bottom_z + h / 2, yaw);
-  o.rgb = rgb;
-  return o;
+  return Upright(shape, Eigen::Vector3d(xy.x(), xy.y(), bottom_z), yaw,
+                 Eigen::Vector3d(2 * half_a, 2 * half_b, h), rgb);
 }
 
 // Axis-aligned bounds of an occluder in B.
@@ -253,6 +237,11 @@ bool ParseOccluderKind(const std::string& name, OccluderKind* kind) {
     }
   }
   return false;
+}
+
+const char* MeasureName(OcclusionTarget::Measure measure) {
+  return measure == OcclusionTarget::Measure::kVisibleFraction ? "visible_fraction"
+                                                               : "occluded_fraction";
 }
 
 const char* OccluderKindName(OccluderKind kind) {

@@ -55,6 +55,9 @@ struct OcclusionTarget {
   bool next_when_unreachable{false};
 };
 
+// The scenario key of a measure: "visible_fraction" or "occluded_fraction".
+const char* MeasureName(OcclusionTarget::Measure measure);
+
 struct OcclusionDraw {
   bool found{false};
   std::vector<Occluder> occluders;  // the kept draw's, after the fixed ones

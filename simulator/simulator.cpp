@@ -75,10 +75,7 @@ void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
       in_view.visible_pixels = r.labelled_pixels[Number(link)];
       in_view.alone_pixels = r.alone_pixels[Number(link)];
       in_view.SetFraction();
-      LinkTruth& t = out->truth.links[link];
-      t.visible_points += in_view.visible_points;
-      t.visible_pixels += in_view.visible_pixels;
-      t.alone_pixels += in_view.alone_pixels;
+      out->truth.links[link].Add(in_view);
     }
   }
   for (LinkTruth& t : out->truth.links.by_number) t.SetFraction();
@@ -104,8 +101,7 @@ FrameTruth Simulator::LinkVisibility(int frame, const Eigen::VectorXd& q_rad,
     in_view.visible_pixels = count.labelled_pixels;
     in_view.alone_pixels = count.alone_pixels;
     in_view.SetFraction();
-    merged.visible_pixels += in_view.visible_pixels;
-    merged.alone_pixels += in_view.alone_pixels;
+    merged.Add(in_view);
   }
   merged.SetFraction();
   return truth;

@@ -28,6 +28,12 @@ struct LinkTruth {
   void SetFraction() {
     visible_fraction = alone_pixels > 0 ? static_cast<double>(visible_pixels) / alone_pixels : 0.0;
   }
+  // Adds a view's counts (the merged truth sums them; its fraction is set after).
+  void Add(const LinkTruth& view) {
+    visible_points += view.visible_points;
+    visible_pixels += view.visible_pixels;
+    alone_pixels += view.alone_pixels;
+  }
 };
 
 struct FrameTruth {

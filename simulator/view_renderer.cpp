@@ -473,8 +473,9 @@ void ShadeAndDepth(const ViewSetup& s, const ViewTarget& t, Chunk& c, int base, 
 // Every pass over the chunk's pixels [s0, s1) (from row v0's first pixel `chunk_base`): draws,
 // cast, recast, then shading and depth over the blocks with a hit (much of a view is sky, whose
 // pixels keep the defaults); the rays' directions are kept for the link-alone pass.
-void RenderSpan(const ViewSetup& s, const ViewTarget& t, Chunk& c, int chunk_base, int s0, int s1) {
-  const int base = chunk_base + s0, n = s1 - s0;
+// The hits of pixels [base, base + n) into the chunk's first n slots: each pixel's keys, its
+// lateral draws, the cast, the grazing recast. RenderSpan and CountLinkInView cast alike.
+void CastSpan(const ViewSetup& s, Chunk& c, int base, int n) {
   for (int j = 0; j < n; ++j) {
     const std::uint64_t key = Mix64(s.view_key ^ static_cast<std::uint64_t>(base + j));
     c.lo[j] = static_cast<std::uint32_t>(key);
@@ -491,6 +492,11 @@ void RenderSpan(const ViewSetup& s, const ViewTarget& t, Chunk& c, int chunk_bas
   std::fill_n(c.sigma.begin(), n, kLateralSigma0);
   CastRays(s, c, base, n, true, 0);
   if (lateral) RecastGrazing(s, c, base, n);
+}
+
+void RenderSpan(const ViewSetup& s, const ViewTarget& t, Chunk& c, int chunk_base, int s0, int s1) {
+  const int base = chunk_base + s0, n = s1 - s0;
+  CastSpan(s, c, base, n);
 
   constexpr int kBlock = 64;
   int span = 0;  // start of the run of blocks with hits being collected
@@ -508,6 +514,13 @@ void RenderSpan(const ViewSetup& s, const ViewTarget& t, Chunk& c, int chunk_bas
   std::copy_n(c.dx.begin(), n, c.ax.begin() + s0);
   std::copy_n(c.dy.begin(), n, c.ay.begin() + s0);
   std::copy_n(c.dz.begin(), n, c.az.begin() + s0);
+}
+
+// This thread's chunk, sized for kChunkRows rows of the view.
+Chunk& ChunkOf(const ViewSetup& s, ViewWorkspace::Impl* w) {
+  Chunk& c = w->chunks.local();
+  if (c.lo.size() < static_cast<size_t>(kChunkRows * s.W)) c.Resize(kChunkRows * s.W);
+  return c;
 }
 
 // Rows [v0, v1), at most kChunkRows: the spans between sky blocks rendered, the sky filled, then
@@ -692,8 +705,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
 
   std::array<std::atomic<int>, 9> alone_cast_hits{};
   ParallelRows(s.H, threads, [&](int r0, int r1) {
-    Chunk& c = w.chunks.local();
-    if (c.lo.size() < static_cast<size_t>(kChunkRows * s.W)) c.Resize(kChunkRows * s.W);
+    Chunk& c = ChunkOf(s, &w);
     std::array<int, 9> alone_here{};
     for (int v0 = r0; v0 < r1; v0 += kChunkRows) {
       RenderChunk(s, t, c, v0, std::min(r1, v0 + kChunkRows), &alone_here);
@@ -790,32 +802,12 @@ LinkCount CountLinkInView(const Scene& scene, const SensorModel& sensor,
   const auto box = std::find_if(s.alone_boxes.begin(), s.alone_boxes.end(),
                                 [&](const AloneBox& b) { return b.link == link; });
   if (box == s.alone_boxes.end()) return count;
-  Chunk& c = w.chunks.local();
+  Chunk& c = ChunkOf(s, &w);  // a box row is at most a view row
   const int n = box->u1 - box->u0 + 1;
-  if (c.lo.size() < static_cast<size_t>(std::max(n, kChunkRows * s.W))) {
-    c.Resize(std::max(n, kChunkRows * s.W));
-  }
   std::vector<Eigen::Vector3f>& alone = c.alone.dirs;
   alone.clear();
-  // RenderSpan's first passes over each row of the box: the same keys, draws and casts.
   for (int v = box->v0; v <= box->v1; ++v) {
-    const int base = v * s.W + box->u0;
-    for (int j = 0; j < n; ++j) {
-      const std::uint64_t key = Mix64(s.view_key ^ static_cast<std::uint64_t>(base + j));
-      c.lo[j] = static_cast<std::uint32_t>(key);
-      c.hi[j] = static_cast<std::uint32_t>(key >> 32);
-    }
-    const bool lateral = s.sensor.noise.lateral;
-    if (lateral) {
-      NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralU, n, c.bits.data(), c.nu.data());
-      NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralV, n, c.bits.data(), c.nv.data());
-    } else {
-      std::fill_n(c.nu.begin(), n, 0.0f);
-      std::fill_n(c.nv.begin(), n, 0.0f);
-    }
-    std::fill_n(c.sigma.begin(), n, kLateralSigma0);
-    CastRays(s, c, base, n, true, 0);
-    if (lateral) RecastGrazing(s, c, base, n);
+    CastSpan(s, c, v * s.W + box->u0, n);
     for (int j = 0; j < n; ++j) {
       const std::uint8_t l = s.materials.label[c.object[j] + 1];
       if (l == link) {
@@ -824,8 +816,8 @@ LinkCount CountLinkInView(const Scene& scene, const SensorModel& sensor,
           rays->dirs_B.emplace_back(c.dx[j], c.dy[j], c.dz[j]);
           rays->t.push_back(c.t[j]);
         }
-      } else if (l != kLabelNothing && !(l == kLabelFloor && box->floor_hides_nothing)) {
-        alone.emplace_back(c.dx[j], c.dy[j], c.dz[j]);  // as CountAloneHits selects them
+      } else if (MayHitAlone(l, *box)) {
+        alone.emplace_back(c.dx[j], c.dy[j], c.dz[j]);
       }
     }
   }

@@ -56,11 +56,7 @@ void CountAloneHits(const Scene& scene, const std::vector<AloneBox>& boxes,
     for (int v = va; v <= vb; ++v) {
       for (int u = box.u0; u <= box.u1; ++u) {
         const int j = (v - v0) * width + u;
-        const std::uint8_t l = label[j];
-        if (l == box.link || l == kLabelNothing || (l == kLabelFloor && box.floor_hides_nothing)) {
-          continue;
-        }
-        dirs->emplace_back(ax[j], ay[j], az[j]);
+        if (MayHitAlone(label[j], box)) dirs->emplace_back(ax[j], ay[j], az[j]);
       }
     }
     if (dirs->empty()) continue;

@@ -44,6 +44,14 @@ struct AloneScratch {
   }
 };
 
+// Whether a ray that hit `label` in the full scene is cast against the box's link alone: not if
+// it hit the link (it meets it alone too), nothing (it misses it), or the floor with the link on
+// the camera's side of it (the cast stopped at the floor with nothing before it).
+inline bool MayHitAlone(std::uint8_t label, const AloneBox& box) {
+  return label != box.link && label != kLabelNothing &&
+         !(label == kLabelFloor && box.floor_hides_nothing);
+}
+
 // Adds to hits[link] the rays of rows [v0, v1) that meet the link alone but did not hit it in
 // the full scene. `label` holds the rows' labels and (ax, ay, az) their rays' directions, both
 // indexed from row v0.
