@@ -86,12 +86,14 @@ TEST(Scenario, FixedOccludersStandOnTheirPosition) {
          "    - {kind: table, size_m: [1.0, 0.6], height_m: 0.75, "
          "position_m: [-0.5, -0.8, -0.7]}\n";
   const Scenario s = LoadScenario(file);
-  ASSERT_EQ(s.OccludersAt(0).size(), 1u + 5u);  // the box, the table's top and four legs
-  const simulator::Occluder& box = s.OccludersAt(0)[0];
+  // OccludersAt returns by value: hold the vector, not a reference into a temporary.
+  const std::vector<simulator::Occluder> occluders = s.OccludersAt(0);
+  ASSERT_EQ(occluders.size(), 1u + 5u);  // the box, the table's top and four legs
+  const simulator::Occluder& box = occluders[0];
   EXPECT_TRUE(box.X_BO.translation().isApprox(Eigen::Vector3d(0.5, -0.6, -0.2)));
   EXPECT_NEAR(box.X_BO.linear()(1, 0), 1.0, 1e-12);  // yawed 90 degrees
   EXPECT_EQ(box.rgb, Eigen::Vector3d(0.1, 0.2, 0.9));
-  const simulator::Occluder& top = s.OccludersAt(0)[1];
+  const simulator::Occluder& top = occluders[1];
   EXPECT_NEAR(top.X_BO.translation().z() + top.box_size_m.z() / 2, -0.7 + 0.75, 1e-12);
 }
 
