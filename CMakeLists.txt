@@ -6,6 +6,8 @@ project(cylpose VERSION 0.1.0 DESCRIPTION "Posture measurement benchmark for art
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
+# The libraries are static; the Python module (python/) links them into a shared object.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -56,13 +58,25 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 
+include(GNUInstallDirs)
+set(CYLPOSE_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/cylpose)
+
 # Every folder is one library; includes are spelled from the repository root: "robots/urdf.h".
+# Installed (cmake --install) as cylpose::<name> with the folder's public headers (not internal/)
+# under include/cylpose/<folder>/.
 function(cylpose_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
   add_library(cylpose_${name} ${ARG_SOURCES})
   add_library(cylpose::${name} ALIAS cylpose_${name})
-  target_include_directories(cylpose_${name} PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(cylpose_${name} PUBLIC ${ARG_PUBLIC} PRIVATE cylpose_warnings ${ARG_PRIVATE})
+  set_target_properties(cylpose_${name} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(cylpose_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                    $<INSTALL_INTERFACE:${CYLPOSE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(cylpose_${name} PUBLIC ${ARG_PUBLIC}
+                        PRIVATE $<BUILD_INTERFACE:cylpose_warnings> ${ARG_PRIVATE})
+  install(TARGETS cylpose_${name} EXPORT cylposeTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CYLPOSE_INSTALL_INCLUDEDIR}/${name}
+          FILES_MATCHING PATTERN "*.h" PATTERN "internal" EXCLUDE)
 endfunction()
 
 add_subdirectory(core)
@@ -73,6 +87,37 @@ add_subdirectory(reports)
 add_subdirectory(scenarios)
 add_subdirectory(harness)
 add_subdirectory(cli)
+
+# Not under the sanitizers: an instrumented extension cannot load into an uninstrumented python3.
+if(CYLPOSE_SANITIZE OR CYLPOSE_FUZZ)
+  set(python_default OFF)
+else()
+  set(python_default ON)
+endif()
+option(CYLPOSE_PYTHON "Build the Python module in python/ (pybind11, numpy)" ${python_default})
+if(CYLPOSE_PYTHON)
+  add_subdirectory(python)
+endif()
+
+# The CMake package: find_package(cylpose) with CMAKE_PREFIX_PATH=<prefix> gives cylpose::core ..
+# cylpose::harness (cmake/cylposeConfig.cmake.in finds their dependencies).
+include(CMakePackageConfigHelpers)
+set(CYLPOSE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/cylpose)
+install(EXPORT cylposeTargets NAMESPACE cylpose:: DESTINATION ${CYLPOSE_CMAKE_DIR})
+configure_package_config_file(cmake/cylposeConfig.cmake.in
+                              ${CMAKE_CURRENT_BINARY_DIR}/cylposeConfig.cmake
+                              INSTALL_DESTINATION ${CYLPOSE_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cylposeConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cylposeConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/cylposeConfigVersion.cmake
+        DESTINATION ${CYLPOSE_CMAKE_DIR})
+# The shipped robots and scenarios, for the examples and for scenarios that name them.
+install(DIRECTORY robots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/cylpose/robots
+        FILES_MATCHING PATTERN "*.urdf" PATTERN "*.stl" PATTERN "*.dae" PATTERN "*.obj"
+                       PATTERN "*.yaml" PATTERN "*.md")
+install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/cylpose/scenarios
+        FILES_MATCHING PATTERN "*.yaml")
 
 include(CTest)
 if(BUILD_TESTING)

@@ -13,10 +13,13 @@
 
 #include "core/error.h"
 #include "core/files.h"
+#include "core/version.h"
 #include "harness/calibrate.h"
 #include "harness/estimate.h"
 #include "harness/evaluate.h"
 #include "harness/render.h"
+#include "reports/bench_compare.h"
+#include "reports/junit.h"
 #include "reports/report_markdown.h"
 
 namespace cylpose {
@@ -51,12 +54,20 @@ int Report(const reports::EvaluationResult& result) {
   return exit_code;
 }
 
-int Finish(const harness::EvaluateOutcome& outcome) {
+// --junit FILE: the gates as JUnit XML (reports/junit.h), written atomically.
+void WriteJUnit(const std::string& path, const std::string& suite,
+                const reports::EvaluationResult& result) {
+  if (!path.empty()) WriteFileAtomically(path, reports::JUnitXml(suite, result.gates));
+}
+
+int Finish(const harness::EvaluateOutcome& outcome, const std::string& junit,
+           const std::string& suite) {
   if (const int signal = outcome.status.interrupted_by; signal != 0) {
     std::cerr << "interrupted: " << outcome.status.done << " of " << outcome.status.total
               << " frames finished; evaluate again with --resume to finish\n";
     return ExitInterrupted(signal);
   }
+  WriteJUnit(junit, suite, outcome.result);
   return Report(outcome.result);
 }
 
@@ -88,7 +99,9 @@ int Finish(const harness::EstimateOutcome& outcome) {
 // What the command line collects before it knows which subcommand runs.
 struct Arguments {
   std::string path, out, method{"proposed"}, impl{"fast"}, robot, methods, shard, estimates;
-  std::string frame_list, joints, cameras, camera_sigma;
+  std::string frame_list, joints, cameras, camera_sigma, junit, old_json, new_json;
+  double threshold{0.05}, alpha{0.05};
+  bool cpu_time{false};
   bool no_camera_refinement{false}, track_cameras{false};
   std::string estimate_out{"estimates.csv"}, score_method{"candidate"};
   std::vector<std::string> dirs;
@@ -154,13 +167,27 @@ int Run(const std::string& command, const Arguments& a) {
     o.implementation = estimator::ParseImplementation(a.impl, "--impl", "");
     o.max_frames = a.frames;
     o.threads = a.threads;
-    if (!a.shard.empty()) o.shard = reports::ParseShard(a.shard, "--shard");
+    if (!a.shard.empty()) o.shard = reports::ParseShard(a.shard, "--shard", std::getenv);
     o.resume = a.resume;
-    return Finish(harness::Evaluate(scenario, o));
+    return Finish(harness::Evaluate(scenario, o), a.junit, scenario.name);
   }
-  if (command == "reproduce") return Finish(harness::Reproduce(CYLPOSE_SOURCE_DIR, a.threads));
+  if (command == "reproduce") {
+    return Finish(harness::Reproduce(CYLPOSE_SOURCE_DIR, a.threads), "", "");
+  }
   if (command == "merge") {
-    return Report(harness::MergeEvaluations({a.dirs.begin(), a.dirs.end()}, a.out));
+    const reports::EvaluationResult result =
+        harness::MergeEvaluations({a.dirs.begin(), a.dirs.end()}, a.out);
+    WriteJUnit(a.junit, std::filesystem::path(a.out).filename().string(), result);
+    return Report(result);
+  }
+  if (command == "bench-compare") {
+    reports::BenchCompareOptions o;
+    o.threshold = a.threshold;
+    o.alpha = a.alpha;
+    o.cpu_time = a.cpu_time;
+    const reports::BenchComparison c = reports::CompareBenchmarks(a.old_json, a.new_json, o);
+    std::cout << reports::BenchComparisonTable(c, o);
+    return c.regressed() ? kExitGateFailed : kExitOk;
   }
   if (command == "score") {
     const std::string json = harness::ScoreEstimates(a.path, a.estimates, a.score_method);
@@ -181,7 +208,8 @@ int Run(const std::string& command, const Arguments& a) {
 int main(int argc, char** argv) {
   using cylpose::Arguments;
   CLI::App app{"cylpose: posture measurement of an articulated manipulator from RGB-D clouds"};
-  app.set_version_flag("--version", std::string("cylpose ") + CYLPOSE_VERSION);
+  app.set_version_flag("--version", std::string("cylpose ") + cylpose::Version() + " (commit " +
+                                        cylpose::GitCommit() + ")");
   app.require_subcommand(1);
   Arguments a;
   CLI::App* estimate = app.add_subcommand(
@@ -251,12 +279,29 @@ int main(int argc, char** argv) {
   evaluate->add_option("--impl", a.impl, "fast or pcl_reference (PCL's stock classes)")
       ->capture_default_str();
   evaluate->add_option("--shard", a.shard,
-                       "i/N: only frames i, i + N, i + 2N, ... (merge the N folders with `merge`)");
+                       "i/N: only frames i, i + N, i + 2N, ... (merge the N folders with `merge`); "
+                       "auto: the shard of a Slurm array job (SLURM_ARRAY_TASK_ID, _COUNT); "
+                       "auto/N: of a Kubernetes Indexed Job (JOB_COMPLETION_INDEX) or Slurm");
+  evaluate->add_option("--junit", a.junit, "Also write the gates as JUnit XML to this file");
 
   CLI::App* merge = app.add_subcommand(
       "merge", "Merge the output folders of evaluate --shard 0/N .. N-1/N into one evaluation");
   merge->add_option("SHARD_DIRS", a.dirs, "The shards' output folders")->required();
   merge->add_option("--out", a.out, "Output directory")->required();
+  merge->add_option("--junit", a.junit, "Also write the gates as JUnit XML to this file");
+
+  CLI::App* bench_compare = app.add_subcommand(
+      "bench-compare",
+      "Compare two Google Benchmark JSON files (--benchmark_repetitions=N): the change of each "
+      "median and a Mann-Whitney U test; exit 1 on a significant regression");
+  bench_compare->add_option("OLD", a.old_json, "The baseline's --benchmark_out JSON")->required();
+  bench_compare->add_option("NEW", a.new_json, "The candidate's --benchmark_out JSON")->required();
+  bench_compare
+      ->add_option("--threshold", a.threshold, "A slowdown of the median beyond this fraction ...")
+      ->capture_default_str();
+  bench_compare->add_option("--alpha", a.alpha, "... with a U test p below this is a regression")
+      ->capture_default_str();
+  bench_compare->add_flag("--cpu-time", a.cpu_time, "Compare cpu_time instead of real_time");
 
   CLI::App* score = app.add_subcommand(
       "score", "Score an estimates CSV (any estimator's) against a dataset's truth");

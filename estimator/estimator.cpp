@@ -49,6 +49,17 @@ Method ParseMethod(const std::string& name, const std::string& source, const std
                    "unknown method '" + name + "' (original, proposed or model_fit)");
 }
 
+MethodSpec ParseMethodSpec(const std::string& name, const std::string& source,
+                           const std::string& field) {
+  const size_t slash = name.find('/');
+  MethodSpec spec;
+  spec.method = ParseMethod(name.substr(0, slash), source, field);
+  if (slash != std::string::npos) {
+    spec.implementation = ParseImplementation(name.substr(slash + 1), source, field);
+  }
+  return spec;
+}
+
 const char* ToString(Method method) {
   switch (method) {
     case Method::kOriginal:

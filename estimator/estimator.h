@@ -16,6 +16,7 @@
 //   q3 = atan2((d3 x d5) . z1, d3 . d5),        d5 = link 5's axis, elbow -> wrist 1.
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <Eigen/Core>
@@ -51,6 +52,16 @@ const char* ToString(Implementation implementation);
 // "original", "proposed" or "model_fit"; InputError(source, field, ...) otherwise.
 Method ParseMethod(const std::string& name, const std::string& source, const std::string& field);
 const char* ToString(Method method);
+// A method as a run lists it: "<method>", or "<method>/<implementation>" for the method with
+// that implementation whatever the run's ("proposed/pcl_reference": PCL's stock stages timed in
+// the same run as the fast ones, for a relative speed gate). InputError(source, field, ...)
+// otherwise.
+struct MethodSpec {
+  Method method{Method::kProposed};
+  std::optional<Implementation> implementation;  // none: the run's
+};
+MethodSpec ParseMethodSpec(const std::string& name, const std::string& source,
+                           const std::string& field);
 // How many joints a method estimates (JointEstimate::num_joints): the paper's three for original
 // and proposed, six for model_fit.
 int NumJoints(Method method);

@@ -4,7 +4,9 @@
 #include <atomic>
 #include <chrono>
 #include <exception>
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <mutex>
 #include <thread>
 
@@ -27,31 +29,67 @@ namespace {
 
 using reports::ErrorRow;
 
-// One estimator per method, in the order given.
-std::vector<estimator::MethodEstimator> EstimatorsFor(const std::vector<std::string>& methods,
-                                                      estimator::Implementation impl,
-                                                      const robots::KinematicModel& model,
-                                                      const scenarios::Scenario& scenario) {
+// A method as the run calls it: a built-in method's estimator or an own estimator, by name.
+struct RunMethod {
+  std::string name;
+  std::string description;  // for the run's fingerprint
+  std::function<JointEstimate(const Observation&, int frame)> estimate;
+  bool builtin{true};  // may be called again (the overlay); an own estimator is called once a frame
+};
+
+// The built-in methods (each a "<method>[/<impl>]" spec), then the own estimators, in the order
+// given; InputError for a bad spec, an own estimator's bad field or a name given twice.
+std::vector<RunMethod> MethodsFor(const std::vector<std::string>& specs,
+                                  const std::vector<OwnEstimator>& own,
+                                  estimator::Implementation impl,
+                                  const robots::KinematicModel& model,
+                                  const scenarios::Scenario& scenario) {
   const auto& u = scenario.calibration_uncertainty;
   const estimator::CameraRefinement cameras{u.refine, u.rotation_deg, 1e3 * u.translation_m};
-  std::vector<estimator::MethodEstimator> out;
-  for (const std::string& m : methods) {
-    out.emplace_back(estimator::ParseMethod(m, "--methods", ""), impl, &model, "--methods",
-                     cameras);
+  std::vector<RunMethod> out;
+  for (const std::string& m : specs) {
+    const estimator::MethodSpec spec = estimator::ParseMethodSpec(m, "--methods", "");
+    auto e = std::make_shared<const estimator::MethodEstimator>(
+        spec.method, spec.implementation.value_or(impl), &model, "--methods", cameras);
+    out.push_back({m, m, [e](const Observation& o, int) { return e->Estimate(o); }});
+  }
+  for (const OwnEstimator& o : own) {
+    o.Validate();
+    out.push_back({o.name, "own:" + o.name + ":" + std::to_string(o.num_joints) + ":" + o.identity,
+                   [o](const Observation& obs, int f) { return EstimateWith(o, obs, f); }, false});
+  }
+  for (size_t i = 0; i < out.size(); ++i) {
+    for (size_t k = 0; k < i; ++k) {
+      if (out[i].name == out[k].name) {
+        throw InputError("--methods", "", "method '" + out[i].name + "' given twice");
+      }
+    }
   }
   return out;
 }
 
-// The scenario's gates on the methods that run; a gate on a method left out (--methods) cannot
-// be judged here, and says so.
+std::vector<std::string> Names(const std::vector<RunMethod>& methods, bool description) {
+  std::vector<std::string> out;
+  for (const RunMethod& m : methods) out.push_back(description ? m.description : m.name);
+  return out;
+}
+
+// The gates on the methods that run; a gate on a method left out (--methods) cannot be judged
+// here, and says so.
 std::vector<reports::Gate> JudgedGates(const std::vector<reports::Gate>& gates,
                                        const std::vector<std::string>& methods) {
   std::vector<reports::Gate> out;
+  const auto runs = [&](const std::string& m) {
+    return std::find(methods.begin(), methods.end(), m) != methods.end();
+  };
   for (const reports::Gate& g : gates) {
-    if (std::find(methods.begin(), methods.end(), g.method) != methods.end()) {
-      out.push_back(g);
-    } else {
+    if (!runs(g.method)) {
       std::cerr << "gate '" << g.name << "' not judged: --methods leaves out " << g.method << "\n";
+    } else if (!g.speedup_vs.empty() && !runs(g.speedup_vs)) {
+      std::cerr << "gate '" << g.name << "' not judged: --methods leaves out " << g.speedup_vs
+                << "\n";
+    } else {
+      out.push_back(g);
     }
   }
   return out;
@@ -62,8 +100,7 @@ struct FrameRun {
   const scenarios::Scenario& scenario;
   const OcclusionPlan& plan;
   const robots::KinematicModel& model;
-  const std::vector<std::string>& methods;
-  const std::vector<estimator::MethodEstimator>& estimators;
+  const std::vector<RunMethod>& methods;
   const std::vector<int>& frames;  // this shard's
   const std::vector<int>& todo;    // indices into frames still to evaluate
   Journal& journal;
@@ -92,9 +129,9 @@ int EvaluateFrames(const FrameRun& run, int threads, int already_done) {
         reports::PerLinkFraction fraction = reports::NoFractions();
         for (PaperLink l : kAllPaperLinks)
           fraction[Number(l)] = w.frame.truth.links[l].visible_fraction;
-        for (size_t m = 0; m < run.methods.size(); ++m) {
-          const JointEstimate e = run.estimators[m].Estimate(w.frame.observation);
-          run.rows[k].push_back(reports::MakeErrorRow(f, run.methods[m], truth, e, link2,
+        for (const RunMethod& m : run.methods) {
+          const JointEstimate e = m.estimate(w.frame.observation, f);
+          run.rows[k].push_back(reports::MakeErrorRow(f, m.name, truth, e, link2,
                                                       run.scenario.swept_joint[f], fraction));
         }
         run.journal.Append(run.rows[k]);
@@ -102,36 +139,53 @@ int EvaluateFrames(const FrameRun& run, int threads, int already_done) {
       });
 }
 
-// The overlay of the frame with the fewest link 2 points, rendered again, as the last method
-// saw it; empty without rows or colour.
+// The overlay of the frame with the fewest link 2 points, rendered again, as the last built-in
+// method saw it (estimated again, with its cylinders); with own estimators only, the last one's
+// angles from its row (an own estimator is not called twice on a frame). Empty without rows.
 std::vector<std::uint8_t> OverlayPng(const scenarios::Scenario& scenario, const OcclusionPlan& plan,
                                      const robots::KinematicModel& model,
-                                     const std::vector<std::string>& methods,
-                                     const std::vector<estimator::MethodEstimator>& estimators,
+                                     const std::vector<RunMethod>& methods,
                                      const std::vector<ErrorRow>& rows, int threads) {
   const int f = reports::OverlayFrame(rows);
   if (f < 0) return {};
   simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, threads));
   const simulator::RenderedFrame frame =
       sim.Render(f, scenario.postures_rad[f], plan.OccludersAt(f));
-  const JointEstimate e = estimators.back().Estimate(frame.observation);
+  auto shown =
+      std::find_if(methods.rbegin(), methods.rend(), [](const RunMethod& m) { return m.builtin; });
+  JointEstimate e;
+  if (shown != methods.rend()) {
+    e = shown->estimate(frame.observation, f);
+  } else {
+    shown = methods.rbegin();
+    for (const ErrorRow& row : rows) {
+      if (row.frame == f && row.method == shown->name) e = row.estimate;
+    }
+  }
   return reports::OverlayPng(frame.observation.views[0], e, TruthDeg(frame),
-                             scenario.name + " frame " + std::to_string(f) + ", " + methods.back());
+                             scenario.name + " frame " + std::to_string(f) + ", " + shown->name);
 }
 
 }  // namespace
 
 EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOptions& options) {
-  const std::vector<std::string>& methods =
-      options.methods.empty() ? scenario.methods : options.methods;
+  const bool own_only =
+      options.methods.empty() && !options.own.empty() && !options.scenario_methods;
+  const std::vector<std::string> specs = !options.methods.empty() ? options.methods
+                                         : own_only               ? std::vector<std::string>{}
+                                                                  : scenario.methods;
   if (options.threads < 1) throw InputError("--threads", "", "must be >= 1");
   robots::RobotDescription robot = robots::ParseUrdfFile(scenario.robot_urdf);
   const int num_frames = FramesToRun(scenario, options.max_frames);
   const std::string implementation = estimator::ToString(options.implementation);
-  const std::string run = RunDescription(scenario, robot, num_frames, methods, implementation);
-  const robots::KinematicModel model(std::move(robot));
-  const std::vector<estimator::MethodEstimator> estimators =
-      EstimatorsFor(methods, options.implementation, model, scenario);
+  const robots::KinematicModel model(robot);
+  const std::vector<RunMethod> methods =
+      MethodsFor(specs, options.own, options.implementation, model, scenario);
+  const std::string run =
+      RunDescription(scenario, robot, num_frames, Names(methods, true), implementation);
+  // Only own estimators: the scenario's gates are on methods the caller chose not to run.
+  std::vector<reports::Gate> gates = own_only ? std::vector<reports::Gate>{} : scenario.gates;
+  gates.insert(gates.end(), options.gates.begin(), options.gates.end());
 
   // Before anything is written: a band out of reach is bad input.
   InstallInterruptHandlers();
@@ -151,7 +205,7 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
   for (int f = options.shard.index; f < num_frames; f += options.shard.count) frames.push_back(f);
   Journal journal(options.out_dir, RunFingerprint(run, options.shard),
                   static_cast<int>(methods.size()), options.resume);
-  evaluation.gates = JudgedGates(scenario.gates, methods);
+  evaluation.gates = JudgedGates(gates, Names(methods, false));
   std::vector<int> todo;
   for (int k = 0; k < static_cast<int>(frames.size()); ++k) {
     if (!journal.finished().count(frames[k])) todo.push_back(k);
@@ -160,8 +214,8 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
   std::vector<std::vector<ErrorRow>> rows(frames.size());
   out.status.total = static_cast<int>(frames.size());
   out.status.done =
-      EvaluateFrames({scenario, plan, model, methods, estimators, frames, todo, journal, rows},
-                     options.threads, out.status.total - static_cast<int>(todo.size()));
+      EvaluateFrames({scenario, plan, model, methods, frames, todo, journal, rows}, options.threads,
+                     out.status.total - static_cast<int>(todo.size()));
   out.status.interrupted_by = InterruptSignal();
   if (out.status.interrupted_by != 0) return out;
 
@@ -173,7 +227,7 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
   }
   evaluation.frames = out.status.total;
   evaluation.overlay_png =
-      OverlayPng(scenario, plan, model, methods, estimators, evaluation.rows, options.threads);
+      OverlayPng(scenario, plan, model, methods, evaluation.rows, options.threads);
   out.result = reports::WriteEvaluation(options.out_dir, evaluation);
   if (!plan.empty()) WriteFileAtomically(options.out_dir / "occlusion.json", plan.Json());
   journal.Remove();

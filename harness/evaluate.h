@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "estimator/estimator.h"
+#include "harness/own_estimator.h"
 #include "harness/run_status.h"
 #include "reports/evaluation.h"
 #include "reports/shard.h"
@@ -25,9 +26,17 @@ namespace cylpose::harness {
 
 struct EvaluateOptions {
   std::filesystem::path out_dir;
-  std::vector<std::string> methods;  // empty: the scenario's
-  int max_frames{0};                 // the first N frames; 0: all
-  int threads{2};                    // frames rendered and estimated in parallel
+  // Built-in methods ("proposed", or "proposed/pcl_reference" for another implementation than
+  // `implementation`); empty: the scenario's, unless own estimators are given and
+  // `scenario_methods` is false (then none, and none of the scenario's gates either).
+  std::vector<std::string> methods;
+  bool scenario_methods{true};
+  // Your own estimators, run after the built-in methods on every frame (harness/own_estimator.h).
+  std::vector<OwnEstimator> own;
+  // Gates beyond the scenario's (on own estimators, say), judged the same way.
+  std::vector<reports::Gate> gates;
+  int max_frames{0};  // the first N frames; 0: all
+  int threads{2};     // frames rendered and estimated in parallel
   reports::Shard shard;
   estimator::Implementation implementation{estimator::Implementation::kFast};
   bool resume{false};  // finish an interrupted evaluation in out_dir

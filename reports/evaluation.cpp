@@ -50,6 +50,7 @@ ShardFolder ReadShardSummary(const fs::path& path) {
       gate.metric = g.at("metric").get<std::string>();
       gate.op = g.at("op").get<std::string>();
       gate.threshold = g.at("threshold").get<double>();
+      gate.speedup_vs = g.value("speedup_vs", std::string());
       out.gates.push_back(gate);
     }
     if (j.contains("run")) out.run = j.at("run").dump();

@@ -34,6 +34,11 @@ const ErrorStats* Scope(const MethodSummary& s, const std::string& scope) {
 
 // Looks `metric` up in `s`; false for an unknown one.
 bool Lookup(const MethodSummary& s, const std::string& metric, GateResult* out) {
+  if (metric == "speedup") {  // JudgeGate divides by the reference's median
+    out->value = s.ms_per_frame_median;
+    out->scored = s.frames;
+    return true;
+  }
   if (metric == "frames_per_second" || metric == "ms_per_frame_median") {
     out->value = metric == "frames_per_second" ? s.frames_per_second : s.ms_per_frame_median;
     out->scored = s.frames;
@@ -74,17 +79,30 @@ std::string MetricsHelp() {
   for (const auto& [name, member] : kStatistics) keys.append(keys.empty() ? "" : "|").append(name);
   for (const auto& [name, member] : kCounts) keys.append("|").append(name);
   return "q1..q3|all, and q4..q6|wrist for six-joint methods, .<" + keys +
-         ">, frames_per_second, ms_per_frame_median";
+         ">, frames_per_second, ms_per_frame_median, speedup (with speedup_vs)";
 }
 
 bool IsGateOp(const std::string& op) { return op == "<=" || op == "<" || op == ">=" || op == ">"; }
 
-GateResult JudgeGate(const Gate& g, const MethodSummary& summary) {
+GateResult JudgeGate(const Gate& g, const MethodSummary& summary, const MethodSummary* reference) {
   GateResult r;
   r.gate = g;
   if (!Lookup(summary, g.metric, &r)) {
     throw InputError("gate '" + g.name + "'", "metric",
                      "unknown metric '" + g.metric + "' (" + MetricsHelp() + ")");
+  }
+  if ((g.metric == "speedup") != !g.speedup_vs.empty()) {
+    throw InputError("gate '" + g.name + "'", "speedup_vs",
+                     "goes with metric speedup, and speedup with it");
+  }
+  if (g.metric == "speedup") {
+    if (reference == nullptr) {
+      throw InputError("gate '" + g.name + "'", "speedup_vs",
+                       "method '" + g.speedup_vs + "' was not run");
+    }
+    // NaN when either timed nothing; a reference faster than can be timed (0 ms) is no ratio.
+    r.value = reference->ms_per_frame_median > 0 ? reference->ms_per_frame_median / r.value : kNaN;
+    r.scored = std::min(summary.frames, reference->frames);
   }
   if (!IsGateOp(g.op)) {
     throw InputError("gate '" + g.name + "'", "op", "'" + g.op + "' is not <=, <, >= or >");
@@ -103,15 +121,16 @@ std::vector<GateResult> EvaluateGates(const std::vector<Gate>& gates,
     if (it == summaries.end()) {
       throw InputError("gate '" + g.name + "'", "method", "method '" + g.method + "' was not run");
     }
-    out.push_back(JudgeGate(g, it->second));
+    const auto ref = g.speedup_vs.empty() ? summaries.end() : summaries.find(g.speedup_vs);
+    out.push_back(JudgeGate(g, it->second, ref == summaries.end() ? nullptr : &ref->second));
   }
   return out;
 }
 
 std::string GateLine(const GateResult& r) {
   const Gate& g = r.gate;
-  std::string line =
-      std::string(r.passed ? "pass " : "FAIL ") + g.name + ": " + g.method + " " + g.metric + " = ";
+  std::string line = std::string(r.passed ? "pass " : "FAIL ") + g.name + ": " + g.method + " " +
+                     g.metric + (g.speedup_vs.empty() ? "" : " vs " + g.speedup_vs) + " = ";
   char number[64];
   if (std::isnan(r.value)) {
     line += "none";

@@ -15,9 +15,14 @@ namespace cylpose::reports {
 struct Gate {
   std::string name;
   std::string method;
-  std::string metric;  // e.g. "q1.mae_deg", "all.std_deg", "frames_per_second"
+  std::string metric;  // e.g. "q1.mae_deg", "all.std_deg", "frames_per_second", "speedup"
   std::string op;      // "<=", "<", ">=", ">"
   double threshold{0};
+  // With metric "speedup": the method timed against, in the same run on the same frames (e.g.
+  // "proposed/pcl_reference"). The value is its ms_per_frame_median over `method`'s: both are
+  // timed frame by frame on the same worker, so a machine that slows down slows both, and the
+  // ratio holds where an absolute frames/s floor on a shared machine does not.
+  std::string speedup_vs;
 
   bool operator==(const Gate&) const = default;
 };
@@ -31,7 +36,7 @@ struct GateResult {
 
 // Whether `metric` names a metric of a method of `num_joints` joints: "q1.<key>" ..
 // "q<num_joints>.<key>", "all.<key>", "wrist.<key>" (six joints), "frames_per_second",
-// "ms_per_frame_median"; keys as in summary.json.
+// "ms_per_frame_median", "speedup" (with a Gate::speedup_vs); keys as in summary.json.
 bool IsMetric(const std::string& metric, int num_joints);
 // What IsMetric accepts, for messages.
 std::string MetricsHelp();
@@ -39,11 +44,13 @@ std::string MetricsHelp();
 bool IsGateOp(const std::string& op);
 
 // The metric's value (NaN over nothing) and how many estimates it is over; InputError naming
-// the gate for an unknown metric.
-GateResult JudgeGate(const Gate& gate, const MethodSummary& summary);
+// the gate for an unknown metric, or a speedup without its reference (`reference`: the summary
+// of gate.speedup_vs).
+GateResult JudgeGate(const Gate& gate, const MethodSummary& summary,
+                     const MethodSummary* reference = nullptr);
 
-// Each gate judged on its method's summary; InputError naming the gate when its method did not
-// run or its metric is unknown.
+// Each gate judged on its method's summary; InputError naming the gate when its method (or the
+// method of its speedup_vs) did not run or its metric is unknown.
 std::vector<GateResult> EvaluateGates(const std::vector<Gate>& gates,
                                       const std::map<std::string, MethodSummary>& summaries);
 

@@ -125,6 +125,7 @@ std::string SummaryJson(const std::string& scenario, int frames,
     j["name"] = r.gate.name;
     j["metric"] = r.gate.metric;
     j["method"] = r.gate.method;
+    if (!r.gate.speedup_vs.empty()) j["speedup_vs"] = r.gate.speedup_vs;
     j["op"] = r.gate.op;
     j["threshold"] = r.gate.threshold;
     j["value"] = Number(r.value);

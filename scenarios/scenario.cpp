@@ -495,7 +495,7 @@ std::vector<ReadGate> ReadGates(const Reader& r, const YAML::Node& node) {
   for (size_t i = 0; i < node.size(); ++i) {
     const std::string field = "gates[" + std::to_string(i) + "]";
     const YAML::Node& g = node[i];
-    r.RequireMap(g, field, {"name", "method", "metric", "op", "threshold"});
+    r.RequireMap(g, field, {"name", "method", "metric", "op", "threshold", "speedup_vs"});
     for (const char* key : {"name", "method", "metric", "op", "threshold"}) {
       if (!g[key]) r.Fail(g, field + "." + key, "missing");
     }
@@ -503,12 +503,19 @@ std::vector<ReadGate> ReadGates(const Reader& r, const YAML::Node& node) {
     gate.name = r.String(g["name"], field + ".name");
     gate.method = r.String(g["method"], field + ".method");
     const estimator::Method method =
-        estimator::ParseMethod(gate.method, r.Where(g["method"]), field + ".method");
+        estimator::ParseMethodSpec(gate.method, r.Where(g["method"]), field + ".method").method;
     gate.metric = r.String(g["metric"], field + ".metric");
     if (!reports::IsMetric(gate.metric, estimator::NumJoints(method))) {
       r.Fail(g["metric"], field + ".metric",
              "unknown metric '" + gate.metric + "' for " + gate.method + " (" +
                  reports::MetricsHelp() + ")");
+    }
+    if (g["speedup_vs"]) {
+      gate.speedup_vs = r.String(g["speedup_vs"], field + ".speedup_vs");
+      estimator::ParseMethodSpec(gate.speedup_vs, r.Where(g["speedup_vs"]), field + ".speedup_vs");
+    }
+    if ((gate.metric == "speedup") != !gate.speedup_vs.empty()) {
+      r.Fail(g, field + ".speedup_vs", "goes with metric speedup, and speedup with it");
     }
     gate.op = r.String(g["op"], field + ".op");
     if (!reports::IsGateOp(gate.op)) {
@@ -592,7 +599,7 @@ void ApplyFile(const fs::path& path, int depth, Scenario* s, std::vector<ReadGat
     for (size_t i = 0; i < m.size(); ++i) {
       const std::string field = "methods[" + std::to_string(i) + "]";
       const std::string name = r.String(m[i], field);
-      estimator::ParseMethod(name, r.Where(m[i]), field);
+      estimator::ParseMethodSpec(name, r.Where(m[i]), field);
       s->methods.push_back(name);
     }
   }
@@ -621,6 +628,12 @@ Scenario LoadScenario(const fs::path& path) {
     if (std::find(s.methods.begin(), s.methods.end(), g.gate.method) == s.methods.end()) {
       throw InputError(g.where, "gates",
                        "gate '" + g.gate.name + "' names method '" + g.gate.method +
+                           "', which the scenario does not run (methods)");
+    }
+    if (!g.gate.speedup_vs.empty() &&
+        std::find(s.methods.begin(), s.methods.end(), g.gate.speedup_vs) == s.methods.end()) {
+      throw InputError(g.where, "gates",
+                       "gate '" + g.gate.name + "' is timed against '" + g.gate.speedup_vs +
                            "', which the scenario does not run (methods)");
     }
     s.gates.push_back(g.gate);

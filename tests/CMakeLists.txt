@@ -57,3 +57,35 @@ add_test(NAME fuzz_mesh_regressions
 add_test(NAME fuzz_dataset_regressions
          COMMAND fuzz_dataset_replay ${PROJECT_SOURCE_DIR}/tests/fuzz_regressions/fuzz_dataset
                  ${PROJECT_SOURCE_DIR}/fuzz/seeds/dataset)
+
+# The CMake package: install into a fresh prefix, build and run examples/own_estimator against it
+# (with the Python module's build: the installed package holds it; the sanitizer builds have
+# neither, and their libraries would need the sanitizers' link flags downstream).
+if(CYLPOSE_PYTHON)
+  add_test(NAME install_and_build_example
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
+                   -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK=${CMAKE_BINARY_DIR}/install_example
+                   -DPYTHON=${CYLPOSE_PYTHON_EXECUTABLE}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/install_example.cmake)
+endif()
+
+# The Python module (python/): unittest, with the module from this build.
+if(CYLPOSE_PYTHON)
+  add_test(NAME python_module
+           COMMAND ${CYLPOSE_PYTHON_EXECUTABLE} -m unittest discover -s
+                   ${CMAKE_CURRENT_SOURCE_DIR}/python -p "test_*.py" -v)
+  set_tests_properties(python_module PROPERTIES ENVIRONMENT
+                       "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CYLPOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  # The README's Python example, as written, with the python3 a user's PATH gives.
+  add_test(NAME python_readme_example
+           COMMAND /usr/bin/env python3 ${PROJECT_SOURCE_DIR}/examples/python/score_my_estimator.py
+                   ${CMAKE_BINARY_DIR}/python_readme_example)
+  set_tests_properties(python_readme_example PROPERTIES ENVIRONMENT
+                       "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
+endif()
+
+# The relative speed gate on the smoke frames (scenarios/smoke_speed.yaml): exit 1 fails it.
+add_test(NAME smoke_speed_gate
+         COMMAND cylpose evaluate ${PROJECT_SOURCE_DIR}/scenarios/smoke_speed.yaml
+                 --out ${CMAKE_BINARY_DIR}/smoke_speed_gate
+                 --junit ${CMAKE_BINARY_DIR}/smoke_speed_gate/junit.xml)

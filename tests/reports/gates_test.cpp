@@ -19,17 +19,17 @@ TEST(Gates, CompareTheNamedMetricAndRejectUnknownOnes) {
   MethodResults r;
   r.Add({0, 0, 0}, testing::PaperEstimate(1, 0, 0, 10));
   const std::map<std::string, MethodSummary> s = {{"proposed", Summarize(r)}};
-  const auto results = EvaluateGates({{"tight", "proposed", "q1.mae_deg", "<", 0.5},
-                                      {"loose", "proposed", "all.max_abs_deg", "<=", 1},
-                                      {"speed", "proposed", "frames_per_second", ">=", 50}},
+  const auto results = EvaluateGates({{"tight", "proposed", "q1.mae_deg", "<", 0.5, {}},
+                                      {"loose", "proposed", "all.max_abs_deg", "<=", 1, {}},
+                                      {"speed", "proposed", "frames_per_second", ">=", 50, {}}},
                                      s);
   ASSERT_EQ(results.size(), 3u);
   EXPECT_FALSE(results[0].passed);
   EXPECT_DOUBLE_EQ(results[0].value, 1.0);
   EXPECT_TRUE(results[1].passed);
   EXPECT_TRUE(results[2].passed);  // 100 frames/s
-  EXPECT_THROW(EvaluateGates({{"g", "proposed", "q4.mae_deg", "<", 1}}, s), InputError);
-  EXPECT_THROW(EvaluateGates({{"g", "original", "q1.mae_deg", "<", 1}}, s), InputError);
+  EXPECT_THROW(EvaluateGates({{"g", "proposed", "q4.mae_deg", "<", 1, {}}}, s), InputError);
+  EXPECT_THROW(EvaluateGates({{"g", "original", "q1.mae_deg", "<", 1, {}}}, s), InputError);
 }
 
 // Each comparison at, just below and just above its threshold: a strict comparison read as a
@@ -47,7 +47,7 @@ TEST(Gates, EachComparisonAtItsThresholdAndBesideIt) {
   for (const auto& [op, verdicts] : expected) {
     const double thresholds[3] = {1 - 1e-9, 1, 1 + 1e-9};
     for (int k = 0; k < 3; ++k) {
-      const auto result = EvaluateGates({{"g", "m", "q1.mae_deg", op, thresholds[k]}}, s);
+      const auto result = EvaluateGates({{"g", "m", "q1.mae_deg", op, thresholds[k], {}}}, s);
       EXPECT_DOUBLE_EQ(result[0].value, 1.0);
       EXPECT_EQ(result[0].passed, verdicts[k]) << "1 " << op << " " << thresholds[k];
     }
@@ -60,7 +60,7 @@ TEST(Gates, AStatisticOverNothingFailsWhicheverWayItPoints) {
   const std::map<std::string, MethodSummary> s = {{"m", testing::BlindSummary(4)}};
   for (const char* op : {"<=", "<", ">=", ">"}) {
     for (const char* metric : {"all.mae_deg", "q2.std_deg", "q1.p95_abs_deg", "all.mean_deg"}) {
-      const auto r = EvaluateGates({{"g", "m", metric, op, 0.5}}, s);
+      const auto r = EvaluateGates({{"g", "m", metric, op, 0.5, {}}}, s);
       EXPECT_FALSE(r[0].passed) << metric << " " << op;
       EXPECT_TRUE(std::isnan(r[0].value));
       EXPECT_EQ(r[0].scored, 0);
@@ -69,7 +69,7 @@ TEST(Gates, AStatisticOverNothingFailsWhicheverWayItPoints) {
     }
   }
   // Speed over no frame: no number either.
-  EXPECT_FALSE(EvaluateGates({{"g", "m", "frames_per_second", ">=", 0}},
+  EXPECT_FALSE(EvaluateGates({{"g", "m", "frames_per_second", ">=", 0, {}}},
                              {{"m", Summarize(MethodResults{})}})[0]
                    .passed);
 }
@@ -78,9 +78,9 @@ TEST(Gates, AStatisticOverNothingFailsWhicheverWayItPoints) {
 // "over_5_deg <= 0" passes but says that it counted no estimate.
 TEST(Gates, ACountOverNothingIsZeroAndSaysHowManyItCounted) {
   const std::map<std::string, MethodSummary> s = {{"m", testing::BlindSummary(4)}};
-  const auto r = EvaluateGates({{"gross", "m", "all.over_5_deg", "<=", 0},
-                                {"coverage", "m", "all.unmeasurable", "<=", 0},
-                                {"some", "m", "all.measured", ">", 0}},
+  const auto r = EvaluateGates({{"gross", "m", "all.over_5_deg", "<=", 0, {}},
+                                {"coverage", "m", "all.unmeasurable", "<=", 0, {}},
+                                {"some", "m", "all.measured", ">", 0, {}}},
                                s);
   EXPECT_TRUE(r[0].passed);
   EXPECT_EQ(r[0].value, 0);

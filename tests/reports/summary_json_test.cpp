@@ -47,7 +47,7 @@ TEST(SummaryJson, HasTheContractsKeysAndTheComparison) {
 TEST(SummaryJson, AStatisticOverNothingIsNull) {
   const std::map<std::string, MethodSummary> s = {{"original", testing::BlindSummary(2)},
                                                   {"proposed", testing::BlindSummary(2)}};
-  const auto gates = EvaluateGates({{"g", "proposed", "all.mae_deg", "<=", 1}}, s);
+  const auto gates = EvaluateGates({{"g", "proposed", "all.mae_deg", "<=", 1, {}}}, s);
   const auto j = nlohmann::json::parse(SummaryJson("x", 2, s, gates));
   const auto& all = j["methods"]["proposed"]["all"];
   for (const char* k : {"mean_deg", "mae_deg", "std_deg", "rmse_deg", "max_abs_deg", "p95_abs_deg"})

@@ -78,6 +78,21 @@ inline std::vector<BadScenario> BadScenarios() {
       {std::string(kOnePosture) +
            "gates: [{name: g, method: magic, metric: q1.mae_deg, op: '<', threshold: 1}]\n",
        "s.yaml:3: gates[0].method: unknown method 'magic'"},
+      // A relative speed gate needs its reference, run in the same scenario.
+      {std::string(kOnePosture) +
+           "gates: [{name: g, method: proposed, metric: speedup, op: '>', threshold: 1}]\n",
+       "s.yaml:3: gates[0].speedup_vs: goes with metric speedup, and speedup with it"},
+      {std::string(kOnePosture) +
+           "gates: [{name: g, method: proposed, metric: speedup, speedup_vs: original/slow, "
+           "op: '>', threshold: 1}]\n",
+       "gates[0].speedup_vs: unknown implementation 'slow'"},
+      {std::string(kOnePosture) +
+           "methods: [proposed]\ngates: [{name: g, method: proposed, metric: speedup, "
+           "speedup_vs: proposed/pcl_reference, op: '>', threshold: 1}]\n",
+       "s.yaml:4: gates: gate 'g' is timed against 'proposed/pcl_reference', which the scenario "
+       "does not run"},
+      {std::string(kOnePosture) + "methods: [proposed/fastest]\n",
+       "s.yaml:3: methods[0]: unknown implementation 'fastest'"},
       {std::string(kOnePosture) + "scene: {operator: {height_m: 1.8}}\n",
        "scene.operator.path: needs a list"},
       {std::string(kOnePosture) + "scene: {occluders: [{kind: crate, position_m: [0, 0, 0]}]}\n",
