@@ -75,7 +75,7 @@ if(CYLPOSE_PYTHON)
            COMMAND ${CYLPOSE_PYTHON_EXECUTABLE} -m unittest discover -s
                    ${CMAKE_CURRENT_SOURCE_DIR}/python -p "test_*.py" -v)
   set_tests_properties(python_module PROPERTIES ENVIRONMENT
-                       "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CYLPOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+                       "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CYLPOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR};CYLPOSE_BINARY=$<TARGET_FILE:cylpose>")
   # The README's Python example, as written, with the python3 a user's PATH gives.
   add_test(NAME python_readme_example
            COMMAND /usr/bin/env python3 ${PROJECT_SOURCE_DIR}/examples/python/score_my_estimator.py

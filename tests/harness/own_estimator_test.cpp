@@ -132,19 +132,22 @@ TEST(OwnEstimator, NaNIsUnmeasurableAndDefectsNameTheEstimatorAndTheFrame) {
 }
 
 // The relative speed gate: a method timed against another on the same frames of the same run.
-// The slowed estimator does three times the work of the one it is compared with: its speedup is
-// about 1/3 whatever the machine's load, the copy's about 1. 0.7 sits between them with a margin
-// of 2x on either side, wider than the 30 % swings of this shared machine between minutes (both
-// are timed frame by frame on the same worker, so a swing slows both alike).
+// The slowed estimator does four times the work of the one it is compared with: its speedup is
+// about 1/4 whatever the machine's load, the copy's about 1 (a little more: it runs after
+// proposed on the same frame, in warm caches). Measured over ten runs beside a two-thread build
+// on this 2-core machine: copy 0.97 to 1.53, slowed 0.22 to 0.35 (both are timed frame by frame
+// on the same worker, so a load that slows one slows the other). A threshold of 0.6 leaves a
+// margin of 1.6x on either side. Only the verdicts are asserted: the ratios themselves are
+// timings, reported as test properties (--gtest_output=xml).
 TEST(SpeedupGate, FailsOnAnEstimatorSlowedOnPurposeAndPassesOnItsCopy) {
   const fs::path dir = testing::TestDir();
   EvaluateOptions o;
   o.out_dir = dir / "out";
-  o.max_frames = 12;
+  o.max_frames = 16;
   o.methods = {"proposed"};
-  o.own = {ProposedAsOwn("copy"), ProposedAsOwn("slowed", 3)};
+  o.own = {ProposedAsOwn("copy"), ProposedAsOwn("slowed", 4)};
   for (const char* m : {"copy", "slowed"}) {
-    o.gates.push_back({std::string(m) + " speed", m, "speedup", ">=", 0.7, "proposed"});
+    o.gates.push_back({std::string(m) + " speed", m, "speedup", ">=", 0.6, "proposed"});
   }
   const EvaluateOutcome out = Evaluate(scenarios::LoadScenario(kSmoke), o);
   std::map<std::string, reports::GateResult> gates;
@@ -155,8 +158,6 @@ TEST(SpeedupGate, FailsOnAnEstimatorSlowedOnPurposeAndPassesOnItsCopy) {
   RecordProperty("slowed_speedup", std::to_string(gates["slowed speed"].value));
   EXPECT_TRUE(gates["copy speed"].passed) << gates["copy speed"].value;
   EXPECT_FALSE(gates["slowed speed"].passed) << gates["slowed speed"].value;
-  EXPECT_NEAR(gates["copy speed"].value, 1.0, 0.3);  // the same work: 1 within the swings
-  EXPECT_NEAR(gates["slowed speed"].value, 1.0 / 3, 0.15);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 import json
 import math
 import os
+import subprocess
 import tempfile
 import unittest
 
@@ -161,6 +162,11 @@ class EvaluateTest(unittest.TestCase):
         with self.assertRaises(cylpose.InputError) as e2:
             cylpose.evaluate("/no/such/scenario.yaml", out=self.dir, estimator=lambda o: None)
         self.assertEqual(str(e.exception), str(e2.exception))
+        # The very line `cylpose evaluate` prints before it exits with 2.
+        cli = subprocess.run([os.environ["CYLPOSE_BINARY"], "evaluate", "/no/such/scenario.yaml",
+                              "--out", self.dir], capture_output=True, text=True)
+        self.assertEqual(cli.returncode, 2)
+        self.assertEqual(cli.stderr, str(e.exception) + "\n")
 
     def test_version_names_the_commit(self):
         self.assertRegex(cylpose.__version__, r"^\d+\.\d+\.\d+$")
