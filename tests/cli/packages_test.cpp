@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/files.h"
 #include "tests/support/command.h"
 #include "tests/support/temp_dir.h"
 
@@ -21,12 +22,7 @@ using testing::TestDir;
 
 const std::string kSmoke = std::string(CYLPOSE_SOURCE_DIR) + "/scenarios/smoke.yaml";
 
-std::string Read(const fs::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  std::ostringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
+std::string Read(const fs::path& path) { return ReadFileBytes(path); }
 
 // The variables of one array task, set for the commands this test runs; all unset after.
 class ArrayTask {

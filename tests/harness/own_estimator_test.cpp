@@ -60,13 +60,18 @@ std::string ErrorOf(const scenarios::Scenario& s, const EvaluateOptions& o) {
   return "no error";
 }
 
-TEST(OwnEstimator, IsScoredExactlyAsTheBuiltInMethodItWraps) {
-  const fs::path dir = testing::TestDir();
+// The first `frames` smoke frames into a fresh folder: proposed, then the own estimators.
+EvaluateOptions BesideProposed(int frames, std::vector<OwnEstimator> own) {
   EvaluateOptions o;
-  o.out_dir = dir / "out";
-  o.max_frames = 4;
+  o.out_dir = testing::TestDir() / "out";
+  o.max_frames = frames;
   o.methods = {"proposed"};
-  o.own = {ProposedAsOwn("mine")};
+  o.own = std::move(own);
+  return o;
+}
+
+TEST(OwnEstimator, IsScoredExactlyAsTheBuiltInMethodItWraps) {
+  const EvaluateOptions o = BesideProposed(4, {ProposedAsOwn("mine")});
   const EvaluateOutcome out = Evaluate(scenarios::LoadScenario(kSmoke), o);
   ASSERT_EQ(out.result.summaries.count("mine"), 1u);
   const reports::MethodSummary &a = out.result.summaries.at("proposed"),
@@ -140,12 +145,7 @@ TEST(OwnEstimator, NaNIsUnmeasurableAndDefectsNameTheEstimatorAndTheFrame) {
 // margin of 1.6x on either side. Only the verdicts are asserted: the ratios themselves are
 // timings, reported as test properties (--gtest_output=xml).
 TEST(SpeedupGate, FailsOnAnEstimatorSlowedOnPurposeAndPassesOnItsCopy) {
-  const fs::path dir = testing::TestDir();
-  EvaluateOptions o;
-  o.out_dir = dir / "out";
-  o.max_frames = 16;
-  o.methods = {"proposed"};
-  o.own = {ProposedAsOwn("copy"), ProposedAsOwn("slowed", 4)};
+  EvaluateOptions o = BesideProposed(16, {ProposedAsOwn("copy"), ProposedAsOwn("slowed", 4)});
   for (const char* m : {"copy", "slowed"}) {
     o.gates.push_back({std::string(m) + " speed", m, "speedup", ">=", 0.6, "proposed"});
   }
