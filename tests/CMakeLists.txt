@@ -84,8 +84,12 @@ if(CYLPOSE_PYTHON)
                        "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
 endif()
 
-# The relative speed gate on the smoke frames (scenarios/smoke_speed.yaml): exit 1 fails it.
-add_test(NAME smoke_speed_gate
-         COMMAND cylpose evaluate ${PROJECT_SOURCE_DIR}/scenarios/smoke_speed.yaml
-                 --out ${CMAKE_BINARY_DIR}/smoke_speed_gate
-                 --junit ${CMAKE_BINARY_DIR}/smoke_speed_gate/junit.xml)
+# The relative speed gate on the smoke frames (scenarios/smoke_speed.yaml): exit 1 fails it. Not
+# under the sanitizers: they slow our code several times and PCL's (uninstrumented) not at all,
+# so the ratio measures the instrumentation (2.3x under ASan against 16.9x in Release).
+if(NOT CYLPOSE_SANITIZE)
+  add_test(NAME smoke_speed_gate
+           COMMAND cylpose evaluate ${PROJECT_SOURCE_DIR}/scenarios/smoke_speed.yaml
+                   --out ${CMAKE_BINARY_DIR}/smoke_speed_gate
+                   --junit ${CMAKE_BINARY_DIR}/smoke_speed_gate/junit.xml)
+endif()
