@@ -30,6 +30,41 @@ double UnitToNs(const std::string& unit, const std::string& where) {
   throw InputError(where, "time_unit", "'" + unit + "' is not ns, us, ms or s");
 }
 
+// Google Benchmark writes a NaN or infinite counter as a bare NaN, nan, inf or Infinity (its
+// coefficient-of-variation aggregate of a zero counter is one), which Python's json reads and
+// strict JSON does not: outside strings, those words (and a '-' before them) become null.
+std::string WithoutNonFiniteLiterals(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      out += c;
+      if (c == '\\' && i + 1 < text.size()) {
+        out += text[++i];
+      } else if (c == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    if (c == '"') in_string = true;
+    const size_t start = c == '-' ? i + 1 : i;
+    bool replaced = false;
+    for (const char* word : {"NaN", "nan", "Infinity", "inf"}) {
+      const size_t n = std::char_traits<char>::length(word);
+      if (text.compare(start, n, word) == 0) {
+        out += "null";
+        i = start + n - 1;
+        replaced = true;
+        break;
+      }
+    }
+    if (!replaced) out += c;
+  }
+  return out;
+}
+
 // The iterations (not the aggregates) of every benchmark, grouped by run name.
 BenchFile Read(const std::filesystem::path& path, bool cpu_time) {
   const std::string where = path.string();
@@ -37,7 +72,7 @@ BenchFile Read(const std::filesystem::path& path, bool cpu_time) {
   if (text.empty()) throw InputError(where, "", "missing, empty or unreadable");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(text);
+    j = nlohmann::json::parse(WithoutNonFiniteLiterals(text));
   } catch (const nlohmann::json::exception& e) {
     throw InputError(where, "", std::string("not JSON: ") + e.what());
   }

@@ -108,6 +108,27 @@ TEST(BenchCompare, NoiseIsNotARegression) {
   EXPECT_FALSE(c.regressed());
 }
 
+// Google Benchmark's own output holds bare NaN for a counter's coefficient of variation (seen in
+// BM_Estimate's cv aggregate): read as Python's json reads it, strings left alone.
+TEST(BenchCompare, ReadsGoogleBenchmarksNaNCounters) {
+  const fs::path dir = testing::TestDir();
+  std::string runs;
+  for (int i = 0; i < 5; ++i) {
+    runs += "{\"name\": \"BM_nan\", \"run_type\": \"iteration\", \"real_time\": " +
+            std::to_string(10 + i) +
+            ", \"cpu_time\": 1, \"time_unit\": \"ms\", "
+            "\"crop_ms\": NaN, \"x\": -Infinity, \"label\": \"a \\\"NaN\\\" label\"},";
+  }
+  std::ofstream(dir / "a.json") << "{\"benchmarks\": [" << runs
+                                << "{\"name\": \"BM_nan_cv\", \"run_name\": \"BM_nan\", "
+                                   "\"run_type\": \"aggregate\", \"crop_ms\": nan}]}";
+  const BenchComparison c = CompareBenchmarks(dir / "a.json", dir / "a.json", {});
+  ASSERT_EQ(c.changes.size(), 1u);
+  EXPECT_EQ(c.changes[0].name, "BM_nan");
+  EXPECT_EQ(c.changes[0].old_median_ns, 12e6);
+  EXPECT_FALSE(c.regressed());
+}
+
 TEST(BenchCompare, UnreadableInputOrTooFewRepetitionsNameTheFile) {
   const fs::path dir = testing::TestDir();
   const fs::path good = BenchJson(dir / "good.json", {{"BM_A", Around(10, 0.02)}});
