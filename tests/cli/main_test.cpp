@@ -357,7 +357,8 @@ TEST(Cli, PrintsItsVersionAndEachSubcommandsHelp) {
   CommandResult r = Cylpose("--version > " + out, dir);
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_EQ(ReadFile(out).rfind("cylpose ", 0), 0u) << ReadFile(out);
-  for (const char* sub : {"render", "estimate", "score", "evaluate", "merge", "reproduce"}) {
+  for (const char* sub : {"render", "estimate", "score", "evaluate", "merge", "reproduce",
+                          "calibrate", "bench-compare"}) {
     r = Cylpose(std::string(sub) + " --help > " + out, dir);
     EXPECT_EQ(r.exit_code, 0) << sub;
     EXPECT_THAT(ReadFile(out), HasSubstr("Usage:")) << sub;
