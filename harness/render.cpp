@@ -1,6 +1,11 @@
 #include "harness/render.h"
 
+#include <condition_variable>
+#include <exception>
 #include <iostream>
+#include <mutex>
+#include <thread>
+#include <vector>
 
 #include "core/files.h"
 #include "harness/interrupt.h"
@@ -12,6 +17,90 @@
 #include "simulator/dataset_writer.h"
 
 namespace cylpose::harness {
+namespace {
+
+// Frames written on a thread of their own while the next is rendered: two frame buffers, one
+// being filled by the renderer while the writer encodes and writes the other (PCD compression and
+// PNG deflate are most of a frame's time on disk and run on one core). The bytes are the
+// writer's, whatever the overlap: frames are written whole, in the order handed over.
+class OverlappedWriter {
+ public:
+  explicit OverlappedWriter(simulator::DatasetWriter* writer)
+      : writer_(writer), thread_([this] { Run(); }) {}
+  // After a failure elsewhere (a render that threw): writes what was handed over, throws nothing.
+  ~OverlappedWriter() { Stop(); }
+
+  // A buffer free to render into: waits until the writer has let go of it. Rethrows the
+  // writer's failure (a disk that is full, a folder gone).
+  simulator::RenderedFrame* Free() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return failure_ || busy_[next_] == false; });
+    if (failure_) std::rethrow_exception(failure_);
+    return &frames_[next_];
+  }
+  // Hands the buffer Free() gave over to the writer.
+  void Submit() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      busy_[next_] = true;
+      queue_.push_back(next_);
+      next_ = 1 - next_;
+    }
+    changed_.notify_all();
+  }
+  // Waits for every submitted frame to be written and stops the thread; rethrows its failure.
+  void Finish() {
+    Stop();
+    if (failure_) std::rethrow_exception(failure_);
+  }
+
+ private:
+  void Stop() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    changed_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+
+  void Run() {
+    for (;;) {
+      int slot;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [&] { return done_ || !queue_.empty(); });
+        if (queue_.empty() || failure_) return;
+        slot = queue_.front();
+        queue_.erase(queue_.begin());
+      }
+      try {
+        writer_->Write(frames_[slot]);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        failure_ = std::current_exception();
+      }
+      {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        busy_[slot] = false;
+      }
+      changed_.notify_all();
+    }
+  }
+
+  simulator::DatasetWriter* writer_;
+  simulator::RenderedFrame frames_[2];
+  bool busy_[2]{false, false};
+  int next_{0};
+  std::vector<int> queue_;
+  bool done_{false};
+  std::exception_ptr failure_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::thread thread_;  // last: starts once the rest is constructed
+};
+
+}  // namespace
 
 RunStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions& options) {
   const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
@@ -29,14 +118,23 @@ RunStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions
                                                  : simulator::DatasetWriter::Mode::kNew,
                                   &sim.true_rig());
   if (!plan.empty()) WriteFileAtomically(options.out_dir / "occlusion.json", plan.Json());
-  const Progress progress(status.total);
-  simulator::RenderedFrame frame;
+  // Which frames are left, decided before the writer thread starts changing what is finished.
+  std::vector<int> todo;
   for (int f = 0; f < status.total; ++f) {
-    progress.Update(f);
-    if (writer.Finished(f)) continue;
-    if (InterruptSignal() != 0) break;
-    sim.Render(f, scenario.postures_rad[f], plan.OccludersAt(f), &frame);
-    writer.Write(frame);
+    if (!writer.Finished(f)) todo.push_back(f);
+  }
+  const int already = status.total - static_cast<int>(todo.size());
+  const Progress progress(status.total);
+  {
+    OverlappedWriter overlapped(&writer);
+    for (size_t k = 0; k < todo.size(); ++k) {
+      progress.Update(already + static_cast<int>(k));
+      if (InterruptSignal() != 0) break;
+      const int f = todo[k];
+      sim.Render(f, scenario.postures_rad[f], plan.OccludersAt(f), overlapped.Free());
+      overlapped.Submit();
+    }
+    overlapped.Finish();
   }
   status.interrupted_by = InterruptSignal();
   status.done = writer.finished_count();
