@@ -1,9 +1,12 @@
 #include "simulator/dataset_writer.h"
 
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
@@ -168,7 +171,9 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
   const fs::path temp_dir = final_dir.string() + ".tmp";
   fs::remove_all(temp_dir);
   fs::create_directories(temp_dir);
-  for (size_t v = 0; v < frame.observation.views.size(); ++v) {
+  // One view's four files. The views are encoded at once, each on a thread (PCD compression and
+  // PNG deflate run on one core each); every file's bytes are the same whatever the order.
+  const auto write_view = [&](size_t v) {
     const View& view = frame.observation.views[v];
     const int W = view.intrinsics.width_px, H = view.intrinsics.height_px;
     const std::string& camera = view.camera_name;
@@ -186,6 +191,27 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
     if (!cv::imwrite(depth_png.string(), depth)) WriteFailed(depth_png);
     if (!cv::imwrite(rgb_png.string(), bgr)) WriteFailed(rgb_png);
     if (!cv::imwrite(label_png.string(), label)) WriteFailed(label_png);
+  };
+  const size_t num_views = frame.observation.views.size();
+  std::vector<std::exception_ptr> failures(num_views);
+  std::vector<std::thread> others;
+  for (size_t v = 1; v < num_views; ++v) {
+    others.emplace_back([&, v] {
+      try {
+        write_view(v);
+      } catch (...) {
+        failures[v] = std::current_exception();
+      }
+    });
+  }
+  try {
+    if (num_views > 0) write_view(0);
+  } catch (...) {
+    failures[0] = std::current_exception();
+  }
+  for (std::thread& t : others) t.join();
+  for (const std::exception_ptr& failure : failures) {
+    if (failure) std::rethrow_exception(failure);
   }
   fs::remove_all(final_dir);
   fs::rename(temp_dir, final_dir);
