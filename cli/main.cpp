@@ -78,6 +78,16 @@ int Finish(const harness::RunStatus& status) {
   return ExitInterrupted(status.interrupted_by);
 }
 
+// A finished render: what it wrote, on stdout (stderr stays quiet off a terminal).
+int Finish(const harness::RenderStatus& status) {
+  if (status.interrupted_by == 0 && status.written > 0) {
+    std::printf("rendered %d frames in %.2f s (%.1f frames/s), %.3f MB a frame\n", status.written,
+                status.seconds, status.written / status.seconds,
+                1e-6 * static_cast<double>(status.bytes) / status.written);
+  }
+  return Finish(static_cast<const harness::RunStatus&>(status));
+}
+
 int Finish(const harness::EstimateOutcome& outcome) {
   if (!outcome.tracked_rotation_deg.empty()) {
     std::string line = "tracked rig after the last frame, relative to cameras.json:";

@@ -1,5 +1,6 @@
 #include "harness/render.h"
 
+#include <chrono>
 #include <condition_variable>
 #include <exception>
 #include <iostream>
@@ -102,10 +103,10 @@ class OverlappedWriter {
 
 }  // namespace
 
-RunStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions& options) {
+RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions& options) {
   const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
   simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, options.threads));
-  RunStatus status;
+  RenderStatus status;
   status.total = FramesToRun(scenario, options.max_frames);
   InstallInterruptHandlers();
   // Before anything is written: a band out of reach is bad input.
@@ -125,6 +126,7 @@ RunStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions
   }
   const int already = status.total - static_cast<int>(todo.size());
   const Progress progress(status.total);
+  const auto start = std::chrono::steady_clock::now();
   {
     OverlappedWriter overlapped(&writer);
     for (size_t k = 0; k < todo.size(); ++k) {
@@ -136,6 +138,9 @@ RunStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions
     }
     overlapped.Finish();
   }
+  status.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  status.written = writer.finished_count() - already;
+  status.bytes = writer.bytes_written();
   status.interrupted_by = InterruptSignal();
   status.done = writer.finished_count();
   if (status.interrupted_by == 0) progress.Update(status.total);

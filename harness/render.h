@@ -1,6 +1,7 @@
 #pragma once
 // `cylpose render`: a scenario's frames rendered into a dataset directory (DESIGN.md section 5).
 
+#include <cstdint>
 #include <filesystem>
 
 #include "harness/run_status.h"
@@ -15,8 +16,16 @@ struct RenderOptions {
   bool resume{false};  // keep the finished frames of a dataset in out_dir, render the rest
 };
 
+// What a render wrote in this run (frames a resume kept not counted): the frame folders' bytes
+// and the wall time from the first frame rendered to the last written.
+struct RenderStatus : RunStatus {
+  int written{0};
+  std::uint64_t bytes{0};
+  double seconds{0};
+};
+
 // Renders frame after frame, each written whole (simulator::DatasetWriter); stops between
 // frames when interrupted. InputError for bad options or a dataset that is not this one.
-RunStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions& options);
+RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions& options);
 
 }  // namespace cylpose::harness

@@ -213,6 +213,9 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
   for (const std::exception_ptr& failure : failures) {
     if (failure) std::rethrow_exception(failure);
   }
+  for (const fs::directory_entry& file : fs::directory_iterator(temp_dir)) {
+    bytes_written_ += file.file_size();
+  }
   fs::remove_all(final_dir);
   fs::rename(temp_dir, final_dir);
 

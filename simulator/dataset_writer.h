@@ -12,6 +12,7 @@
 // when it has both its folder and its frames.csv row: a run killed between the two leaves a
 // folder that a resumed run renders again.
 
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -40,6 +41,8 @@ class DatasetWriter {
                 Mode mode = Mode::kNew, const Rig* true_rig = nullptr);
 
   bool Finished(int frame) const { return rows_.count(frame) > 0; }
+  // The bytes of the frame folders this writer wrote (not frames.csv, not frames kept).
+  std::uint64_t bytes_written() const { return bytes_written_; }
   int finished_count() const { return static_cast<int>(rows_.size()); }
 
   // Writes the frame's folder and the updated frames.csv. Not thread-safe.
@@ -60,6 +63,7 @@ class DatasetWriter {
   std::string true_cameras_;  // cameras_true.json's text, empty without one
   int joint_count_;
   std::map<int, std::string> rows_;  // frames.csv rows of the finished frames
+  std::uint64_t bytes_written_{0};
 };
 
 // cameras.json text for a rig (nominal poses).

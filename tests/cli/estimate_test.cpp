@@ -1,5 +1,6 @@
 // `cylpose estimate` end to end: a rendered dataset on disk, the real binary, its CSV.
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -277,13 +278,28 @@ TEST(CliEstimate, BadInputExitsWithCodeTwoAndOneLine) {
 TEST(CliRender, WritesTheScenariosFramesAndRejectsABadScenario) {
   const fs::path dir = TestDir();
   const std::string smoke = std::string(CYLPOSE_SOURCE_DIR) + "/scenarios/smoke.yaml";
-  CommandResult run =
-      Cylpose("render " + smoke + " --out " + (dir / "data").string() + " --frames 3", dir);
+  CommandResult run = Cylpose("render " + smoke + " --out " + (dir / "data").string() +
+                                  " --frames 3 > " + (dir / "out.txt").string(),
+                              dir);
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_TRUE(run.err.empty()) << run.err;  // no progress bar when stderr is not a terminal
   EXPECT_EQ(ReadCsv(dir / "data/frames.csv").size(), 4u);
   EXPECT_TRUE(fs::exists(dir / "data/frames/000002/camera2_depth.png"));
   EXPECT_FALSE(fs::exists(dir / "data/frames/000003"));
+  // The bytes a frame it reports are those of the frame folders on disk (to the printed 1e-3 MB).
+  std::uintmax_t bytes = 0;
+  for (const auto& f : fs::recursive_directory_iterator(dir / "data/frames")) {
+    if (f.is_regular_file()) bytes += f.file_size();
+  }
+  std::ifstream out(dir / "out.txt");
+  std::string line;
+  std::getline(out, line);
+  double mb = 0;
+  ASSERT_EQ(
+      std::sscanf(line.c_str(), "rendered 3 frames in %*f s (%*f frames/s), %lf MB a frame", &mb),
+      1)
+      << line;
+  EXPECT_NEAR(mb, 1e-6 * static_cast<double>(bytes) / 3, 0.0005 + 1e-9);
   std::ofstream(dir / "bad.yaml")
       << "postures:\n  - list: [[0, -90, 0, -90, 0, 0]]\nrig: {sensor: lidar}\n";
   run = Cylpose("render " + (dir / "bad.yaml").string() + " --out " + (dir / "x").string(), dir);
