@@ -44,7 +44,6 @@ class OverlappedWriter {
     {
       const std::lock_guard<std::mutex> lock(mutex_);
       busy_[next_] = true;
-      queue_.push_back(next_);
       next_ = 1 - next_;
     }
     changed_.notify_all();
@@ -66,14 +65,12 @@ class OverlappedWriter {
   }
 
   void Run() {
-    for (;;) {
-      int slot;
+    // The buffers are handed over in turn: the next to write is the one after the last written.
+    for (int slot = 0;; slot = 1 - slot) {
       {
         std::unique_lock<std::mutex> lock(mutex_);
-        changed_.wait(lock, [&] { return done_ || !queue_.empty(); });
-        if (queue_.empty() || failure_) return;
-        slot = queue_.front();
-        queue_.erase(queue_.begin());
+        changed_.wait(lock, [&] { return done_ || busy_[slot]; });
+        if (!busy_[slot] || failure_) return;
       }
       try {
         writer_->Write(frames_[slot]);
@@ -93,7 +90,6 @@ class OverlappedWriter {
   simulator::RenderedFrame frames_[2];
   bool busy_[2]{false, false};
   int next_{0};
-  std::vector<int> queue_;
   bool done_{false};
   std::exception_ptr failure_;
   std::mutex mutex_;

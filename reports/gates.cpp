@@ -82,6 +82,15 @@ std::string MetricsHelp() {
          ">, frames_per_second, ms_per_frame_median, speedup (with speedup_vs)";
 }
 
+std::string SpeedupProblem(const Gate& g) {
+  if ((g.metric == "speedup") == !g.speedup_vs.empty()) return "";
+  return "goes with metric speedup, and speedup with it";
+}
+
+std::string MetricLabel(const Gate& g) {
+  return g.speedup_vs.empty() ? g.metric : g.metric + " vs " + g.speedup_vs;
+}
+
 bool IsGateOp(const std::string& op) { return op == "<=" || op == "<" || op == ">=" || op == ">"; }
 
 GateResult JudgeGate(const Gate& g, const MethodSummary& summary, const MethodSummary* reference) {
@@ -91,9 +100,8 @@ GateResult JudgeGate(const Gate& g, const MethodSummary& summary, const MethodSu
     throw InputError("gate '" + g.name + "'", "metric",
                      "unknown metric '" + g.metric + "' (" + MetricsHelp() + ")");
   }
-  if ((g.metric == "speedup") != !g.speedup_vs.empty()) {
-    throw InputError("gate '" + g.name + "'", "speedup_vs",
-                     "goes with metric speedup, and speedup with it");
+  if (const std::string problem = SpeedupProblem(g); !problem.empty()) {
+    throw InputError("gate '" + g.name + "'", "speedup_vs", problem);
   }
   if (g.metric == "speedup") {
     if (reference == nullptr) {
@@ -130,7 +138,7 @@ std::vector<GateResult> EvaluateGates(const std::vector<Gate>& gates,
 std::string GateLine(const GateResult& r) {
   const Gate& g = r.gate;
   std::string line = std::string(r.passed ? "pass " : "FAIL ") + g.name + ": " + g.method + " " +
-                     g.metric + (g.speedup_vs.empty() ? "" : " vs " + g.speedup_vs) + " = ";
+                     MetricLabel(g) + " = ";
   char number[64];
   if (std::isnan(r.value)) {
     line += "none";

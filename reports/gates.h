@@ -40,6 +40,11 @@ struct GateResult {
 bool IsMetric(const std::string& metric, int num_joints);
 // What IsMetric accepts, for messages.
 std::string MetricsHelp();
+// "" when the gate's metric and speedup_vs go together (metric "speedup" exactly when
+// speedup_vs names a method), else why not.
+std::string SpeedupProblem(const Gate& gate);
+// The metric as a person reads it: "q1.mae_deg", "speedup vs proposed/pcl_reference".
+std::string MetricLabel(const Gate& gate);
 // Whether `op` is one of "<=", "<", ">=", ">".
 bool IsGateOp(const std::string& op);
 

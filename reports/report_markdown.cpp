@@ -143,11 +143,9 @@ std::string ReportMarkdown(const std::string& scenario, int frames,
       } else {
         std::snprintf(value, sizeof value, "%.4g", g.value);
       }
-      std::snprintf(
-          line, sizeof line, "| %s | %s | %s | %s | %s %.4g | %s |\n", g.gate.name.c_str(),
-          g.gate.method.c_str(),
-          (g.gate.metric + (g.gate.speedup_vs.empty() ? "" : " vs " + g.gate.speedup_vs)).c_str(),
-          value, g.gate.op.c_str(), g.gate.threshold, g.passed ? "pass" : "FAIL");
+      std::snprintf(line, sizeof line, "| %s | %s | %s | %s | %s %.4g | %s |\n",
+                    g.gate.name.c_str(), g.gate.method.c_str(), MetricLabel(g.gate).c_str(), value,
+                    g.gate.op.c_str(), g.gate.threshold, g.passed ? "pass" : "FAIL");
       md += line;
     }
     md += "\n";

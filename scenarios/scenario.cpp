@@ -514,8 +514,8 @@ std::vector<ReadGate> ReadGates(const Reader& r, const YAML::Node& node) {
       gate.speedup_vs = r.String(g["speedup_vs"], field + ".speedup_vs");
       estimator::ParseMethodSpec(gate.speedup_vs, r.Where(g["speedup_vs"]), field + ".speedup_vs");
     }
-    if ((gate.metric == "speedup") != !gate.speedup_vs.empty()) {
-      r.Fail(g, field + ".speedup_vs", "goes with metric speedup, and speedup with it");
+    if (const std::string problem = reports::SpeedupProblem(gate); !problem.empty()) {
+      r.Fail(g, field + ".speedup_vs", problem);
     }
     gate.op = r.String(g["op"], field + ".op");
     if (!reports::IsGateOp(gate.op)) {
@@ -624,14 +624,16 @@ Scenario LoadScenario(const fs::path& path) {
   if (s.name.empty()) s.name = path.stem().string();
   if (s.postures_rad.empty()) throw InputError(path.string(), "postures", "no postures given");
   s.rig.Validate(path.string());
+  const auto runs = [&](const std::string& m) {
+    return std::find(s.methods.begin(), s.methods.end(), m) != s.methods.end();
+  };
   for (const ReadGate& g : gates) {
-    if (std::find(s.methods.begin(), s.methods.end(), g.gate.method) == s.methods.end()) {
+    if (!runs(g.gate.method)) {
       throw InputError(g.where, "gates",
                        "gate '" + g.gate.name + "' names method '" + g.gate.method +
                            "', which the scenario does not run (methods)");
     }
-    if (!g.gate.speedup_vs.empty() &&
-        std::find(s.methods.begin(), s.methods.end(), g.gate.speedup_vs) == s.methods.end()) {
+    if (!g.gate.speedup_vs.empty() && !runs(g.gate.speedup_vs)) {
       throw InputError(g.where, "gates",
                        "gate '" + g.gate.name + "' is timed against '" + g.gate.speedup_vs +
                            "', which the scenario does not run (methods)");
