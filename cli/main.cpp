@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 
 #include "core/error.h"
@@ -114,6 +116,7 @@ struct Arguments {
   bool cpu_time{false};
   bool no_camera_refinement{false}, track_cameras{false};
   std::string estimate_out{"estimates.csv"}, score_method{"candidate"};
+  std::string write{"pcd,depth,rgb,label"};
   std::vector<std::string> dirs;
   int frames{0}, threads{2};
   bool resume{false}, skip_bad_frames{false};
@@ -167,6 +170,7 @@ int Run(const std::string& command, const Arguments& a) {
     o.max_frames = a.frames;
     o.threads = a.threads;
     o.resume = a.resume;
+    o.write = a.write;
     return Finish(harness::RenderDataset(scenarios::LoadScenario(a.path), o));
   }
   if (command == "evaluate") {
@@ -217,6 +221,11 @@ int Run(const std::string& command, const Arguments& a) {
 
 int main(int argc, char** argv) {
   using cylpose::Arguments;
+  // glibc gives freed memory at the top of a thread's heap back to the kernel above 128 KiB
+  // free; a frame's encoders (zlib's state, OpenCV's rows) free megabytes every frame, so the
+  // render wrote 100 frames through 2,201 madvise calls and faulted the pages in again (sys
+  // 0.73 s of 5.7 s). Kept up to 256 MiB: 103 calls, peak RSS 184 -> 189 MiB.
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{"cylpose: posture measurement of an articulated manipulator from RGB-D clouds"};
   app.set_version_flag("--version", std::string("cylpose ") + cylpose::Version() + " (commit " +
                                         cylpose::GitCommit() + ")");
@@ -273,6 +282,10 @@ int main(int argc, char** argv) {
   render->add_option("--threads", a.threads, "Threads per frame")->capture_default_str();
   render->add_flag("--resume", a.resume,
                    "Complete the dataset in --out: keep its finished frames, render the rest");
+  render
+      ->add_option("--write", a.write,
+                   "The files each camera's view gets, a comma list of pcd, depth, rgb, label")
+      ->capture_default_str();
 
   CLI::App* evaluate = app.add_subcommand(
       "evaluate",

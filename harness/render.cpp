@@ -104,6 +104,7 @@ RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOpti
   simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, options.threads));
   RenderStatus status;
   status.total = FramesToRun(scenario, options.max_frames);
+  const simulator::DatasetFiles files = simulator::ParseDatasetFiles(options.write, "--write");
   InstallInterruptHandlers();
   // Before anything is written: a band out of reach is bad input.
   const OcclusionPlan plan(scenario, model, status.total, options.threads);
@@ -113,7 +114,7 @@ RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOpti
   simulator::DatasetWriter writer(options.out_dir, sim.nominal_rig(), model.num_joints(),
                                   options.resume ? simulator::DatasetWriter::Mode::kResume
                                                  : simulator::DatasetWriter::Mode::kNew,
-                                  &sim.true_rig());
+                                  &sim.true_rig(), files);
   if (!plan.empty()) WriteFileAtomically(options.out_dir / "occlusion.json", plan.Json());
   // Which frames are left, decided before the writer thread starts changing what is finished.
   std::vector<int> todo;
@@ -134,6 +135,7 @@ RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOpti
     }
     overlapped.Finish();
   }
+  writer.Flush();
   status.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   status.written = writer.finished_count() - already;
   status.bytes = writer.bytes_written();

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
 
 #include "harness/run_status.h"
 #include "scenarios/scenario.h"
@@ -14,6 +15,9 @@ struct RenderOptions {
   int max_frames{0};   // the first N frames; 0: all
   int threads{2};      // views of a frame rendered in parallel; changes speed, never bytes
   bool resume{false};  // keep the finished frames of a dataset in out_dir, render the rest
+  // The files of each view a frame holds: a comma list of pcd, depth, rgb, label
+  // (simulator::ParseDatasetFiles; InputError naming --write otherwise).
+  std::string write{"pcd,depth,rgb,label"};
 };
 
 // What a render wrote in this run (frames a resume kept not counted): the frame folders' bytes

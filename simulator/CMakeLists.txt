@@ -1,9 +1,9 @@
 cylpose_library(simulator
   SOURCES occluder.cpp occlusion_sampler.cpp scene.cpp sensor.cpp view_renderer.cpp rig.cpp simulator.cpp dataset_writer.cpp
           internal/pixel_kernels.cpp internal/frustum_grid.cpp internal/link_visibility.cpp
-          internal/multipath.cpp
+          internal/multipath.cpp internal/pcd_writer.cpp
   PUBLIC cylpose::core cylpose::robots
-  PRIVATE embree TBB::tbb ${PCL_LIBRARIES} opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
+  PRIVATE embree TBB::tbb ${PCL_LIBRARIES} opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 target_include_directories(cylpose_simulator SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 # The renderer's per-pixel loops vectorize only when sqrt need not set errno and the compiler may
 # evaluate both sides of a select; neither changes a result.

@@ -1,24 +1,24 @@
 #include "simulator/dataset_writer.h"
 
-#include <cstdio>
+#include <algorithm>
 #include <exception>
 #include <fstream>
 #include <iomanip>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <vector>
 
-#include <pcl/io/pcd_io.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/dataset_paths.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/units.h"
+#include "simulator/internal/pcd_writer.h"
 
 namespace cylpose::simulator {
 namespace fs = std::filesystem;
@@ -28,7 +28,46 @@ namespace {
   throw std::runtime_error(path.string() + ": cannot write");
 }
 
+constexpr const char* kFileNames[] = {"pcd", "depth", "rgb", "label"};
+
 }  // namespace
+
+DatasetFiles ParseDatasetFiles(const std::string& list, const std::string& option) {
+  DatasetFiles files{false, false, false, false};
+  bool* flags[] = {&files.pcd, &files.depth, &files.rgb, &files.label};
+  std::istringstream in(list);
+  std::string name;
+  int named = 0;
+  while (std::getline(in, name, ',')) {
+    const auto* it = std::find(std::begin(kFileNames), std::end(kFileNames), name);
+    if (it == std::end(kFileNames)) {
+      throw InputError(option, "", "'" + name + "' is not one of pcd, depth, rgb, label");
+    }
+    bool& flag = *flags[it - std::begin(kFileNames)];
+    if (flag) throw InputError(option, "", "names '" + name + "' twice");
+    flag = true;
+    ++named;
+  }
+  if (named == 0 || list.back() == ',') {
+    throw InputError(option, "",
+                     "'" + list + "' names no file: a comma list of pcd, depth, rgb, label");
+  }
+  return files;
+}
+
+std::string ToString(const DatasetFiles& files) {
+  const bool flags[] = {files.pcd, files.depth, files.rgb, files.label};
+  std::string list;
+  for (int i = 0; i < 4; ++i) {
+    if (flags[i]) list += (list.empty() ? "" : ",") + std::string(kFileNames[i]);
+  }
+  return list;
+}
+
+struct DatasetWriter::ViewScratch {
+  PcdScratch pcd;
+  cv::Mat bgr;  // OpenCV stores colour as BGR
+};
 
 std::string CamerasJson(const Rig& rig) {
   nlohmann::ordered_json cameras = nlohmann::ordered_json::array();
@@ -57,11 +96,12 @@ std::string CamerasJson(const Rig& rig) {
 }
 
 DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int joint_count,
-                             Mode mode, const Rig* true_rig)
+                             Mode mode, const Rig* true_rig, const DatasetFiles& files)
     : paths_(dir),
       rig_(nominal_rig),
       true_cameras_(true_rig ? CamerasJson(*true_rig) : ""),
-      joint_count_(joint_count) {
+      joint_count_(joint_count),
+      files_(files) {
   const fs::path cameras_json = paths_.cameras_json(), frames_csv = paths_.frames_csv(),
                  frames = paths_.frames_dir(), true_json = paths_.true_cameras_json();
   const std::string cameras = CamerasJson(rig_);
@@ -107,6 +147,22 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const Rig& nominal_rig, int jo
       }
       for (const fs::path& p : unfinished) fs::remove_all(p);
     }
+    // The finished frames hold the files this render writes (one folder stands for all).
+    if (!rows_.empty()) {
+      const fs::path first = paths_.frame_dir(rows_.begin()->first);
+      std::set<std::string> held, expected;
+      for (const auto& entry : fs::directory_iterator(first)) {
+        held.insert(entry.path().filename().string());
+      }
+      for (const std::string& camera : CameraNames()) {
+        for (const std::string& file : ViewFiles(camera)) expected.insert(file);
+      }
+      if (held != expected) {
+        throw InputError(first.string(), "--write",
+                         "holds other files than --write " + ToString(files_) +
+                             " writes; resume with the --write that rendered it");
+      }
+    }
   }
   fs::create_directories(frames);
   WriteFileAtomically(cameras_json, cameras);
@@ -125,6 +181,15 @@ std::vector<PaperLink> MergedColumnsOrder() {
 }
 
 }  // namespace
+
+std::vector<std::string> DatasetWriter::ViewFiles(const std::string& camera) const {
+  std::vector<std::string> names;
+  if (files_.pcd) names.push_back(DatasetPaths::CloudFile(camera));
+  if (files_.depth) names.push_back(DatasetPaths::DepthFile(camera));
+  if (files_.rgb) names.push_back(DatasetPaths::RgbFile(camera));
+  if (files_.label) names.push_back(DatasetPaths::LabelFile(camera));
+  return names;
+}
 
 std::vector<std::string> DatasetWriter::CameraNames() const {
   std::vector<std::string> names;
@@ -171,28 +236,39 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
   const fs::path temp_dir = final_dir.string() + ".tmp";
   fs::remove_all(temp_dir);
   fs::create_directories(temp_dir);
-  // One view's four files. The views are encoded at once, each on a thread (PCD compression and
-  // PNG deflate run on one core each); every file's bytes are the same whatever the order.
+  // One view's files. The views are encoded at once, each on a thread (PCD compression and PNG
+  // deflate run on one core each); every file's bytes are the same whatever the order. PNGs are
+  // OpenCV's default (SUB filter, zlib level 1, RLE): of the levels and strategies measured
+  // (bench/dataset_writer_bench.cpp) the fastest for each image, and the smallest but by 1 %.
   const auto write_view = [&](size_t v) {
     const View& view = frame.observation.views[v];
+    ViewScratch& scratch = *scratch_[v];
     const int W = view.intrinsics.width_px, H = view.intrinsics.height_px;
     const std::string& camera = view.camera_name;
-    const fs::path cloud = temp_dir / DatasetPaths::CloudFile(camera),
-                   depth_png = temp_dir / DatasetPaths::DepthFile(camera),
-                   rgb_png = temp_dir / DatasetPaths::RgbFile(camera),
-                   label_png = temp_dir / DatasetPaths::LabelFile(camera);
-    if (pcl::io::savePCDFileBinaryCompressed(cloud.string(), *view.cloud) != 0) WriteFailed(cloud);
-    const cv::Mat depth(H, W, CV_16UC1, const_cast<std::uint16_t*>(view.depth_mm.data()));
-    cv::Mat bgr(H, W, CV_8UC3);  // OpenCV stores colour as BGR
-    for (int i = 0; i < W * H; ++i) {
-      for (int c = 0; c < 3; ++c) bgr.data[3 * i + c] = view.rgb[3 * i + 2 - c];
+    if (files_.pcd) {
+      WritePcdBinaryCompressed(temp_dir / DatasetPaths::CloudFile(camera), *view.cloud,
+                               &scratch.pcd);
     }
-    const cv::Mat label(H, W, CV_8UC1, const_cast<std::uint8_t*>(frame.labels[v].data()));
-    if (!cv::imwrite(depth_png.string(), depth)) WriteFailed(depth_png);
-    if (!cv::imwrite(rgb_png.string(), bgr)) WriteFailed(rgb_png);
-    if (!cv::imwrite(label_png.string(), label)) WriteFailed(label_png);
+    const auto write_png = [&](const std::string& name, const cv::Mat& image) {
+      const fs::path path = temp_dir / name;
+      if (!cv::imwrite(path.string(), image)) WriteFailed(path);
+    };
+    if (files_.depth) {
+      write_png(DatasetPaths::DepthFile(camera),
+                cv::Mat(H, W, CV_16UC1, const_cast<std::uint16_t*>(view.depth_mm.data())));
+    }
+    if (files_.rgb) {
+      cv::cvtColor(cv::Mat(H, W, CV_8UC3, const_cast<std::uint8_t*>(view.rgb.data())), scratch.bgr,
+                   cv::COLOR_RGB2BGR);
+      write_png(DatasetPaths::RgbFile(camera), scratch.bgr);
+    }
+    if (files_.label) {
+      write_png(DatasetPaths::LabelFile(camera),
+                cv::Mat(H, W, CV_8UC1, const_cast<std::uint8_t*>(frame.labels[v].data())));
+    }
   };
   const size_t num_views = frame.observation.views.size();
+  while (scratch_.size() < num_views) scratch_.push_back(std::make_unique<ViewScratch>());
   std::vector<std::exception_ptr> failures(num_views);
   std::vector<std::thread> others;
   for (size_t v = 1; v < num_views; ++v) {
@@ -220,9 +296,25 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
   fs::rename(temp_dir, final_dir);
 
   rows_[frame.truth.frame] = FramesCsvRow(frame.truth, rig_.cameras.size());
+  rows_unwritten_ = true;
+  if (std::chrono::steady_clock::now() - csv_written_ >= std::chrono::seconds(1)) Flush();
+}
+
+void DatasetWriter::Flush() {
+  if (!rows_unwritten_) return;
   std::string csv = FramesCsvHeader(joint_count_, CameraNames()) + "\n";
   for (const auto& [index, row] : rows_) csv += row + "\n";
   WriteFileAtomically(paths_.frames_csv(), csv);
+  rows_unwritten_ = false;
+  csv_written_ = std::chrono::steady_clock::now();
+}
+
+DatasetWriter::~DatasetWriter() {
+  try {
+    Flush();
+  } catch (...) {
+    // The frames whose rows are lost are rendered again by a resume.
+  }
 }
 
 }  // namespace cylpose::simulator

@@ -7,14 +7,18 @@
 //   frames/NNNNNN/<camera>_depth.png   uint16 millimetres
 //   frames/NNNNNN/<camera>_rgb.png     8-bit colour
 //   frames/NNNNNN/<camera>_label.png   8-bit: what each pixel's ray hit (simulator/scene.h Label)
-// Every file is written under a temporary name and renamed; a frame's folder appears whole or
-// not at all, and frames.csv is rewritten (atomically) after each frame. A frame is finished
-// when it has both its folder and its frames.csv row: a run killed between the two leaves a
-// folder that a resumed run renders again.
+// `cylpose render --write` may leave out any of a view's four files (DatasetFiles). Every file
+// is written under a temporary name and renamed; a frame's folder appears whole or not at all,
+// and frames.csv is rewritten (atomically) at most once a second and when the writer is flushed
+// or destroyed (rewriting it after every frame made a long render's bytes grow as N^2). A frame
+// is finished when it has both its folder and its frames.csv row: a run killed between the two
+// (by SIGKILL: an interrupted render flushes) leaves folders that a resumed run renders again.
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,6 +27,16 @@
 #include "simulator/simulator.h"
 
 namespace cylpose::simulator {
+
+// Which of a view's files a dataset holds (`--write pcd,depth,rgb,label`; all by default).
+struct DatasetFiles {
+  bool pcd{true}, depth{true}, rgb{true}, label{true};
+  bool operator==(const DatasetFiles&) const = default;
+};
+// "pcd,depth" -> those two; InputError naming `option` for an unknown, repeated or no name.
+DatasetFiles ParseDatasetFiles(const std::string& list, const std::string& option);
+// The comma list ParseDatasetFiles reads back.
+std::string ToString(const DatasetFiles& files);
 
 class DatasetWriter {
  public:
@@ -36,17 +50,26 @@ class DatasetWriter {
   // frames.csv's header must be what this rig and joint count write (InputError otherwise);
   // finished frames are kept (Finished()), the rest of an interrupted write is removed.
   // With `true_rig` (the rig that really renders, when the scenario injects calibration error),
-  // cameras_true.json too; resuming, it must match as cameras.json must.
+  // cameras_true.json too; resuming, it must match as cameras.json must. Resuming, the finished
+  // frames must hold the files `files` names (InputError naming --write otherwise).
   DatasetWriter(const std::filesystem::path& dir, const Rig& nominal_rig, int joint_count,
-                Mode mode = Mode::kNew, const Rig* true_rig = nullptr);
+                Mode mode = Mode::kNew, const Rig* true_rig = nullptr,
+                const DatasetFiles& files = {});
+  // Flushes; a failure to is not thrown (Flush() reports it).
+  ~DatasetWriter();
+  DatasetWriter(const DatasetWriter&) = delete;
+  DatasetWriter& operator=(const DatasetWriter&) = delete;
 
   bool Finished(int frame) const { return rows_.count(frame) > 0; }
   // The bytes of the frame folders this writer wrote (not frames.csv, not frames kept).
   std::uint64_t bytes_written() const { return bytes_written_; }
   int finished_count() const { return static_cast<int>(rows_.size()); }
 
-  // Writes the frame's folder and the updated frames.csv. Not thread-safe.
+  // Writes the frame's folder, and frames.csv when a second has passed since it last was.
+  // Not thread-safe.
   void Write(const RenderedFrame& frame);
+  // Writes frames.csv with every finished frame's row (when one was added since).
+  void Flush();
 
   // frames.csv's columns: frame, q1_deg.., then per paper link its visible points and fraction
   // summed over the cameras (links 2, 3 and 5 first, as DESIGN.md fixes them, then 1, 4, 6, 7,
@@ -57,12 +80,19 @@ class DatasetWriter {
 
  private:
   std::vector<std::string> CameraNames() const;
+  // A view's files as `files_` names them.
+  std::vector<std::string> ViewFiles(const std::string& camera) const;
+  struct ViewScratch;  // buffers a view's encoding reuses from frame to frame
 
   DatasetPaths paths_;
   Rig rig_;
   std::string true_cameras_;  // cameras_true.json's text, empty without one
   int joint_count_;
+  DatasetFiles files_;
   std::map<int, std::string> rows_;  // frames.csv rows of the finished frames
+  bool rows_unwritten_{false};       // rows_ holds a row frames.csv does not yet
+  std::chrono::steady_clock::time_point csv_written_;
+  std::vector<std::unique_ptr<ViewScratch>> scratch_;
   std::uint64_t bytes_written_{0};
 };
 

@@ -242,6 +242,8 @@ std::vector<BadInput> Cases() {
        "s.yaml:5: occlusion.visible_fraction: band [0.9, 1] of link 2 not met in frame 0"},
       {"threads_zero", "", "", "evaluate {dir}/s.yaml --threads 0 --out {out}",
        "--threads: must be >= 1"},
+      {"render_write_unknown_file", "", "", "render {dir}/s.yaml --write pcd,png --out {out}",
+       "--write: 'png' is not one of pcd, depth, rgb, label"},
   };
 }
 

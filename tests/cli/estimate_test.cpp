@@ -300,6 +300,17 @@ TEST(CliRender, WritesTheScenariosFramesAndRejectsABadScenario) {
       1)
       << line;
   EXPECT_NEAR(mb, 1e-6 * static_cast<double>(bytes) / 3, 0.0005 + 1e-9);
+  // --write: the files named, no others.
+  run = Cylpose(
+      "render " + smoke + " --out " + (dir / "depth_only").string() + " --frames 1 --write depth",
+      dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::vector<std::string> files;
+  for (const auto& f : fs::directory_iterator(dir / "depth_only/frames/000000")) {
+    files.push_back(f.path().filename().string());
+  }
+  std::sort(files.begin(), files.end());
+  EXPECT_EQ(files, (std::vector<std::string>{"camera1_depth.png", "camera2_depth.png"}));
   std::ofstream(dir / "bad.yaml")
       << "postures:\n  - list: [[0, -90, 0, -90, 0, 0]]\nrig: {sensor: lidar}\n";
   run = Cylpose("render " + (dir / "bad.yaml").string() + " --out " + (dir / "x").string(), dir);

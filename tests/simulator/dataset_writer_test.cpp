@@ -113,5 +113,78 @@ TEST(DatasetWriter, ResumesOnlyItsOwnDatasetAndDropsUnfinishedWrites) {
   }
 }
 
+// --write: only the named files, in every frame; a resume must name the same ones.
+TEST(DatasetWriter, WritesOnlyTheFilesNamedAndResumesOnlyWithThem) {
+  const fs::path dir = cylpose::testing::TestDir() / "data";
+  Simulator sim(cylpose::testing::Ur5(), PaperRig(), SimulatorOptions{});
+  const DatasetFiles depth_and_labels = ParseDatasetFiles("depth,label", "--write");
+  {
+    DatasetWriter writer(dir, sim.nominal_rig(), 6, DatasetWriter::Mode::kNew, nullptr,
+                         depth_and_labels);
+    writer.Write(Frame(sim, 0));
+  }
+  std::vector<std::string> held;
+  for (const auto& entry : fs::directory_iterator(DatasetPaths(dir).frame_dir(0))) {
+    held.push_back(entry.path().filename().string());
+  }
+  std::sort(held.begin(), held.end());
+  EXPECT_EQ(held, (std::vector<std::string>{"camera1_depth.png", "camera1_label.png",
+                                            "camera2_depth.png", "camera2_label.png"}));
+  EXPECT_NO_THROW(DatasetWriter(dir, sim.nominal_rig(), 6, DatasetWriter::Mode::kResume, nullptr,
+                                depth_and_labels));
+  try {
+    DatasetWriter(dir, sim.nominal_rig(), 6, DatasetWriter::Mode::kResume);
+    FAIL() << "resumed with other files than the dataset holds";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("--write"));
+    EXPECT_THAT(e.what(), HasSubstr("000000"));
+  }
+}
+
+TEST(DatasetWriter, WriteListsReadBackAndBadOnesAreNamed) {
+  EXPECT_EQ(ToString(DatasetFiles{}), "pcd,depth,rgb,label");
+  EXPECT_EQ(ParseDatasetFiles("label,pcd", "--write"), (DatasetFiles{true, false, false, true}));
+  for (const std::string bad : {"", "pcd,", "pcd,pcd", "png", ",depth"}) {
+    try {
+      ParseDatasetFiles(bad, "--write");
+      FAIL() << "'" << bad << "' accepted";
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("--write")) << bad;
+    }
+  }
+}
+
+// frames.csv is rewritten at most once a second, so frames written within it are in the file
+// only after Flush (or the writer's end); then it holds every row, sorted, as a reader sees it.
+TEST(DatasetWriter, FramesCsvHoldsEveryFinishedFrameOnceFlushed) {
+  const fs::path dir = cylpose::testing::TestDir() / "data";
+  Simulator sim(cylpose::testing::Ur5(), PaperRig(), SimulatorOptions{});
+  const DatasetPaths paths(dir);
+  std::vector<RenderedFrame> frames;
+  for (int f : {2, 0, 1}) frames.push_back(Frame(sim, f));
+  auto rows = [&] {
+    std::ifstream csv(paths.frames_csv());
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(csv, line);) lines.push_back(line);
+    return lines;
+  };
+  {
+    DatasetWriter writer(dir, sim.nominal_rig(), 6);
+    for (const RenderedFrame& f : frames) writer.Write(f);
+    writer.Flush();
+    const std::vector<std::string> lines = rows();
+    ASSERT_EQ(lines.size(), 4u);
+    EXPECT_EQ(lines[0], DatasetWriter::FramesCsvHeader(6, {"camera1", "camera2"}));
+    for (int f = 0; f < 3; ++f) {
+      EXPECT_EQ(lines[1 + f], DatasetWriter::FramesCsvRow(frames[(f + 1) % 3].truth, 2));
+    }
+  }
+  {
+    DatasetWriter writer(dir, sim.nominal_rig(), 6, DatasetWriter::Mode::kResume);
+    writer.Write(Frame(sim, 3));
+  }  // the writer's end flushes
+  EXPECT_EQ(rows().size(), 5u);
+}
+
 }  // namespace
 }  // namespace cylpose::simulator

@@ -1,0 +1,94 @@
+// What writing a dataset costs, file by file, on one rendered paper-rig view (camera 1): the
+// cloud as PCL writes it and as simulator/internal/pcd_writer.h does (the same bytes), and each
+// PNG under the zlib levels and strategies OpenCV 4.6 offers, encoded in memory (bytes counter:
+// the file's size). The dataset's PNG settings were chosen from this table.
+//   build/cylpose_bench --benchmark_filter=BM_Write
+#include <benchmark/benchmark.h>
+#include <pcl/io/pcd_io.h>
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/units.h"
+#include "robots/urdf.h"
+#include "simulator/internal/pcd_writer.h"
+#include "simulator/simulator.h"
+
+namespace cylpose::simulator {
+namespace {
+
+const RenderedFrame& PaperFrame() {
+  static const robots::KinematicModel model(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  static const RenderedFrame frame = [] {
+    Simulator sim(model, PaperRig(), SimulatorOptions{});
+    Eigen::VectorXd q(6);
+    q << DegToRad(-30), DegToRad(-90), 0, DegToRad(-90), 0, 0;
+    return sim.Render(0, q);
+  }();
+  return frame;
+}
+
+std::filesystem::path Scratch(const std::string& name) {
+  return std::filesystem::temp_directory_path() / ("cylpose_bench_" + name);
+}
+
+void BM_WritePcdPcl(benchmark::State& state) {
+  const CloudXYZRGB& cloud = *PaperFrame().observation.views[0].cloud;
+  const std::string path = Scratch("pcl.pcd").string();
+  for (auto _ : state) pcl::io::savePCDFileBinaryCompressed(path, cloud);
+  state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(path));
+  std::filesystem::remove(path);
+}
+BENCHMARK(BM_WritePcdPcl)->Name("BM_Write/pcd/pcl")->Unit(benchmark::kMillisecond);
+
+void BM_WritePcdOurs(benchmark::State& state) {
+  const CloudXYZRGB& cloud = *PaperFrame().observation.views[0].cloud;
+  const std::filesystem::path path = Scratch("ours.pcd");
+  PcdScratch scratch;
+  for (auto _ : state) WritePcdBinaryCompressed(path, cloud, &scratch);
+  state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(path));
+  std::filesystem::remove(path);
+}
+BENCHMARK(BM_WritePcdOurs)->Name("BM_Write/pcd/ours")->Unit(benchmark::kMillisecond);
+
+// args: image (0 depth, 1 rgb, 2 label), zlib level (-1: OpenCV's default, which is level 1,
+// the SUB filter and the RLE strategy), strategy (IMWRITE_PNG_STRATEGY_*; with a level, OpenCV
+// lets libpng choose the filters).
+void BM_WritePng(benchmark::State& state) {
+  const RenderedFrame& frame = PaperFrame();
+  const View& view = frame.observation.views[0];
+  const int W = view.intrinsics.width_px, H = view.intrinsics.height_px;
+  cv::Mat image;
+  switch (state.range(0)) {
+    case 0:
+      image = cv::Mat(H, W, CV_16UC1, const_cast<std::uint16_t*>(view.depth_mm.data()));
+      break;
+    case 1:
+      image = cv::Mat(H, W, CV_8UC3, const_cast<std::uint8_t*>(view.rgb.data()));
+      break;
+    default:
+      image = cv::Mat(H, W, CV_8UC1, const_cast<std::uint8_t*>(frame.labels[0].data()));
+  }
+  std::vector<int> params;
+  if (state.range(1) >= 0) {
+    params = {cv::IMWRITE_PNG_COMPRESSION, static_cast<int>(state.range(1)),
+              cv::IMWRITE_PNG_STRATEGY, static_cast<int>(state.range(2))};
+  }
+  std::vector<uchar> png;
+  for (auto _ : state) cv::imencode(".png", image, png, params);
+  state.counters["bytes"] = static_cast<double>(png.size());
+}
+BENCHMARK(BM_WritePng)
+    ->Name("BM_Write/png")
+    ->ArgNames({"image", "level", "strategy"})
+    ->Args({0, -1, 0})
+    ->Args({1, -1, 0})
+    ->Args({2, -1, 0})
+    ->ArgsProduct({{0, 1, 2},
+                   {0, 1, 3},
+                   {cv::IMWRITE_PNG_STRATEGY_DEFAULT, cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY,
+                    cv::IMWRITE_PNG_STRATEGY_RLE}})
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace cylpose::simulator
