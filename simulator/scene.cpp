@@ -93,7 +93,8 @@ Mesh BoxMesh(const Eigen::Vector3d& size) {
 
 // A tube closed by two hemispheres: no faces inside the solid, which would only slow the
 // traversal of every ray that meets it.
-Mesh CapsuleMesh(double radius, double length, int segments) {
+// `rings`: latitude bands of each hemisphere.
+Mesh CapsuleMesh(double radius, double length, int segments, int rings) {
   Mesh m;
   const float r = static_cast<float>(radius), h = static_cast<float>(std::max(length, 1e-6) / 2);
   for (int i = 0; i < segments; ++i) {
@@ -108,7 +109,7 @@ Mesh CapsuleMesh(double radius, double length, int segments) {
     m.triangles.emplace_back(2 * i, 2 * j + 1, 2 * i + 1);
   }
   // The hemispheres' rims have the tube's vertices, so the seams have no cracks.
-  Mesh top = SphereMesh(radius, segments, 32, true);
+  Mesh top = SphereMesh(radius, segments, 2 * rings, true);
   m.Append(top, Eigen::Vector3f(0, 0, h));
   for (auto& v : top.vertices) v.z() = -v.z();  // the lower half: mirrored, winding reversed
   for (auto& t : top.triangles) std::swap(t.y(), t.z());
@@ -156,6 +157,7 @@ Mesh Subset(const Mesh& mesh, const std::vector<int>& triangles) {
   return out;
 }
 
+// At one angular step both ways: `segments` around, segments / 4 bands over a quarter turn.
 Mesh OccluderMesh(const Occluder& o, int segments) {
   switch (o.shape) {
     case OccluderShape::kBox:
@@ -163,9 +165,9 @@ Mesh OccluderMesh(const Occluder& o, int segments) {
     case OccluderShape::kCylinder:
       return CylinderMesh(o.radius_m, o.length_m, segments);
     case OccluderShape::kCapsule:
-      return CapsuleMesh(o.radius_m, o.length_m, segments);
+      return CapsuleMesh(o.radius_m, o.length_m, segments, segments / 4);
     case OccluderShape::kSphere:
-      return SphereMesh(o.radius_m);
+      return SphereMesh(o.radius_m, segments, segments / 2);
   }
   return {};
 }
@@ -186,6 +188,9 @@ void SceneOptions::Validate(const std::string& source) const {
   }
   if (cylinder_segments < 8 || cylinder_segments > 4096) {
     throw InputError(source, "cylinder_segments", "must be 8 to 4096");
+  }
+  if (occluder_segments < 8 || occluder_segments > 4096 || occluder_segments % 4 != 0) {
+    throw InputError(source, "occluder_segments", "must be a multiple of 4 from 8 to 4096");
   }
 }
 
@@ -369,7 +374,7 @@ struct Scene::Impl {
       objects.resize(objects.size() - occluder_shapes.size());
       R_BG_of_object.resize(objects.size());
       for (const Occluder& o : next) {
-        occluders.push_back(MakeInstance(OccluderMesh(o, options.cylinder_segments),
+        occluders.push_back(MakeInstance(OccluderMesh(o, options.occluder_segments),
                                          {kLabelOccluder, o.rgb.cast<float>()}, false));
       }
       occluder_shapes = next;

@@ -4,7 +4,12 @@
 //
 // Geometry is tessellated: cylinders with `cylinder_segments` facets around (128 by default: the
 // chord error r (1 - cos(pi / 128)) is 0.022 mm at the UR5's largest radius, 0.074 m, well under
-// the 0.1 mm asked for), spheres as 64 x 32 UV spheres.
+// the 0.1 mm asked for), spheres as 64 x 32 UV spheres. Occluders are tessellated at one angular
+// step both ways, `occluder_segments` around (48: 7.5 degrees; the middle of a cap's facet lies
+// r (1 - cos^2(3.75 deg)) inside the surface, 0.64 mm at a torso's 0.15 m, under the Kinect's
+// 1 mm depth step; an estimator fits the robot, not them): a person was 64 k triangles at the
+// robot's 128 segments (with 5.6-degree bands on its caps), and building their BVHs was half of
+// planning an occlusion sweep.
 
 #include <cmath>
 #include <cstdint>
@@ -34,6 +39,7 @@ struct SceneOptions {
   double floor_z_m{-0.7};  // the UR5's base stands 0.7 m above the floor on its pedestal
   Eigen::Vector3d floor_rgb{0.55, 0.55, 0.52};
   int cylinder_segments{128};
+  int occluder_segments{48};  // a multiple of 4
 
   void Validate(const std::string& source) const;
 };

@@ -172,8 +172,9 @@ TEST(RenderView, CapsulePointsLieOnItsSurface) {
   EXPECT_GT(points, 5000);
   EXPECT_GT(on_end, 500);
   EXPECT_EQ(facing_away, 0);
-  // The ends' 32 latitude bands leave a chord error of r (1 - cos(pi / 32)) = 0.39 mm.
-  EXPECT_LT(worst, 0.4e-3);
+  // Occluders are tessellated at 7.5 degrees both ways (SceneOptions::occluder_segments 48): the
+  // middle of a cap's facet lies r (1 - cos^2(3.75 deg)) = 0.342 mm inside the surface.
+  EXPECT_LT(worst, 0.343e-3);
 }
 
 // Noise-free, two cameras see the same surfaces: each point of camera 1 on the arm,
