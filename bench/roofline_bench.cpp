@@ -1,8 +1,9 @@
-// The machine's memory bandwidth, the roofline's other bound (reports/performance.md): STREAM's
-// copy and triad (McCalpin) on arrays far beyond the last-level cache, on 1 and 2 threads, and
-// the copy on 1 MiB, which stays in L2. Bytes counted as STREAM counts them (read + written, no
-// write-allocate traffic).
-//   build/cylpose_bench --benchmark_filter=BM_Memory
+// The roofline's two bounds for this build on this machine (reports/performance.md): memory
+// bandwidth, STREAM's copy and triad (McCalpin) on arrays far beyond the last-level cache, on 1
+// and 2 threads, and the copy on 1 MiB, which stays in L2 (bytes counted as STREAM counts them:
+// read + written, no write-allocate traffic); and the arithmetic peak as the compiler emits it
+// for our flags (no -march: SSE2, no FMA), independent multiply-adds in float and double.
+//   build/cylpose_bench --benchmark_filter='BM_Memory|BM_Peak'
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -51,6 +52,26 @@ BENCHMARK(BM_Memory)
     ->Args({1 << 17, 1, 0})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
+
+// 32 independent accumulators x = x * a + b, vectorized by the compiler: two flops each.
+template <typename T>
+void BM_Peak(benchmark::State& state) {
+  constexpr int kLanes = 32;
+  alignas(64) T x[kLanes];
+  for (int i = 0; i < kLanes; ++i) x[i] = static_cast<T>(1 + i * 1e-3);
+  const T a = static_cast<T>(0.999999), b = static_cast<T>(1e-7);
+  constexpr int kSteps = 4096;
+  for (auto _ : state) {
+    for (int step = 0; step < kSteps; ++step) {
+      for (int i = 0; i < kLanes; ++i) x[i] = x[i] * a + b;
+    }
+    benchmark::DoNotOptimize(x);
+  }
+  state.counters["flops_per_s"] =
+      benchmark::Counter(2.0 * kLanes * kSteps, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK_TEMPLATE(BM_Peak, float)->Name("BM_Peak/float")->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_Peak, double)->Name("BM_Peak/double")->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace cylpose
