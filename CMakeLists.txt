@@ -54,7 +54,8 @@ find_package(assimp REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io search kdtree features filters sample_consensus segmentation)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc)  # imgcodecs: the tests' reference
+find_package(PNG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 

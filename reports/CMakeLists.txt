@@ -5,5 +5,5 @@ cylpose_library(reports
           report_markdown.cpp plots.cpp overlay.cpp evaluation.cpp run_identity.cpp by_occlusion.cpp
           junit.cpp bench_compare.cpp
   PUBLIC cylpose::core
-  PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_imgproc)
+  PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc)
 target_include_directories(cylpose_reports SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -4,8 +4,9 @@
 #include <cstdio>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "core/internal/png.h"
 
 namespace cylpose::reports {
 
@@ -53,9 +54,7 @@ std::vector<std::uint8_t> OverlayPng(const View& view, const JointEstimate& esti
     cv::putText(image, text, {8, 40 + 18 * j}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1,
                 cv::LINE_AA);
   }
-  std::vector<std::uint8_t> png;
-  cv::imencode(".png", image, png);
-  return png;
+  return EncodePng({image.data, image.cols, image.rows, 3, 8, /*bgr=*/true});
 }
 
 }  // namespace cylpose::reports

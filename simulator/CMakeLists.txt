@@ -3,8 +3,8 @@ cylpose_library(simulator
           internal/pixel_kernels.cpp internal/frustum_grid.cpp internal/link_visibility.cpp
           internal/multipath.cpp internal/pcd_writer.cpp
   PUBLIC cylpose::core cylpose::robots
-  PRIVATE embree TBB::tbb ${PCL_LIBRARIES} opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
-target_include_directories(cylpose_simulator SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+  PRIVATE embree TBB::tbb ${PCL_LIBRARIES} nlohmann_json::nlohmann_json)
+target_include_directories(cylpose_simulator SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 # The renderer's per-pixel loops vectorize only when sqrt need not set errno and the compiler may
 # evaluate both sides of a select; neither changes a result.
 target_compile_options(cylpose_simulator PRIVATE -fno-math-errno -fno-trapping-math)

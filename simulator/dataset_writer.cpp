@@ -10,23 +10,17 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "core/dataset_paths.h"
 #include "core/error.h"
 #include "core/files.h"
+#include "core/internal/png.h"
 #include "core/units.h"
 #include "simulator/internal/pcd_writer.h"
 
 namespace cylpose::simulator {
 namespace fs = std::filesystem;
 namespace {
-
-[[noreturn]] void WriteFailed(const fs::path& path) {
-  throw std::runtime_error(path.string() + ": cannot write");
-}
 
 constexpr const char* kFileNames[] = {"pcd", "depth", "rgb", "label"};
 
@@ -66,7 +60,6 @@ std::string ToString(const DatasetFiles& files) {
 
 struct DatasetWriter::ViewScratch {
   PcdScratch pcd;
-  cv::Mat bgr;  // OpenCV stores colour as BGR
 };
 
 std::string CamerasJson(const Rig& rig) {
@@ -238,8 +231,9 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
   fs::create_directories(temp_dir);
   // One view's files. The views are encoded at once, each on a thread (PCD compression and PNG
   // deflate run on one core each); every file's bytes are the same whatever the order. PNGs are
-  // OpenCV's default (SUB filter, zlib level 1, RLE): of the levels and strategies measured
-  // (bench/dataset_writer_bench.cpp) the fastest for each image, and the smallest but by 1 %.
+  // OpenCV's default (SUB filter, zlib level 1, RLE; core/internal/png.h writes them as it does):
+  // of the levels and strategies measured (bench/dataset_writer_bench.cpp) the fastest for each
+  // image, and the smallest but by 1 %.
   const auto write_view = [&](size_t v) {
     const View& view = frame.observation.views[v];
     ViewScratch& scratch = *scratch_[v];
@@ -249,23 +243,13 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
       WritePcdBinaryCompressed(temp_dir / DatasetPaths::CloudFile(camera), *view.cloud,
                                &scratch.pcd);
     }
-    const auto write_png = [&](const std::string& name, const cv::Mat& image) {
-      const fs::path path = temp_dir / name;
-      if (!cv::imwrite(path.string(), image)) WriteFailed(path);
+    const auto write_png = [&](const std::string& name, const void* pixels, int channels,
+                               int bit_depth) {
+      WritePng(temp_dir / name, {pixels, W, H, channels, bit_depth});
     };
-    if (files_.depth) {
-      write_png(DatasetPaths::DepthFile(camera),
-                cv::Mat(H, W, CV_16UC1, const_cast<std::uint16_t*>(view.depth_mm.data())));
-    }
-    if (files_.rgb) {
-      cv::cvtColor(cv::Mat(H, W, CV_8UC3, const_cast<std::uint8_t*>(view.rgb.data())), scratch.bgr,
-                   cv::COLOR_RGB2BGR);
-      write_png(DatasetPaths::RgbFile(camera), scratch.bgr);
-    }
-    if (files_.label) {
-      write_png(DatasetPaths::LabelFile(camera),
-                cv::Mat(H, W, CV_8UC1, const_cast<std::uint8_t*>(frame.labels[v].data())));
-    }
+    if (files_.depth) write_png(DatasetPaths::DepthFile(camera), view.depth_mm.data(), 1, 16);
+    if (files_.rgb) write_png(DatasetPaths::RgbFile(camera), view.rgb.data(), 3, 8);
+    if (files_.label) write_png(DatasetPaths::LabelFile(camera), frame.labels[v].data(), 1, 8);
   };
   const size_t num_views = frame.observation.views.size();
   while (scratch_.size() < num_views) scratch_.push_back(std::make_unique<ViewScratch>());

@@ -13,6 +13,9 @@ function(cylpose_test_folder folder)
 endfunction()
 
 cylpose_test_folder(core LIBS cylpose::core)
+# OpenCV's PNG codec: the reference for core/internal/png.h.
+target_include_directories(core_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(core_test PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
 cylpose_test_folder(robots LIBS cylpose::robots)
 cylpose_test_folder(simulator LIBS cylpose::simulator)
 target_include_directories(simulator_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
