@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -24,7 +25,10 @@ template <typename MakeState, typename Body>
 int RunOnWorkers(int count, int workers, int progress_total, int already_done, MakeState make_state,
                  Body body) {
   const int threads = std::max(1, std::min(workers, count));
-  std::atomic<int> next{0}, done{already_done}, running{threads};
+  std::atomic<int> next{0}, done{already_done};
+  int running = threads;  // under running_mutex
+  std::mutex running_mutex;
+  std::condition_variable finished;
   std::atomic<bool> stop{false};
   std::exception_ptr failure;
   std::mutex failure_mutex;
@@ -40,14 +44,19 @@ int RunOnWorkers(int count, int workers, int progress_total, int already_done, M
       if (!failure) failure = std::current_exception();
       stop = true;
     }
-    --running;
+    {
+      const std::lock_guard<std::mutex> lock(running_mutex);
+      --running;
+    }
+    finished.notify_one();
   };
   const Progress progress(progress_total);
   std::vector<std::thread> pool;
   for (int w = 0; w < threads; ++w) pool.emplace_back(work);
-  while (running > 0) {
+  // The terminal's line every 100 ms, and no wait once the last worker is done.
+  for (std::unique_lock<std::mutex> lock(running_mutex);
+       !finished.wait_for(lock, std::chrono::milliseconds(100), [&] { return running == 0; });) {
     progress.Update(done);
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   for (std::thread& t : pool) t.join();
   progress.Update(done);
