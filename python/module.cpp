@@ -24,6 +24,7 @@
 #include "harness/evaluate.h"
 #include "harness/occlusion_plan.h"
 #include "harness/scenario_frames.h"
+#include "reports/gates.h"
 #include "reports/summary.h"
 #include "reports/summary_json.h"
 #include "robots/kinematic_model.h"
@@ -456,15 +457,51 @@ py::object Evaluate(const std::string& scenario_path, const std::string& out,
     o.own.push_back(own);
   }
   if (!gates.is_none()) {
+    // Checked here, before the first frame, as the scenario reader checks its own gates: a gate
+    // that cannot be judged must not cost a run first.
+    int i = 0;
     for (const py::handle& g : gates) {
+      const std::string field = "gates[" + std::to_string(i++) + "]";
+      if (!py::isinstance<py::dict>(g)) {
+        throw InputError("evaluate", field, "expected a dict, got " + TypeName(g));
+      }
       const py::dict d = py::reinterpret_borrow<py::dict>(g);
+      const auto text = [&](const char* key, bool required) -> std::string {
+        if (!d.contains(key)) {
+          if (required) throw InputError("evaluate", field + "." + key, "missing");
+          return "";
+        }
+        const py::object v = d[key];
+        if (!py::isinstance<py::str>(v)) {
+          throw InputError("evaluate", field + "." + key, "expected a str, got " + TypeName(v));
+        }
+        return v.cast<std::string>();
+      };
       reports::Gate gate;
-      gate.name = py::str(d["name"]);
-      gate.method = d.contains("method") ? std::string(py::str(d["method"])) : name;
-      gate.metric = py::str(d["metric"]);
-      gate.op = py::str(d["op"]);
-      gate.threshold = d["threshold"].cast<double>();
-      if (d.contains("speedup_vs")) gate.speedup_vs = py::str(d["speedup_vs"]);
+      gate.name = text("name", true);
+      gate.method = d.contains("method") ? text("method", true) : name;
+      gate.metric = text("metric", true);
+      gate.op = text("op", true);
+      gate.speedup_vs = text("speedup_vs", false);
+      if (!d.contains("threshold")) throw InputError("evaluate", field + ".threshold", "missing");
+      const py::object threshold = d["threshold"];
+      if (!py::isinstance<py::float_>(threshold) && !py::isinstance<py::int_>(threshold)) {
+        throw InputError("evaluate", field + ".threshold",
+                         "expected a number, got " + TypeName(threshold));
+      }
+      gate.threshold = threshold.cast<double>();
+      if (!reports::IsGateOp(gate.op)) {
+        throw InputError("evaluate", field + ".op", "'" + gate.op + "' is not <=, <, >= or >");
+      }
+      // Six joints: the widest a method has; a wrist metric on a three-joint method is named
+      // when the gate is judged.
+      if (!reports::IsMetric(gate.metric, 6)) {
+        throw InputError("evaluate", field + ".metric",
+                         "'" + gate.metric + "' is not a metric: " + reports::MetricsHelp());
+      }
+      if (const std::string problem = reports::SpeedupProblem(gate); !problem.empty()) {
+        throw InputError("evaluate", field + ".speedup_vs", problem);
+      }
       o.gates.push_back(gate);
     }
   }

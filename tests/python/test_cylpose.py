@@ -149,6 +149,29 @@ class EvaluateTest(unittest.TestCase):
             self.assertEqual(str(e.exception).count("\n"), 0, str(e.exception))
             self.assertFalse(os.path.exists(os.path.join(out, "summary.json")))
 
+    def test_bad_gates_are_named_before_any_frame_runs(self):
+        calls = []
+
+        def counted(o):
+            calls.append(o["frame"])
+            return [0, 0, 0]
+
+        good = {"name": "g", "metric": "q1.mae_deg", "op": "<=", "threshold": 1}
+        cases = [
+            ([{k: v for k, v in good.items() if k != "op"}], "evaluate: gates[0].op: missing"),
+            ([good, dict(good, metric="q1.mae")], "evaluate: gates[1].metric: 'q1.mae' is not"),
+            ([dict(good, op="=")], "evaluate: gates[0].op: '=' is not <=, <, >= or >"),
+            ([dict(good, threshold="1")], "evaluate: gates[0].threshold: expected a number"),
+            ([dict(good, metric="speedup")], "evaluate: gates[0].speedup_vs: "),
+            (["q1.mae_deg <= 1"], "evaluate: gates[0]: expected a dict, got str"),
+        ]
+        for gates, message in cases:
+            with self.assertRaises(cylpose.InputError) as e:
+                cylpose.evaluate(SMOKE, out=os.path.join(self.dir, "g"), estimator=counted,
+                                 name="mine", frames=2, gates=gates)
+            self.assertTrue(str(e.exception).startswith(message), str(e.exception))
+        self.assertEqual(calls, [])  # refused before the estimator saw a frame
+
     def test_none_and_nan_are_unmeasurable(self):
         summary = cylpose.evaluate(SMOKE, out=os.path.join(self.dir, "n"), name="blind", frames=2,
                                    estimator=lambda o: None if o["frame"] else [math.nan, 1, None])
