@@ -1,5 +1,6 @@
 #include "core/files.h"
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -15,6 +16,13 @@ void WriteFileAtomically(const std::filesystem::path& path, const std::string& t
     if (!file) throw std::runtime_error(temp.string() + ": cannot write");
   }
   std::filesystem::rename(temp, path);
+}
+
+void WriteFileBytes(const std::filesystem::path& path, const void* data, size_t size) {
+  std::FILE* file = std::fopen(path.c_str(), "wb");
+  bool ok = file != nullptr && std::fwrite(data, 1, size, file) == size;
+  if (file != nullptr) ok = std::fclose(file) == 0 && ok;
+  if (!ok) throw std::runtime_error(path.string() + ": cannot write");
 }
 
 std::string ReadFileBytes(const std::filesystem::path& path) {

@@ -1,12 +1,13 @@
 #include "core/internal/png.h"
 
 #include <csetjmp>
-#include <cstdio>
 #include <stdexcept>
 #include <string>
 
 #include <png.h>
 #include <zlib.h>
+
+#include "core/files.h"
 
 namespace cylpose {
 namespace {
@@ -79,10 +80,7 @@ std::vector<std::uint8_t> EncodePng(const PngImage& image) {
 
 void WritePng(const std::filesystem::path& path, const PngImage& image) {
   const std::vector<std::uint8_t> bytes = EncodePng(image);
-  std::FILE* file = std::fopen(path.c_str(), "wb");
-  bool ok = file != nullptr && std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
-  if (file != nullptr) ok = std::fclose(file) == 0 && ok;
-  if (!ok) throw std::runtime_error(path.string() + ": cannot write");
+  WriteFileBytes(path, bytes.data(), bytes.size());
 }
 
 }  // namespace cylpose

@@ -1,7 +1,6 @@
 #include "simulator/internal/pcd_writer.h"
 
 #include <cstdint>
-#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <locale>
@@ -11,6 +10,8 @@
 #include <pcl/io/lzf.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+
+#include "core/files.h"
 
 namespace cylpose::simulator {
 namespace {
@@ -78,11 +79,7 @@ void WritePcdBinaryCompressed(const std::filesystem::path& path, const CloudXYZR
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(path.string() + ": " + e.what());
   }
-  const std::vector<char>& bytes = scratch->file;
-  std::FILE* file = std::fopen(path.c_str(), "wb");
-  bool ok = file != nullptr && std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
-  if (file != nullptr) ok = std::fclose(file) == 0 && ok;
-  if (!ok) throw std::runtime_error(path.string() + ": cannot write");
+  WriteFileBytes(path, scratch->file.data(), scratch->file.size());
 }
 
 }  // namespace cylpose::simulator
