@@ -1,0 +1,153 @@
+#include "simulator/internal/lab_colour.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include "simulator/random.h"
+
+namespace cylpose::simulator::internal {
+namespace {
+
+// A smooth random field of standard deviation 1 at the nodes of a lattice of spacing 1
+// (trilinear value noise, smoothstep weights, node values uniform in [-sqrt 3, sqrt 3]): the
+// paint's variation at p / scale.
+float PaintField(std::uint64_t key, const Eigen::Vector3f& p) {
+  const Eigen::Vector3f f = p.array().floor();
+  const Eigen::Vector3f w = p - f;
+  const Eigen::Vector3f s = w.array().square() * (3.0f - 2.0f * w.array());
+  const std::uint64_t x0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.x()));
+  const std::uint64_t y0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.y()));
+  const std::uint64_t z0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.z()));
+  float value = 0;
+  for (int corner = 0; corner < 8; ++corner) {
+    const int i = corner & 1, j = (corner >> 1) & 1, k = corner >> 2;
+    const std::uint64_t node =
+        Mix64(key ^ ((x0 + i) * 0x9E3779B97F4A7C15ULL) ^ ((y0 + j) * 0xC2B2AE3D27D4EB4FULL) ^
+              ((z0 + k) * 0x165667B19E3779F9ULL));
+    const float weight =
+        (i ? s.x() : 1 - s.x()) * (j ? s.y() : 1 - s.y()) * (k ? s.z() : 1 - s.z());
+    value += weight * (2 * CounterRng::UniformFFromBits(node) - 1);
+  }
+  return 1.7320508f * value;
+}
+
+}  // namespace
+
+void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
+  const ColourOptions& colour = s.sensor.colour;
+  const Materials& mat = s.materials;
+  const Eigen::Vector3f to_light = -s.light_B;
+  const float ambient = static_cast<float>(s.sensor.ambient);
+  const float diffuse = static_cast<float>(s.sensor.diffuse);
+  const float lobe = static_cast<float>(colour.specular_reflectance * (colour.shininess + 8) / 8);
+  const float shininess = static_cast<float>(colour.shininess);
+  // Below this n.h the highlight is under 1e-4 of its peak (a hundredth of a level): skipped.
+  const float lobe_cos = std::pow(1e-4f, 1 / shininess);
+  const float inv_scale = static_cast<float>(1 / colour.paint_scale_m);
+  const float paint_sigma = static_cast<float>(colour.paint_sigma);
+  auto shaded = [&](int j) { return c.object[j] >= 0 && c.object[j] != s.floor.object; };
+  // The lit points' rays to the light, with shadows.
+  int num_shadow = 0;
+  for (int j = j0; j < j1; ++j) {
+    c.lit[j] = 1;
+    if (!shaded(j)) continue;
+    const Eigen::Vector3f n(c.nx[j], c.ny[j], c.nz[j]);
+    c.points[j] = s.origin_B + c.t[j] * Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]);
+    if (colour.shadows && n.dot(to_light) > 0) {
+      c.shadow_of[num_shadow] = j;
+      c.shadow_from[num_shadow++] = c.points[j] + 1e-3f * n;  // off the surface it leaves
+    }
+  }
+  if (num_shadow > 0) {
+    s.scene.Blocked(c.shadow_from.data(), to_light, num_shadow, c.blocked.data());
+    for (int k = 0; k < num_shadow; ++k) c.lit[c.shadow_of[k]] = !c.blocked[k];
+  }
+  const double sigma = s.sensor.noise.colour_sigma;
+  const float* g[3] = {c.g_r.data(), c.g_g.data(), c.g_b.data()};
+  std::uint8_t* out[3] = {c.r8.data(), c.g8.data(), c.b8.data()};
+  const float* albedo[3] = {mat.red.data(), mat.green.data(), mat.blue.data()};
+  for (int j = j0; j < j1; ++j) {
+    if (!shaded(j)) continue;
+    const int o = c.object[j] + 1;
+    const Eigen::Vector3f n(c.nx[j], c.ny[j], c.nz[j]);
+    const float lambert = c.lit[j] ? std::max(0.0f, n.dot(to_light)) : 0.0f;
+    float paint = 1;
+    if (colour.paint_variation) {
+      paint = std::max(0.0f, 1 + paint_sigma * PaintField(s.paint_key, inv_scale * c.points[j]));
+    }
+    float highlight = 0;
+    if (colour.specular && lambert > 0) {
+      const Eigen::Vector3f dir = Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]).normalized();
+      const float nh = n.dot((to_light - dir).normalized());
+      if (nh > lobe_cos) highlight = diffuse * lambert * lobe * std::pow(nh, shininess);
+    }
+    const float shade = ambient + diffuse * lambert;
+    for (int k = 0; k < 3; ++k) {
+      const double level =
+          255.0 * (albedo[k][o] * paint * shade + s.gain[k] * highlight) + sigma * g[k][j] + 0.5;
+      out[k][j] = static_cast<std::uint8_t>(std::min(std::max(level, 0.0), 255.0));
+    }
+  }
+}
+
+void RegisterColour(const ViewSetup& s, ViewWorkspace::Impl* w, RenderedView* out, int threads) {
+  const int W = s.W, H = s.H;
+  const CloudXYZRGB& cloud = *out->cloud;
+  const double fb = s.sensor.intrinsics.fx_px * s.sensor.colour.baseline_m;
+  const int pad = static_cast<int>(std::ceil(fb / std::max(s.sensor.min_range_m, 0.05))) + 4;
+  const int bins = W + 2 * pad;
+  w->bin_z.assign(static_cast<size_t>(bins) * H, std::numeric_limits<float>::infinity());
+  w->bin_pixel.assign(static_cast<size_t>(bins) * H, -1);
+  w->shaded_rgb = out->rgb;
+  auto bin_of = [&](int u, float z, float du) {
+    const double b = u + fb / z + du + pad;
+    return static_cast<int>(std::clamp(std::lround(b), 0L, static_cast<long>(bins - 1)));
+  };
+  ParallelRows(H, threads, [&](int r0, int r1) {
+    for (int v = r0; v < r1; ++v) {
+      for (int u = 0; u < W; ++u) {
+        const float z = cloud.points[v * W + u].z;
+        if (!(z > 0)) continue;
+        const size_t b = static_cast<size_t>(v) * bins + bin_of(u, z, 0);
+        if (z < w->bin_z[b]) {
+          w->bin_z[b] = z;
+          w->bin_pixel[b] = v * W + u;
+        }
+      }
+    }
+  });
+  const int dv = static_cast<int>(std::lround(s.registration_dv));
+  ParallelRows(H, threads, [&](int r0, int r1) {
+    for (int v = r0; v < r1; ++v) {
+      const int vm = v + dv;
+      for (int u = 0; u < W; ++u) {
+        const int i = v * W + u;
+        const float z = cloud.points[i].z;
+        int from = -1;
+        if (z > 0 && vm >= 0 && vm < H) {
+          const int b = bin_of(u, z, s.registration_du);
+          // A bin nothing maps to (the colour camera sees there what the depth camera does not):
+          // its nearest neighbour in the row.
+          for (int d = 0; d <= 2 && from < 0; ++d) {
+            for (const int bb : {b - d, b + d}) {
+              if (from < 0 && bb >= 0 && bb < bins)
+                from = w->bin_pixel[static_cast<size_t>(vm) * bins + bb];
+            }
+          }
+        }
+        std::uint8_t rgb[3] = {0, 0, 0};
+        if (from >= 0) {
+          for (int k = 0; k < 3; ++k) rgb[k] = w->shaded_rgb[3 * from + k];
+        }
+        for (int k = 0; k < 3; ++k) out->rgb[3 * i + k] = rgb[k];
+        out->cloud->points[i].rgba = PackedRgb(rgb[0], rgb[1], rgb[2]);
+      }
+    }
+  });
+}
+
+}  // namespace cylpose::simulator::internal
