@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include <Eigen/Cholesky>
@@ -13,52 +14,124 @@ namespace {
 // Levenberg-Marquardt on sum f_i^2, f = |radial| - (r + s t): the axis moved in its normal
 // plane (2) and turned (2), the radius and, for a cone (kCone), the slope (analytic Jacobian).
 // Without the slope the problem is the cylinder's 5 parameters, solved as such.
+//
+// One pass over the points per attempt: a candidate's cost, and with it the normal equations the
+// next iteration solves if the candidate is taken (they are those at the point it moves to), so
+// an accepted step costs one pass, not two. The pass takes the points two at a time (GCC's
+// vector extension: SSE2's packed doubles on x86-64, plain code elsewhere), each lane summing
+// every other point, and the symmetric H by its upper triangle. Each point's terms are those
+// of Cone::Residual and its derivative; only the order of the sums differs from one pass in
+// point order (tests/estimator/wall_fit_test.cpp holds that form as the oracle).
+template <int kN>
+struct Linearization {
+  Eigen::Matrix<double, kN, kN> H;
+  Eigen::Matrix<double, kN, 1> g;
+  Eigen::Vector3d u, v;  // the axis's normal plane, in which the point moves and the axis turns
+  double cost;
+};
+
+using Pair = double __attribute__((vector_size(16)));  // two points' values, one per lane
+
+// The kept points as doubles (the cast is exact), by coordinate, padded to an even count with a
+// copy of the last point of weight 0.
+struct Gathered {
+  std::vector<double> x, y, z, weight;
+};
+
+Pair Load(const std::vector<double>& values, size_t i) {
+  Pair out;
+  std::memcpy(&out, &values[i], sizeof out);
+  return out;
+}
+
+template <bool kCone>
+void Linearize(const Cone& m, const Gathered& points, Linearization<kCone ? 6 : 5>& out) {
+  constexpr int kN = kCone ? 6 : 5;
+  out.u = m.axis.unitOrthogonal();
+  out.v = m.axis.cross(out.u);
+  const double ax = m.axis.x(), ay = m.axis.y(), az = m.axis.z();
+  const double px = m.point.x(), py = m.point.y(), pz = m.point.z();
+  const double ux = out.u.x(), uy = out.u.y(), uz = out.u.z();
+  const double vx = out.v.x(), vy = out.v.y(), vz = out.v.z();
+  const double radius = m.radius, slope = m.slope;
+  const Pair zero = {0.0, 0.0}, one = {1.0, 1.0}, tiny = {1e-12, 1e-12};
+  Pair H[kN * (kN + 1) / 2] = {}, g[kN] = {}, cost = {};
+  for (size_t i = 0; i < points.x.size(); i += 2) {
+    const Pair w = Load(points.weight, i);
+    const Pair qx = Load(points.x, i) - px, qy = Load(points.y, i) - py,
+               qz = Load(points.z, i) - pz;
+    const Pair t = qx * ax + qy * ay + qz * az;
+    const Pair rx = qx - t * ax, ry = qy - t * ay, rz = qz - t * az;
+    const Pair squared = rx * rx + ry * ry + rz * rz;
+    const Pair distance = {std::sqrt(squared[0]), std::sqrt(squared[1])};
+    const Pair f = distance - (radius + slope * t);
+    cost += w * (f * f);
+    // A point on the axis has no direction from it: it counts in the cost only.
+    const Pair wj = distance > tiny ? w : zero;
+    const Pair safe = distance > tiny ? distance : one;
+    const Pair ex = rx / safe, ey = ry / safe, ez = rz / safe;
+    const Pair eu = ex * ux + ey * uy + ez * uz, ev = ex * vx + ey * vy + ez * vz;
+    // Turning the axis by a u changes t by a (q . u) and |radial| by -a t (e . u).
+    Pair J[kN];
+    J[0] = -eu * wj;
+    J[1] = -ev * wj;
+    J[2] = (-t * eu - slope * (qx * ux + qy * uy + qz * uz)) * wj;
+    J[3] = (-t * ev - slope * (qx * vx + qy * vy + qz * vz)) * wj;
+    J[4] = -wj;
+    if constexpr (kCone) J[5] = -t * wj;
+    int k = 0;
+    for (int r = 0; r < kN; ++r) {
+      g[r] += J[r] * f;
+      for (int c = r; c < kN; ++c) H[k++] += J[r] * J[c];
+    }
+  }
+  int k = 0;
+  for (int r = 0; r < kN; ++r) {
+    out.g[r] = g[r][0] + g[r][1];
+    for (int c = r; c < kN; ++c, ++k) out.H(r, c) = out.H(c, r) = H[k][0] + H[k][1];
+  }
+  out.cost = cost[0] + cost[1];
+}
+
 template <bool kCone>
 Cone RefineTemplate(Cone m, const std::vector<Eigen::Vector3f>& points,
                     const std::vector<int>& kept) {
   constexpr int kN = kCone ? 6 : 5;
   using Vec = Eigen::Matrix<double, kN, 1>;
-  const auto cost = [&](const Cone& c) {
-    double total = 0;
-    for (int i : kept) total += std::pow(c.Residual(points[i]), 2);
-    return total;
-  };
-  double current = cost(m), lambda = 1e-3;
+  if (kept.empty()) return m;
+  Gathered gathered;
+  const size_t padded = kept.size() + kept.size() % 2;
+  for (std::vector<double>* values : {&gathered.x, &gathered.y, &gathered.z, &gathered.weight}) {
+    values->resize(padded);
+  }
+  for (size_t k = 0; k < padded; ++k) {
+    const Eigen::Vector3f& p = points[kept[std::min(k, kept.size() - 1)]];
+    gathered.x[k] = p.x();
+    gathered.y[k] = p.y();
+    gathered.z[k] = p.z();
+    gathered.weight[k] = k < kept.size() ? 1.0 : 0.0;
+  }
+  Linearization<kN> here, there;
+  Linearize<kCone>(m, gathered, here);
+  double lambda = 1e-3;
   for (int iteration = 0; iteration < 30; ++iteration) {
-    const Eigen::Vector3d u = m.axis.unitOrthogonal(), v = m.axis.cross(u);
-    Eigen::Matrix<double, kN, kN> H = Eigen::Matrix<double, kN, kN>::Zero();
-    Vec g = Vec::Zero();
-    for (int i : kept) {
-      const Eigen::Vector3d q = points[i].cast<double>() - m.point;
-      const double t = q.dot(m.axis);
-      const Eigen::Vector3d radial = q - t * m.axis;
-      const double distance = radial.norm();
-      if (distance <= 1e-12) continue;
-      const Eigen::Vector3d e = radial / distance;
-      // Turning the axis by a u changes t by a (q . u) and |radial| by -a t (e . u).
-      Vec J;
-      J.template head<5>() << -e.dot(u), -e.dot(v), -t * e.dot(u) - m.slope * q.dot(u),
-          -t * e.dot(v) - m.slope * q.dot(v), -1.0;
-      if constexpr (kCone) J[5] = -t;
-      H += J * J.transpose();
-      g += J * (distance - (m.radius + m.slope * t));
-    }
     bool improved = false;
     for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
-      Eigen::Matrix<double, kN, kN> A = H;
+      Eigen::Matrix<double, kN, kN> A = here.H;
       A.diagonal() *= 1 + lambda;
-      const Vec step = A.ldlt().solve(-g);
+      const Vec step = A.ldlt().solve(-here.g);
       if (!step.allFinite()) return m;
       Cone next = m;
-      next.point = m.point + step[0] * u + step[1] * v;
-      next.axis = (m.axis + step[2] * u + step[3] * v).normalized();
+      next.point = m.point + step[0] * here.u + step[1] * here.v;
+      next.axis = (m.axis + step[2] * here.u + step[3] * here.v).normalized();
       next.radius = m.radius + step[4];
       if constexpr (kCone) next.slope = m.slope + step[5];
-      const double c = cost(next);
+      Linearize<kCone>(next, gathered, there);
+      const double c = there.cost, current = here.cost;
       if (c < current) {
         const bool converged = current - c < 1e-12 * (1 + current) || step.norm() < 1e-12;
         m = next;
-        current = c;
+        std::swap(here, there);
         lambda = std::max(1e-9, lambda / 10);
         improved = true;
         if (converged) return m;
@@ -97,14 +170,14 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
   m.axis = start.axis_B.normalized();
   m.radius = start.radius_m;
   std::vector<int> kept;
-  std::vector<double> magnitude;
+  std::vector<double> magnitude, residual(points.size());
   // Round 0's scale from the RANSAC inliers' slack: those within 5 cm, as PCL's tutorial keeps.
   double limit = 0.05;
   for (int round = 0; round < options.rounds; ++round) {
     magnitude.clear();
-    for (const Eigen::Vector3f& p : points) {
-      const double f = std::abs(m.Residual(p));
-      if (f < limit) magnitude.push_back(f);
+    for (size_t i = 0; i < points.size(); ++i) {
+      residual[i] = std::abs(m.Residual(points[i]));
+      if (residual[i] < limit) magnitude.push_back(residual[i]);
     }
     if (static_cast<int>(magnitude.size()) < options.min_points) return start;
     std::nth_element(magnitude.begin(), magnitude.begin() + magnitude.size() / 2, magnitude.end());
@@ -112,7 +185,7 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
     limit = std::max(options.trim_sigmas * sigma, options.min_trim_m);
     kept.clear();
     for (int i = 0; i < static_cast<int>(points.size()); ++i) {
-      if (std::abs(m.Residual(points[i])) < limit) kept.push_back(i);
+      if (residual[i] < limit) kept.push_back(i);
     }
     if (static_cast<int>(kept.size()) < options.min_points) return start;
     const Cone next = Refine(m, points, kept, options.cone);

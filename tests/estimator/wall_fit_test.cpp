@@ -85,6 +85,93 @@ TEST(FitToWall, KeepsAStraightTubeACylinder) {
   EXPECT_NEAR(fit.radius_m, 0.055, 0.001);
 }
 
+// Refine's Levenberg-Marquardt as it was first written (a cost pass per attempt, the normal
+// equations in a pass of their own at each iterate): the oracle for the one-pass form.
+template <int kN>
+Cone TwoPassRefine(Cone m, const std::vector<Eigen::Vector3f>& points,
+                   const std::vector<int>& kept) {
+  using Vec = Eigen::Matrix<double, kN, 1>;
+  const auto cost = [&](const Cone& c) {
+    double total = 0;
+    for (int i : kept) total += std::pow(c.Residual(points[i]), 2);
+    return total;
+  };
+  double current = cost(m), lambda = 1e-3;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    const Eigen::Vector3d u = m.axis.unitOrthogonal(), v = m.axis.cross(u);
+    Eigen::Matrix<double, kN, kN> H = Eigen::Matrix<double, kN, kN>::Zero();
+    Vec g = Vec::Zero();
+    for (int i : kept) {
+      const Eigen::Vector3d q = points[i].cast<double>() - m.point;
+      const double t = q.dot(m.axis);
+      const Eigen::Vector3d radial = q - t * m.axis;
+      const double distance = radial.norm();
+      if (distance <= 1e-12) continue;
+      const Eigen::Vector3d e = radial / distance;
+      Vec J;
+      J.template head<5>() << -e.dot(u), -e.dot(v), -t * e.dot(u) - m.slope * q.dot(u),
+          -t * e.dot(v) - m.slope * q.dot(v), -1.0;
+      if constexpr (kN == 6) J[5] = -t;
+      H += J * J.transpose();
+      g += J * (distance - (m.radius + m.slope * t));
+    }
+    bool improved = false;
+    for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
+      Eigen::Matrix<double, kN, kN> A = H;
+      A.diagonal() *= 1 + lambda;
+      const Vec step = A.ldlt().solve(-g);
+      if (!step.allFinite()) return m;
+      Cone next = m;
+      next.point = m.point + step[0] * u + step[1] * v;
+      next.axis = (m.axis + step[2] * u + step[3] * v).normalized();
+      next.radius = m.radius + step[4];
+      if constexpr (kN == 6) next.slope = m.slope + step[5];
+      const double c = cost(next);
+      if (c < current) {
+        const bool converged = current - c < 1e-12 * (1 + current) || step.norm() < 1e-12;
+        m = next;
+        current = c;
+        lambda = std::max(1e-9, lambda / 10);
+        improved = true;
+        if (converged) return m;
+      } else {
+        lambda *= 10;
+      }
+    }
+    if (!improved) break;
+  }
+  return m;
+}
+
+// The one-pass Refine takes the same steps as the two-pass oracle: each point's terms are the
+// same, only the order of the sums differs (two lanes of every other point), which moves a sum
+// of 1,000 terms by about 1e-13 of itself; 1e-9 (m, or relative for the axis) allows for that
+// carried through a few steps, while any change of step shows as 1e-6 or more.
+TEST(Refine, TakesTheStepsOfTheTwoPassForm) {
+  auto taper = [](double t) { return 0.047 - 0.009 * t / 0.3; };
+  const std::vector<Eigen::Vector3f> points = HalfTube(taper, 0.3, 2000, 0.0015, 4);
+  std::vector<int> kept;
+  for (int i = 0; i < static_cast<int>(points.size()); i += 2) kept.push_back(i);
+  Cone start;
+  start.point = Eigen::Vector3d(0.004, -0.003, 0);
+  start.axis = Eigen::Vector3d(std::sin(DegToRad(3.0)), 0, std::cos(DegToRad(3.0)));
+  start.radius = 0.05;
+  for (bool cone : {false, true}) {
+    const Cone ours = Refine(start, points, kept, cone);
+    Cone from = start;
+    if (!cone) from.slope = 0;
+    const Cone oracle =
+        cone ? TwoPassRefine<6>(from, points, kept) : TwoPassRefine<5>(from, points, kept);
+    EXPECT_LT((ours.point - oracle.point).norm(), 1e-9) << "cone " << cone;
+    EXPECT_LT((ours.axis - oracle.axis).norm(), 1e-9) << "cone " << cone;
+    EXPECT_NEAR(ours.radius, oracle.radius, 1e-9) << "cone " << cone;
+    EXPECT_NEAR(ours.slope, oracle.slope, 1e-9) << "cone " << cone;
+    // The start was off by 3 deg and 5 mm: the oracle itself moved, so the comparison is of a
+    // converged fit and not of two copies of the start.
+    EXPECT_GT((oracle.point - start.point).norm() + (oracle.axis - start.axis).norm(), 1e-3);
+  }
+}
+
 TEST(FitToWall, ReturnsTheStartWhenTooFewPointsRemain) {
   const std::vector<Eigen::Vector3f> points(5, Eigen::Vector3f(0.05f, 0, 0));
   const CylinderFit start = Start(1, 0.05);
