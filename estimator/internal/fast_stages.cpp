@@ -4,6 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -123,7 +127,11 @@ struct Buffers {
   std::array<Cluster, 3> clusters;
   std::vector<Grid> grids;
   std::vector<float> distance;
-  std::vector<double> table;  // summed-area table of EstimateNormals
+  std::vector<int> neighbour;             // RemoveOutliers': one point's neighbours' slots ...
+  std::vector<float> neighbour_distance;  // ... and their distances from it
+  std::vector<int> steps;                 // the spiral as raster steps (SpiralSteps) ...
+  int steps_width{-1};                    // ... for this width
+  std::vector<double> table;              // summed-area table of EstimateNormals
 };
 
 // ClassifyColour, with a cheap integer test first that rejects exactly the unsaturated and
@@ -135,11 +143,13 @@ Paint QuickColour(std::uint8_t r, std::uint8_t g, std::uint8_t b, const ColourTh
   return ClassifyColour(r, g, b, t);
 }
 
-// Calls f(j) for the first `count` points of `c`'s cluster nearest to point i in its image
-// (i itself excluded), in spiral order; returns how many it found.
-template <typename F>
-int ForImageNeighbours(const Cluster& cluster, const std::vector<Grid>& grids, int c, int i,
-                       int count, F f) {
+// The slots of the first `count` points of `c`'s cluster nearest to point i in its image (i
+// itself excluded), in spiral order, into out; returns how many it found. `delta` is the spiral
+// as steps in the grid's raster (SpiralSteps of its width). Inside the image the test is
+// branch-free: every pixel's slot is written and the count moves on only for the cluster's, as
+// the cluster's edges made the branch a coin toss.
+int ImageNeighbours(const Cluster& cluster, const std::vector<Grid>& grids, int c, int i, int count,
+                    const std::vector<int>& delta, int* out) {
   const Grid& grid = grids[cluster.view[i]];
   const int W = grid.width, pixel = cluster.pixel[i];
   const int u = pixel % W, v = pixel / W;
@@ -148,11 +158,10 @@ int ForImageNeighbours(const Cluster& cluster, const std::vector<Grid>& grids, i
   const std::int32_t* slot = grid.slot.data();
   int found = 0;
   if (u >= 6 && v >= 6 && u + 6 < W && v + 6 < grid.height) {  // the whole spiral is inside
-    for (size_t k = 1; k < spiral.size() && found < count; ++k) {
-      const int n = pixel + spiral[k].dv * W + spiral[k].du;
-      if (label[n] != c) continue;
-      f(slot[n]);
-      ++found;
+    for (size_t k = 1; k < delta.size() && found < count; ++k) {
+      const int n = pixel + delta[k];
+      out[found] = slot[n];
+      found += label[n] == c;
     }
     return found;
   }
@@ -161,10 +170,15 @@ int ForImageNeighbours(const Cluster& cluster, const std::vector<Grid>& grids, i
     if (uu < 0 || vv < 0 || uu >= W || vv >= grid.height) continue;
     const int n = vv * W + uu;
     if (label[n] != c) continue;
-    f(slot[n]);
-    ++found;
+    out[found++] = slot[n];
   }
   return found;
+}
+
+// The spiral's offsets as steps in a raster of width W.
+void SpiralSteps(int W, std::vector<int>& delta) {
+  delta.clear();
+  for (const Offset& o : Spiral()) delta.push_back(o.dv * W + o.du);
 }
 
 // Merge, crop and colour segmentation in one pass over every view's pixels.
@@ -209,6 +223,28 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
   }
 }
 
+// out[k] = (p[slots[k]] - p[i]).norm() for k < m, four at a time where SSE is at hand: the
+// same float operations in the same order (Eigen's (x^2 + y^2) + z^2, then an IEEE square root)
+// packed, so the same values; the square roots were most of the filter's time one by one.
+void NeighbourDistances(const std::vector<Eigen::Vector3f>& p, int i, const int* slots, int m,
+                        float* out) {
+  int k = 0;
+#if defined(__SSE2__)
+  const __m128 x = _mm_set1_ps(p[i].x()), y = _mm_set1_ps(p[i].y()), z = _mm_set1_ps(p[i].z());
+  for (; k + 4 <= m; k += 4) {
+    const Eigen::Vector3f &a = p[slots[k]], &b = p[slots[k + 1]], &c = p[slots[k + 2]],
+                          &d = p[slots[k + 3]];
+    const __m128 dx = _mm_sub_ps(_mm_setr_ps(a.x(), b.x(), c.x(), d.x()), x);
+    const __m128 dy = _mm_sub_ps(_mm_setr_ps(a.y(), b.y(), c.y(), d.y()), y);
+    const __m128 dz = _mm_sub_ps(_mm_setr_ps(a.z(), b.z(), c.z(), d.z()), z);
+    const __m128 squared =
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+    _mm_storeu_ps(out + k, _mm_sqrt_ps(squared));
+  }
+#endif
+  for (; k < m; ++k) out[k] = (p[slots[k]] - p[i]).norm();
+}
+
 // StatisticalOutlierRemoval's rule (mean distance to k neighbours beyond the cluster's mean +
 // alpha sample standard deviations) with the k neighbours taken in the image. A point with no
 // neighbour at all is an outlier.
@@ -217,13 +253,18 @@ void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
   const int n = static_cast<int>(cluster.p.size());
   if (n <= o.outlier_k) return;  // too few points to estimate the distribution: keep them
   s.distance.resize(n);
+  s.neighbour.resize(o.outlier_k);
+  s.neighbour_distance.resize(o.outlier_k);
   double sum = 0, sum_sq = 0;
   int finite = 0;
   for (int i = 0; i < n; ++i) {
+    const int W = s.grids[cluster.view[i]].width;
+    if (W != s.steps_width) SpiralSteps(s.steps_width = W, s.steps);
+    const int found =
+        ImageNeighbours(cluster, s.grids, c, i, o.outlier_k, s.steps, s.neighbour.data());
+    NeighbourDistances(cluster.p, i, s.neighbour.data(), found, s.neighbour_distance.data());
     float total = 0;
-    const int found = ForImageNeighbours(cluster, s.grids, c, i, o.outlier_k, [&](int j) {
-      total += (cluster.p[j] - cluster.p[i]).norm();
-    });
+    for (int m = 0; m < found; ++m) total += s.neighbour_distance[m];
     s.distance[i] = found > 0 ? total / found : std::numeric_limits<float>::infinity();
     if (found > 0) {
       sum += s.distance[i];
