@@ -134,13 +134,10 @@ struct Buffers {
   std::vector<double> table;              // summed-area table of EstimateNormals
 };
 
-// ClassifyColour, with a cheap integer test first that rejects exactly the unsaturated and
-// dark pixels it would reject (a margin of 1e-6 keeps the two on the same side of a threshold).
-Paint QuickColour(std::uint8_t r, std::uint8_t g, std::uint8_t b, const ColourThresholds& t) {
-  const int max = std::max({r, g, b}), min = std::min({r, g, b});
-  if (max < t.min_value * 255 - 1e-6) return Paint::kNone;
-  if (max - min < t.min_saturation * max - 1e-6) return Paint::kNone;
-  return ClassifyColour(r, g, b, t);
+// ClassifyColour with the prefilter first.
+Paint QuickColour(const ColourPrefilter& prefilter, std::uint8_t r, std::uint8_t g, std::uint8_t b,
+                  const ColourThresholds& t) {
+  return prefilter.Rejects(r, g, b) ? Paint::kNone : ClassifyColour(r, g, b, t);
 }
 
 // The slots of the first `count` points of `c`'s cluster nearest to point i in its image (i
@@ -187,6 +184,7 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
   s.grids.resize(observation.views.size());
   const Eigen::Vector3f lo = o.crop_min_m.cast<float>(), hi = o.crop_max_m.cast<float>();
   const ReachGate gate(o);
+  const ColourPrefilter prefilter(o.colour);
   for (size_t v = 0; v < observation.views.size(); ++v) {
     const View& view = observation.views[v];
     Grid& grid = s.grids[v];
@@ -201,7 +199,7 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
     const CloudXYZRGB& cloud = *view.cloud;
     for (size_t i = 0; i < n; ++i) {
       const pcl::PointXYZRGB& p = cloud[i];
-      const Paint paint = QuickColour(p.r, p.g, p.b, o.colour);
+      const Paint paint = QuickColour(prefilter, p.r, p.g, p.b, o.colour);
       if (paint == Paint::kNone) continue;
       if (!IsReturn(p)) continue;
       const Eigen::Vector3f q = R * p.getVector3fMap() + t;
@@ -382,6 +380,15 @@ void EstimateNormals(int c, int k, Buffers& s, bool direct_sums = false) {
 }
 
 }  // namespace
+
+ColourPrefilter::ColourPrefilter(const ColourThresholds& t) {
+  for (int max = 255; max >= 0 && !(max < t.min_value * 255 - 1e-6); --max) least_max_ = max;
+  for (int max = 0; max < 256; ++max) {
+    int spread = 0;
+    while (spread <= max && spread < t.min_saturation * max - 1e-6) ++spread;
+    least_spread_[max] = spread;
+  }
+}
 
 struct Stages::Scratch : Buffers {};
 Stages::Stages() : s_(std::make_unique<Scratch>()) {}

@@ -8,6 +8,7 @@
 // cost. Segmentation, merging and cropping are one pass over the pixels; the cylinder comes from
 // estimator/internal/cylinder_ransac.h.
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -22,6 +23,28 @@
 #include "estimator/internal/cylinder_ransac.h"
 
 namespace cylpose::estimator {
+
+namespace fast {
+
+// A cheap integer test before ClassifyColour that rejects exactly the dark and the unsaturated
+// pixels it would reject: max(r, g, b) < min_value 255 - 1e-6, or max - min < min_saturation max
+// - 1e-6 (a margin of 1e-6 keeps the two on the same side of a threshold). Its two thresholds are
+// the integers those double comparisons stand for, found once, so that a pixel costs integer
+// comparisons only.
+class ColourPrefilter {
+ public:
+  explicit ColourPrefilter(const ColourThresholds& t);
+  bool Rejects(std::uint8_t r, std::uint8_t g, std::uint8_t b) const {
+    const int max = std::max({r, g, b}), min = std::min({r, g, b});
+    return max < least_max_ || max - min < least_spread_[max];
+  }
+
+ private:
+  int least_max_{256};                   // the least max not below min_value 255 - 1e-6
+  std::array<int, 256> least_spread_{};  // per max: the least spread not below its bound
+};
+
+}  // namespace fast
 
 // Stage timing for StageTimes: milliseconds since `start`.
 using Clock = std::chrono::steady_clock;

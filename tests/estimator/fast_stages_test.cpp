@@ -1,5 +1,6 @@
 // The fast stages on inputs whose answer is known, PCL's stages their oracle.
 #include "estimator/internal/fast_stages.h"
+#include "estimator/internal/pcl_stages.h"
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +19,36 @@ namespace {
 
 using testing::HalfCylinder;
 using testing::Point;
+
+// The prefilter stands for the double comparisons it replaces on every (max, spread) a pixel
+// can have, and never rejects a colour ClassifyColour would take: every one of the 2^24 colours
+// (exhaustive, so no tolerance), for the default thresholds and two others.
+TEST(ColourPrefilter, RejectsExactlyTheDarkAndUnsaturatedOfEveryColour) {
+  ColourThresholds other, strict;
+  other.min_value = 0.3;
+  other.min_saturation = 0.55;
+  strict.min_value = 0.999;
+  strict.min_saturation = 1.0;
+  for (const ColourThresholds& t : {ColourThresholds{}, other, strict}) {
+    const fast::ColourPrefilter prefilter(t);
+    for (int max = 0; max < 256; ++max) {
+      for (int min = 0; min <= max; ++min) {
+        const bool doubles =
+            max < t.min_value * 255 - 1e-6 || max - min < t.min_saturation * max - 1e-6;
+        ASSERT_EQ(prefilter.Rejects(max, min, min), doubles) << max << " " << min;
+      }
+    }
+    long rejected = 0;
+    for (int c = 0; c < (1 << 24); ++c) {
+      const std::uint8_t r = c >> 16, g = (c >> 8) & 255, b = c & 255;
+      if (!prefilter.Rejects(r, g, b)) continue;
+      ++rejected;
+      ASSERT_EQ(ClassifyColour(r, g, b, t), Paint::kNone)
+          << int(r) << " " << int(g) << " " << int(b);
+    }
+    EXPECT_GT(rejected, 1 << 21);  // not an empty test: the defaults reject a quarter (4.17 M)
+  }
+}
 
 TEST(SmallestEigenvector, AgreesWithEigensSolverOnCovariances) {
   std::mt19937 rng(5);
