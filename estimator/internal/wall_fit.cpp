@@ -17,11 +17,13 @@ namespace {
 //
 // One pass over the points per attempt: a candidate's cost, and with it the normal equations the
 // next iteration solves if the candidate is taken (they are those at the point it moves to), so
-// an accepted step costs one pass, not two. The pass takes the points two at a time (GCC's
-// vector extension: SSE2's packed doubles on x86-64, plain code elsewhere), each lane summing
-// every other point, and the symmetric H by its upper triangle. Each point's terms are those
-// of Cone::Residual and its derivative; only the order of the sums differs from one pass in
-// point order (tests/estimator/wall_fit_test.cpp holds that form as the oracle).
+// an accepted step costs one pass, not two. The pass takes the points four at a time (GCC's
+// vector extension), lane l summing points l, l + 4, ..., and the symmetric H by its upper
+// triangle. Each point's terms are those of Cone::Residual and its derivative; only the order of
+// the sums differs from one pass in point order (tests/estimator/wall_fit_test.cpp holds that
+// form as the oracle). The pass is compiled twice, for AVX2 (one register per four lanes) and
+// for the baseline (two SSE2 registers), without FMA contraction: the same operations lane by
+// lane and the lanes summed in one fixed order, so the same bits on either CPU.
 template <int kN>
 struct Linearization {
   Eigen::Matrix<double, kN, kN> H;
@@ -30,49 +32,61 @@ struct Linearization {
   double cost;
 };
 
-using Pair = double __attribute__((vector_size(16)));  // two points' values, one per lane
-
-// The kept points as doubles (the cast is exact), by coordinate, padded to an even count with a
-// copy of the last point of weight 0.
+// The kept points as doubles (the cast is exact), by coordinate, padded to a multiple of four
+// with copies of the last point of weight 0.
 struct Gathered {
   std::vector<double> x, y, z, weight;
 };
+constexpr size_t kLanes = 4;
 
-Pair Load(const std::vector<double>& values, size_t i) {
-  Pair out;
+}  // namespace
+
+namespace wall_kernels {
+
+using Lanes = double __attribute__((vector_size(32)));  // four points' values, one per lane
+
+// By reference, not by value: a 32-byte vector in a register is an AVX calling convention.
+inline void Load(const std::vector<double>& values, size_t i, Lanes& out) {
   std::memcpy(&out, &values[i], sizeof out);
-  return out;
 }
 
+inline double Sum(const Lanes& x) { return (x[0] + x[1]) + (x[2] + x[3]); }
+
+// H's upper triangle and g, row by row, and the cost, at m; u, v span the axis's normal plane.
 template <bool kCone>
-void Linearize(const Cone& m, const Gathered& points, Linearization<kCone ? 6 : 5>& out) {
+[[gnu::always_inline]] inline void Pass(const Cone& m, const Eigen::Vector3d& u,
+                                        const Eigen::Vector3d& v, const Gathered& points,
+                                        double* H_upper, double* g_out, double* cost_out) {
   constexpr int kN = kCone ? 6 : 5;
-  out.u = m.axis.unitOrthogonal();
-  out.v = m.axis.cross(out.u);
   const double ax = m.axis.x(), ay = m.axis.y(), az = m.axis.z();
   const double px = m.point.x(), py = m.point.y(), pz = m.point.z();
-  const double ux = out.u.x(), uy = out.u.y(), uz = out.u.z();
-  const double vx = out.v.x(), vy = out.v.y(), vz = out.v.z();
+  const double ux = u.x(), uy = u.y(), uz = u.z(), vx = v.x(), vy = v.y(), vz = v.z();
   const double radius = m.radius, slope = m.slope;
-  const Pair zero = {0.0, 0.0}, one = {1.0, 1.0}, tiny = {1e-12, 1e-12};
-  Pair H[kN * (kN + 1) / 2] = {}, g[kN] = {}, cost = {};
-  for (size_t i = 0; i < points.x.size(); i += 2) {
-    const Pair w = Load(points.weight, i);
-    const Pair qx = Load(points.x, i) - px, qy = Load(points.y, i) - py,
-               qz = Load(points.z, i) - pz;
-    const Pair t = qx * ax + qy * ay + qz * az;
-    const Pair rx = qx - t * ax, ry = qy - t * ay, rz = qz - t * az;
-    const Pair squared = rx * rx + ry * ry + rz * rz;
-    const Pair distance = {std::sqrt(squared[0]), std::sqrt(squared[1])};
-    const Pair f = distance - (radius + slope * t);
+  const Lanes zero = {0, 0, 0, 0}, one = {1, 1, 1, 1}, tiny = {1e-12, 1e-12, 1e-12, 1e-12};
+  Lanes H[kN * (kN + 1) / 2] = {}, g[kN] = {}, cost = {};
+  for (size_t i = 0; i < points.x.size(); i += kLanes) {
+    Lanes w, qx, qy, qz;
+    Load(points.weight, i, w);
+    Load(points.x, i, qx);
+    Load(points.y, i, qy);
+    Load(points.z, i, qz);
+    qx -= px;
+    qy -= py;
+    qz -= pz;
+    const Lanes t = qx * ax + qy * ay + qz * az;
+    const Lanes rx = qx - t * ax, ry = qy - t * ay, rz = qz - t * az;
+    const Lanes squared = rx * rx + ry * ry + rz * rz;
+    const Lanes distance = {std::sqrt(squared[0]), std::sqrt(squared[1]), std::sqrt(squared[2]),
+                            std::sqrt(squared[3])};
+    const Lanes f = distance - (radius + slope * t);
     cost += w * (f * f);
     // A point on the axis has no direction from it: it counts in the cost only.
-    const Pair wj = distance > tiny ? w : zero;
-    const Pair safe = distance > tiny ? distance : one;
-    const Pair ex = rx / safe, ey = ry / safe, ez = rz / safe;
-    const Pair eu = ex * ux + ey * uy + ez * uz, ev = ex * vx + ey * vy + ez * vz;
+    const Lanes wj = distance > tiny ? w : zero;
+    const Lanes safe = distance > tiny ? distance : one;
+    const Lanes ex = rx / safe, ey = ry / safe, ez = rz / safe;
+    const Lanes eu = ex * ux + ey * uy + ez * uz, ev = ex * vx + ey * vy + ez * vz;
     // Turning the axis by a u changes t by a (q . u) and |radial| by -a t (e . u).
-    Pair J[kN];
+    Lanes J[kN];
     J[0] = -eu * wj;
     J[1] = -ev * wj;
     J[2] = (-t * eu - slope * (qx * ux + qy * uy + qz * uz)) * wj;
@@ -85,12 +99,48 @@ void Linearize(const Cone& m, const Gathered& points, Linearization<kCone ? 6 : 
       for (int c = r; c < kN; ++c) H[k++] += J[r] * J[c];
     }
   }
+  for (int k = 0; k < kN * (kN + 1) / 2; ++k) H_upper[k] = Sum(H[k]);
+  for (int r = 0; r < kN; ++r) g_out[r] = Sum(g[r]);
+  *cost_out = Sum(cost);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define CYLPOSE_WALL_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define CYLPOSE_WALL_KERNEL
+#endif
+
+CYLPOSE_WALL_KERNEL void ConePass(const Cone& m, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
+                                  const Gathered& points, double* H, double* g, double* cost) {
+  Pass<true>(m, u, v, points, H, g, cost);
+}
+
+CYLPOSE_WALL_KERNEL void CylinderPass(const Cone& m, const Eigen::Vector3d& u,
+                                      const Eigen::Vector3d& v, const Gathered& points, double* H,
+                                      double* g, double* cost) {
+  Pass<false>(m, u, v, points, H, g, cost);
+}
+
+}  // namespace wall_kernels
+
+namespace {
+
+template <bool kCone>
+void Linearize(const Cone& m, const Gathered& points, Linearization<kCone ? 6 : 5>& out) {
+  constexpr int kN = kCone ? 6 : 5;
+  out.u = m.axis.unitOrthogonal();
+  out.v = m.axis.cross(out.u);
+  double H[kN * (kN + 1) / 2], g[kN];
+  if constexpr (kCone) {
+    wall_kernels::ConePass(m, out.u, out.v, points, H, g, &out.cost);
+  } else {
+    wall_kernels::CylinderPass(m, out.u, out.v, points, H, g, &out.cost);
+  }
   int k = 0;
   for (int r = 0; r < kN; ++r) {
-    out.g[r] = g[r][0] + g[r][1];
-    for (int c = r; c < kN; ++c, ++k) out.H(r, c) = out.H(c, r) = H[k][0] + H[k][1];
+    out.g[r] = g[r];
+    for (int c = r; c < kN; ++c, ++k) out.H(r, c) = out.H(c, r) = H[k];
   }
-  out.cost = cost[0] + cost[1];
 }
 
 template <bool kCone>
@@ -100,7 +150,7 @@ Cone RefineTemplate(Cone m, const std::vector<Eigen::Vector3f>& points,
   using Vec = Eigen::Matrix<double, kN, 1>;
   if (kept.empty()) return m;
   Gathered gathered;
-  const size_t padded = kept.size() + kept.size() % 2;
+  const size_t padded = (kept.size() + kLanes - 1) / kLanes * kLanes;
   for (std::vector<double>* values : {&gathered.x, &gathered.y, &gathered.z, &gathered.weight}) {
     values->resize(padded);
   }
