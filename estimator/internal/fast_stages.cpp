@@ -67,14 +67,25 @@ struct Cluster {
 
 }  // namespace
 
-Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& c) {
-  // The characteristic polynomial p(x) = x^3 - a x^2 + b x - d has the eigenvalues as roots.
-  // Below the smallest root it is negative, increasing and concave, so Newton's method from 0
-  // (covariances are positive semi-definite) climbs to that root without overshooting.
-  const double a = c.trace();
-  const double b = c(0, 0) * c(1, 1) - c(0, 1) * c(0, 1) + c(0, 0) * c(2, 2) - c(0, 2) * c(0, 2) +
-                   c(1, 1) * c(2, 2) - c(1, 2) * c(1, 2);
-  const double d = c.determinant();
+namespace {
+
+// The characteristic polynomial p(x) = x^3 - a x^2 + b x - d of a symmetric 3 x 3 matrix has its
+// eigenvalues as roots. Below the smallest root it is negative, increasing and concave, so
+// Newton's method from 0 (covariances are positive semi-definite) climbs to that root without
+// overshooting.
+struct Characteristic {
+  double a, b, d;
+};
+
+Characteristic CharacteristicOf(const Eigen::Matrix3d& c) {
+  return {c.trace(),
+          c(0, 0) * c(1, 1) - c(0, 1) * c(0, 1) + c(0, 0) * c(2, 2) - c(0, 2) * c(0, 2) +
+              c(1, 1) * c(2, 2) - c(1, 2) * c(1, 2),
+          c.determinant()};
+}
+
+double SmallestRoot(const Characteristic& c) {
+  const double a = c.a, b = c.b, d = c.d;
   double x = 0;
   for (int i = 0; i < 50; ++i) {
     const double p = ((x - a) * x + b) * x - d, slope = (3 * x - 2 * a) * x + b;
@@ -83,7 +94,12 @@ Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& c) {
     x -= step;
     if (std::abs(step) <= 1e-12 * a) break;
   }
-  // The null vector of c - x I: the largest cross product of two of its rows.
+  return x;
+}
+
+// The unit null vector of c - x I, x the smallest eigenvalue.
+Eigen::Vector3d NullVector(const Eigen::Matrix3d& c, double x, double a) {
+  // The largest cross product of two of its rows.
   const Eigen::Matrix3d m = c - x * Eigen::Matrix3d::Identity();
   const Eigen::Vector3d crosses[3] = {m.row(0).cross(m.row(1)), m.row(0).cross(m.row(2)),
                                       m.row(1).cross(m.row(2))};
@@ -98,6 +114,63 @@ Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& c) {
     return eig.eigenvectors().col(0);
   }
   return crosses[best].normalized();
+}
+
+}  // namespace
+
+namespace root_kernels {
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define CYLPOSE_ROOT_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define CYLPOSE_ROOT_KERNEL
+#endif
+
+// SmallestRoot of n characteristic polynomials (n a multiple of 4), four at a time: Newton's
+// iterations are a chain of dependent multiplications and a division, so one polynomial leaves
+// the FPU idle most of the time. Each lane takes SmallestRoot's steps and stops where it stops
+// (a lane that has stopped keeps its x while the others go on), so the roots are its roots, bit
+// for bit; no FMA contraction in either clone.
+CYLPOSE_ROOT_KERNEL void SmallestRoots(const Characteristic* c, int n, double* roots) {
+  using Lanes = double __attribute__((vector_size(32)));
+  using Mask = long long __attribute__((vector_size(32)));
+  const Lanes zero = {0, 0, 0, 0}, one = {1, 1, 1, 1};
+  for (int j = 0; j < n; j += 4) {
+    const Lanes a = {c[j].a, c[j + 1].a, c[j + 2].a, c[j + 3].a};
+    const Lanes b = {c[j].b, c[j + 1].b, c[j + 2].b, c[j + 3].b};
+    const Lanes d = {c[j].d, c[j + 1].d, c[j + 2].d, c[j + 3].d};
+    const Lanes tolerance = 1e-12 * a;
+    Lanes x = zero;
+    Mask active = {-1, -1, -1, -1};
+    for (int i = 0; i < 50 && (active[0] | active[1] | active[2] | active[3]); ++i) {
+      const Lanes p = ((x - a) * x + b) * x - d, slope = (3 * x - 2 * a) * x + b;
+      const Mask ok = active & (slope > zero);
+      const Lanes step = p / (ok ? slope : one);
+      x = ok ? x - step : x;
+      const Lanes magnitude = step < zero ? -step : step;
+      active = ok & ~(magnitude <= tolerance);
+    }
+    for (int k = 0; k < 4; ++k) roots[j + k] = x[k];
+  }
+}
+
+}  // namespace root_kernels
+
+Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& c) {
+  const Characteristic p = CharacteristicOf(c);
+  return NullVector(c, SmallestRoot(p), p.a);
+}
+
+void SmallestEigenvectors(const std::vector<Eigen::Matrix3d>& covariances,
+                          std::vector<Eigen::Vector3d>& out) {
+  const int n = static_cast<int>(covariances.size()), padded = (n + 3) / 4 * 4;
+  // Padding of p(x) = x^3 - x^2, whose slope at 0 is 0: those lanes stop at once.
+  std::vector<Characteristic> polynomials(padded, Characteristic{1, 0, 0});
+  for (int i = 0; i < n; ++i) polynomials[i] = CharacteristicOf(covariances[i]);
+  std::vector<double> roots(padded);
+  root_kernels::SmallestRoots(polynomials.data(), padded, roots.data());
+  out.resize(n);
+  for (int i = 0; i < n; ++i) out[i] = NullVector(covariances[i], roots[i], polynomials[i].a);
 }
 
 namespace {
@@ -127,11 +200,14 @@ struct Buffers {
   std::array<Cluster, 3> clusters;
   std::vector<Grid> grids;
   std::vector<float> distance;
-  std::vector<int> neighbour;             // RemoveOutliers': one point's neighbours' slots ...
-  std::vector<float> neighbour_distance;  // ... and their distances from it
-  std::vector<int> steps;                 // the spiral as raster steps (SpiralSteps) ...
-  int steps_width{-1};                    // ... for this width
-  std::vector<double> table;              // summed-area table of EstimateNormals
+  std::vector<int> neighbour;                 // RemoveOutliers': one point's neighbours' slots ...
+  std::vector<float> neighbour_distance;      // ... and their distances from it
+  std::vector<int> steps;                     // the spiral as raster steps (SpiralSteps) ...
+  int steps_width{-1};                        // ... for this width
+  std::vector<double> table;                  // summed-area table of EstimateNormals
+  std::vector<Eigen::Matrix3d> covariances;   // EstimateNormals': the windows' covariances ...
+  std::vector<int> covariance_of;             // ... the point each is of ...
+  std::vector<Eigen::Vector3d> eigenvectors;  // ... and their normals
 };
 
 // ClassifyColour with the prefilter first.
@@ -288,6 +364,8 @@ void EstimateNormals(int c, int k, Buffers& s, bool direct_sums = false) {
   Cluster& cluster = s.clusters[c];
   const int n = static_cast<int>(cluster.p.size());
   cluster.normal.assign(n, Eigen::Vector3f(kNaN, kNaN, kNaN));
+  s.covariances.clear();  // each point's window, solved together at the end
+  s.covariance_of.clear();
   const int h = std::max(1, static_cast<int>(std::lround((std::sqrt(k) - 1) / 2)));
   const double full = (2.0 * h + 1) * (2 * h + 1);
   constexpr int kChannels = 10;  // 1, x, y, z, xx, xy, xz, yy, yz, zz
@@ -374,8 +452,13 @@ void EstimateNormals(int c, int k, Buffers& s, bool direct_sums = false) {
       const Eigen::Vector3d mean(sum[1] / m, sum[2] / m, sum[3] / m);
       Eigen::Matrix3d second;
       second << sum[4], sum[5], sum[6], sum[5], sum[7], sum[8], sum[6], sum[8], sum[9];
-      cluster.normal[i] = SmallestEigenvector(second / m - mean * mean.transpose()).cast<float>();
+      s.covariances.push_back(second / m - mean * mean.transpose());
+      s.covariance_of.push_back(i);
     }
+  }
+  SmallestEigenvectors(s.covariances, s.eigenvectors);
+  for (size_t k = 0; k < s.covariances.size(); ++k) {
+    cluster.normal[s.covariance_of[k]] = s.eigenvectors[k].cast<float>();
   }
 }
 

@@ -107,5 +107,10 @@ bool Organized(const Observation& observation);
 // where the two smallest eigenvalues nearly coincide.
 Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& covariance);
 
+// SmallestEigenvector of each matrix, the same vectors, the eigenvalues' Newton iterations of
+// four matrices at a time.
+void SmallestEigenvectors(const std::vector<Eigen::Matrix3d>& covariances,
+                          std::vector<Eigen::Vector3d>& out);
+
 }  // namespace fast
 }  // namespace cylpose::estimator

@@ -75,6 +75,39 @@ TEST(SmallestEigenvector, AgreesWithEigensSolverOnCovariances) {
   EXPECT_NEAR(fast::SmallestEigenvector(line).norm(), 1.0, 1e-12);
 }
 
+// Four at a time, each lane stopping where the one-by-one iteration stops: the same vectors, bit
+// for bit (EXPECT_EQ, no tolerance), over well-separated, coincident, zero and tiny spectra and a
+// count that leaves a partial group of four.
+TEST(SmallestEigenvectors, AreSmallestEigenvectorsOneByOne) {
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  std::vector<Eigen::Matrix3d> covariances;
+  for (int trial = 0; trial < 1001; ++trial) {
+    const Eigen::Matrix3d R = Eigen::Quaterniond(unit(rng), unit(rng), unit(rng), unit(rng))
+                                  .normalized()
+                                  .toRotationMatrix();
+    const double scale = std::pow(10.0, -8 + 8 * (unit(rng) + 1) / 2);
+    double l0 = scale * (unit(rng) + 1) / 4, l1 = scale * (0.5 + (unit(rng) + 1) / 4), l2 = scale;
+    if (trial % 7 == 0) l0 = 0;    // a plane without noise
+    if (trial % 11 == 0) l0 = l1;  // coincident: Eigen's solver decides
+    if (trial % 13 == 0) l0 = l1 = l2 = 0;
+    covariances.push_back(R * Eigen::Vector3d(l0, l1, l2).asDiagonal() * R.transpose());
+  }
+  std::vector<Eigen::Vector3d> batched;
+  fast::SmallestEigenvectors(covariances, batched);
+  ASSERT_EQ(batched.size(), covariances.size());
+  for (size_t i = 0; i < covariances.size(); ++i) {
+    const Eigen::Vector3d one = fast::SmallestEigenvector(covariances[i]);
+    for (int k = 0; k < 3; ++k) {
+      if (std::isnan(one[k])) {
+        EXPECT_TRUE(std::isnan(batched[i][k])) << i;
+      } else {
+        EXPECT_EQ(batched[i][k], one[k]) << i;
+      }
+    }
+  }
+}
+
 // The fast normals' window sums by summed-area table equal the sums taken point by point (the
 // path a cluster sparse in its image box takes), and the normals are the surface's: on a
 // noise-free frame, perpendicular to link 2's axis for most points (the caps' are not).
