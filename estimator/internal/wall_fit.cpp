@@ -176,8 +176,14 @@ Cone RefineTemplate(Cone m, const std::vector<Eigen::Vector3f>& points,
       next.axis = (m.axis + step[2] * here.u + step[3] * here.v).normalized();
       next.radius = m.radius + step[4];
       if constexpr (kCone) next.slope = m.slope + step[5];
+      // A step whose decrease by the quadratic model, 2 (-g . step) - step' H step (>= 0 for this
+      // step), is below the convergence tolerance is the last: taken without a pass of its own,
+      // which would only confirm it (about one pass in four).
+      const double current = here.cost;
+      const double predicted = -2 * here.g.dot(step) - step.dot(here.H * step);
+      if (predicted < 1e-12 * (1 + current) || step.norm() < 1e-12) return next;
       Linearize<kCone>(next, gathered, there);
-      const double c = there.cost, current = here.cost;
+      const double c = there.cost;
       if (c < current) {
         const bool converged = current - c < 1e-12 * (1 + current) || step.norm() < 1e-12;
         m = next;
