@@ -41,6 +41,16 @@ bool IsInlier(const Model& m, const Eigen::Vector3f& p, const Eigen::Vector3f& n
   if (euclid >= threshold) return false;
   if (distance <= 0) return false;
   const double cosine = std::min(1.0, std::abs(n.cast<double>().dot(radial)) / distance);
+  // acos(c) to within 6.8e-5 rad (Abramowitz and Stegun 4.4.45 for c in [0, 1]; 6.75e-5 the
+  // largest error on a grid of 2e7 points) decides all but the points that close to the
+  // threshold, for which the library's acos decides as it did alone: the same answers without a
+  // libm call for most points. The margin of 1e-4 covers the bound and the rounding.
+  const double approx =
+      std::sqrt(1 - cosine) *
+      (1.5707288 + cosine * (-0.2121144 + cosine * (0.0742610 + cosine * -0.0187293)));
+  const double margin = w * 1e-4;
+  if (w * approx + euclid < threshold - margin) return true;
+  if (w * approx + euclid >= threshold + margin) return false;
   return w * std::acos(cosine) + euclid < threshold;
 }
 
