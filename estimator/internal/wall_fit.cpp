@@ -1,6 +1,7 @@
 #include "estimator/internal/wall_fit.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -202,6 +203,28 @@ Cone RefineTemplate(Cone m, const std::vector<Eigen::Vector3f>& points,
 
 }  // namespace
 
+double KthSmallest(const std::vector<double>& values, size_t k, double bound,
+                   std::vector<double>* scratch) {
+  // A histogram of 1024 bins over [0, bound) finds the bin the k-th smallest falls in, and
+  // nth_element orders only that bin's values: the bin of a value is monotone in it, so the k-th
+  // smallest is the (k - those below)-th of its bin. Ordering all of them was a sixth of the
+  // proposed method's fit.
+  constexpr int kBins = 1024;
+  const double scale = kBins / bound;
+  const auto bin = [&](double v) { return std::min(kBins - 1, static_cast<int>(v * scale)); };
+  std::array<int, kBins> count{};
+  for (double v : values) ++count[bin(v)];
+  int b = 0;
+  size_t below = 0;
+  while (below + count[b] <= k) below += count[b++];
+  scratch->clear();
+  for (double v : values) {
+    if (bin(v) == b) scratch->push_back(v);
+  }
+  std::nth_element(scratch->begin(), scratch->begin() + (k - below), scratch->end());
+  return (*scratch)[k - below];
+}
+
 double Cone::Residual(const Eigen::Vector3f& p) const {
   const Eigen::Vector3d q = p.cast<double>() - point;
   const double t = q.dot(axis);
@@ -226,7 +249,7 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
   m.axis = start.axis_B.normalized();
   m.radius = start.radius_m;
   std::vector<int> kept;
-  std::vector<double> magnitude, residual(points.size());
+  std::vector<double> magnitude, residual(points.size()), scratch;
   // Round 0's scale from the RANSAC inliers' slack: those within 5 cm, as PCL's tutorial keeps.
   double limit = 0.05;
   for (int round = 0; round < options.rounds; ++round) {
@@ -236,8 +259,7 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
       if (residual[i] < limit) magnitude.push_back(residual[i]);
     }
     if (static_cast<int>(magnitude.size()) < options.min_points) return start;
-    std::nth_element(magnitude.begin(), magnitude.begin() + magnitude.size() / 2, magnitude.end());
-    const double sigma = 1.4826 * magnitude[magnitude.size() / 2];
+    const double sigma = 1.4826 * KthSmallest(magnitude, magnitude.size() / 2, limit, &scratch);
     limit = std::max(options.trim_sigmas * sigma, options.min_trim_m);
     kept.clear();
     for (int i = 0; i < static_cast<int>(points.size()); ++i) {

@@ -39,6 +39,11 @@ struct Cone {
 Cone Refine(const Cone& start, const std::vector<Eigen::Vector3f>& points,
             const std::vector<int>& kept, bool cone);
 
+// The k-th smallest (from 0) of `values`, each in [0, bound), k < values.size(): the value
+// std::nth_element puts at k, found by a histogram and nth_element within one bin of it.
+double KthSmallest(const std::vector<double>& values, size_t k, double bound,
+                   std::vector<double>* scratch);
+
 // `start` refitted to the wall among `points` (the whole cluster); `start` itself when it is
 // invalid or too few points stay.
 CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const CylinderFit& start,

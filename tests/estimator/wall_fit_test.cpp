@@ -1,5 +1,6 @@
 #include "estimator/internal/wall_fit.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -169,6 +170,35 @@ TEST(Refine, TakesTheStepsOfTheTwoPassForm) {
     // The start was off by 3 deg and 5 mm: the oracle itself moved, so the comparison is of a
     // converged fit and not of two copies of the start.
     EXPECT_GT((oracle.point - start.point).norm() + (oracle.axis - start.axis).norm(), 1e-3);
+  }
+}
+
+// The histogram's answer is nth_element's, exactly (EXPECT_EQ), for every k of small sets and
+// for the median of large ones: spread evenly, crowded into the first bin (a wide bound), with
+// ties, and with values just below the bound.
+TEST(KthSmallest, IsWhatNthElementFinds) {
+  std::mt19937_64 rng(7);
+  std::vector<double> scratch;
+  const auto check = [&](std::vector<double> values, double bound, size_t k) {
+    const double ours = KthSmallest(values, k, bound, &scratch);
+    std::nth_element(values.begin(), values.begin() + k, values.end());
+    EXPECT_EQ(ours, values[k]) << "k " << k << " of " << values.size();
+  };
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (int n : {1, 2, 3, 10, 57}) {
+    std::vector<double> values(n);
+    for (double& v : values) v = 0.05 * unit(rng);
+    for (int k = 0; k < n; ++k) check(values, 0.05, k);
+  }
+  std::vector<double> even(5000), crowded(5000), ties(5000), edge(5000);
+  for (int i = 0; i < 5000; ++i) {
+    even[i] = 0.05 * unit(rng);
+    crowded[i] = 1e-6 * unit(rng);
+    ties[i] = 0.001 * static_cast<int>(10 * unit(rng));
+    edge[i] = std::nextafter(0.05, 0.0) * (1 - 1e-12 * unit(rng));
+  }
+  for (const std::vector<double>* values : {&even, &crowded, &ties, &edge}) {
+    for (size_t k : {size_t{0}, size_t{2500}, size_t{4999}}) check(*values, 0.05, k);
   }
 }
 
