@@ -5,6 +5,7 @@
 #include <chrono>
 #include <exception>
 #include <functional>
+#include <future>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -226,8 +227,11 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
     }
   }
   evaluation.frames = out.status.total;
-  evaluation.overlay_png =
-      OverlayPng(scenario, plan, model, methods, evaluation.rows, options.threads);
+  // The overlay is rendered (on one thread: the same bytes) while gnuplot draws the plots.
+  std::future<std::vector<std::uint8_t>> overlay = std::async(std::launch::async, [&] {
+    return OverlayPng(scenario, plan, model, methods, evaluation.rows, 1);
+  });
+  evaluation.overlay_later = [&] { return overlay.get(); };
   out.result = reports::WriteEvaluation(options.out_dir, evaluation);
   if (!plan.empty()) WriteFileAtomically(options.out_dir / "occlusion.json", plan.Json());
   journal.Remove();

@@ -85,11 +85,12 @@ EvaluationResult WriteEvaluation(const fs::path& dir, const Evaluation& e) {
   const std::map<std::string, MethodSummary> summaries = SummarizeRows(e.rows);
   const std::vector<GateResult> gates = EvaluateGates(e.gates, summaries);
   std::vector<Plot> figures = DrawPlots(dir, e.rows);
+  const std::vector<std::uint8_t> overlay_png = e.overlay_later ? e.overlay_later() : e.overlay_png;
   const fs::path overlay = dir / "overlay.png";
   std::error_code ignored;
   fs::remove(overlay, ignored);
-  if (!e.overlay_png.empty()) {
-    WriteFileAtomically(overlay, std::string(e.overlay_png.begin(), e.overlay_png.end()));
+  if (!overlay_png.empty()) {
+    WriteFileAtomically(overlay, std::string(overlay_png.begin(), overlay_png.end()));
     figures.push_back(
         {"overlay.png", "Frame " + std::to_string(OverlayFrame(e.rows)) +
                             " (the fewest link 2 points), camera 1, with the fitted cylinders"});

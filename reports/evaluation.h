@@ -3,6 +3,7 @@
 // the plots, written from its rows; and the merge of shards' folders into one.
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -27,8 +28,11 @@ struct Evaluation {
   // scored from a CSV).
   std::string run;
   std::vector<ErrorRow> rows;  // by frame, then in the order the methods ran
-  // overlay.png's bytes (OverlayPng of OverlayFrame(rows)); empty for none.
+  // overlay.png's bytes (OverlayPng of OverlayFrame(rows)); empty for none. Or, when set,
+  // overlay_later gives them, called once the plots are drawn: a caller that renders the
+  // overlay does so while gnuplot draws.
   std::vector<std::uint8_t> overlay_png;
+  std::function<std::vector<std::uint8_t>()> overlay_later;
 };
 
 // The frame an overlay shows: the one with the fewest link 2 visible points, the earliest of
