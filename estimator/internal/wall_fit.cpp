@@ -122,9 +122,23 @@ CYLPOSE_WALL_KERNEL void CylinderPass(const Cone& m, const Eigen::Vector3d& u,
   Pass<false>(m, u, v, points, H, g, cost);
 }
 
+// The same passes built for the baseline alone, for the test that the two builds agree
+// (RefineOnBaseline).
+void ConePassBaseline(const Cone& m, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
+                      const Gathered& points, double* H, double* g, double* cost) {
+  Pass<true>(m, u, v, points, H, g, cost);
+}
+
+void CylinderPassBaseline(const Cone& m, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
+                          const Gathered& points, double* H, double* g, double* cost) {
+  Pass<false>(m, u, v, points, H, g, cost);
+}
+
 }  // namespace wall_kernels
 
 namespace {
+
+thread_local bool t_baseline = false;  // RefineOnBaseline's: the baseline passes on this thread
 
 template <bool kCone>
 void Linearize(const Cone& m, const Gathered& points, Linearization<kCone ? 6 : 5>& out) {
@@ -133,9 +147,11 @@ void Linearize(const Cone& m, const Gathered& points, Linearization<kCone ? 6 : 
   out.v = m.axis.cross(out.u);
   double H[kN * (kN + 1) / 2], g[kN];
   if constexpr (kCone) {
-    wall_kernels::ConePass(m, out.u, out.v, points, H, g, &out.cost);
+    (t_baseline ? wall_kernels::ConePassBaseline : wall_kernels::ConePass)(m, out.u, out.v, points,
+                                                                           H, g, &out.cost);
   } else {
-    wall_kernels::CylinderPass(m, out.u, out.v, points, H, g, &out.cost);
+    (t_baseline ? wall_kernels::CylinderPassBaseline : wall_kernels::CylinderPass)(
+        m, out.u, out.v, points, H, g, &out.cost);
   }
   int k = 0;
   for (int r = 0; r < kN; ++r) {
@@ -239,6 +255,14 @@ Cone Refine(const Cone& start, const std::vector<Eigen::Vector3f>& points,
     return RefineTemplate<false>(cylinder, points, kept);
   }
   return RefineTemplate<true>(start, points, kept);
+}
+
+Cone RefineOnBaseline(const Cone& start, const std::vector<Eigen::Vector3f>& points,
+                      const std::vector<int>& kept, bool cone) {
+  t_baseline = true;
+  const Cone out = Refine(start, points, kept, cone);
+  t_baseline = false;
+  return out;
 }
 
 CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const CylinderFit& start,

@@ -39,6 +39,11 @@ struct Cone {
 Cone Refine(const Cone& start, const std::vector<Eigen::Vector3f>& points,
             const std::vector<int>& kept, bool cone);
 
+// Refine with its passes built for the baseline x86-64 alone, whatever the CPU: the test that
+// the AVX2 build Refine takes on this machine gives the same bits.
+Cone RefineOnBaseline(const Cone& start, const std::vector<Eigen::Vector3f>& points,
+                      const std::vector<int>& kept, bool cone);
+
 // The k-th smallest (from 0) of `values`, each in [0, bound), k < values.size(): the value
 // std::nth_element puts at k, found by a histogram and nth_element within one bin of it.
 double KthSmallest(const std::vector<double>& values, size_t k, double bound,

@@ -173,6 +173,34 @@ TEST(Refine, TakesTheStepsOfTheTwoPassForm) {
   }
 }
 
+// The pass is built twice, for AVX2 and the baseline (target_clones); the same operations lane
+// by lane and the lanes summed in one order, so the same fit bit for bit (EXPECT_EQ). On a CPU
+// without AVX2 both are the baseline and the test says so.
+TEST(Refine, TheAvx2AndBaselineBuildsAgreeBitForBit) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "no AVX2: one build only";
+#endif
+  auto taper = [](double t) { return 0.047 - 0.009 * t / 0.3; };
+  const std::vector<Eigen::Vector3f> points = HalfTube(taper, 0.3, 2001, 0.0015, 8);
+  std::vector<int> kept;
+  for (int i = 0; i < static_cast<int>(points.size()); i += 3) kept.push_back(i);
+  Cone start;
+  start.point = Eigen::Vector3d(0.003, -0.002, 0);
+  start.axis = Eigen::Vector3d(std::sin(DegToRad(2.0)), 0, std::cos(DegToRad(2.0)));
+  start.radius = 0.05;
+  for (bool cone : {false, true}) {
+    const Cone a = Refine(start, points, kept, cone),
+               b = RefineOnBaseline(start, points, kept, cone);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(a.point[k], b.point[k]) << "cone " << cone;
+      EXPECT_EQ(a.axis[k], b.axis[k]) << "cone " << cone;
+    }
+    EXPECT_EQ(a.radius, b.radius) << "cone " << cone;
+    EXPECT_EQ(a.slope, b.slope) << "cone " << cone;
+    EXPECT_NE(a.point, start.point);  // a fit was made, not the start handed back
+  }
+}
+
 // The histogram's answer is nth_element's, exactly (EXPECT_EQ), for every k of small sets and
 // for the median of large ones: spread evenly, crowded into the first bin (a wide bound), with
 // ties, and with values just below the bound.
