@@ -144,32 +144,42 @@ Cone TwoPassRefine(Cone m, const std::vector<Eigen::Vector3f>& points,
   return m;
 }
 
-// The one-pass Refine takes the same steps as the two-pass oracle: each point's terms are the
-// same, only the order of the sums differs (two lanes of every other point), which moves a sum
-// of 1,000 terms by about 1e-13 of itself; 1e-9 (m, or relative for the axis) allows for that
-// carried through a few steps, while any change of step shows as 1e-6 or more.
-TEST(Refine, TakesTheStepsOfTheTwoPassForm) {
-  auto taper = [](double t) { return 0.047 - 0.009 * t / 0.3; };
-  const std::vector<Eigen::Vector3f> points = HalfTube(taper, 0.3, 2000, 0.0015, 4);
+// A refinement problem: a 0.3 m taper (47 to 38 mm) seen over half its circumference (n points,
+// every stride-th kept), from a start tilted `tilt_deg` and a few millimetres off the axis.
+struct TaperProblem {
+  std::vector<Eigen::Vector3f> points;
   std::vector<int> kept;
-  for (int i = 0; i < static_cast<int>(points.size()); i += 2) kept.push_back(i);
   Cone start;
-  start.point = Eigen::Vector3d(0.004, -0.003, 0);
-  start.axis = Eigen::Vector3d(std::sin(DegToRad(3.0)), 0, std::cos(DegToRad(3.0)));
-  start.radius = 0.05;
+  TaperProblem(int n, int stride, double tilt_deg, std::uint64_t seed) {
+    auto taper = [](double t) { return 0.047 - 0.009 * t / 0.3; };
+    points = HalfTube(taper, 0.3, n, 0.0015, seed);
+    for (int i = 0; i < n; i += stride) kept.push_back(i);
+    start.point = Eigen::Vector3d(0.004, -0.003, 0);
+    start.axis = Eigen::Vector3d(std::sin(DegToRad(tilt_deg)), 0, std::cos(DegToRad(tilt_deg)));
+    start.radius = 0.05;
+  }
+};
+
+// The one-pass Refine takes the same steps as the two-pass oracle: each point's terms are the
+// same, only the order of the sums differs (four lanes of every fourth point), which moves a sum
+// of 1,000 terms by about 1e-13 of itself; 1e-9 (m, or relative for the axis) allows for that
+// carried through a few steps and the last step taken unconfirmed, while any change of step
+// shows as 1e-6 or more.
+TEST(Refine, TakesTheStepsOfTheTwoPassForm) {
+  const TaperProblem p(2000, 2, 3.0, 4);
   for (bool cone : {false, true}) {
-    const Cone ours = Refine(start, points, kept, cone);
-    Cone from = start;
+    const Cone ours = Refine(p.start, p.points, p.kept, cone);
+    Cone from = p.start;
     if (!cone) from.slope = 0;
     const Cone oracle =
-        cone ? TwoPassRefine<6>(from, points, kept) : TwoPassRefine<5>(from, points, kept);
+        cone ? TwoPassRefine<6>(from, p.points, p.kept) : TwoPassRefine<5>(from, p.points, p.kept);
     EXPECT_LT((ours.point - oracle.point).norm(), 1e-9) << "cone " << cone;
     EXPECT_LT((ours.axis - oracle.axis).norm(), 1e-9) << "cone " << cone;
     EXPECT_NEAR(ours.radius, oracle.radius, 1e-9) << "cone " << cone;
     EXPECT_NEAR(ours.slope, oracle.slope, 1e-9) << "cone " << cone;
     // The start was off by 3 deg and 5 mm: the oracle itself moved, so the comparison is of a
     // converged fit and not of two copies of the start.
-    EXPECT_GT((oracle.point - start.point).norm() + (oracle.axis - start.axis).norm(), 1e-3);
+    EXPECT_GT((oracle.point - p.start.point).norm() + (oracle.axis - p.start.axis).norm(), 1e-3);
   }
 }
 
@@ -180,24 +190,17 @@ TEST(Refine, TheAvx2AndBaselineBuildsAgreeBitForBit) {
 #if defined(__x86_64__) && defined(__GNUC__)
   if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "no AVX2: one build only";
 #endif
-  auto taper = [](double t) { return 0.047 - 0.009 * t / 0.3; };
-  const std::vector<Eigen::Vector3f> points = HalfTube(taper, 0.3, 2001, 0.0015, 8);
-  std::vector<int> kept;
-  for (int i = 0; i < static_cast<int>(points.size()); i += 3) kept.push_back(i);
-  Cone start;
-  start.point = Eigen::Vector3d(0.003, -0.002, 0);
-  start.axis = Eigen::Vector3d(std::sin(DegToRad(2.0)), 0, std::cos(DegToRad(2.0)));
-  start.radius = 0.05;
+  const TaperProblem p(2001, 3, 2.0, 8);  // a kept count that leaves a partial group of four
   for (bool cone : {false, true}) {
-    const Cone a = Refine(start, points, kept, cone),
-               b = RefineOnBaseline(start, points, kept, cone);
+    const Cone a = Refine(p.start, p.points, p.kept, cone),
+               b = RefineOnBaseline(p.start, p.points, p.kept, cone);
     for (int k = 0; k < 3; ++k) {
       EXPECT_EQ(a.point[k], b.point[k]) << "cone " << cone;
       EXPECT_EQ(a.axis[k], b.axis[k]) << "cone " << cone;
     }
     EXPECT_EQ(a.radius, b.radius) << "cone " << cone;
     EXPECT_EQ(a.slope, b.slope) << "cone " << cone;
-    EXPECT_NE(a.point, start.point);  // a fit was made, not the start handed back
+    EXPECT_NE(a.point, p.start.point);  // a fit was made, not the start handed back
   }
 }
 
