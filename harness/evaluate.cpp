@@ -143,13 +143,14 @@ int EvaluateFrames(const FrameRun& run, int threads, int already_done) {
 // The overlay of the frame with the fewest link 2 points, rendered again, as the last built-in
 // method saw it (estimated again, with its cylinders); with own estimators only, the last one's
 // angles from its row (an own estimator is not called twice on a frame). Empty without rows.
+// Rendered on one thread (the thread count changes no byte): it runs while gnuplot draws.
 std::vector<std::uint8_t> OverlayPng(const scenarios::Scenario& scenario, const OcclusionPlan& plan,
                                      const robots::KinematicModel& model,
                                      const std::vector<RunMethod>& methods,
-                                     const std::vector<ErrorRow>& rows, int threads) {
+                                     const std::vector<ErrorRow>& rows) {
   const int f = reports::OverlayFrame(rows);
   if (f < 0) return {};
-  simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, threads));
+  simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, 1));
   const simulator::RenderedFrame frame =
       sim.Render(f, scenario.postures_rad[f], plan.OccludersAt(f));
   auto shown =
@@ -227,9 +228,9 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
     }
   }
   evaluation.frames = out.status.total;
-  // The overlay is rendered (on one thread: the same bytes) while gnuplot draws the plots.
+  // The overlay is rendered while gnuplot draws the plots.
   std::future<std::vector<std::uint8_t>> overlay = std::async(std::launch::async, [&] {
-    return OverlayPng(scenario, plan, model, methods, evaluation.rows, 1);
+    return OverlayPng(scenario, plan, model, methods, evaluation.rows);
   });
   evaluation.overlay_later = [&] { return overlay.get(); };
   out.result = reports::WriteEvaluation(options.out_dir, evaluation);

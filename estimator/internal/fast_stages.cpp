@@ -299,7 +299,8 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
 
 // out[k] = (p[slots[k]] - p[i]).norm() for k < m, four at a time where SSE is at hand: the
 // same float operations in the same order (Eigen's (x^2 + y^2) + z^2, then an IEEE square root)
-// packed, so the same values; the square roots were most of the filter's time one by one.
+// packed, so the same values. With the branch-free ImageNeighbours the filter took 0.62 ms one
+// square root at a time, 0.53 ms packed (BM_Stage/filter/fast); packed alone gained nothing.
 void NeighbourDistances(const std::vector<Eigen::Vector3f>& p, int i, const int* slots, int m,
                         float* out) {
   int k = 0;

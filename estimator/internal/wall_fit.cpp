@@ -202,7 +202,8 @@ Cone RefineTemplate(Cone m, const std::vector<Eigen::Vector3f>& points,
       Linearize<kCone>(next, gathered, there);
       const double c = there.cost;
       if (c < current) {
-        const bool converged = current - c < 1e-12 * (1 + current) || step.norm() < 1e-12;
+        // (A step below 1e-12 in norm returned above, unconfirmed.)
+        const bool converged = current - c < 1e-12 * (1 + current);
         m = next;
         std::swap(here, there);
         lambda = std::max(1e-9, lambda / 10);
