@@ -1,7 +1,7 @@
 cylpose_library(estimator
   SOURCES estimator.cpp model_fit.cpp dataset.cpp calibrate.cpp
           internal/model_fit_geometry.cpp internal/model_fit_correspondence.cpp
-          internal/model_fit_problem.cpp internal/model_fit_cameras.cpp internal/wrist_search.cpp internal/model_fit_verdict.cpp
+          internal/model_fit_problem.cpp internal/model_fit_blocks.cpp internal/model_fit_cameras.cpp internal/wrist_search.cpp internal/model_fit_verdict.cpp
           internal/pcl_stages.cpp internal/fast_stages.cpp internal/cylinder_ransac.cpp internal/arm_geometry.cpp
           internal/wall_fit.cpp internal/camera_fit.cpp rig_tracker.cpp
           internal/pcd.cpp
@@ -9,3 +9,8 @@ cylpose_library(estimator
   PRIVATE cylpose::robots ${PCL_LIBRARIES} nlohmann_json::nlohmann_json)
 # PCL's headers for the sources and for the stage tests that include estimator/internal/pcl_stages.h.
 target_include_directories(cylpose_estimator SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+# The blocks' passes take the library's sqrt four lanes at a time: without errno it is one vector
+# instruction (the same correctly rounded root; nothing here reads errno). Their file-local
+# helpers return four-lane vectors, whose ABI GCC warns about (-Wpsabi): none crosses the file.
+set_source_files_properties(internal/model_fit_blocks.cpp PROPERTIES COMPILE_OPTIONS
+                            "-fno-math-errno;-Wno-psabi")

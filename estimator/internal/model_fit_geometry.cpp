@@ -104,6 +104,15 @@ std::vector<Eigen::Isometry3d> FitGeometry::GeometryFromBase(
   return X_GB;
 }
 
+Eigen::Matrix<double, 6, 6> FitGeometry::Forms(const std::vector<Eigen::Isometry3d>& X_BL) const {
+  std::vector<Eigen::Vector3d> a, o;
+  model_.JointAxes(X_BL, &a, &o);
+  Eigen::Matrix<double, 6, 6> forms;
+  for (int j = 0; j < kJoints; ++j)
+    forms.row(j) << -a[j].transpose(), -o[j].cross(a[j]).transpose();
+  return forms;
+}
+
 void FitGeometry::Sigmas(const Workspace& w, Residuals* r) const {
   r->sigma.resize(w.p_B.size());
   for (size_t i = 0; i < w.p_B.size(); ++i) {

@@ -23,6 +23,7 @@
 
 #include "core/joint_estimate.h"
 #include "core/observation.h"
+#include "estimator/internal/model_fit_blocks.h"
 #include "estimator/model_fit.h"
 #include "robots/kinematic_model.h"
 #include "robots/signed_distance.h"
@@ -125,6 +126,7 @@ struct Workspace {
   std::array<int, 4> paired{};  // by the last Pair(), per paint
   std::vector<double> scratch;
   Residuals r;
+  Blocks blocks;  // the pairing as the fit's evaluations read it (GatherBlocks)
 };
 
 // The workspace of the calling thread.
@@ -244,6 +246,16 @@ class FitGeometry {
   void Distances(const std::vector<Eigen::Vector3d>& p_B, const std::vector<int>& visual,
                  const Eigen::VectorXd& q, Derivatives want, Residuals* r,
                  const Workspace* linearised = nullptr) const;
+  // Each joint's derivative of a distance as a linear form on u = (p x n, n) at link poses X_BL
+  // (Residuals::forms).
+  Eigen::Matrix<double, 6, 6> Forms(const std::vector<Eigen::Isometry3d>& X_BL) const;
+  // The pairing w holds, with the sigmas r holds for it, into blocks for the fit's evaluations:
+  // corrected by cameras 0..num_cameras-1 (others and -1: not corrected).
+  // (model_fit_blocks.cpp)
+  void GatherBlocks(const Workspace& w, const Residuals& r, int num_cameras, Blocks* b) const;
+  // A block's pass at its visual's pose X_GB; the caller sets the camera's increment.
+  BlockPassInput PassInput(const Blocks& b, const Blocks::Block& block,
+                           const Eigen::Isometry3d& X_GB) const;
   // Which joints move visual v, as an index into masks(): visuals moved by the same joints
   // share one.
   int MaskOf(int v) const { return visuals_[v].mask; }

@@ -29,7 +29,6 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   const bool paired_already = gates == Gates::kLastPaired;
   const bool coarse = gates == Gates::kCoarse;
   const int P = kJoints + kCam * C;
-  const double k = options_.huber_sigmas;
   Residuals& r = w->r;
   std::array<bool, kJoints> free{};
 
@@ -55,44 +54,41 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   std::vector<Eigen::Matrix<double, kRow, 1>> gc(C + 1);
   bool cameras_free = true;
   auto evaluate = [&](const Eigen::VectorXd& x, double* points_sq) {
+    // Each block's pass at x: its visual's pose at x's joints, its camera's increment.
+    const std::vector<Eigen::Isometry3d> X_BL = model_.LinkPoses(x.head<kJoints>());
+    const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(X_BL);
+    r.forms = Forms(X_BL);
     std::vector<Eigen::Matrix3d> R(C);
     for (int c = 0; c < C; ++c) R[c] = RotationFromVector(x.segment<3>(kJoints + kCam * c));
-    const size_t n = w->p_B.size();
-    w->moved.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-      const int c = w->camera[i];
-      if (c < 0 || c >= C) {
-        w->moved[i] = w->p_B[i];
-        continue;
-      }
-      const Eigen::Vector3d& e = w->eye_B[i];
-      w->moved[i] = R[c] * (w->p_B[i] - e) + e + x.segment<3>(kJoints + kCam * c + 3);
-    }
-    Distances(w->moved, w->visual, x.head<kJoints>(), Derivatives::kNormals, &r, w);
     for (int group = 0; group < (C + 1) * K; ++group) {
       S[group].setZero();
       v[group].setZero();
       count[group] = 0;
     }
-    double sum = 0, slope = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const double f = HuberResidual(r.d[i] / r.sigma[i], k, &slope);
-      sum += f * f;
-      const double s = slope / r.sigma[i];
-      const int c = w->camera[i];
-      const int group = (c >= 0 && c < C && cameras_free ? c : C) * K + MaskOf(w->visual[i]);
-      // The upper triangle of s^2 u u^T alone, from scalars: Eigen's outer product went
-      // through the stack and waited on a store it read back wider (a fifth of the fit's
-      // time); the lower triangle is copied once below, the same sums.
-      const Eigen::Vector3d pn = s * w->moved[i].cross(r.n_B[i]), sn = s * r.n_B[i];
-      const double u[6] = {pn.x(), pn.y(), pn.z(), sn.x(), sn.y(), sn.z()};
-      double* Sg = S[group].data();  // column-major: (a, b) at a + 6 b
-      double* vg = v[group].data();
-      for (int b = 0; b < 6; ++b) {
-        vg[b] += f * u[b];
-        for (int a = 0; a <= b; ++a) Sg[a + 6 * b] += u[a] * u[b];
+    double sum = 0;
+    const Blocks& blocks = w->blocks;
+    for (const Blocks::Block& block : blocks.blocks) {
+      BlockPassInput in = PassInput(blocks, block, X_GB[block.visual]);
+      const int c = block.camera;
+      if (c >= 0) {
+        in.corrected = true;
+        for (int a = 0; a < 3; ++a) {
+          for (int b = 0; b < 3; ++b) in.Rc[3 * a + b] = R[c](a, b);
+          in.tc[a] = x[kJoints + kCam * c + 3 + a];
+        }
       }
-      ++count[group];
+      BlockSums sums;
+      BlockPass(in, &sums);
+      sum += sums.cost;
+      const int group = (c >= 0 && cameras_free ? c : C) * K + MaskOf(block.visual);
+      // The upper triangle alone; the lower one is copied once below.
+      double* Sg = S[group].data();  // column-major: (a, b) at a + 6 b
+      int index = 0;
+      for (int b = 0; b < 6; ++b) {
+        v[group][b] += sums.v[b];
+        for (int a = 0; a <= b; ++a) Sg[a + 6 * b] += sums.S[index++];
+      }
+      count[group] += block.count;
     }
     for (Matrix6& m : S) {
       for (int b = 0; b < 6; ++b) {
@@ -198,6 +194,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
     paired_all = stride == 1;
     Distances(w->p_B, w->visual, q, Derivatives::kJacobian, &r, w);
     Sigmas(*w, &r);
+    GatherBlocks(*w, r, C, &w->blocks);
     const std::array<int, kJoints> informative = Informative(r);
     int num_free = 0;
     for (int j = 0; j < kJoints; ++j) {
@@ -295,6 +292,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   if (!paired_all) Pair(points, q, options_.gates_m.back(), 1, w);
   Distances(w->p_B, w->visual, q, Derivatives::kJacobian, &r, w);
   Sigmas(*w, &r);
+  GatherBlocks(*w, r, C, &w->blocks);
   out.informative = Informative(r);
   int num_free = 0;
   for (int j = 0; j < kJoints; ++j) {

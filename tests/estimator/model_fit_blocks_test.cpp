@@ -1,0 +1,219 @@
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "estimator/internal/camera_fit.h"
+#include "estimator/internal/model_fit_blocks.h"
+#include "estimator/internal/model_fit_geometry.h"
+#include "robots/signed_distance.h"
+
+namespace cylpose::estimator::model_fit {
+namespace {
+
+using Surface = BlockPassInput::Surface;
+
+// One block of points around a surface, and the pass's input for it.
+struct Case {
+  robots::SurfaceShape shape;
+  Surface surface{Surface::kCylinder};
+  Eigen::Isometry3d X_GB{Eigen::Isometry3d::Identity()};
+  bool corrected{false};
+  Eigen::Matrix3d Rc{Eigen::Matrix3d::Identity()};
+  Eigen::Vector3d tc{Eigen::Vector3d::Zero()};
+  std::vector<Eigen::Vector3d> p_B, eye_B, p0_G, n0_G;
+  std::vector<double> sigma, d0;
+  double huber{2};
+  Blocks blocks;
+
+  BlockPassInput Input() {
+    const size_t n = p_B.size();
+    const size_t padded = (n + Blocks::kLanes - 1) / Blocks::kLanes * Blocks::kLanes;
+    for (std::vector<double>* v :
+         {&blocks.rx, &blocks.ry, &blocks.rz, &blocks.ex, &blocks.ey, &blocks.ez, &blocks.inv_sigma,
+          &blocks.p0x, &blocks.p0y, &blocks.p0z, &blocks.n0x, &blocks.n0y, &blocks.n0z,
+          &blocks.d0}) {
+      v->assign(padded, 0);
+    }
+    for (size_t slot = 0; slot < padded; ++slot) {
+      const size_t i = std::min(slot, n - 1);  // the padding: the last point, weight 0
+      const Eigen::Vector3d e = corrected ? eye_B[i] : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d r = corrected ? Eigen::Vector3d(p_B[i] - e) : p_B[i];
+      blocks.rx[slot] = r.x();
+      blocks.ry[slot] = r.y();
+      blocks.rz[slot] = r.z();
+      blocks.ex[slot] = e.x();
+      blocks.ey[slot] = e.y();
+      blocks.ez[slot] = e.z();
+      blocks.inv_sigma[slot] = slot < n ? 1 / sigma[i] : 0.0;
+      blocks.p0x[slot] = p0_G[i].x();
+      blocks.p0y[slot] = p0_G[i].y();
+      blocks.p0z[slot] = p0_G[i].z();
+      blocks.n0x[slot] = n0_G[i].x();
+      blocks.n0y[slot] = n0_G[i].y();
+      blocks.n0z[slot] = n0_G[i].z();
+      blocks.d0[slot] = d0[i];
+    }
+    BlockPassInput in;
+    in.blocks = &blocks;
+    in.begin = 0;
+    in.end = padded;
+    in.surface = surface;
+    in.corrected = corrected;
+    for (int a = 0; a < 3; ++a) {
+      for (int c = 0; c < 3; ++c) {
+        in.Rc[3 * a + c] = Rc(a, c);
+        in.Rg[3 * a + c] = X_GB.linear()(a, c);
+      }
+      in.tc[a] = tc[a];
+      in.tg[a] = X_GB.translation()[a];
+      in.half[a] = shape.half[a];
+    }
+    in.radius = shape.radius_m;
+    in.huber = huber;
+    return in;
+  }
+
+  // The sums point by point through the library's own closed forms and Huber residual: the
+  // form the fit's evaluation had before the blocks.
+  BlockSums Reference() const {
+    BlockSums out;
+    for (size_t i = 0; i < p_B.size(); ++i) {
+      const Eigen::Vector3d moved =
+          corrected ? Eigen::Vector3d(Rc * (p_B[i] - eye_B[i]) + eye_B[i] + tc) : p_B[i];
+      const Eigen::Vector3d p_G = X_GB * moved;
+      Eigen::Vector3d n_G;
+      double d = 0;
+      if (surface == Surface::kLinearised) {
+        n_G = n0_G[i];
+        d = d0[i] + n_G.dot(p_G - p0_G[i]);
+      } else {
+        d = robots::SignedDistance(shape, p_G, &n_G);
+      }
+      const Eigen::Vector3d n_B = X_GB.linear().transpose() * n_G;
+      double slope = 0;
+      const double f = HuberResidual(d / sigma[i], huber, &slope);
+      const double s = slope / sigma[i];
+      const Eigen::Vector3d pn = s * moved.cross(n_B), sn = s * n_B;
+      const double u[6] = {pn.x(), pn.y(), pn.z(), sn.x(), sn.y(), sn.z()};
+      out.cost += f * f;
+      int k = 0;
+      for (int b = 0; b < 6; ++b) {
+        out.v[b] += f * u[b];
+        for (int a = 0; a <= b; ++a) out.S[k++] += u[a] * u[b];
+      }
+    }
+    return out;
+  }
+};
+
+// Points around the surface (within 1.5 times its extent, so every branch of its closed form
+// is taken: beyond a rim, at a side, at a cap, inside), through a random pose and camera
+// correction, with sigmas that put the residuals on both sides of Huber's k.
+Case MakeCase(Surface surface, bool corrected, bool identity, unsigned seed, size_t n) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(-1, 1), positive(0.01, 0.05);
+  Case c;
+  c.surface = surface;
+  c.corrected = corrected;
+  switch (surface) {
+    case Surface::kCylinder:
+      c.shape.type = robots::ShapeType::kCylinder;
+      c.shape.radius_m = 0.06;
+      c.shape.half = Eigen::Vector3d(0.06, 0.06, 0.2);
+      break;
+    case Surface::kBox:
+      c.shape.type = robots::ShapeType::kBox;
+      c.shape.half = Eigen::Vector3d(0.1, 0.05, 0.15);
+      break;
+    case Surface::kSphere:
+      c.shape.type = robots::ShapeType::kSphere;
+      c.shape.radius_m = 0.08;
+      c.shape.half = Eigen::Vector3d::Constant(0.08);
+      break;
+    case Surface::kLinearised:
+      c.shape.type = robots::ShapeType::kMesh;
+      c.shape.half = Eigen::Vector3d(0.1, 0.1, 0.1);
+      break;
+  }
+  if (!identity) {
+    c.X_GB.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, -2, 0.5).normalized()).matrix();
+    c.X_GB.translation() = Eigen::Vector3d(0.3, -0.2, 0.5);
+    c.Rc = RotationFromVector(Eigen::Vector3d(0.01, -0.02, 0.015));
+    c.tc = Eigen::Vector3d(0.004, -0.003, 0.01);
+  }
+  const Eigen::Vector3d eye(1.5, 0.8, 1.2);
+  for (size_t i = 0; i < n; ++i) {
+    Eigen::Vector3d p_G(unit(rng), unit(rng), unit(rng));
+    p_G = 1.5 * p_G.cwiseProduct(c.shape.half);
+    if (i == 0) p_G.setZero();  // the centre: a cylinder's axis, a sphere's centre
+    if (i == 1) p_G = Eigen::Vector3d(0, 0, 0.3);  // on a cylinder's axis beyond its cap
+    const Eigen::Vector3d moved = c.X_GB.inverse() * p_G;
+    c.eye_B.push_back(eye);
+    c.p_B.push_back(corrected ? Eigen::Vector3d(c.Rc.transpose() * (moved - eye - c.tc) + eye)
+                              : moved);
+    c.sigma.push_back(positive(rng));
+    c.p0_G.push_back(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)) * 0.1);
+    c.n0_G.push_back(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized());
+    c.d0.push_back(0.02 * unit(rng));
+  }
+  return c;
+}
+
+// The pass sums what the point-by-point evaluation summed: the same products, added in another
+// order (four lanes, then the lanes), and a division replaced by a product with the inverse
+// sigma, so the sums agree to rounding: 1e-12 of the largest term's scale, for sums of 13 to 41
+// terms of magnitude at most about 1e3 (z <= 1.5 x 0.2 / 0.01 = 30, s <= 100).
+TEST(BlockPass, SumsWhatThePointByPointEvaluationSums) {
+  for (Surface surface :
+       {Surface::kCylinder, Surface::kBox, Surface::kSphere, Surface::kLinearised}) {
+    for (bool corrected : {false, true}) {
+      for (bool identity : {true, false}) {
+        for (size_t n : {size_t{13}, size_t{41}}) {
+          Case c = MakeCase(surface, corrected, identity, 7 + static_cast<unsigned>(n), n);
+          const BlockPassInput in = c.Input();
+          BlockSums got;
+          BlockPass(in, &got);
+          const BlockSums want = c.Reference();
+          const auto near = [](double a, double b) {
+            return std::abs(a - b) <= 1e-12 * std::max({1.0, std::abs(a), std::abs(b)});
+          };
+          const std::string where = "surface " + std::to_string(static_cast<int>(surface)) +
+                                    (corrected ? " corrected" : "") +
+                                    (identity ? " identity" : "") + " n " + std::to_string(n);
+          EXPECT_TRUE(near(got.cost, want.cost)) << where << ": " << got.cost << " " << want.cost;
+          for (int k = 0; k < 21; ++k) {
+            EXPECT_TRUE(near(got.S[k], want.S[k]))
+                << where << " S[" << k << "] " << got.S[k] << " " << want.S[k];
+          }
+          for (int k = 0; k < 6; ++k) {
+            EXPECT_TRUE(near(got.v[k], want.v[k]))
+                << where << " v[" << k << "] " << got.v[k] << " " << want.v[k];
+          }
+          EXPECT_GT(want.cost, 0) << where;  // the case is not empty
+        }
+      }
+    }
+  }
+}
+
+// The AVX2 clone and the baseline build add the same products in the same order, without FMA:
+// the same bits.
+TEST(BlockPass, TheVectorBuildAgreesWithTheBaselineBitForBit) {
+  for (Surface surface :
+       {Surface::kCylinder, Surface::kBox, Surface::kSphere, Surface::kLinearised}) {
+    Case c = MakeCase(surface, true, false, 99, 37);
+    const BlockPassInput in = c.Input();
+    BlockSums vector_build, baseline;
+    BlockPass(in, &vector_build);
+    BlockPassBaseline(in, &baseline);
+    EXPECT_EQ(vector_build.cost, baseline.cost);
+    for (int k = 0; k < 21; ++k) EXPECT_EQ(vector_build.S[k], baseline.S[k]) << k;
+    for (int k = 0; k < 6; ++k) EXPECT_EQ(vector_build.v[k], baseline.v[k]) << k;
+  }
+}
+
+}  // namespace
+}  // namespace cylpose::estimator::model_fit
