@@ -110,6 +110,7 @@ void FitGeometry::ClearPairing(Workspace* w) {
   w->linear_p_G.clear();
   w->linear_n_G.clear();
   w->linear_d.clear();
+  w->pairing_q.resize(0);
   w->camera.clear();
   w->source.clear();
   w->paired.fill(0);
@@ -124,17 +125,16 @@ void FitGeometry::AddPair(const Eigen::Vector3d& p_B, const Eigen::Vector3d& eye
   w->visual.push_back(visual);
   w->source.push_back(static_cast<int>(source));
   ++w->paired[paint];
-  // The linearisation is a mesh's alone; a closed form is evaluated exactly.
-  const bool mesh = visuals_[visual].shape.type == robots::ShapeType::kMesh;
-  w->linear_p_G.push_back(mesh ? sample.p_G : Eigen::Vector3d::Zero());
-  w->linear_n_G.push_back(mesh ? sample.n_G : Eigen::Vector3d::Zero());
-  w->linear_d.push_back(mesh ? sample.d : 0.0);
+  w->linear_p_G.push_back(sample.p_G);
+  w->linear_n_G.push_back(sample.n_G);
+  w->linear_d.push_back(sample.d);
 }
 
 void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,
                        size_t stride, Workspace* w, bool static_only) const {
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
   ClearPairing(w);
+  w->pairing_q = q;
   // With camera refinement a point is moved by its camera's correction first, and may pair with
   // a static visual (an anchor: it moves with no joint, only with its camera).
   const bool refine = !w->cameras.empty();
@@ -177,6 +177,7 @@ void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::Vec
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
   const double gate_m = options_.gates_m.back();
   ClearPairing(w);
+  w->pairing_q = q;
   auto ahead = [&](const FitPoint& p, int v) {
     if (v >= 0) {
       robots::PrefetchDistance(visuals_[v].shape, X_GB[v] * p.p_B);

@@ -111,18 +111,19 @@ struct Workspace {
   std::vector<FitPoint> points;  // collected (with refinement, the anchors last)
   // With camera refinement: one state per view, identity at each start; empty without.
   std::vector<CameraState> cameras;
-  size_t num_anchors{0};               // the anchors at the end of points
-  std::vector<int> camera;             // each paired point's camera (-1: none)
-  std::vector<Eigen::Vector3d> moved;  // the paired points moved by a trial step
-  std::vector<int> visual;             // each paired point's surface
-  std::vector<int> source;             // each paired point's index in the points Pair was given
-  std::vector<int> hint;               // Unrefine's: each point's surface in the refined pairing
-  // For a paired point on a mesh visual, its distance linearised at the pairing's posture (the
-  // sample's value, normal and point in G): Distances with the workspace uses d + n . (p - p0)
-  // instead of sampling the field again, the point-to-plane step of ICP. Re-made by every Pair;
-  // zero for points on primitives, whose closed forms are evaluated exactly.
+  size_t num_anchors{0};    // the anchors at the end of points
+  std::vector<int> camera;  // each paired point's camera (-1: none)
+  std::vector<int> visual;  // each paired point's surface
+  std::vector<int> source;  // each paired point's index in the points Pair was given
+  std::vector<int> hint;    // Unrefine's: each point's surface in the refined pairing
+  // Each paired point's sample at the pairing's posture pairing_q (its value, normal and point
+  // in G). Distances with the workspace at that posture takes them as they are (what it would
+  // compute, bit for bit); at another posture a mesh visual's distance is linearised there,
+  // d + n . (p - p0), instead of sampling the field again, the point-to-plane step of ICP, and
+  // a primitive's closed form evaluated exactly. Re-made by every Pair and Unrefine.
   std::vector<Eigen::Vector3d> linear_p_G, linear_n_G;
   std::vector<double> linear_d;
+  Eigen::VectorXd pairing_q;    // empty when cleared
   std::array<int, 4> paired{};  // by the last Pair(), per paint
   std::vector<double> scratch;
   Residuals r;
