@@ -29,12 +29,12 @@ inline Lanes Sqrt(const Lanes& x) {
 }
 
 // robots::SignedDistance's closed forms, lane by lane, with selects for its branches.
-template <BlockPassInput::Surface kSurface>
-[[gnu::always_inline]] inline void Surface(const BlockPassInput& in, const Blocks& b, size_t i,
+template <BlockSurface kSurface>
+[[gnu::always_inline]] inline void Surface(const BlockSurfaceInput& in, const Blocks& b, size_t i,
                                            const Lanes& gx, const Lanes& gy, const Lanes& gz,
                                            Lanes& d, Lanes& nx, Lanes& ny, Lanes& nz) {
   const Lanes zero = Splat(0), one = Splat(1);
-  if constexpr (kSurface == BlockPassInput::Surface::kCylinder) {
+  if constexpr (kSurface == BlockSurface::kCylinder) {
     const Lanes rho = Sqrt(gx * gx + gy * gy);
     const auto on_axis = rho <= 1e-12;
     const Lanes safe_rho = on_axis ? one : rho;
@@ -49,7 +49,7 @@ template <BlockPassInput::Surface kSurface>
     nx = rim ? (dr * rad_x) / safe_rim : side ? rad_x : zero;
     ny = rim ? (dr * rad_y) / safe_rim : side ? rad_y : zero;
     nz = rim ? (dz * axial) / safe_rim : side ? zero : axial;
-  } else if constexpr (kSurface == BlockPassInput::Surface::kBox) {
+  } else if constexpr (kSurface == BlockSurface::kBox) {
     const Lanes qx = Abs(gx) - in.half[0], qy = Abs(gy) - in.half[1], qz = Abs(gz) - in.half[2];
     const Lanes sx = gx >= 0 ? one : -one, sy = gy >= 0 ? one : -one, sz = gz >= 0 ? one : -one;
     const Lanes ox = qx > 0 ? qx : zero, oy = qy > 0 ? qy : zero, oz = qz > 0 ? qz : zero;
@@ -64,7 +64,7 @@ template <BlockPassInput::Surface kSurface>
     nx = out ? (sx * ox) / safe : ax ? sx : zero;
     ny = out ? (sy * oy) / safe : ay ? sy : zero;
     nz = out ? (sz * oz) / safe : az ? sz : zero;
-  } else if constexpr (kSurface == BlockPassInput::Surface::kSphere) {
+  } else if constexpr (kSurface == BlockSurface::kSphere) {
     const Lanes r = Sqrt(gx * gx + gy * gy + gz * gz);
     const auto centre = r <= 1e-12;
     const Lanes safe = centre ? one : r;
@@ -85,38 +85,52 @@ template <BlockPassInput::Surface kSurface>
   }
 }
 
-template <BlockPassInput::Surface kSurface, bool kCorrected>
+// p_G = Rg m + tg.
+[[gnu::always_inline]] inline void ToGeometry(const BlockSurfaceInput& at, const Lanes& mx,
+                                              const Lanes& my, const Lanes& mz, Lanes& gx,
+                                              Lanes& gy, Lanes& gz) {
+  const double* Rg = at.Rg;
+  gx = Rg[0] * mx + Rg[1] * my + Rg[2] * mz + at.tg[0];
+  gy = Rg[3] * mx + Rg[4] * my + Rg[5] * mz + at.tg[1];
+  gz = Rg[6] * mx + Rg[7] * my + Rg[8] * mz + at.tg[2];
+}
+
+// n_B = Rg^T n_G.
+[[gnu::always_inline]] inline void ToBase(const BlockSurfaceInput& at, const Lanes& gx,
+                                          const Lanes& gy, const Lanes& gz, Lanes& nx, Lanes& ny,
+                                          Lanes& nz) {
+  const double* Rg = at.Rg;
+  nx = Rg[0] * gx + Rg[3] * gy + Rg[6] * gz;
+  ny = Rg[1] * gx + Rg[4] * gy + Rg[7] * gz;
+  nz = Rg[2] * gx + Rg[5] * gy + Rg[8] * gz;
+}
+
+template <BlockSurface kSurface, bool kCorrected>
 [[gnu::always_inline]] inline void Pass(const BlockPassInput& in, BlockSums* out) {
   const Blocks& b = *in.blocks;
   const double* Rc = in.Rc;
-  const double* Rg = in.Rg;
   const Lanes one = Splat(1), k = Splat(in.huber);
   Lanes S[21] = {}, v[6] = {}, cost = {};
   for (size_t i = in.begin; i < in.end; i += kLanes) {
     Lanes mx, my, mz, w;
-    Load(b.rx, i, mx);
-    Load(b.ry, i, my);
-    Load(b.rz, i, mz);
+    Load(b.px, i, mx);
+    Load(b.py, i, my);
+    Load(b.pz, i, mz);
     Load(b.inv_sigma, i, w);
-    if constexpr (kCorrected) {
+    if constexpr (kCorrected) {  // turned about its eye by the camera's increment
       Lanes ex, ey, ez;
       Load(b.ex, i, ex);
       Load(b.ey, i, ey);
       Load(b.ez, i, ez);
-      const Lanes rx = mx, ry = my, rz = mz;
+      const Lanes rx = mx - ex, ry = my - ey, rz = mz - ez;
       mx = (Rc[0] * rx + Rc[1] * ry + Rc[2] * rz) + ex + in.tc[0];
       my = (Rc[3] * rx + Rc[4] * ry + Rc[5] * rz) + ey + in.tc[1];
       mz = (Rc[6] * rx + Rc[7] * ry + Rc[8] * rz) + ez + in.tc[2];
     }
-    const Lanes gx = Rg[0] * mx + Rg[1] * my + Rg[2] * mz + in.tg[0];
-    const Lanes gy = Rg[3] * mx + Rg[4] * my + Rg[5] * mz + in.tg[1];
-    const Lanes gz = Rg[6] * mx + Rg[7] * my + Rg[8] * mz + in.tg[2];
-    Lanes d, ngx, ngy, ngz;
-    Surface<kSurface>(in, b, i, gx, gy, gz, d, ngx, ngy, ngz);
-    // The normal in B: Rg^T n_G.
-    const Lanes nx = Rg[0] * ngx + Rg[3] * ngy + Rg[6] * ngz;
-    const Lanes ny = Rg[1] * ngx + Rg[4] * ngy + Rg[7] * ngz;
-    const Lanes nz = Rg[2] * ngx + Rg[5] * ngy + Rg[8] * ngz;
+    Lanes gx, gy, gz, d, ngx, ngy, ngz, nx, ny, nz;
+    ToGeometry(in.at, mx, my, mz, gx, gy, gz);
+    Surface<kSurface>(in.at, b, i, gx, gy, gz, d, ngx, ngy, ngz);
+    ToBase(in.at, ngx, ngy, ngz, nx, ny, nz);
     // Huber (HuberResidual): f = z within k, sign(z) sqrt(2 k |z| - k^2) beyond; slope 1, k / |f|.
     const Lanes z = d * w, a = Abs(z);
     const auto inside = a <= k;
@@ -141,17 +155,74 @@ template <BlockPassInput::Surface kSurface, bool kCorrected>
   out->cost = Sum(cost);
 }
 
+template <BlockSurface kSurface>
+[[gnu::always_inline]] inline void Gate(const GatePassInput& in) {
+  Blocks& b = *in.blocks;
+  const Lanes one = Splat(1), zero = Splat(0), tiny = Splat(1e-9), least = Splat(0.1);
+  for (size_t i = in.begin; i < in.end; i += kLanes) {
+    Lanes px, py, pz, ex, ey, ez;
+    Load(b.px, i, px);
+    Load(b.py, i, py);
+    Load(b.pz, i, pz);
+    Load(b.ex, i, ex);
+    Load(b.ey, i, ey);
+    Load(b.ez, i, ez);
+    Lanes gx, gy, gz, d, ngx, ngy, ngz, nx, ny, nz;
+    ToGeometry(in.at, px, py, pz, gx, gy, gz);
+    Surface<kSurface>(in.at, b, i, gx, gy, gz, d, ngx, ngy, ngz);
+    ToBase(in.at, ngx, ngy, ngz, nx, ny, nz);
+    // The noise along the normal (NormalSigma): the axial part projected on it, the lateral
+    // part across.
+    const Lanes rx = px - ex, ry = py - ey, rz = pz - ez;
+    const Lanes range = Sqrt(rx * rx + ry * ry + rz * rz);
+    const Lanes cos_raw = Abs(nx * rx + ny * ry + nz * rz) / (range > 1e-9 ? range : tiny);
+    const Lanes c = cos_raw < 1 ? cos_raw : one;
+    const Lanes poly = in.axial_mm[0] + range * (in.axial_mm[1] + range * in.axial_mm[2]);
+    const Lanes axial = 1e-3 * (poly > 0.1 ? poly : least);
+    const Lanes lateral = in.lateral_rad * range;
+    const Lanes sigma = Sqrt(axial * axial * c * c + lateral * lateral * (1 - c * c));
+    const Lanes inv = one / sigma;
+    std::memcpy(&b.d[i], &d, sizeof d);
+    std::memcpy(&b.sigma[i], &sigma, sizeof sigma);
+    std::memcpy(&b.inv_sigma[i], &inv, sizeof inv);
+    // -axis . (p x n) - n . moment, for the joints that move the visual.
+    const Lanes mx = py * nz - pz * ny, my = pz * nx - px * nz, mz = px * ny - py * nx;
+    for (int j = 0; j < 6; ++j) {
+      const double* a = in.axis[j];
+      const double* o = in.moment[j];
+      const Lanes row =
+          in.moved_by[j]
+              ? (-(a[0] * mx + a[1] * my + a[2] * mz) - (nx * o[0] + ny * o[1] + nz * o[2]))
+              : zero;
+      std::memcpy(&b.J[j][i], &row, sizeof row);
+    }
+  }
+}
+
 template <bool kCorrected>
 [[gnu::always_inline]] inline void Dispatch(const BlockPassInput& in, BlockSums* out) {
-  switch (in.surface) {
-    case BlockPassInput::Surface::kCylinder:
-      return Pass<BlockPassInput::Surface::kCylinder, kCorrected>(in, out);
-    case BlockPassInput::Surface::kBox:
-      return Pass<BlockPassInput::Surface::kBox, kCorrected>(in, out);
-    case BlockPassInput::Surface::kSphere:
-      return Pass<BlockPassInput::Surface::kSphere, kCorrected>(in, out);
-    case BlockPassInput::Surface::kLinearised:
-      return Pass<BlockPassInput::Surface::kLinearised, kCorrected>(in, out);
+  switch (in.at.surface) {
+    case BlockSurface::kCylinder:
+      return Pass<BlockSurface::kCylinder, kCorrected>(in, out);
+    case BlockSurface::kBox:
+      return Pass<BlockSurface::kBox, kCorrected>(in, out);
+    case BlockSurface::kSphere:
+      return Pass<BlockSurface::kSphere, kCorrected>(in, out);
+    case BlockSurface::kLinearised:
+      return Pass<BlockSurface::kLinearised, kCorrected>(in, out);
+  }
+}
+
+[[gnu::always_inline]] inline void DispatchGate(const GatePassInput& in) {
+  switch (in.at.surface) {
+    case BlockSurface::kCylinder:
+      return Gate<BlockSurface::kCylinder>(in);
+    case BlockSurface::kBox:
+      return Gate<BlockSurface::kBox>(in);
+    case BlockSurface::kSphere:
+      return Gate<BlockSurface::kSphere>(in);
+    case BlockSurface::kLinearised:
+      return Gate<BlockSurface::kLinearised>(in);
   }
 }
 
@@ -172,6 +243,8 @@ CYLPOSE_BLOCK_KERNEL void BlockPass(const BlockPassInput& in, BlockSums* out) {
   }
 }
 
+CYLPOSE_BLOCK_KERNEL void GatePass(const GatePassInput& in) { block_kernels::DispatchGate(in); }
+
 void BlockPassBaseline(const BlockPassInput& in, BlockSums* out) {
   if (in.corrected) {
     block_kernels::Dispatch<true>(in, out);
@@ -180,27 +253,27 @@ void BlockPassBaseline(const BlockPassInput& in, BlockSums* out) {
   }
 }
 
-void FitGeometry::GatherBlocks(const Workspace& w, const Residuals& r, int num_cameras,
-                               Blocks* b) const {
+void GatePassBaseline(const GatePassInput& in) { block_kernels::DispatchGate(in); }
+
+void FitGeometry::GatherBlocks(const Workspace& w, int num_cameras, Blocks* b) const {
   const size_t n = w.p_B.size();
   const int keys_per_visual = num_cameras + 1;  // cameras 0..C-1, then none
   const int num_keys = num_visuals() * keys_per_visual;
-  auto camera_of = [&](size_t i) {
-    const int c = w.camera[i];
-    return c >= 0 && c < num_cameras ? c : -1;
+  auto key_of = [&](int visual, int camera) {
+    return visual * keys_per_visual + (camera >= 0 && camera < num_cameras ? camera : num_cameras);
   };
   b->key.resize(n);
-  b->start.assign(num_keys + 1, 0);
+  b->start.assign(num_keys, 0);
   for (size_t i = 0; i < n; ++i) {
-    const int c = camera_of(i);
-    b->key[i] = w.visual[i] * keys_per_visual + (c >= 0 ? c : num_cameras);
-    ++b->start[b->key[i] + 1];
+    b->key[i] = key_of(w.visual[i], w.camera[i]);
+    ++b->start[b->key[i]];
   }
-  // The blocks in key order, each padded to whole lanes.
+  // The blocks in key order, each padded to whole lanes; next: each key's next slot.
   b->blocks.clear();
+  b->next.assign(num_keys, 0);
   size_t padded = 0;
   for (int key = 0; key < num_keys; ++key) {
-    const int count = b->start[key + 1];
+    const int count = b->start[key];
     if (count == 0) continue;
     Blocks::Block block;
     block.visual = key / keys_per_visual;
@@ -208,34 +281,25 @@ void FitGeometry::GatherBlocks(const Workspace& w, const Residuals& r, int num_c
     block.camera = c < num_cameras ? c : -1;
     block.begin = padded;
     block.count = count;
+    b->next[key] = static_cast<int>(padded);
     padded += (count + Blocks::kLanes - 1) / Blocks::kLanes * Blocks::kLanes;
     block.end = padded;
     b->blocks.push_back(block);
   }
   for (std::vector<double>* values :
-       {&b->rx, &b->ry, &b->rz, &b->ex, &b->ey, &b->ez, &b->inv_sigma, &b->p0x, &b->p0y, &b->p0z,
-        &b->n0x, &b->n0y, &b->n0z, &b->d0}) {
+       {&b->px, &b->py, &b->pz, &b->ex, &b->ey, &b->ez, &b->p0x, &b->p0y, &b->p0z, &b->n0x, &b->n0y,
+        &b->n0z, &b->d0, &b->d, &b->sigma, &b->inv_sigma}) {
     values->resize(padded);
   }
-  // Each key's next slot.
-  std::vector<int>& next = b->order;
-  next.assign(num_keys, -1);
-  for (const Blocks::Block& block : b->blocks) {
-    next[block.visual * keys_per_visual + (block.camera >= 0 ? block.camera : num_cameras)] =
-        static_cast<int>(block.begin);
-  }
-  auto put = [&](size_t slot, size_t i, double inv_sigma) {
-    const bool corrected = camera_of(i) >= 0;
-    const Eigen::Vector3d& p = w.p_B[i];
-    const Eigen::Vector3d e = corrected ? w.eye_B[i] : Eigen::Vector3d::Zero();
-    const Eigen::Vector3d rel = corrected ? Eigen::Vector3d(p - e) : p;
-    b->rx[slot] = rel.x();
-    b->ry[slot] = rel.y();
-    b->rz[slot] = rel.z();
-    b->ex[slot] = e.x();
-    b->ey[slot] = e.y();
-    b->ez[slot] = e.z();
-    b->inv_sigma[slot] = inv_sigma;
+  for (std::vector<double>& row : b->J) row.resize(padded);
+  b->index.resize(padded);
+  auto put = [&](size_t slot, size_t i) {
+    b->px[slot] = w.p_B[i].x();
+    b->py[slot] = w.p_B[i].y();
+    b->pz[slot] = w.p_B[i].z();
+    b->ex[slot] = w.eye_B[i].x();
+    b->ey[slot] = w.eye_B[i].y();
+    b->ez[slot] = w.eye_B[i].z();
     b->p0x[slot] = w.linear_p_G[i].x();
     b->p0y[slot] = w.linear_p_G[i].y();
     b->p0z[slot] = w.linear_p_G[i].z();
@@ -243,51 +307,86 @@ void FitGeometry::GatherBlocks(const Workspace& w, const Residuals& r, int num_c
     b->n0y[slot] = w.linear_n_G[i].y();
     b->n0z[slot] = w.linear_n_G[i].z();
     b->d0[slot] = w.linear_d[i];
+    b->index[slot] = static_cast<int>(i);
   };
-  std::vector<int> last(num_keys, -1);
+  b->last.assign(num_keys, -1);
   for (size_t i = 0; i < n; ++i) {
     const int key = b->key[i];
-    put(static_cast<size_t>(next[key]++), i, 1 / r.sigma[i]);
-    last[key] = static_cast<int>(i);
+    put(static_cast<size_t>(b->next[key]++), i);
+    b->last[key] = static_cast<int>(i);
   }
-  for (const Blocks::Block& block : b->blocks) {  // the padding: the last point, weight 0
-    const int key =
-        block.visual * keys_per_visual + (block.camera >= 0 ? block.camera : num_cameras);
+  for (const Blocks::Block& block : b->blocks) {  // the padding: the block's last point
+    const int last = b->last[key_of(block.visual, block.camera)];
     for (size_t slot = block.begin + block.count; slot < block.end; ++slot) {
-      put(slot, static_cast<size_t>(last[key]), 0.0);
+      put(slot, static_cast<size_t>(last));
     }
   }
 }
 
-BlockPassInput FitGeometry::PassInput(const Blocks& b, const Blocks::Block& block,
-                                      const Eigen::Isometry3d& X_GB) const {
-  BlockPassInput in;
+void FitGeometry::GateResiduals(const Eigen::VectorXd& q, int num_cameras, Workspace* w) const {
+  Blocks& b = w->blocks;
+  GatherBlocks(*w, num_cameras, &b);
+  const std::vector<Eigen::Isometry3d> X_BL = model_.LinkPoses(q);
+  const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(X_BL);
+  std::vector<Eigen::Vector3d> axis, origin;
+  model_.JointAxes(X_BL, &axis, &origin);
+  GatePassInput in;
   in.blocks = &b;
-  in.begin = block.begin;
-  in.end = block.end;
-  const robots::SurfaceShape& shape = visuals_[block.visual].shape;
+  for (int j = 0; j < kJoints; ++j) {
+    const Eigen::Vector3d moment = origin[j].cross(axis[j]);
+    for (int a = 0; a < 3; ++a) {
+      in.axis[j][a] = axis[j][a];
+      in.moment[j][a] = moment[a];
+    }
+  }
+  for (int a = 0; a < 3; ++a) in.axial_mm[a] = options_.axial_sigma_mm[a];
+  in.lateral_rad = options_.lateral_sigma_rad;
+  Residuals& r = w->r;
+  const size_t n = w->p_B.size();
+  r.d.resize(n);
+  r.sigma.resize(n);
+  r.J.resize(kJoints * n);
+  for (const Blocks::Block& block : b.blocks) {
+    in.begin = block.begin;
+    in.end = block.end;
+    in.at = SurfaceAt(block.visual, X_GB[block.visual]);
+    for (int j = 0; j < kJoints; ++j) in.moved_by[j] = visuals_[block.visual].moved_by[j];
+    GatePass(in);
+    // Into the pairing's order; the padding weighs nothing.
+    for (size_t slot = block.begin; slot < block.begin + block.count; ++slot) {
+      const size_t i = static_cast<size_t>(b.index[slot]);
+      r.d[i] = b.d[slot];
+      r.sigma[i] = b.sigma[slot];
+      for (int j = 0; j < kJoints; ++j) r.J[kJoints * i + j] = b.J[j][slot];
+    }
+    for (size_t slot = block.begin + block.count; slot < block.end; ++slot) b.inv_sigma[slot] = 0;
+  }
+}
+
+BlockSurfaceInput FitGeometry::SurfaceAt(int visual, const Eigen::Isometry3d& X_GB) const {
+  BlockSurfaceInput at;
+  const robots::SurfaceShape& shape = visuals_[visual].shape;
   switch (shape.type) {
     case robots::ShapeType::kCylinder:
-      in.surface = BlockPassInput::Surface::kCylinder;
+      at.surface = BlockSurface::kCylinder;
       break;
     case robots::ShapeType::kBox:
-      in.surface = BlockPassInput::Surface::kBox;
+      at.surface = BlockSurface::kBox;
       break;
     case robots::ShapeType::kSphere:
-      in.surface = BlockPassInput::Surface::kSphere;
+      at.surface = BlockSurface::kSphere;
       break;
     case robots::ShapeType::kMesh:
-      in.surface = BlockPassInput::Surface::kLinearised;
+      at.surface = BlockSurface::kLinearised;
       break;
   }
   for (int a = 0; a < 3; ++a) {
-    for (int c = 0; c < 3; ++c) in.Rg[3 * a + c] = X_GB.linear()(a, c);
-    in.tg[a] = X_GB.translation()[a];
-    in.half[a] = shape.half[a];
+    for (int c = 0; c < 3; ++c) at.Rg[3 * a + c] = X_GB.linear()(a, c);
+    at.tg[a] = X_GB.translation()[a];
+    at.half[a] = shape.half[a];
   }
-  in.radius = shape.radius_m;
-  in.huber = options_.huber_sigmas;
-  return in;
+  at.radius = shape.radius_m;
+  return at;
 }
 
 }  // namespace cylpose::estimator::model_fit

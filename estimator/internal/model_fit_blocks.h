@@ -1,12 +1,15 @@
 #pragma once
-// model_fit's Levenberg-Marquardt evaluations, four points at a time: the paired points gathered
-// into blocks of one visual and one camera, by coordinate, and a pass over a block that sums what
-// an evaluation needs of it (the cost, and the normal equations' s^2 u u^T and f s u; see
-// model_fit_problem.cpp). A block shares its surface, its transform and its group of the normal
-// equations, so the pass has no branch per point: the closed forms are written with selects, and
-// the loop runs on four lanes (compiled for AVX2 and for the baseline, as the wall fit's passes;
-// neither contracts to FMA, so both give the same bits). Internal to estimator/.
+// model_fit's passes over the paired points, four points at a time: the pairing gathered into
+// blocks of one visual and one camera, by coordinate; the gate's pass, which gives each point its
+// distance, noise sigma and Jacobian row where the gate's pairing was made; and the
+// Levenberg-Marquardt evaluation's pass, which sums what an evaluation needs of a block (the
+// cost, and the normal equations' s^2 u u^T and f s u; see model_fit_problem.cpp). A block shares
+// its surface, its transform and its group of the normal equations, so the pass has no branch per
+// point: the closed forms are written with selects, and the loop runs on four lanes (compiled for
+// AVX2 and for the baseline, as the wall fit's passes; neither contracts to FMA, so both give the
+// same bits). Internal to estimator/.
 
+#include <array>
 #include <cstddef>
 #include <vector>
 
@@ -23,29 +26,51 @@ struct Blocks {
     int count{0};             // its pairs, without the padding
   };
   std::vector<Block> blocks;
-  // Per point: r = p - eye and eye when corrected (the correction turns about the eye), else
-  // r = p and eye 0; the inverse of its noise sigma; on a mesh visual its linearisation (the
-  // sample's point and normal in G and its distance), else 0.
-  std::vector<double> rx, ry, rz, ex, ey, ez, inv_sigma;
+  // Per point: where it is and the eye that saw it, in B; on a mesh visual its linearisation
+  // (the pairing's sample: point and normal in G, distance); its index in the pairing.
+  std::vector<double> px, py, pz, ex, ey, ez;
   std::vector<double> p0x, p0y, p0z, n0x, n0y, n0z, d0;
-  // Gather's counting sort.
-  std::vector<int> key, order, start;
+  std::vector<int> index;
+  // GatePass's, per point: the distance, its noise sigma and the inverse (0 in the padding),
+  // and the Jacobian's rows by joint (J[j][slot]).
+  std::vector<double> d, sigma, inv_sigma;
+  std::array<std::vector<double>, 6> J;
+  // GatherBlocks' counting sort.
+  std::vector<int> key, next, last, start;
 };
 
-// What a pass over one block needs: its surface in the closed form of robots::SignedDistance (or
-// the linearisation, for a mesh), the camera's increment and the visual's pose.
-struct BlockPassInput {
-  const Blocks* blocks{nullptr};
-  size_t begin{0}, end{0};
-  enum class Surface { kCylinder, kBox, kSphere, kLinearised } surface{Surface::kCylinder};
-  bool corrected{false};
-  // moved = Rc r + e + tc (row-major), when corrected; else moved = r.
-  double Rc[9]{}, tc[3]{};
-  // p_G = Rg moved + tg (row-major): X_GB.
+enum class BlockSurface { kCylinder, kBox, kSphere, kLinearised };
+
+// A block's surface in the closed form of robots::SignedDistance (or the linearisation, for a
+// mesh) and its visual's pose X_GB (p_G = Rg p + tg, row-major).
+struct BlockSurfaceInput {
+  BlockSurface surface{BlockSurface::kCylinder};
   double Rg[9]{}, tg[3]{};
   double half[3]{};  // box: half edges; cylinder: half[2] its half length
   double radius{0};  // cylinder, sphere
-  double huber{1};   // Huber's k, in sigmas
+};
+
+// What a pass over one block needs beside its surface: the camera's increment, when its points
+// are corrected (moved = Rc (p - e) + e + tc, row-major; else moved = p), and Huber's k.
+struct BlockPassInput {
+  Blocks* blocks{nullptr};
+  size_t begin{0}, end{0};
+  BlockSurfaceInput at;
+  bool corrected{false};
+  double Rc[9]{}, tc[3]{};
+  double huber{1};  // in sigmas
+};
+
+// What the gate's pass over one block needs beside its surface: the joints' axes and moments
+// in B (Pluecker coordinates; the Jacobian's row j is -axis_j . (p x n) - n . moment_j for the
+// joints that move the visual, else 0) and the noise model (FitGeometry::NormalSigma).
+struct GatePassInput {
+  Blocks* blocks{nullptr};
+  size_t begin{0}, end{0};
+  BlockSurfaceInput at;
+  double axis[6][3]{}, moment[6][3]{};
+  bool moved_by[6]{};
+  double axial_mm[3]{}, lateral_rad{0};
 };
 
 // A block's sums: the upper triangle of sum s^2 u u^T in the order (b = 0..5, a = 0..b), the
@@ -56,7 +81,11 @@ struct BlockSums {
 };
 
 void BlockPass(const BlockPassInput& in, BlockSums* out);
-// The same pass built for the baseline alone, for the test that the two builds agree.
+// The gate's pass: each point's distance, noise sigma (and its inverse) and Jacobian row into
+// the blocks' per-point outputs, at the posture the surface input holds.
+void GatePass(const GatePassInput& in);
+// The same passes built for the baseline alone, for the test that the two builds agree.
 void BlockPassBaseline(const BlockPassInput& in, BlockSums* out);
+void GatePassBaseline(const GatePassInput& in);
 
 }  // namespace cylpose::estimator::model_fit

@@ -110,7 +110,6 @@ void FitGeometry::ClearPairing(Workspace* w) {
   w->linear_p_G.clear();
   w->linear_n_G.clear();
   w->linear_d.clear();
-  w->pairing_q.resize(0);
   w->camera.clear();
   w->source.clear();
   w->paired.fill(0);
@@ -134,7 +133,6 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
                        size_t stride, Workspace* w, bool static_only) const {
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
   ClearPairing(w);
-  w->pairing_q = q;
   // With camera refinement a point is moved by its camera's correction first, and may pair with
   // a static visual (an anchor: it moves with no joint, only with its camera).
   const bool refine = !w->cameras.empty();
@@ -177,7 +175,6 @@ void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::Vec
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
   const double gate_m = options_.gates_m.back();
   ClearPairing(w);
-  w->pairing_q = q;
   auto ahead = [&](const FitPoint& p, int v) {
     if (v >= 0) {
       robots::PrefetchDistance(visuals_[v].shape, X_GB[v] * p.p_B);

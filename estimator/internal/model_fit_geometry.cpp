@@ -121,8 +121,7 @@ void FitGeometry::Sigmas(const Workspace& w, Residuals* r) const {
 }
 
 void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::vector<int>& visual,
-                            const Eigen::VectorXd& q, Derivatives want, Residuals* r,
-                            const Workspace* linearised) const {
+                            const Eigen::VectorXd& q, Derivatives want, Residuals* r) const {
   const std::vector<Eigen::Isometry3d> X_BL = model_.LinkPoses(q);
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(X_BL);
   const bool normals = want != Derivatives::kNone, rows = want == Derivatives::kJacobian;
@@ -139,21 +138,10 @@ void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::
   }
   if (rows) r->J.resize(kJoints * p_B.size());  // every entry written below
   r->d.resize(p_B.size());
-  // The pairing's own points at its own posture: its samples are these distances.
-  const bool sampled = linearised && &p_B == &linearised->p_B &&
-                       linearised->pairing_q.size() == q.size() && linearised->pairing_q == q;
   Eigen::Vector3d n_G;
   for (size_t i = 0; i < p_B.size(); ++i) {
     const int v = visual[i];
-    if (sampled) {
-      n_G = linearised->linear_n_G[i];
-      r->d[i] = linearised->linear_d[i];
-    } else if (linearised && visuals_[v].shape.type == robots::ShapeType::kMesh) {
-      n_G = linearised->linear_n_G[i];
-      r->d[i] = linearised->linear_d[i] + n_G.dot(X_GB[v] * p_B[i] - linearised->linear_p_G[i]);
-    } else {
-      r->d[i] = Distance(v, X_GB, p_B[i], &n_G);
-    }
+    r->d[i] = Distance(v, X_GB, p_B[i], &n_G);
     if (!normals) continue;
     const Eigen::Vector3d n_B = X_GB[v].linear().transpose() * n_G;
     r->n_B[i] = n_B;

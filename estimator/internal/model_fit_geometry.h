@@ -8,6 +8,8 @@
 //   model_fit_problem.cpp         the Levenberg-Marquardt fit over the gates (the cameras'
 //                                 corrections beside the joints with refinement), and the
 //                                 covariance of its result;
+//   model_fit_blocks.cpp          the fit's passes over the paired points, four at a time
+//                                 (estimator/internal/model_fit_blocks.h);
 //   model_fit_cameras.cpp         the corrections' prior;
 //   wrist_search.cpp              q4 and q5's starts, and the check that the wrist is not
 //                                 ambiguous;
@@ -116,14 +118,12 @@ struct Workspace {
   std::vector<int> visual;  // each paired point's surface
   std::vector<int> source;  // each paired point's index in the points Pair was given
   std::vector<int> hint;    // Unrefine's: each point's surface in the refined pairing
-  // Each paired point's sample at the pairing's posture pairing_q (its value, normal and point
-  // in G). Distances with the workspace at that posture takes them as they are (what it would
-  // compute, bit for bit); at another posture a mesh visual's distance is linearised there,
-  // d + n . (p - p0), instead of sampling the field again, the point-to-plane step of ICP, and
-  // a primitive's closed form evaluated exactly. Re-made by every Pair and Unrefine.
+  // Each paired point's sample at the pairing's posture (its value, normal and point in G). On
+  // a mesh visual the fit's passes linearise its distance there, d + n . (p - p0), instead of
+  // sampling the field again, the point-to-plane step of ICP; a primitive's closed form is
+  // evaluated exactly. Re-made by every Pair and Unrefine.
   std::vector<Eigen::Vector3d> linear_p_G, linear_n_G;
   std::vector<double> linear_d;
-  Eigen::VectorXd pairing_q;    // empty when cleared
   std::array<int, 4> paired{};  // by the last Pair(), per paint
   std::vector<double> scratch;
   Residuals r;
@@ -235,28 +235,29 @@ class FitGeometry {
     const double lateral = options_.lateral_sigma_rad * range;
     return std::sqrt(axial * axial * c * c + lateral * lateral * (1 - c * c));
   }
-  // Each paired point's noise sigma along its surface's normal into r->sigma, the normals those
-  // Distances left in r (with derivatives, at the pairing's posture; on a mesh visual the
-  // normal its last Pair sampled, the linearisation's). Computed once per gate: the weights stay
-  // fixed while Levenberg-Marquardt iterates.
+  // Each paired point's noise sigma along its surface's normal into r->sigma, the normals
+  // Distances with derivatives left in r. (The fit's gates take theirs from GateResiduals;
+  // this and Distances are its reference, and ModelFit::Distances'.)
   void Sigmas(const Workspace& w, Residuals* r) const;
   // The signed distance of each point to its visual at q into r and, as `want` says, the
-  // normals and forms, and the derivatives (row-major, points x joints).
-  // With `linearised` (the workspace whose Pair made p_B and visual), mesh visuals' distances
-  // come from its linearisation.
+  // normals and forms, and the derivatives (row-major, points x joints): every surface's own
+  // distance (a mesh's field sampled).
   void Distances(const std::vector<Eigen::Vector3d>& p_B, const std::vector<int>& visual,
-                 const Eigen::VectorXd& q, Derivatives want, Residuals* r,
-                 const Workspace* linearised = nullptr) const;
+                 const Eigen::VectorXd& q, Derivatives want, Residuals* r) const;
   // Each joint's derivative of a distance as a linear form on u = (p x n, n) at link poses X_BL
   // (Residuals::forms).
   Eigen::Matrix<double, 6, 6> Forms(const std::vector<Eigen::Isometry3d>& X_BL) const;
-  // The pairing w holds, with the sigmas r holds for it, into blocks for the fit's evaluations:
-  // corrected by cameras 0..num_cameras-1 (others and -1: not corrected).
-  // (model_fit_blocks.cpp)
-  void GatherBlocks(const Workspace& w, const Residuals& r, int num_cameras, Blocks* b) const;
-  // A block's pass at its visual's pose X_GB; the caller sets the camera's increment.
-  BlockPassInput PassInput(const Blocks& b, const Blocks::Block& block,
-                           const Eigen::Isometry3d& X_GB) const;
+  // The pairing w holds into blocks for the passes over it: corrected by cameras
+  // 0..num_cameras-1 (others and -1: not corrected). (model_fit_blocks.cpp)
+  void GatherBlocks(const Workspace& w, int num_cameras, Blocks* b) const;
+  // A gate's residuals at q, the posture its pairing was made at: the pairing gathered into
+  // w->blocks, and each paired point's distance, noise sigma (NormalSigma, along its surface's
+  // normal) and Jacobian row into w->r, in the pairing's order (what Distances with the
+  // Jacobian and Sigmas give, to rounding), and the inverse sigmas into the blocks for the
+  // fit's evaluations.
+  void GateResiduals(const Eigen::VectorXd& q, int num_cameras, Workspace* w) const;
+  // A visual's surface for the blocks' passes, at its pose X_GB.
+  BlockSurfaceInput SurfaceAt(int visual, const Eigen::Isometry3d& X_GB) const;
   // Which joints move visual v, as an index into masks(): visuals moved by the same joints
   // share one.
   int MaskOf(int v) const { return visuals_[v].mask; }

@@ -68,7 +68,12 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
     double sum = 0;
     const Blocks& blocks = w->blocks;
     for (const Blocks::Block& block : blocks.blocks) {
-      BlockPassInput in = PassInput(blocks, block, X_GB[block.visual]);
+      BlockPassInput in;
+      in.blocks = &w->blocks;
+      in.begin = block.begin;
+      in.end = block.end;
+      in.at = SurfaceAt(block.visual, X_GB[block.visual]);
+      in.huber = options_.huber_sigmas;
       const int c = block.camera;
       if (c >= 0) {
         in.corrected = true;
@@ -192,9 +197,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
     const size_t stride = size_t{1} << (coarse ? coarse_shift : std::min(2, num_gates - 1 - gate));
     if (!paired_already || repairs > 0) Pair(points, q, gates_m[gate], stride, w, static_only);
     paired_all = stride == 1;
-    Distances(w->p_B, w->visual, q, Derivatives::kJacobian, &r, w);
-    Sigmas(*w, &r);
-    GatherBlocks(*w, r, C, &w->blocks);
+    GateResiduals(q, C, w);
     const std::array<int, kJoints> informative = Informative(r);
     int num_free = 0;
     for (int j = 0; j < kJoints; ++j) {
@@ -290,9 +293,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   // joint's sigma carries the cameras' uncertainty; the residuals robustified as the fit saw
   // them.
   if (!paired_all) Pair(points, q, options_.gates_m.back(), 1, w);
-  Distances(w->p_B, w->visual, q, Derivatives::kJacobian, &r, w);
-  Sigmas(*w, &r);
-  GatherBlocks(*w, r, C, &w->blocks);
+  GateResiduals(q, C, w);
   out.informative = Informative(r);
   int num_free = 0;
   for (int j = 0; j < kJoints; ++j) {

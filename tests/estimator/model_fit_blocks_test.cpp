@@ -9,11 +9,12 @@
 #include "estimator/internal/model_fit_blocks.h"
 #include "estimator/internal/model_fit_geometry.h"
 #include "robots/signed_distance.h"
+#include "tests/support/model_fit_frames.h"
 
 namespace cylpose::estimator::model_fit {
 namespace {
 
-using Surface = BlockPassInput::Surface;
+using Surface = BlockSurface;
 
 // One block of points around a surface, and the pass's input for it.
 struct Case {
@@ -32,21 +33,20 @@ struct Case {
     const size_t n = p_B.size();
     const size_t padded = (n + Blocks::kLanes - 1) / Blocks::kLanes * Blocks::kLanes;
     for (std::vector<double>* v :
-         {&blocks.rx, &blocks.ry, &blocks.rz, &blocks.ex, &blocks.ey, &blocks.ez, &blocks.inv_sigma,
-          &blocks.p0x, &blocks.p0y, &blocks.p0z, &blocks.n0x, &blocks.n0y, &blocks.n0z,
-          &blocks.d0}) {
+         {&blocks.px, &blocks.py, &blocks.pz, &blocks.ex, &blocks.ey, &blocks.ez, &blocks.inv_sigma,
+          &blocks.p0x, &blocks.p0y, &blocks.p0z, &blocks.n0x, &blocks.n0y, &blocks.n0z, &blocks.d0,
+          &blocks.d, &blocks.sigma}) {
       v->assign(padded, 0);
     }
+    for (std::vector<double>& row : blocks.J) row.assign(padded, 0);
     for (size_t slot = 0; slot < padded; ++slot) {
       const size_t i = std::min(slot, n - 1);  // the padding: the last point, weight 0
-      const Eigen::Vector3d e = corrected ? eye_B[i] : Eigen::Vector3d::Zero();
-      const Eigen::Vector3d r = corrected ? Eigen::Vector3d(p_B[i] - e) : p_B[i];
-      blocks.rx[slot] = r.x();
-      blocks.ry[slot] = r.y();
-      blocks.rz[slot] = r.z();
-      blocks.ex[slot] = e.x();
-      blocks.ey[slot] = e.y();
-      blocks.ez[slot] = e.z();
+      blocks.px[slot] = p_B[i].x();
+      blocks.py[slot] = p_B[i].y();
+      blocks.pz[slot] = p_B[i].z();
+      blocks.ex[slot] = eye_B[i].x();
+      blocks.ey[slot] = eye_B[i].y();
+      blocks.ez[slot] = eye_B[i].z();
       blocks.inv_sigma[slot] = slot < n ? 1 / sigma[i] : 0.0;
       blocks.p0x[slot] = p0_G[i].x();
       blocks.p0y[slot] = p0_G[i].y();
@@ -60,20 +60,35 @@ struct Case {
     in.blocks = &blocks;
     in.begin = 0;
     in.end = padded;
-    in.surface = surface;
+    in.at = At();
     in.corrected = corrected;
     for (int a = 0; a < 3; ++a) {
-      for (int c = 0; c < 3; ++c) {
-        in.Rc[3 * a + c] = Rc(a, c);
-        in.Rg[3 * a + c] = X_GB.linear()(a, c);
-      }
+      for (int c = 0; c < 3; ++c) in.Rc[3 * a + c] = Rc(a, c);
       in.tc[a] = tc[a];
-      in.tg[a] = X_GB.translation()[a];
-      in.half[a] = shape.half[a];
     }
-    in.radius = shape.radius_m;
     in.huber = huber;
     return in;
+  }
+
+  BlockSurfaceInput At() const {
+    BlockSurfaceInput at;
+    at.surface = surface;
+    for (int a = 0; a < 3; ++a) {
+      for (int c = 0; c < 3; ++c) at.Rg[3 * a + c] = X_GB.linear()(a, c);
+      at.tg[a] = X_GB.translation()[a];
+      at.half[a] = shape.half[a];
+    }
+    at.radius = shape.radius_m;
+    return at;
+  }
+
+  // The distance and normal (in G) at p_G by the library's closed form, or the linearisation.
+  double Distance(size_t i, const Eigen::Vector3d& p_G, Eigen::Vector3d* n_G) const {
+    if (surface == Surface::kLinearised) {
+      *n_G = n0_G[i];
+      return d0[i] + n_G->dot(p_G - p0_G[i]);
+    }
+    return robots::SignedDistance(shape, p_G, n_G);
   }
 
   // The sums point by point through the library's own closed forms and Huber residual: the
@@ -83,15 +98,8 @@ struct Case {
     for (size_t i = 0; i < p_B.size(); ++i) {
       const Eigen::Vector3d moved =
           corrected ? Eigen::Vector3d(Rc * (p_B[i] - eye_B[i]) + eye_B[i] + tc) : p_B[i];
-      const Eigen::Vector3d p_G = X_GB * moved;
       Eigen::Vector3d n_G;
-      double d = 0;
-      if (surface == Surface::kLinearised) {
-        n_G = n0_G[i];
-        d = d0[i] + n_G.dot(p_G - p0_G[i]);
-      } else {
-        d = robots::SignedDistance(shape, p_G, &n_G);
-      }
+      const double d = Distance(i, X_GB * moved, &n_G);
       const Eigen::Vector3d n_B = X_GB.linear().transpose() * n_G;
       double slope = 0;
       const double f = HuberResidual(d / sigma[i], huber, &slope);
@@ -144,7 +152,7 @@ Case MakeCase(Surface surface, bool corrected, bool identity, unsigned seed, siz
     c.Rc = RotationFromVector(Eigen::Vector3d(0.01, -0.02, 0.015));
     c.tc = Eigen::Vector3d(0.004, -0.003, 0.01);
   }
-  const Eigen::Vector3d eye(1.5, 0.8, 1.2);
+  const Eigen::Vector3d eye(1.5, 0.8, 1.2);  // the eye at range 1-2 m: both noise terms count
   for (size_t i = 0; i < n; ++i) {
     Eigen::Vector3d p_G(unit(rng), unit(rng), unit(rng));
     p_G = 1.5 * p_G.cwiseProduct(c.shape.half);
@@ -160,6 +168,29 @@ Case MakeCase(Surface surface, bool corrected, bool identity, unsigned seed, siz
     c.d0.push_back(0.02 * unit(rng));
   }
   return c;
+}
+
+// Joint axes and moments for the gate's pass: arbitrary lines (the pass only combines them).
+Eigen::Vector3d Axis(int j) { return Eigen::Vector3d(1, 0.5 * j, -0.3 + 0.2 * j).normalized(); }
+Eigen::Vector3d Moment(int j) { return Eigen::Vector3d(0.1 * j, -0.2, 0.05).cross(Axis(j)); }
+
+GatePassInput GateInput(Case& c) {
+  const FitGeometry& g = cylpose::testing::Ur5Geometry();
+  GatePassInput in;
+  in.blocks = &c.blocks;
+  in.begin = 0;
+  in.end = c.blocks.px.size();
+  in.at = c.At();
+  for (int j = 0; j < 6; ++j) {
+    for (int a = 0; a < 3; ++a) {
+      in.axis[j][a] = Axis(j)[a];
+      in.moment[j][a] = Moment(j)[a];
+    }
+    in.moved_by[j] = j != 2;  // one joint that does not move it
+  }
+  for (int a = 0; a < 3; ++a) in.axial_mm[a] = g.options().axial_sigma_mm[a];
+  in.lateral_rad = g.options().lateral_sigma_rad;
+  return in;
 }
 
 // The pass sums what the point-by-point evaluation summed: the same products, added in another
@@ -212,7 +243,101 @@ TEST(BlockPass, TheVectorBuildAgreesWithTheBaselineBitForBit) {
     EXPECT_EQ(vector_build.cost, baseline.cost);
     for (int k = 0; k < 21; ++k) EXPECT_EQ(vector_build.S[k], baseline.S[k]) << k;
     for (int k = 0; k < 6; ++k) EXPECT_EQ(vector_build.v[k], baseline.v[k]) << k;
+    GatePassInput gate = GateInput(c);
+    GatePass(gate);
+    const Blocks vector_gate = c.blocks;
+    GatePassBaseline(gate);
+    EXPECT_EQ(vector_gate.d, c.blocks.d);
+    EXPECT_EQ(vector_gate.sigma, c.blocks.sigma);
+    EXPECT_EQ(vector_gate.inv_sigma, c.blocks.inv_sigma);
+    EXPECT_EQ(vector_gate.J, c.blocks.J);
   }
+}
+
+// The gate's pass gives each point what Distances with the Jacobian and Sigmas gave it: the
+// library's closed form, the noise model's sigma (FitGeometry::NormalSigma) and the row
+// -axis . (p x n) - n . moment of each joint that moves the visual (0 for the others), to
+// rounding (1e-12 relative: the same operations, some in another order).
+TEST(GatePass, GivesEachPointItsDistanceSigmaAndJacobianRow) {
+  const FitGeometry& g = cylpose::testing::Ur5Geometry();
+  for (Surface surface :
+       {Surface::kCylinder, Surface::kBox, Surface::kSphere, Surface::kLinearised}) {
+    for (bool identity : {true, false}) {
+      Case c = MakeCase(surface, false, identity, 3, 23);
+      c.Input();  // lays the points out
+      const GatePassInput in = GateInput(c);
+      GatePass(in);
+      for (size_t i = 0; i < c.p_B.size(); ++i) {
+        Eigen::Vector3d n_G;
+        const double d = c.Distance(i, c.X_GB * c.p_B[i], &n_G);
+        const Eigen::Vector3d n_B = c.X_GB.linear().transpose() * n_G;
+        const double sigma = g.NormalSigma(c.p_B[i], c.eye_B[i], n_B);
+        const auto near = [](double a, double b) {
+          return std::abs(a - b) <= 1e-12 * std::max(1.0, std::abs(b));
+        };
+        EXPECT_TRUE(near(c.blocks.d[i], d)) << i << ": " << c.blocks.d[i] << " " << d;
+        EXPECT_TRUE(near(c.blocks.sigma[i], sigma)) << i;
+        EXPECT_TRUE(near(c.blocks.inv_sigma[i], 1 / sigma)) << i;
+        const Eigen::Vector3d m = c.p_B[i].cross(n_B);
+        for (int j = 0; j < 6; ++j) {
+          const double want = in.moved_by[j] ? -Axis(j).dot(m) - n_B.dot(Moment(j)) : 0.0;
+          EXPECT_TRUE(near(c.blocks.J[j][i], want)) << i << " joint " << j;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cylpose::estimator::model_fit
+
+namespace cylpose::estimator::model_fit {
+namespace {
+
+// On a frame's pairing: the gate's residuals are Distances' with the Jacobian and Sigmas', in
+// the pairing's order, to rounding (1e-12 relative, as above); the blocks hold every pair once,
+// each block one visual and one camera, and the padding weighs nothing.
+TEST(GateResiduals, AreWhatDistancesAndSigmasGiveThePairing) {
+  const FitGeometry& g = cylpose::testing::Ur5Geometry();
+  const Eigen::VectorXd q = cylpose::testing::ModelFitPosture();
+  Workspace w;
+  g.Collect(cylpose::testing::NoiseFreeFrame(q), &w);
+  g.Pair(w.points, q, g.options().gates_m.back(), 1, &w);
+  const size_t n = w.p_B.size();
+  ASSERT_GT(n, 1000u);
+  const int cameras = static_cast<int>(w.cameras.size());
+  ASSERT_GE(cameras, 1);
+  g.GateResiduals(q, cameras, &w);
+  Residuals want;
+  g.Distances(w.p_B, w.visual, q, Derivatives::kJacobian, &want);
+  g.Sigmas(w, &want);
+  const auto near = [](double a, double b) {
+    return std::abs(a - b) <= 1e-12 * std::max(1.0, std::abs(b));
+  };
+  ASSERT_EQ(w.r.d.size(), n);
+  ASSERT_EQ(w.r.J.size(), 6 * n);
+  for (size_t i = 0; i < n; ++i) {
+    ASSERT_TRUE(near(w.r.d[i], want.d[i])) << i;
+    ASSERT_TRUE(near(w.r.sigma[i], want.sigma[i])) << i;
+    for (int j = 0; j < 6; ++j) ASSERT_TRUE(near(w.r.J[6 * i + j], want.J[6 * i + j])) << i;
+  }
+  std::vector<int> seen(n, 0);
+  for (const Blocks::Block& block : w.blocks.blocks) {
+    EXPECT_EQ((block.end - block.begin) % Blocks::kLanes, 0u);
+    EXPECT_LT(block.end - block.begin, block.count + Blocks::kLanes);
+    for (size_t slot = block.begin; slot < block.end; ++slot) {
+      const int i = w.blocks.index[slot];
+      EXPECT_EQ(w.visual[i], block.visual);
+      EXPECT_EQ(w.camera[i] < cameras ? w.camera[i] : -1, block.camera);
+      if (slot < block.begin + block.count) {
+        ++seen[i];
+        EXPECT_TRUE(near(w.blocks.inv_sigma[slot], 1 / want.sigma[i]));
+      } else {
+        EXPECT_EQ(w.blocks.inv_sigma[slot], 0.0);
+      }
+    }
+  }
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<long>(n));
 }
 
 }  // namespace

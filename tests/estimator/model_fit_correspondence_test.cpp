@@ -76,30 +76,6 @@ TEST(Correspondence, UnrefineGivesThePairingOfTheNominalRig) {
   }
 }
 
-// Distances at the pairing's own posture takes the pairing's samples: exactly what it computes
-// without them (the same transform and closed form), normals and Jacobian rows included. At
-// another posture it computes them (here: a degree off on q2 moves the red link's points).
-TEST(Correspondence, DistancesAtThePairingsPostureAreItsSamplesExactly) {
-  const FitGeometry& g = cylpose::testing::Ur5Geometry();
-  const Eigen::VectorXd q = cylpose::testing::ModelFitPosture();
-  Workspace w;
-  g.Collect(cylpose::testing::NoiseFreeFrame(q), &w);
-  g.Pair(w.points, q, g.options().gates_m.back(), 1, &w);
-  ASSERT_GT(w.p_B.size(), 1000u);
-  Residuals sampled, computed;
-  g.Distances(w.p_B, w.visual, q, Derivatives::kJacobian, &sampled, &w);
-  g.Distances(w.p_B, w.visual, q, Derivatives::kJacobian, &computed);
-  EXPECT_EQ(sampled.d, computed.d);
-  EXPECT_EQ(sampled.n_B, computed.n_B);
-  EXPECT_EQ(sampled.J, computed.J);
-  Eigen::VectorXd other = q;
-  other[1] += DegToRad(1);
-  g.Distances(w.p_B, w.visual, other, Derivatives::kJacobian, &sampled, &w);
-  g.Distances(w.p_B, w.visual, other, Derivatives::kJacobian, &computed);
-  EXPECT_EQ(sampled.d, computed.d);  // primitives: the closed form at `other`, as without
-  EXPECT_NE(sampled.d, w.linear_d);
-}
-
 TEST(Correspondence, AnEmptyObservationCollectsNothing) {
   const FitGeometry& g = cylpose::testing::Ur5Geometry();
   Workspace w;
