@@ -10,7 +10,10 @@ cylpose_library(estimator
 # PCL's headers for the sources and for the stage tests that include estimator/internal/pcl_stages.h.
 target_include_directories(cylpose_estimator SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 # The blocks' passes take the library's sqrt four lanes at a time: without errno it is one vector
-# instruction (the same correctly rounded root; nothing here reads errno). Their file-local
-# helpers return four-lane vectors, whose ABI GCC warns about (-Wpsabi): none crosses the file.
+# instruction (the same correctly rounded root; nothing here reads errno). No contraction into
+# FMA, so that every clone of the passes gives the baseline's bits (an x86-64-v4 clone would
+# contract otherwise; without FMA it was no faster than the AVX2 one, and is not built). Their
+# file-local helpers return four-lane vectors, whose ABI GCC warns about (-Wpsabi): none crosses
+# the file.
 set_source_files_properties(internal/model_fit_blocks.cpp PROPERTIES COMPILE_OPTIONS
-                            "-fno-math-errno;-Wno-psabi")
+                            "-fno-math-errno;-ffp-contract=off;-Wno-psabi")
