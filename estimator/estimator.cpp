@@ -299,6 +299,11 @@ std::array<Eigen::Vector3d, 3> MeasureWithPcl(const Observation& observation,
 }  // namespace
 
 JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o) {
+  return EstimateFromCrop(observation, o, nullptr);
+}
+
+JointEstimate EstimateFromCrop(const Observation& observation, const EstimatorOptions& o,
+                               const fast::Crop* crop) {
   o.Validate("estimator options");
   if (o.method == Method::kModelFit) {
     throw std::invalid_argument("Estimate: model_fit needs the robot model (ModelFit)");
@@ -307,7 +312,7 @@ JointEstimate Estimate(const Observation& observation, const EstimatorOptions& o
   const auto start = Clock::now();
   const std::array<Eigen::Vector3d, 3> centre =
       o.implementation == Implementation::kFast && fast::Organized(observation)
-          ? fast::Measure(observation, o, out)
+          ? fast::Measure(observation, o, out, crop)
           : MeasureWithPcl(observation, o, out);
   // Every cluster with enough points got a cylinder; under compensation link 2's is only the
   // fallback for when links 3 and 5 leave its axis undetermined.

@@ -176,8 +176,13 @@ JointEstimate ModelFit::FitFrom(const Observation& observation,
 
 JointEstimate ModelFit::Estimate(const Observation& observation) const {
   const auto start = Clock::now();
+  // The fit's points first: the start's segmentation takes the returns in the box from them
+  // instead of reading the clouds again.
+  Workspace& w = ThreadWorkspace();
+  impl_->Collect(observation, &w);
+  const double collect_ms = MsSince(start);
   EstimatorOptions start_options = impl_->options().start;
-  const JointEstimate first = estimator::Estimate(observation, start_options);
+  const JointEstimate first = EstimateFromCrop(observation, start_options, &w.crop);
   JointEstimate out;
   out.num_joints = kJoints;
   for (int j = 0; j < kPaperJoints; ++j) {
@@ -187,8 +192,6 @@ JointEstimate ModelFit::Estimate(const Observation& observation) const {
   }
   const auto model_start = Clock::now();
   if (out.note.empty()) {
-    Workspace& w = ThreadWorkspace();
-    impl_->Collect(observation, &w);
     // q1-q3 are fitted on the painted points first: the wrist's search needs its base where it
     // is (proposed's q1-q3, a degree or so off, put it a centimetre or two away, and the search
     // then explains the wrist's points with q4 and q5 in a minimum of their own).
@@ -254,7 +257,7 @@ JointEstimate ModelFit::Estimate(const Observation& observation) const {
     };
     if (!fit_all(first) && !start_options.wall_fit) {
       start_options.wall_fit = true;
-      const JointEstimate second = estimator::Estimate(observation, start_options);
+      const JointEstimate second = EstimateFromCrop(observation, start_options, &w.crop);
       bool measured = true;
       for (int j = 0; j < kPaperJoints; ++j) {
         measured &= second.status[j] != JointStatus::kUnmeasurable;
@@ -266,7 +269,7 @@ JointEstimate ModelFit::Estimate(const Observation& observation) const {
   out.filtered_points = first.filtered_points;
   out.cylinders = first.cylinders;
   out.times = first.times;
-  out.times.model_ms = MsSince(model_start);
+  out.times.model_ms = collect_ms + MsSince(model_start);
   out.times.total_ms = MsSince(start);
   return out;
 }

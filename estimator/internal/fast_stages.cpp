@@ -254,13 +254,16 @@ void SpiralSteps(int W, std::vector<int>& delta) {
   for (const Offset& o : Spiral()) delta.push_back(o.dv * W + o.du);
 }
 
-// Merge, crop and colour segmentation in one pass over every view's pixels.
-void Segment(const Observation& observation, const EstimatorOptions& o, Buffers& s) {
+// Merge, crop and colour segmentation in one pass over every view's pixels, or over the crop's
+// returns (the same points in the same order, so the same clusters).
+void Segment(const Observation& observation, const EstimatorOptions& o, Buffers& s,
+             const Crop* crop) {
   for (Cluster& c : s.clusters) c.Clear();
   s.grids.resize(observation.views.size());
   const Eigen::Vector3f lo = o.crop_min_m.cast<float>(), hi = o.crop_max_m.cast<float>();
   const ReachGate gate(o);
   const ColourPrefilter prefilter(o.colour);
+  const bool cropped = crop && crop->Of(o, observation.views.size());
   for (size_t v = 0; v < observation.views.size(); ++v) {
     const View& view = observation.views[v];
     Grid& grid = s.grids[v];
@@ -270,9 +273,28 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
     grid.label.assign(n, -1);
     grid.slot.resize(n);
     if (n == 0) continue;
+    const CloudXYZRGB& cloud = *view.cloud;
+    // Pixel i, a return in the box at q in B, of paint `paint`.
+    auto take = [&](size_t i, Paint paint, const Eigen::Vector3f& q) {
+      const int c = static_cast<int>(paint);
+      if (!gate.Within(c, q)) return;
+      Cluster& cluster = s.clusters[c];
+      grid.label[i] = static_cast<std::int8_t>(c);
+      grid.slot[i] = static_cast<std::int32_t>(cluster.p.size());
+      cluster.p.push_back(q);
+      cluster.view.push_back(static_cast<int>(v));
+      cluster.pixel.push_back(static_cast<int>(i));
+    };
+    if (cropped) {
+      for (const Crop::Return& r : crop->views[v]) {
+        const pcl::PointXYZRGB& p = cloud[r.pixel];
+        const Paint paint = QuickColour(prefilter, p.r, p.g, p.b, o.colour);
+        if (paint != Paint::kNone) take(static_cast<size_t>(r.pixel), paint, r.p_B);
+      }
+      continue;
+    }
     const Eigen::Matrix3f R = view.X_BC.linear().cast<float>();
     const Eigen::Vector3f t = view.X_BC.translation().cast<float>();
-    const CloudXYZRGB& cloud = *view.cloud;
     for (size_t i = 0; i < n; ++i) {
       const pcl::PointXYZRGB& p = cloud[i];
       const Paint paint = QuickColour(prefilter, p.r, p.g, p.b, o.colour);
@@ -280,14 +302,7 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
       if (!IsReturn(p)) continue;
       const Eigen::Vector3f q = R * p.getVector3fMap() + t;
       if (!InBox(q, lo, hi)) continue;
-      const int c = static_cast<int>(paint);
-      if (!gate.Within(c, q)) continue;
-      Cluster& cluster = s.clusters[c];
-      grid.label[i] = static_cast<std::int8_t>(c);
-      grid.slot[i] = static_cast<std::int32_t>(cluster.p.size());
-      cluster.p.push_back(q);
-      cluster.view.push_back(static_cast<int>(v));
-      cluster.pixel.push_back(static_cast<int>(i));
+      take(i, paint, q);
     }
   }
   for (int c = 0; c < 3; ++c) {  // thinned as the reference thins, every stride-th point kept
@@ -477,8 +492,8 @@ ColourPrefilter::ColourPrefilter(const ColourThresholds& t) {
 struct Stages::Scratch : Buffers {};
 Stages::Stages() : s_(std::make_unique<Scratch>()) {}
 Stages::~Stages() = default;
-void Stages::Segment(const Observation& observation, const EstimatorOptions& o) {
-  fast::Segment(observation, o, *s_);
+void Stages::Segment(const Observation& observation, const EstimatorOptions& o, const Crop* crop) {
+  fast::Segment(observation, o, *s_, crop);
 }
 void Stages::RemoveOutliers(int cluster, const EstimatorOptions& o) {
   fast::RemoveOutliers(cluster, o, *s_);
@@ -506,10 +521,11 @@ int NormalNeighbours(const std::vector<Eigen::Vector3f>& points, int cluster,
 }
 
 std::array<Eigen::Vector3d, 3> Measure(const Observation& observation, const EstimatorOptions& o,
-                                       JointEstimate& out) {
+                                       JointEstimate& out, const Crop* crop) {
   thread_local Stages stages;
   auto t = Clock::now();
-  stages.Segment(observation, o);  // merge, crop and segmentation in one pass: all in segment_ms
+  stages.Segment(observation, o,
+                 crop);  // merge, crop and segmentation in one pass: all in segment_ms
   out.times.segment_ms = MsSince(t);
 
   t = Clock::now();

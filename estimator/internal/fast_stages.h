@@ -44,7 +44,34 @@ class ColourPrefilter {
   std::array<int, 256> least_spread_{};  // per max: the least spread not below its bound
 };
 
+// A frame's returns in the crop box, each view's in pixel order with its point in B (the view's
+// X_BC in float, as Segment transforms it): what model_fit's Collect finds anyway, handed to
+// Segment so that the frame's clouds are read once, not twice. For the box it was made with.
+struct Crop {
+  struct Return {
+    int pixel{0};
+    Eigen::Vector3f p_B{Eigen::Vector3f::Zero()};
+  };
+  // At most this many returns in all (8 MB; two Kinect v2 views have 434,176 pixels): a hostile
+  // cloud with more in the box leaves the crop incomplete, and Segment reads the clouds.
+  static constexpr size_t kMaxReturns = size_t{1} << 19;
+  Eigen::Vector3f lo{Eigen::Vector3f::Zero()}, hi{Eigen::Vector3f::Zero()};
+  std::vector<std::vector<Return>> views;
+  bool complete{false};
+  // Whether it is the whole crop of `o`'s box, with a list for each of `num_views` views.
+  bool Of(const EstimatorOptions& o, size_t num_views) const {
+    return complete && lo == o.crop_min_m.cast<float>() && hi == o.crop_max_m.cast<float>() &&
+           views.size() == num_views;
+  }
+};
+
 }  // namespace fast
+
+// Estimate, with the frame's crop already found (model_fit's): the fast implementation segments
+// from it when it is the options' crop (fast::Crop::Of); anything else as Estimate. The same
+// estimate either way.
+JointEstimate EstimateFromCrop(const Observation& observation, const EstimatorOptions& options,
+                               const fast::Crop* crop);
 
 // Stage timing for StageTimes: milliseconds since `start`.
 using Clock = std::chrono::steady_clock;
@@ -69,8 +96,10 @@ class Stages {
   Stages(const Stages&) = delete;
   Stages& operator=(const Stages&) = delete;
 
-  // Merge, crop and colour segmentation in one pass over every view's pixels.
-  void Segment(const Observation& observation, const EstimatorOptions& o);
+  // Merge, crop and colour segmentation in one pass over every view's pixels (over the crop's
+  // returns alone, with one that is the options' crop).
+  void Segment(const Observation& observation, const EstimatorOptions& o,
+               const Crop* crop = nullptr);
   // StatisticalOutlierRemoval's rule with neighbours in the image.
   void RemoveOutliers(int cluster, const EstimatorOptions& o);
   // PCA normals over an image window of about k points. The windows' sums come from a
@@ -95,7 +124,7 @@ int NormalNeighbours(const std::vector<Eigen::Vector3f>& points, int cluster,
 // returns the filtered clusters' centres, as the reference does. Merge, crop and segmentation
 // are one pass, timed as segment_ms (merge_ms and crop_ms stay 0).
 std::array<Eigen::Vector3d, 3> Measure(const Observation& observation, const EstimatorOptions& o,
-                                       JointEstimate& out);
+                                       JointEstimate& out, const Crop* crop = nullptr);
 
 // Whether every view's cloud is organized (width x height, height > 1): image-space
 // neighbourhoods need it. Unorganized clouds go to the reference implementation.

@@ -33,17 +33,34 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
     stride[paint] *= 2;
   };
   const ReachGate gate(o);
+  fast::Crop& crop = w->crop;  // for the start's segmentation (fast::Crop)
+  crop.lo = lo;
+  crop.hi = hi;
+  crop.views.resize(observation.views.size());
+  crop.complete = true;
+  size_t cropped = 0;
   int camera = -1;
   for (const View& view : observation.views) {
     ++camera;
+    crop.views[camera].clear();
     if (!view.cloud) continue;
     const Eigen::Matrix3f R = view.X_BC.linear().cast<float>();
     const Eigen::Vector3f t = view.X_BC.translation().cast<float>();
     const Eigen::Vector3d eye = view.X_BC.translation();
-    for (const pcl::PointXYZRGB& p : view.cloud->points) {
+    const std::vector<pcl::PointXYZRGB, Eigen::aligned_allocator<pcl::PointXYZRGB>>& cloud =
+        view.cloud->points;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const pcl::PointXYZRGB& p = cloud[i];
       if (!IsReturn(p)) continue;
       const Eigen::Vector3f p_B = R * p.getVector3fMap() + t;
       if (!InBox(p_B, lo, hi)) continue;
+      if (crop.complete && ++cropped > fast::Crop::kMaxReturns) {
+        crop.complete = false;
+        for (std::vector<fast::Crop::Return>& returns : crop.views) {
+          std::vector<fast::Crop::Return>().swap(returns);
+        }
+      }
+      if (crop.complete) crop.views[camera].push_back({static_cast<int>(i), p_B});
       const int paint = PaintClass(ClassifyColour(p.r, p.g, p.b, o.colour));
       // A point painted like a link but beyond that link's reach is something else painted so
       // (a colour confuser): neither the fit's nor its coverage's.

@@ -25,6 +25,7 @@
 
 #include "core/joint_estimate.h"
 #include "core/observation.h"
+#include "estimator/internal/fast_stages.h"
 #include "estimator/internal/model_fit_blocks.h"
 #include "estimator/model_fit.h"
 #include "robots/kinematic_model.h"
@@ -127,7 +128,8 @@ struct Workspace {
   std::array<int, 4> paired{};  // by the last Pair(), per paint
   std::vector<double> scratch;
   Residuals r;
-  Blocks blocks;  // the pairing as the fit's evaluations read it (GatherBlocks)
+  Blocks blocks;    // the pairing as the fit's evaluations read it (GatherBlocks)
+  fast::Crop crop;  // Collect's returns in the crop box, for the start's segmentation
 };
 
 // The workspace of the calling thread.
@@ -268,7 +270,8 @@ class FitGeometry {
   // --- model_fit_correspondence.cpp
 
   // Every return in the crop box, in B, with its paint, into w->points; unpainted points on
-  // static visuals dropped; each paint thinned to max_points_per_paint.
+  // static visuals dropped; each paint thinned to max_points_per_paint. Every such return also
+  // into w->crop, for the start's segmentation.
   void Collect(const Observation& observation, Workspace* w) const;
   // The paired points at q: each point with the nearest moved visual of its paint, unless a
   // static one is nearer or it is beyond the gate (with camera refinement, the nearest of its

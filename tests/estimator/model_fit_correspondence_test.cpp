@@ -76,6 +76,42 @@ TEST(Correspondence, UnrefineGivesThePairingOfTheNominalRig) {
   }
 }
 
+// The start's estimate from Collect's crop is the estimate from the clouds, field for field: the
+// same returns in the same order. A crop of another box is not taken for the options' own.
+TEST(Correspondence, TheStartFromCollectsCropIsTheStartFromTheClouds) {
+  const FitGeometry& g = cylpose::testing::Ur5Geometry();
+  const Observation frame = cylpose::testing::NoiseFreeFrame(cylpose::testing::ModelFitPosture());
+  Workspace w;
+  g.Collect(frame, &w);
+  EstimatorOptions o = g.options().start;
+  ASSERT_EQ(o.implementation, Implementation::kFast);
+  size_t returns = 0;
+  for (const auto& view : w.crop.views) returns += view.size();
+  EXPECT_GT(returns, 1000u);
+  auto same = [](const JointEstimate& a, const JointEstimate& b) {
+    for (int j = 0; j < kPaperJoints; ++j) {
+      EXPECT_EQ(a.status[j], b.status[j]);
+      if (a.status[j] != JointStatus::kUnmeasurable) {
+        EXPECT_EQ(a.q_deg[j], b.q_deg[j]);
+      }
+    }
+    for (PaperLink l : kAllPaperLinks) {
+      EXPECT_EQ(a.cluster_points[l], b.cluster_points[l]);
+      EXPECT_EQ(a.filtered_points[l], b.filtered_points[l]);
+      EXPECT_EQ(a.cylinders[l].valid, b.cylinders[l].valid);
+      EXPECT_EQ(a.cylinders[l].point_B, b.cylinders[l].point_B);
+      EXPECT_EQ(a.cylinders[l].axis_B, b.cylinders[l].axis_B);
+      EXPECT_EQ(a.cylinders[l].radius_m, b.cylinders[l].radius_m);
+    }
+  };
+  const JointEstimate from_clouds = Estimate(frame, o);
+  EXPECT_GT(from_clouds.cluster_points[PaperLink::kShoulder], 100);
+  same(EstimateFromCrop(frame, o, &w.crop), from_clouds);
+  o.crop_min_m.z() += 0.3;  // a box the crop was not made with: the clouds are read
+  same(EstimateFromCrop(frame, o, &w.crop), Estimate(frame, o));
+  EXPECT_FALSE(w.crop.Of(o, frame.views.size()));
+}
+
 TEST(Correspondence, AnEmptyObservationCollectsNothing) {
   const FitGeometry& g = cylpose::testing::Ur5Geometry();
   Workspace w;
