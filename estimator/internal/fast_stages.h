@@ -52,9 +52,10 @@ struct Crop {
     int pixel{0};
     Eigen::Vector3f p_B{Eigen::Vector3f::Zero()};
   };
-  // At most this many returns in all (8 MB; two Kinect v2 views have 434,176 pixels): a hostile
-  // cloud with more in the box leaves the crop incomplete, and Segment reads the clouds.
-  static constexpr size_t kMaxReturns = size_t{1} << 19;
+  // At most this many returns in all (2 MB; a paper-rig frame has about 27,000 in the box of
+  // its 434,176 pixels): a cloud with more in the box leaves the crop incomplete, and Segment
+  // reads the clouds.
+  static constexpr size_t kMaxReturns = size_t{1} << 17;
   Eigen::Vector3f lo{Eigen::Vector3f::Zero()}, hi{Eigen::Vector3f::Zero()};
   std::vector<std::vector<Return>> views;
   bool complete{false};

@@ -199,6 +199,30 @@ template <BlockSurface kSurface>
   }
 }
 
+template <BlockSurface kSurface>
+[[gnu::always_inline]] inline void Nearest(const BlockSurfaceInput& at, const double* px,
+                                           const double* py, const double* pz, size_t begin,
+                                           size_t end, int id, double* best, int* visual) {
+  static const Blocks kNoLinearisation;  // primitives only
+  for (size_t i = begin; i < end; i += kLanes) {
+    Lanes x, y, z, b;
+    std::memcpy(&x, px + i, sizeof x);
+    std::memcpy(&y, py + i, sizeof y);
+    std::memcpy(&z, pz + i, sizeof z);
+    std::memcpy(&b, best + i, sizeof b);
+    Lanes gx, gy, gz, d, nx, ny, nz;
+    ToGeometry(at, x, y, z, gx, gy, gz);
+    Surface<kSurface>(at, kNoLinearisation, 0, gx, gy, gz, d, nx, ny, nz);
+    const Lanes a = Abs(d);
+    const auto nearer = a < b;
+    const Lanes kept = nearer ? a : b;
+    std::memcpy(best + i, &kept, sizeof kept);
+    for (size_t k = 0; k < kLanes; ++k) {
+      if (nearer[k]) visual[i + k] = id;
+    }
+  }
+}
+
 template <bool kCorrected>
 [[gnu::always_inline]] inline void Dispatch(const BlockPassInput& in, BlockSums* out) {
   switch (in.at.surface) {
@@ -244,6 +268,24 @@ CYLPOSE_BLOCK_KERNEL void BlockPass(const BlockPassInput& in, BlockSums* out) {
 }
 
 CYLPOSE_BLOCK_KERNEL void GatePass(const GatePassInput& in) { block_kernels::DispatchGate(in); }
+
+CYLPOSE_BLOCK_KERNEL void NearestPass(const BlockSurfaceInput& at, const double* px,
+                                      const double* py, const double* pz, size_t begin, size_t end,
+                                      int id, double* best, int* visual) {
+  switch (at.surface) {
+    case BlockSurface::kCylinder:
+      return block_kernels::Nearest<BlockSurface::kCylinder>(at, px, py, pz, begin, end, id, best,
+                                                             visual);
+    case BlockSurface::kBox:
+      return block_kernels::Nearest<BlockSurface::kBox>(at, px, py, pz, begin, end, id, best,
+                                                        visual);
+    case BlockSurface::kSphere:
+      return block_kernels::Nearest<BlockSurface::kSphere>(at, px, py, pz, begin, end, id, best,
+                                                           visual);
+    case BlockSurface::kLinearised:
+      break;  // a mesh is sampled point by point (Pair)
+  }
+}
 
 void BlockPassBaseline(const BlockPassInput& in, BlockSums* out) {
   if (in.corrected) {

@@ -84,6 +84,11 @@ void BlockPass(const BlockPassInput& in, BlockSums* out);
 // The gate's pass: each point's distance, noise sigma (and its inverse) and Jacobian row into
 // the blocks' per-point outputs, at the posture the surface input holds.
 void GatePass(const GatePassInput& in);
+// Pair's pass over a primitive: for the points [begin, end) of px, py, pz (in B, a multiple of
+// four), |their distance| to the surface `at`; where it is below best[k], best[k] takes it and
+// visual[k] becomes `id`. In candidate order, a tie keeps the earlier, as Nearest does.
+void NearestPass(const BlockSurfaceInput& at, const double* px, const double* py, const double* pz,
+                 size_t begin, size_t end, int id, double* best, int* visual);
 // The same passes built for the baseline alone, for the test that the two builds agree.
 void BlockPassBaseline(const BlockPassInput& in, BlockSums* out);
 void GatePassBaseline(const GatePassInput& in);

@@ -154,31 +154,100 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   // a static visual (an anchor: it moves with no joint, only with its camera).
   const bool refine = !w->cameras.empty();
   auto corrected = [&](const FitPoint& p) { return refine && p.camera >= 0; };
-  auto moved = [&](const FitPoint& p) {
-    return corrected(p) ? w->cameras[p.camera].T * p.p_B : p.p_B;
+  auto candidates = [&](int paint) -> const std::vector<int>& {
+    return static_only ? static_visuals_ : refine ? of_paint_[paint] : by_paint_[paint];
   };
-  auto candidates = [&](const FitPoint& p) -> const std::vector<int>& {
-    return static_only ? static_visuals_ : refine ? of_paint_[p.paint] : by_paint_[p.paint];
-  };
-  // The mesh samples of the point kAhead on asked for now, so that their waits for memory
-  // overlap this point's work.
-  for (size_t i = 0; i < points.size(); i += stride) {
-    if (i + kAhead * stride < points.size()) {
-      const FitPoint& next = points[i + kAhead * stride];
-      Prefetch(candidates(next), X_GB, moved(next), gate_m);
-    }
+  // The points taken (every stride-th), moved, by coordinate in groups of one paint, each padded
+  // to whole lanes: every candidate of a paint is then one pass over its group, visuals in the
+  // candidates' order, so each point's nearest is Nearest's (the earlier of a tie).
+  PairScratch& s = w->pair;
+  std::array<size_t, 5> group{};  // the groups' starts, padded
+  std::array<size_t, 4> count{};
+  for (size_t i = 0; i < points.size(); i += stride) ++count[points[i].paint];
+  for (int paint = 0; paint < 4; ++paint) {
+    group[paint + 1] =
+        group[paint] + (count[paint] + Blocks::kLanes - 1) / Blocks::kLanes * Blocks::kLanes;
+  }
+  const size_t padded = group[4];
+  for (std::vector<double>* v : {&s.px, &s.py, &s.pz, &s.best, &s.best_static}) v->resize(padded);
+  s.visual.assign(padded, -1);
+  s.static_visual.assign(padded, -1);
+  s.sample.resize(padded);
+  s.slot.resize(points.size() / stride + 1);
+  std::array<size_t, 4> next{group[0], group[1], group[2], group[3]};
+  for (size_t i = 0, k = 0; i < points.size(); i += stride, ++k) {
     const FitPoint& p = points[i];
-    const Eigen::Vector3d p_B = moved(p);
-    double d = 0, d_static = std::numeric_limits<double>::infinity();
-    Sample sample;
-    const int v = Nearest(candidates(p), X_GB, p_B, &d, gate_m, &sample);
-    if (v < 0) continue;  // none within the gate
-    if (!refine && p.paint == kUnpainted &&
-        Nearest(static_visuals_, X_GB, p_B, &d_static, d) >= 0) {
-      continue;
+    const Eigen::Vector3d p_B = corrected(p) ? w->cameras[p.camera].T * p.p_B : p.p_B;
+    const size_t slot = next[p.paint]++;
+    s.slot[k] = slot;
+    s.px[slot] = p_B.x();
+    s.py[slot] = p_B.y();
+    s.pz[slot] = p_B.z();
+  }
+  for (int paint = 0; paint < 4; ++paint) {  // the padding: copies of the group's last point
+    for (size_t slot = next[paint]; slot < group[paint + 1]; ++slot) {
+      s.px[slot] = s.px[slot - 1];
+      s.py[slot] = s.py[slot - 1];
+      s.pz[slot] = s.pz[slot - 1];
     }
+  }
+  std::fill(s.best.begin(), s.best.end(), gate_m);
+  std::fill(s.best_static.begin(), s.best_static.end(), std::numeric_limits<double>::infinity());
+  // Each candidate over its group: a primitive four points at a time, a mesh point by point
+  // (its field's samples asked for kAhead points ahead, and skipped where its box is no nearer
+  // than the best so far).
+  auto pass = [&](int v, size_t begin, size_t end, std::vector<double>& best, bool keep_sample) {
+    const FitVisual& f = visuals_[v];
+    if (f.shape.type != robots::ShapeType::kMesh) {
+      NearestPass(SurfaceAt(v, X_GB[v]), s.px.data(), s.py.data(), s.pz.data(), begin, end, v,
+                  best.data(), keep_sample ? s.visual.data() : s.static_visual.data());
+      return;
+    }
+    for (size_t slot = begin; slot < end; ++slot) {
+      if (slot + kAhead < end) {
+        const Eigen::Vector3d ahead =
+            X_GB[v] *
+            Eigen::Vector3d(s.px[slot + kAhead], s.py[slot + kAhead], s.pz[slot + kAhead]);
+        if (f.BoxDistanceSq(ahead) < best[slot + kAhead] * best[slot + kAhead]) {
+          robots::PrefetchDistance(f.shape, ahead);
+        }
+      }
+      const Eigen::Vector3d p_G = X_GB[v] * Eigen::Vector3d(s.px[slot], s.py[slot], s.pz[slot]);
+      if (f.BoxDistanceSq(p_G) >= best[slot] * best[slot]) continue;
+      Eigen::Vector3d n;
+      const double signed_d = robots::SignedDistance(f.shape, p_G, &n);
+      const double d = std::abs(signed_d);
+      if (!(d < best[slot])) continue;
+      best[slot] = d;
+      if (keep_sample) {
+        s.visual[slot] = v;
+        s.sample[slot] = {p_G, n, signed_d};
+      }
+    }
+  };
+  for (int paint = 0; paint < 4; ++paint) {
+    if (group[paint] == group[paint + 1]) continue;
+    for (int v : candidates(paint)) pass(v, group[paint], group[paint + 1], s.best, true);
+    // Without camera refinement an unpainted point nearer a static visual than its moved one is
+    // the static one's, and not paired.
+    if (!refine && !static_only && paint == kUnpainted) {
+      for (int v : static_visuals_) {
+        pass(v, group[paint], group[paint + 1], s.best_static, false);
+      }
+    }
+  }
+  for (size_t i = 0, k = 0; i < points.size(); i += stride, ++k) {
+    const size_t slot = s.slot[k];
+    const int v = s.visual[slot];
+    if (v < 0) continue;  // none within the gate
+    if (s.best_static[slot] < s.best[slot]) continue;
+    const FitPoint& p = points[i];
+    const Eigen::Vector3d p_B(s.px[slot], s.py[slot], s.pz[slot]);
+    // A primitive's sample is not kept (its closed form is evaluated exactly, its linearisation
+    // never used): only a mesh's.
+    const bool mesh = visuals_[v].shape.type == robots::ShapeType::kMesh;
     AddPair(p_B, corrected(p) ? w->cameras[p.camera].T * p.eye_B : p.eye_B,
-            corrected(p) ? p.camera : -1, v, i, p.paint, sample, w);
+            corrected(p) ? p.camera : -1, v, i, p.paint, mesh ? s.sample[slot] : Sample{}, w);
   }
 }
 

@@ -99,6 +99,19 @@ struct CameraState {
   double sigma_rad{0}, sigma_m{0};
 };
 
+// Pair's points by coordinate in groups of one paint (padded to whole lanes), each one's nearest
+// surface so far and its distance, the nearest static one's distance, and a mesh's sample.
+struct PairSample {
+  Eigen::Vector3d p_G{Eigen::Vector3d::Zero()}, n_G{Eigen::Vector3d::Zero()};
+  double d{0};
+};
+struct PairScratch {
+  std::vector<double> px, py, pz, best, best_static;
+  std::vector<int> visual, static_visual;
+  std::vector<PairSample> sample;
+  std::vector<size_t> slot;  // each point's place in the groups
+};
+
 // A frame's buffers, kept per thread across frames: allocating and freeing them (megabytes per
 // frame) cost the page faults of memory glibc hands back to the system and takes again, which
 // on this machine was as much time as the fit.
@@ -128,7 +141,8 @@ struct Workspace {
   std::array<int, 4> paired{};  // by the last Pair(), per paint
   std::vector<double> scratch;
   Residuals r;
-  Blocks blocks;    // the pairing as the fit's evaluations read it (GatherBlocks)
+  Blocks blocks;  // the pairing as the fit's evaluations read it (GatherBlocks)
+  PairScratch pair;
   fast::Crop crop;  // Collect's returns in the crop box, for the start's segmentation
 };
 
@@ -170,6 +184,10 @@ class FitGeometry {
   // Every visual with a distance that carries paint class `paint`, moved or static: a
   // calibration pairs the pedestal's points too (estimator/calibrate.h).
   const std::vector<int>& SurfacesOfPaint(int paint) const { return of_paint_[paint]; }
+  // The moved visuals of a paint class, and the static ones: Pair's candidates without camera
+  // refinement.
+  const std::vector<int>& MovedSurfacesOfPaint(int paint) const { return by_paint_[paint]; }
+  const std::vector<int>& StaticSurfaces() const { return static_visuals_; }
   Eigen::VectorXd Clamp(Eigen::VectorXd q) const { return q.cwiseMax(lower_).cwiseMin(upper_); }
 
   // --- model_fit_geometry.cpp
@@ -186,10 +204,7 @@ class FitGeometry {
   // the candidates nearest box first saved 14 % of the samples on the detailed UR5 and no time
   // measurably.) With `best_sample`, the nearest one's sample: the point in its G, the signed
   // distance, the normal.
-  struct Sample {
-    Eigen::Vector3d p_G{Eigen::Vector3d::Zero()}, n_G{Eigen::Vector3d::Zero()};
-    double d{0};
-  };
+  using Sample = PairSample;
   int Nearest(const std::vector<int>& candidates, const std::vector<Eigen::Isometry3d>& X_GB,
               const Eigen::Vector3d& p_B, double* abs_distance,
               double bound = std::numeric_limits<double>::infinity(),

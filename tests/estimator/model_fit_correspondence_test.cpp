@@ -2,6 +2,7 @@
 
 #include "core/units.h"
 #include "estimator/internal/camera_fit.h"
+#include "robots/urdf.h"
 #include "tests/support/model_fit_frames.h"
 
 namespace cylpose::estimator::model_fit {
@@ -110,6 +111,56 @@ TEST(Correspondence, TheStartFromCollectsCropIsTheStartFromTheClouds) {
   o.crop_min_m.z() += 0.3;  // a box the crop was not made with: the clouds are read
   same(EstimateFromCrop(frame, o, &w.crop), Estimate(frame, o));
   EXPECT_FALSE(w.crop.Of(o, frame.views.size()));
+}
+
+// Pair pairs what Nearest, one point and one candidate at a time, pairs: the same points with
+// the same surfaces, in the same order, with and without camera refinement (a camera off by
+// a small correction), every point or every third, on the cylinder UR5 and on the detailed one
+// (meshes: sampled point by point, their boxes skipped as Nearest skips them).
+TEST(Correspondence, PairIsNearestPointByPoint) {
+  const FitGeometry& cylinders = cylpose::testing::Ur5Geometry();
+  static const robots::KinematicModel detailed_model(
+      robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5_detailed")));
+  const FitGeometry meshes(detailed_model, ModelFitOptions{});
+  const Eigen::VectorXd q = cylpose::testing::ModelFitPosture();
+  const Observation frame = cylpose::testing::NoiseFreeFrame(q);
+  for (const FitGeometry* g : {&cylinders, &meshes}) {
+    Workspace w;
+    g->Collect(frame, &w);
+    ASSERT_GE(w.cameras.size(), 1u);
+    Eigen::Matrix<double, 6, 1> xi;
+    xi << DegToRad(0.5), 0, DegToRad(-0.3), 0.004, 0, -0.002;
+    w.cameras[0].T = IncrementAbout(xi, w.cameras[0].eye);
+    const std::vector<CameraState> cameras = w.cameras;
+    for (bool refine : {true, false}) {
+      w.cameras = refine ? cameras : std::vector<CameraState>{};
+      for (size_t stride : {size_t{1}, size_t{3}}) {
+        const double gate = g->options().gates_m.front();
+        const std::vector<Eigen::Isometry3d> X_GB = g->GeometryFromBase(g->model().LinkPoses(q));
+        std::vector<int> source, visual;
+        for (size_t i = 0; i < w.points.size(); i += stride) {
+          const FitPoint& p = w.points[i];
+          const bool corrected = refine && p.camera >= 0;
+          const Eigen::Vector3d p_B = corrected ? w.cameras[p.camera].T * p.p_B : p.p_B;
+          double d = 0, d_static = 0;
+          const std::vector<int>& candidates =
+              refine ? g->SurfacesOfPaint(p.paint) : g->MovedSurfacesOfPaint(p.paint);
+          const int v = g->Nearest(candidates, X_GB, p_B, &d, gate);
+          if (v < 0) continue;
+          if (!refine && p.paint == kUnpainted &&
+              g->Nearest(g->StaticSurfaces(), X_GB, p_B, &d_static, d) >= 0) {
+            continue;
+          }
+          source.push_back(static_cast<int>(i));
+          visual.push_back(v);
+        }
+        g->Pair(w.points, q, gate, stride, &w);
+        EXPECT_GT(source.size(), 1000 / stride);
+        EXPECT_EQ(w.source, source) << (refine ? "refined" : "nominal") << " stride " << stride;
+        EXPECT_EQ(w.visual, visual) << (refine ? "refined" : "nominal") << " stride " << stride;
+      }
+    }
+  }
 }
 
 TEST(Correspondence, AnEmptyObservationCollectsNothing) {
