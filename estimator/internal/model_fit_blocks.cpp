@@ -342,6 +342,9 @@ void FitGeometry::GatherBlocks(const Workspace& w, int num_cameras, Blocks* b) c
     b->ex[slot] = w.eye_B[i].x();
     b->ey[slot] = w.eye_B[i].y();
     b->ez[slot] = w.eye_B[i].z();
+    b->index[slot] = static_cast<int>(i);
+    // The linearisation is read for a mesh's blocks alone.
+    if (visuals_[w.visual[i]].shape.type != robots::ShapeType::kMesh) return;
     b->p0x[slot] = w.linear_p_G[i].x();
     b->p0y[slot] = w.linear_p_G[i].y();
     b->p0z[slot] = w.linear_p_G[i].z();
@@ -349,7 +352,6 @@ void FitGeometry::GatherBlocks(const Workspace& w, int num_cameras, Blocks* b) c
     b->n0y[slot] = w.linear_n_G[i].y();
     b->n0z[slot] = w.linear_n_G[i].z();
     b->d0[slot] = w.linear_d[i];
-    b->index[slot] = static_cast<int>(i);
   };
   b->last.assign(num_keys, -1);
   for (size_t i = 0; i < n; ++i) {

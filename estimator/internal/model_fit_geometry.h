@@ -74,7 +74,9 @@ struct Residuals {
   std::vector<double> d;      // signed distances, m
   std::vector<double> sigma;  // their standard deviations by the noise model, m (1 without one)
   std::vector<double> J;      // their derivatives, row-major points x joints, m / rad
-  std::vector<Eigen::Vector3d> n_B;  // with the derivatives: each point's surface normal in B
+  // With the derivatives: each point's surface normal in B (Distances only: the fit's gates,
+  // GateResiduals, fill d, sigma and J).
+  std::vector<Eigen::Vector3d> n_B;
   // With the derivatives: each joint's derivative of a distance as a linear form on the point's
   // u = (p x n, n) in B, J_ij = forms.row(j) . u_i for the joints that move its visual (the
   // screw of joint j acting on the plane through p with normal n). model_fit's refinement sums
