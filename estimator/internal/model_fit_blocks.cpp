@@ -19,6 +19,13 @@ constexpr size_t kLanes = Blocks::kLanes;
 inline void Load(const std::vector<double>& values, size_t i, Lanes& out) {
   std::memcpy(&out, &values[i], sizeof out);
 }
+// Three coordinates' four lanes at i.
+inline void Load3(const std::vector<double>& x, const std::vector<double>& y,
+                  const std::vector<double>& z, size_t i, Lanes& a, Lanes& b, Lanes& c) {
+  Load(x, i, a);
+  Load(y, i, b);
+  Load(z, i, c);
+}
 inline double Sum(const Lanes& x) { return (x[0] + x[1]) + (x[2] + x[3]); }
 inline Lanes Splat(double x) { return Lanes{x, x, x, x}; }
 inline Lanes Abs(const Lanes& x) { return x < 0 ? -x : x; }
@@ -74,12 +81,8 @@ template <BlockSurface kSurface>
     d = r - in.radius;
   } else {  // a mesh's distance linearised at its sample: d0 + n0 . (p - p0)
     Lanes px, py, pz, d0;
-    Load(b.n0x, i, nx);
-    Load(b.n0y, i, ny);
-    Load(b.n0z, i, nz);
-    Load(b.p0x, i, px);
-    Load(b.p0y, i, py);
-    Load(b.p0z, i, pz);
+    Load3(b.n0x, b.n0y, b.n0z, i, nx, ny, nz);
+    Load3(b.p0x, b.p0y, b.p0z, i, px, py, pz);
     Load(b.d0, i, d0);
     d = d0 + (nx * (gx - px) + ny * (gy - py) + nz * (gz - pz));
   }
@@ -113,15 +116,11 @@ template <BlockSurface kSurface, bool kCorrected>
   Lanes S[21] = {}, v[6] = {}, cost = {};
   for (size_t i = in.begin; i < in.end; i += kLanes) {
     Lanes mx, my, mz, w;
-    Load(b.px, i, mx);
-    Load(b.py, i, my);
-    Load(b.pz, i, mz);
+    Load3(b.px, b.py, b.pz, i, mx, my, mz);
     Load(b.inv_sigma, i, w);
     if constexpr (kCorrected) {  // turned about its eye by the camera's increment
       Lanes ex, ey, ez;
-      Load(b.ex, i, ex);
-      Load(b.ey, i, ey);
-      Load(b.ez, i, ez);
+      Load3(b.ex, b.ey, b.ez, i, ex, ey, ez);
       const Lanes rx = mx - ex, ry = my - ey, rz = mz - ez;
       mx = (Rc[0] * rx + Rc[1] * ry + Rc[2] * rz) + ex + in.tc[0];
       my = (Rc[3] * rx + Rc[4] * ry + Rc[5] * rz) + ey + in.tc[1];
@@ -161,12 +160,8 @@ template <BlockSurface kSurface>
   const Lanes one = Splat(1), zero = Splat(0), tiny = Splat(1e-9), least = Splat(0.1);
   for (size_t i = in.begin; i < in.end; i += kLanes) {
     Lanes px, py, pz, ex, ey, ez;
-    Load(b.px, i, px);
-    Load(b.py, i, py);
-    Load(b.pz, i, pz);
-    Load(b.ex, i, ex);
-    Load(b.ey, i, ey);
-    Load(b.ez, i, ez);
+    Load3(b.px, b.py, b.pz, i, px, py, pz);
+    Load3(b.ex, b.ey, b.ez, i, ex, ey, ez);
     Lanes gx, gy, gz, d, ngx, ngy, ngz, nx, ny, nz;
     ToGeometry(in.at, px, py, pz, gx, gy, gz);
     Surface<kSurface>(in.at, b, i, gx, gy, gz, d, ngx, ngy, ngz);
@@ -407,9 +402,8 @@ void FitGeometry::GateResiduals(const Eigen::VectorXd& q, int num_cameras, Works
   }
 }
 
-BlockSurfaceInput FitGeometry::SurfaceAt(int visual, const Eigen::Isometry3d& X_GB) const {
+BlockSurfaceInput SurfaceInput(const robots::SurfaceShape& shape, const Eigen::Isometry3d& X_GB) {
   BlockSurfaceInput at;
-  const robots::SurfaceShape& shape = visuals_[visual].shape;
   switch (shape.type) {
     case robots::ShapeType::kCylinder:
       at.surface = BlockSurface::kCylinder;
@@ -431,6 +425,10 @@ BlockSurfaceInput FitGeometry::SurfaceAt(int visual, const Eigen::Isometry3d& X_
   }
   at.radius = shape.radius_m;
   return at;
+}
+
+BlockSurfaceInput FitGeometry::SurfaceAt(int visual, const Eigen::Isometry3d& X_GB) const {
+  return SurfaceInput(visuals_[visual].shape, X_GB);
 }
 
 }  // namespace cylpose::estimator::model_fit

@@ -151,6 +151,10 @@ struct Workspace {
 // The workspace of the calling thread.
 Workspace& ThreadWorkspace();
 
+// A surface for the blocks' passes (model_fit_blocks.h) at its pose X_GB: a primitive's closed
+// form, a mesh's linearisation.
+BlockSurfaceInput SurfaceInput(const robots::SurfaceShape& shape, const Eigen::Isometry3d& X_GB);
+
 // What the gates' fits found.
 struct FitResult {
   Eigen::VectorXd q_rad;  // clamped to the joint limits

@@ -70,17 +70,7 @@ struct Case {
     return in;
   }
 
-  BlockSurfaceInput At() const {
-    BlockSurfaceInput at;
-    at.surface = surface;
-    for (int a = 0; a < 3; ++a) {
-      for (int c = 0; c < 3; ++c) at.Rg[3 * a + c] = X_GB.linear()(a, c);
-      at.tg[a] = X_GB.translation()[a];
-      at.half[a] = shape.half[a];
-    }
-    at.radius = shape.radius_m;
-    return at;
-  }
+  BlockSurfaceInput At() const { return SurfaceInput(shape, X_GB); }
 
   // The distance and normal (in G) at p_G by the library's closed form, or the linearisation.
   double Distance(size_t i, const Eigen::Vector3d& p_G, Eigen::Vector3d* n_G) const {
