@@ -3,11 +3,12 @@
 // blocks of one visual and one camera, by coordinate; the gate's pass, which gives each point its
 // distance, noise sigma and Jacobian row where the gate's pairing was made; and the
 // Levenberg-Marquardt evaluation's pass, which sums what an evaluation needs of a block (the
-// cost, and the normal equations' s^2 u u^T and f s u; see model_fit_problem.cpp). A block shares
-// its surface, its transform and its group of the normal equations, so the pass has no branch per
-// point: the closed forms are written with selects, and the loop runs on four lanes (compiled for
-// AVX2 and for the baseline, as the wall fit's passes; neither contracts to FMA, so both give the
-// same bits). Internal to estimator/.
+// cost, and the normal equations' s^2 u u^T and f s u; see model_fit_problem.cpp); and Pair's
+// pass over one primitive candidate. A block shares its surface, its transform and its group of
+// the normal equations, so the pass has no branch per point: the closed forms are written with
+// selects, and the loop runs on four lanes (compiled for AVX2 and for the baseline, as the wall
+// fit's passes; the file is built without FMA contraction, so both give the same bits).
+// Internal to estimator/.
 
 #include <array>
 #include <cstddef>
