@@ -524,8 +524,8 @@ std::array<Eigen::Vector3d, 3> Measure(const Observation& observation, const Est
                                        JointEstimate& out, const Crop* crop) {
   thread_local Stages stages;
   auto t = Clock::now();
-  stages.Segment(observation, o,
-                 crop);  // merge, crop and segmentation in one pass: all in segment_ms
+  // Merge, crop and segmentation in one pass: all in segment_ms.
+  stages.Segment(observation, o, crop);
   out.times.segment_ms = MsSince(t);
 
   t = Clock::now();

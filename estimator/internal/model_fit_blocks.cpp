@@ -37,7 +37,7 @@ inline Lanes Sqrt(const Lanes& x) {
 
 // robots::SignedDistance's closed forms, lane by lane, with selects for its branches.
 template <BlockSurface kSurface>
-[[gnu::always_inline]] inline void Surface(const BlockSurfaceInput& in, const Blocks& b, size_t i,
+[[gnu::always_inline]] inline void Surface(const BlockSurfaceInput& in, const Blocks* b, size_t i,
                                            const Lanes& gx, const Lanes& gy, const Lanes& gz,
                                            Lanes& d, Lanes& nx, Lanes& ny, Lanes& nz) {
   const Lanes zero = Splat(0), one = Splat(1);
@@ -81,9 +81,9 @@ template <BlockSurface kSurface>
     d = r - in.radius;
   } else {  // a mesh's distance linearised at its sample: d0 + n0 . (p - p0)
     Lanes px, py, pz, d0;
-    Load3(b.n0x, b.n0y, b.n0z, i, nx, ny, nz);
-    Load3(b.p0x, b.p0y, b.p0z, i, px, py, pz);
-    Load(b.d0, i, d0);
+    Load3(b->n0x, b->n0y, b->n0z, i, nx, ny, nz);
+    Load3(b->p0x, b->p0y, b->p0z, i, px, py, pz);
+    Load(b->d0, i, d0);
     d = d0 + (nx * (gx - px) + ny * (gy - py) + nz * (gz - pz));
   }
 }
@@ -128,7 +128,7 @@ template <BlockSurface kSurface, bool kCorrected>
     }
     Lanes gx, gy, gz, d, ngx, ngy, ngz, nx, ny, nz;
     ToGeometry(in.at, mx, my, mz, gx, gy, gz);
-    Surface<kSurface>(in.at, b, i, gx, gy, gz, d, ngx, ngy, ngz);
+    Surface<kSurface>(in.at, &b, i, gx, gy, gz, d, ngx, ngy, ngz);
     ToBase(in.at, ngx, ngy, ngz, nx, ny, nz);
     // Huber (HuberResidual): f = z within k, sign(z) sqrt(2 k |z| - k^2) beyond; slope 1, k / |f|.
     const Lanes z = d * w, a = Abs(z);
@@ -164,7 +164,7 @@ template <BlockSurface kSurface>
     Load3(b.ex, b.ey, b.ez, i, ex, ey, ez);
     Lanes gx, gy, gz, d, ngx, ngy, ngz, nx, ny, nz;
     ToGeometry(in.at, px, py, pz, gx, gy, gz);
-    Surface<kSurface>(in.at, b, i, gx, gy, gz, d, ngx, ngy, ngz);
+    Surface<kSurface>(in.at, &b, i, gx, gy, gz, d, ngx, ngy, ngz);
     ToBase(in.at, ngx, ngy, ngz, nx, ny, nz);
     // The noise along the normal (NormalSigma): the axial part projected on it, the lateral
     // part across.
@@ -198,7 +198,6 @@ template <BlockSurface kSurface>
 [[gnu::always_inline]] inline void Nearest(const BlockSurfaceInput& at, const double* px,
                                            const double* py, const double* pz, size_t begin,
                                            size_t end, int id, double* best, int* visual) {
-  static const Blocks kNoLinearisation;  // primitives only
   for (size_t i = begin; i < end; i += kLanes) {
     Lanes x, y, z, b;
     std::memcpy(&x, px + i, sizeof x);
@@ -207,12 +206,12 @@ template <BlockSurface kSurface>
     std::memcpy(&b, best + i, sizeof b);
     Lanes gx, gy, gz, d, nx, ny, nz;
     ToGeometry(at, x, y, z, gx, gy, gz);
-    Surface<kSurface>(at, kNoLinearisation, 0, gx, gy, gz, d, nx, ny, nz);
+    Surface<kSurface>(at, nullptr, 0, gx, gy, gz, d, nx, ny, nz);  // primitives only
     const Lanes a = Abs(d);
     const auto nearer = a < b;
     const Lanes kept = nearer ? a : b;
     std::memcpy(best + i, &kept, sizeof kept);
-    for (size_t k = 0; k < kLanes; ++k) {
+    for (size_t k = 0; visual && k < kLanes; ++k) {
       if (nearer[k]) visual[i + k] = id;
     }
   }
@@ -300,17 +299,17 @@ void FitGeometry::GatherBlocks(const Workspace& w, int num_cameras, Blocks* b) c
     return visual * keys_per_visual + (camera >= 0 && camera < num_cameras ? camera : num_cameras);
   };
   b->key.resize(n);
-  b->start.assign(num_keys, 0);
+  b->count.assign(num_keys, 0);
   for (size_t i = 0; i < n; ++i) {
     b->key[i] = key_of(w.visual[i], w.camera[i]);
-    ++b->start[b->key[i]];
+    ++b->count[b->key[i]];
   }
   // The blocks in key order, each padded to whole lanes; next: each key's next slot.
   b->blocks.clear();
   b->next.assign(num_keys, 0);
   size_t padded = 0;
   for (int key = 0; key < num_keys; ++key) {
-    const int count = b->start[key];
+    const int count = b->count[key];
     if (count == 0) continue;
     Blocks::Block block;
     block.visual = key / keys_per_visual;
@@ -367,15 +366,13 @@ void FitGeometry::GateResiduals(const Eigen::VectorXd& q, int num_cameras, Works
   GatherBlocks(*w, num_cameras, &b);
   const std::vector<Eigen::Isometry3d> X_BL = model_.LinkPoses(q);
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(X_BL);
-  std::vector<Eigen::Vector3d> axis, origin;
-  model_.JointAxes(X_BL, &axis, &origin);
+  const Eigen::Matrix<double, 6, 6> forms = Forms(X_BL);  // the joints' lines, negated
   GatePassInput in;
   in.blocks = &b;
   for (int j = 0; j < kJoints; ++j) {
-    const Eigen::Vector3d moment = origin[j].cross(axis[j]);
     for (int a = 0; a < 3; ++a) {
-      in.axis[j][a] = axis[j][a];
-      in.moment[j][a] = moment[a];
+      in.axis[j][a] = -forms(j, a);
+      in.moment[j][a] = -forms(j, 3 + a);
     }
   }
   for (int a = 0; a < 3; ++a) in.axial_mm[a] = options_.axial_sigma_mm[a];

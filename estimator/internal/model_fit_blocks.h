@@ -36,8 +36,9 @@ struct Blocks {
   // and the Jacobian's rows by joint (J[j][slot]).
   std::vector<double> d, sigma, inv_sigma;
   std::array<std::vector<double>, 6> J;
-  // GatherBlocks' counting sort.
-  std::vector<int> key, next, last, start;
+  // GatherBlocks' counting sort: each pair's key (visual and camera), and per key its count,
+  // its next slot and its last pair.
+  std::vector<int> key, count, next, last;
 };
 
 enum class BlockSurface { kCylinder, kBox, kSphere, kLinearised };
@@ -54,7 +55,7 @@ struct BlockSurfaceInput {
 // What a pass over one block needs beside its surface: the camera's increment, when its points
 // are corrected (moved = Rc (p - e) + e + tc, row-major; else moved = p), and Huber's k.
 struct BlockPassInput {
-  Blocks* blocks{nullptr};
+  const Blocks* blocks{nullptr};
   size_t begin{0}, end{0};
   BlockSurfaceInput at;
   bool corrected{false};
@@ -87,7 +88,8 @@ void BlockPass(const BlockPassInput& in, BlockSums* out);
 void GatePass(const GatePassInput& in);
 // Pair's pass over a primitive: for the points [begin, end) of px, py, pz (in B, a multiple of
 // four), |their distance| to the surface `at`; where it is below best[k], best[k] takes it and
-// visual[k] becomes `id`. In candidate order, a tie keeps the earlier, as Nearest does.
+// visual[k] becomes `id` (visual may be null: best alone). In candidate order, a tie keeps the
+// earlier, as Nearest does.
 void NearestPass(const BlockSurfaceInput& at, const double* px, const double* py, const double* pz,
                  size_t begin, size_t end, int id, double* best, int* visual);
 // The same passes built for the baseline alone, for the test that the two builds agree.

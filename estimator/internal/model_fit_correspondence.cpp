@@ -141,9 +141,11 @@ void FitGeometry::AddPair(const Eigen::Vector3d& p_B, const Eigen::Vector3d& eye
   w->visual.push_back(visual);
   w->source.push_back(static_cast<int>(source));
   ++w->paired[paint];
-  w->linear_p_G.push_back(sample.p_G);
-  w->linear_n_G.push_back(sample.n_G);
-  w->linear_d.push_back(sample.d);
+  // The linearisation is a mesh's alone; a closed form is evaluated exactly.
+  const bool mesh = visuals_[visual].shape.type == robots::ShapeType::kMesh;
+  w->linear_p_G.push_back(mesh ? sample.p_G : Eigen::Vector3d::Zero());
+  w->linear_n_G.push_back(mesh ? sample.n_G : Eigen::Vector3d::Zero());
+  w->linear_d.push_back(mesh ? sample.d : 0.0);
 }
 
 void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,
@@ -171,7 +173,6 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   const size_t padded = group[4];
   for (std::vector<double>* v : {&s.px, &s.py, &s.pz, &s.best, &s.best_static}) v->resize(padded);
   s.visual.assign(padded, -1);
-  s.static_visual.assign(padded, -1);
   s.sample.resize(padded);
   s.slot.resize(points.size() / stride + 1);
   std::array<size_t, 4> next{group[0], group[1], group[2], group[3]};
@@ -200,7 +201,7 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
     const FitVisual& f = visuals_[v];
     if (f.shape.type != robots::ShapeType::kMesh) {
       NearestPass(SurfaceAt(v, X_GB[v]), s.px.data(), s.py.data(), s.pz.data(), begin, end, v,
-                  best.data(), keep_sample ? s.visual.data() : s.static_visual.data());
+                  best.data(), keep_sample ? s.visual.data() : nullptr);
       return;
     }
     for (size_t slot = begin; slot < end; ++slot) {
@@ -213,15 +214,8 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
         }
       }
       const Eigen::Vector3d p_G = X_GB[v] * Eigen::Vector3d(s.px[slot], s.py[slot], s.pz[slot]);
-      if (f.BoxDistanceSq(p_G) >= best[slot] * best[slot]) continue;
-      Eigen::Vector3d n;
-      const double signed_d = robots::SignedDistance(f.shape, p_G, &n);
-      const double d = std::abs(signed_d);
-      if (!(d < best[slot])) continue;
-      best[slot] = d;
-      if (keep_sample) {
+      if (Nearer(v, p_G, &best[slot], keep_sample ? &s.sample[slot] : nullptr) && keep_sample) {
         s.visual[slot] = v;
-        s.sample[slot] = {p_G, n, signed_d};
       }
     }
   };
@@ -243,11 +237,9 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
     if (s.best_static[slot] < s.best[slot]) continue;
     const FitPoint& p = points[i];
     const Eigen::Vector3d p_B(s.px[slot], s.py[slot], s.pz[slot]);
-    // A primitive's sample is not kept (its closed form is evaluated exactly, its linearisation
-    // never used): only a mesh's.
-    const bool mesh = visuals_[v].shape.type == robots::ShapeType::kMesh;
+    // (A primitive's sample slot is not written; AddPair keeps a mesh's alone.)
     AddPair(p_B, corrected(p) ? w->cameras[p.camera].T * p.eye_B : p.eye_B,
-            corrected(p) ? p.camera : -1, v, i, p.paint, mesh ? s.sample[slot] : Sample{}, w);
+            corrected(p) ? p.camera : -1, v, i, p.paint, s.sample[slot], w);
   }
 }
 

@@ -127,12 +127,10 @@ void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::
   const bool normals = want != Derivatives::kNone, rows = want == Derivatives::kJacobian;
   std::array<Eigen::Vector3d, kJoints> axis, moment;  // the joint axes' Pluecker coordinates
   if (normals) {
-    std::vector<Eigen::Vector3d> a, o;
-    model_.JointAxes(X_BL, &a, &o);
-    for (int j = 0; j < kJoints; ++j) {
-      axis[j] = a[j];
-      moment[j] = o[j].cross(a[j]);
-      r->forms.row(j) << -axis[j].transpose(), -moment[j].transpose();
+    r->forms = Forms(X_BL);
+    for (int j = 0; j < kJoints; ++j) {  // the forms are their negations
+      axis[j] = -r->forms.row(j).head<3>().transpose();
+      moment[j] = -r->forms.row(j).tail<3>().transpose();
     }
     r->n_B.resize(p_B.size());
   }

@@ -84,9 +84,9 @@ struct Residuals {
   Eigen::Matrix<double, 6, 6> forms{Eigen::Matrix<double, 6, 6>::Zero()};
 };
 
-// What Distances computes beside the distances: nothing, the normals and forms, or those and
-// the Jacobian's rows too.
-enum class Derivatives { kNone, kNormals, kJacobian };
+// What Distances computes beside the distances: nothing, or the normals, the forms and the
+// Jacobian's rows.
+enum class Derivatives { kNone, kJacobian };
 
 // A camera's correction while a frame is fitted: points it saw are moved by T (in B) before
 // pairing; xi is the correction's (rotation vector, centre shift) from the nominal pose, which
@@ -109,7 +109,7 @@ struct PairSample {
 };
 struct PairScratch {
   std::vector<double> px, py, pz, best, best_static;
-  std::vector<int> visual, static_visual;
+  std::vector<int> visual;
   std::vector<PairSample> sample;
   std::vector<size_t> slot;  // each point's place in the groups
 };
@@ -134,10 +134,10 @@ struct Workspace {
   std::vector<int> visual;  // each paired point's surface
   std::vector<int> source;  // each paired point's index in the points Pair was given
   std::vector<int> hint;    // Unrefine's: each point's surface in the refined pairing
-  // Each paired point's sample at the pairing's posture (its value, normal and point in G). On
-  // a mesh visual the fit's passes linearise its distance there, d + n . (p - p0), instead of
-  // sampling the field again, the point-to-plane step of ICP; a primitive's closed form is
-  // evaluated exactly. Re-made by every Pair and Unrefine.
+  // For a paired point on a mesh visual, its distance linearised at the pairing's posture (the
+  // sample's value, normal and point in G): the fit's passes use d + n . (p - p0) instead of
+  // sampling the field again, the point-to-plane step of ICP. Re-made by every Pair and
+  // Unrefine; zero for points on primitives, whose closed forms are evaluated exactly.
   std::vector<Eigen::Vector3d> linear_p_G, linear_n_G;
   std::vector<double> linear_d;
   std::array<int, 4> paired{};  // by the last Pair(), per paint
@@ -217,18 +217,8 @@ class FitGeometry {
               Sample* best_sample = nullptr) const {
     int best = -1;
     *abs_distance = bound;
-    Eigen::Vector3d n;
     for (int v : candidates) {
-      const Eigen::Vector3d p_G = X_GB[v] * p_B;
-      const FitVisual& f = visuals_[v];
-      if (f.BoxDistanceSq(p_G) >= *abs_distance * *abs_distance) continue;
-      const double signed_d = robots::SignedDistance(f.shape, p_G, &n);
-      const double d = std::abs(signed_d);
-      if (d < *abs_distance) {
-        *abs_distance = d;
-        best = v;
-        if (best_sample) *best_sample = {p_G, n, signed_d};
-      }
+      if (Nearer(v, X_GB[v] * p_B, abs_distance, best_sample)) best = v;
     }
     return best;
   }
@@ -263,7 +253,7 @@ class FitGeometry {
   // this and Distances are its reference, and ModelFit::Distances'.)
   void Sigmas(const Workspace& w, Residuals* r) const;
   // The signed distance of each point to its visual at q into r and, as `want` says, the
-  // normals and forms, and the derivatives (row-major, points x joints): every surface's own
+  // normals, the forms and the derivatives (row-major, points x joints): every surface's own
   // distance (a mesh's field sampled).
   void Distances(const std::vector<Eigen::Vector3d>& p_B, const std::vector<int>& visual,
                  const Eigen::VectorXd& q, Derivatives want, Residuals* r) const;
@@ -393,6 +383,21 @@ class FitGeometry {
       return ((p_G - box_centre).cwiseAbs() - box_half).cwiseMax(0.0).squaredNorm();
     }
   };
+
+  // Whether visual v's surface is nearer p_G (in its G) than *best, which it then becomes, with
+  // the sample in *sample when given: Nearest's and Pair's test of one candidate. A visual whose
+  // bounding box is no nearer is not sampled.
+  bool Nearer(int v, const Eigen::Vector3d& p_G, double* best, Sample* sample) const {
+    const FitVisual& f = visuals_[v];
+    if (f.BoxDistanceSq(p_G) >= *best * *best) return false;
+    Eigen::Vector3d n;
+    const double signed_d = robots::SignedDistance(f.shape, p_G, &n);
+    const double d = std::abs(signed_d);
+    if (!(d < *best)) return false;
+    *best = d;
+    if (sample) *sample = {p_G, n, signed_d};
+    return true;
+  }
 
   const robots::KinematicModel& model_;
   ModelFitOptions options_;

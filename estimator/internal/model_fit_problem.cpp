@@ -69,7 +69,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
     const Blocks& blocks = w->blocks;
     for (const Blocks::Block& block : blocks.blocks) {
       BlockPassInput in;
-      in.blocks = &w->blocks;
+      in.blocks = &blocks;
       in.begin = block.begin;
       in.end = block.end;
       in.at = SurfaceAt(block.visual, X_GB[block.visual]);

@@ -19,7 +19,6 @@ using Surface = BlockSurface;
 // One block of points around a surface, and the pass's input for it.
 struct Case {
   robots::SurfaceShape shape;
-  Surface surface{Surface::kCylinder};
   Eigen::Isometry3d X_GB{Eigen::Isometry3d::Identity()};
   bool corrected{false};
   Eigen::Matrix3d Rc{Eigen::Matrix3d::Identity()};
@@ -74,7 +73,7 @@ struct Case {
 
   // The distance and normal (in G) at p_G by the library's closed form, or the linearisation.
   double Distance(size_t i, const Eigen::Vector3d& p_G, Eigen::Vector3d* n_G) const {
-    if (surface == Surface::kLinearised) {
+    if (shape.type == robots::ShapeType::kMesh) {
       *n_G = n0_G[i];
       return d0[i] + n_G->dot(p_G - p0_G[i]);
     }
@@ -114,7 +113,6 @@ Case MakeCase(Surface surface, bool corrected, bool identity, unsigned seed, siz
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> unit(-1, 1), positive(0.01, 0.05);
   Case c;
-  c.surface = surface;
   c.corrected = corrected;
   switch (surface) {
     case Surface::kCylinder:
