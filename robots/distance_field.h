@@ -70,6 +70,23 @@ class DistanceField {
   // those waits overlap (model_fit's pairing: BM_Estimate/model_fit/fast/detailed 1.2x faster).
   void Prefetch(const Eigen::Vector3d& p_G) const;
 
+  // The grid as a caller that samples several points at once reads it (model_fit's four-lane
+  // passes; Sample is the reference). Per axis: u = (p_G - origin) * inv_h, c = u clamped into
+  // [0, size - 1], cell = min(int(c), max(0, size - 2)), brick b = min(cell / kBrick,
+  // bricks - 1), l = cell - kBrick b. The eight corners start at values +
+  // ((b.z bricks.y + b.y) bricks.x + b.x) kBrickValues + (l.z kBrickNodes + l.y) kBrickNodes + l.x
+  // (strides 1, kBrickNodes, kBrickNodes^2), interpolated at c - cell, in kUnit_m; off the grid
+  // |(u - c) h| is added and (u - c) is the gradient. Valid while the field lives.
+  struct Layout {
+    Eigen::Vector3d origin;
+    double h, inv_h;
+    Eigen::Vector3i size, bricks;
+    const std::int16_t* values;
+  };
+  static constexpr int kBrick = 4, kBrickNodes = kBrick + 1,
+                       kBrickValues = kBrickNodes * kBrickNodes * kBrickNodes;
+  Layout layout() const { return {origin_, h_, inv_h_, n_, bricks_, values_.data()}; }
+
   double resolution_m() const { return h_; }
   Eigen::Vector3i size() const { return n_; }  // nodes per axis
   std::size_t bytes() const { return values_.size() * sizeof(std::int16_t); }
@@ -79,11 +96,9 @@ class DistanceField {
   static constexpr double kUnit_m = 5e-6;
 
  private:
-  // Bricks of 4 x 4 x 4 cells, each holding its 5 x 5 x 5 nodes (the shared faces twice), so
-  // that a sample's eight corners lie in one brick of 250 bytes: a few neighbouring cache lines
-  // instead of four lines a row and a slice apart.
-  static constexpr int kBrick = 4, kBrickNodes = kBrick + 1,
-                       kBrickValues = kBrickNodes * kBrickNodes * kBrickNodes;
+  // kBrick (public, above): bricks of 4 x 4 x 4 cells, each holding its 5 x 5 x 5 nodes (the
+  // shared faces twice), so that a sample's eight corners lie in one brick of 250 bytes: a few
+  // neighbouring cache lines instead of four lines a row and a slice apart.
 
   // The first of the eight corners of the cell holding u (p in grid units), u clamped into the
   // grid (c) and the place in the cell (f).

@@ -1,9 +1,11 @@
 #include "estimator/internal/model_fit_blocks.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
 #include "estimator/internal/model_fit_geometry.h"
+#include "robots/distance_field.h"
 
 namespace cylpose::estimator::model_fit {
 
@@ -194,25 +196,100 @@ template <BlockSurface kSurface>
   }
 }
 
+// robots::DistanceField::Sample, lane by lane: the same operations in the same order (the
+// layout is robots::DistanceField::Layout's). Only the lanes of `wanted` read the field; the
+// others' values are 0.
+using Mask = long __attribute__((vector_size(32)));  // a comparison's lanes: all ones or 0
+[[gnu::always_inline]] inline void FieldSample(const BlockField& f, const Lanes g[3],
+                                               const Mask& wanted, Lanes& d, Lanes n[3]) {
+  constexpr int kB = robots::DistanceField::kBrick, kN = robots::DistanceField::kBrickNodes;
+  constexpr int dy = kN, dz = kN * kN;
+  Lanes u[3], c[3], fr[3];
+  for (int a = 0; a < 3; ++a) {
+    u[a] = (g[a] - f.origin[a]) * f.inv_h;
+    const Lanes hi = Splat(static_cast<double>(f.size[a] - 1));
+    c[a] = u[a] < 0 ? Splat(0) : hi < u[a] ? hi : u[a];  // std::clamp(u, 0, hi)
+  }
+  Lanes v000{}, v100{}, v010{}, v110{}, v001{}, v101{}, v011{}, v111{};
+  for (size_t k = 0; k < kLanes; ++k) {
+    int b[3], l[3];
+    for (int a = 0; a < 3; ++a) {
+      const int cell = std::min(static_cast<int>(c[a][k]), std::max(0, f.size[a] - 2));
+      fr[a][k] = c[a][k] - cell;
+      b[a] = std::min(cell / kB, f.bricks[a] - 1);
+      l[a] = cell - b[a] * kB;
+    }
+    if (!wanted[k]) continue;
+    const std::int16_t* v =
+        f.values +
+        ((static_cast<size_t>(b[2]) * f.bricks[1] + b[1]) * f.bricks[0] + b[0]) *
+            robots::DistanceField::kBrickValues +
+        (l[2] * kN + l[1]) * kN + l[0];
+    v000[k] = v[0], v100[k] = v[1], v010[k] = v[dy], v110[k] = v[dy + 1];
+    v001[k] = v[dz], v101[k] = v[dz + 1], v011[k] = v[dz + dy], v111[k] = v[dz + dy + 1];
+  }
+  const Lanes fx = fr[0], fy = fr[1], fz = fr[2];
+  const Lanes x00 = v000 + fx * (v100 - v000), x10 = v010 + fx * (v110 - v010);
+  const Lanes x01 = v001 + fx * (v101 - v001), x11 = v011 + fx * (v111 - v011);
+  const Lanes y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);
+  d = robots::DistanceField::kUnit_m * (y0 + fz * (y1 - y0));
+  Lanes gr[3] = {(1 - fz) * ((1 - fy) * (v100 - v000) + fy * (v110 - v010)) +
+                     fz * ((1 - fy) * (v101 - v001) + fy * (v111 - v011)),
+                 (1 - fz) * (x10 - x00) + fz * (x11 - x01), y1 - y0};
+  Lanes outside[3];
+  for (int a = 0; a < 3; ++a) outside[a] = (u[a] - c[a]) * f.h;
+  const Lanes beyond =
+      Sqrt(outside[0] * outside[0] + outside[1] * outside[1] + outside[2] * outside[2]);
+  const auto off = beyond > 0;  // off the grid: the distance to it added, and its direction
+  d = off ? d + beyond : d;
+  for (int a = 0; a < 3; ++a) gr[a] = off ? outside[a] : gr[a];
+  const Lanes norm = Sqrt(gr[0] * gr[0] + gr[1] * gr[1] + gr[2] * gr[2]);
+  const auto some = norm > 0;
+  const Lanes safe = some ? norm : Splat(1);
+  n[0] = some ? gr[0] / safe : Splat(1);
+  n[1] = some ? gr[1] / safe : Splat(0);
+  n[2] = some ? gr[2] / safe : Splat(0);
+}
+
 template <BlockSurface kSurface>
 [[gnu::always_inline]] inline void Nearest(const BlockSurfaceInput& at, const double* px,
                                            const double* py, const double* pz, size_t begin,
-                                           size_t end, int id, double* best, int* visual) {
+                                           size_t end, int id, double* best, int* visual,
+                                           PairSample* sample) {
   for (size_t i = begin; i < end; i += kLanes) {
     Lanes x, y, z, b;
     std::memcpy(&x, px + i, sizeof x);
     std::memcpy(&y, py + i, sizeof y);
     std::memcpy(&z, pz + i, sizeof z);
     std::memcpy(&b, best + i, sizeof b);
-    Lanes gx, gy, gz, d, nx, ny, nz;
-    ToGeometry(at, x, y, z, gx, gy, gz);
-    Surface<kSurface>(at, nullptr, 0, gx, gy, gz, d, nx, ny, nz);  // primitives only
+    Lanes g[3], d, n[3];
+    ToGeometry(at, x, y, z, g[0], g[1], g[2]);
+    Mask nearer;
+    if constexpr (kSurface == BlockSurface::kLinearised) {
+      // FitVisual::BoxDistanceSq, then the field where the box is nearer than the best.
+      Lanes o[3];
+      for (int a = 0; a < 3; ++a) {
+        const Lanes q = Abs(g[a] - at.field.box_centre[a]) - at.field.box_half[a];
+        o[a] = q > 0 ? q : Splat(0);
+      }
+      const Mask near_box = ~((o[0] * o[0] + o[1] * o[1] + o[2] * o[2]) >= b * b);
+      if (!(near_box[0] | near_box[1] | near_box[2] | near_box[3])) continue;
+      FieldSample(at.field, g, near_box, d, n);
+      nearer = near_box & (Abs(d) < b);
+    } else {
+      Surface<kSurface>(at, nullptr, 0, g[0], g[1], g[2], d, n[0], n[1], n[2]);
+      nearer = Abs(d) < b;
+    }
     const Lanes a = Abs(d);
-    const auto nearer = a < b;
     const Lanes kept = nearer ? a : b;
     std::memcpy(best + i, &kept, sizeof kept);
-    for (size_t k = 0; visual && k < kLanes; ++k) {
-      if (nearer[k]) visual[i + k] = id;
+    for (size_t k = 0; k < kLanes; ++k) {
+      if (!nearer[k]) continue;
+      if (visual) visual[i + k] = id;
+      if (kSurface == BlockSurface::kLinearised && sample) {
+        sample[i + k] = {Eigen::Vector3d(g[0][k], g[1][k], g[2][k]),
+                         Eigen::Vector3d(n[0][k], n[1][k], n[2][k]), d[k]};
+      }
     }
   }
 }
@@ -265,19 +342,18 @@ CYLPOSE_BLOCK_KERNEL void GatePass(const GatePassInput& in) { block_kernels::Dis
 
 CYLPOSE_BLOCK_KERNEL void NearestPass(const BlockSurfaceInput& at, const double* px,
                                       const double* py, const double* pz, size_t begin, size_t end,
-                                      int id, double* best, int* visual) {
+                                      int id, double* best, int* visual, PairSample* sample) {
+  using block_kernels::Nearest;
   switch (at.surface) {
     case BlockSurface::kCylinder:
-      return block_kernels::Nearest<BlockSurface::kCylinder>(at, px, py, pz, begin, end, id, best,
-                                                             visual);
+      return Nearest<BlockSurface::kCylinder>(at, px, py, pz, begin, end, id, best, visual, sample);
     case BlockSurface::kBox:
-      return block_kernels::Nearest<BlockSurface::kBox>(at, px, py, pz, begin, end, id, best,
-                                                        visual);
+      return Nearest<BlockSurface::kBox>(at, px, py, pz, begin, end, id, best, visual, sample);
     case BlockSurface::kSphere:
-      return block_kernels::Nearest<BlockSurface::kSphere>(at, px, py, pz, begin, end, id, best,
-                                                           visual);
-    case BlockSurface::kLinearised:
-      break;  // a mesh is sampled point by point (Pair)
+      return Nearest<BlockSurface::kSphere>(at, px, py, pz, begin, end, id, best, visual, sample);
+    case BlockSurface::kLinearised:  // a mesh: its field
+      return Nearest<BlockSurface::kLinearised>(at, px, py, pz, begin, end, id, best, visual,
+                                                sample);
   }
 }
 
@@ -421,11 +497,27 @@ BlockSurfaceInput SurfaceInput(const robots::SurfaceShape& shape, const Eigen::I
     at.half[a] = shape.half[a];
   }
   at.radius = shape.radius_m;
+  if (shape.type == robots::ShapeType::kMesh && shape.field) {
+    const robots::DistanceField::Layout l = shape.field->layout();
+    for (int a = 0; a < 3; ++a) {
+      at.field.origin[a] = l.origin[a];
+      at.field.size[a] = l.size[a];
+      at.field.bricks[a] = l.bricks[a];
+    }
+    at.field.h = l.h;
+    at.field.inv_h = l.inv_h;
+    at.field.values = l.values;
+  }
   return at;
 }
 
 BlockSurfaceInput FitGeometry::SurfaceAt(int visual, const Eigen::Isometry3d& X_GB) const {
-  return SurfaceInput(visuals_[visual].shape, X_GB);
+  BlockSurfaceInput at = SurfaceInput(visuals_[visual].shape, X_GB);
+  for (int a = 0; a < 3; ++a) {
+    at.field.box_centre[a] = visuals_[visual].box_centre[a];
+    at.field.box_half[a] = visuals_[visual].box_half[a];
+  }
+  return at;
 }
 
 }  // namespace cylpose::estimator::model_fit

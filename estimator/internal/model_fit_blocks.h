@@ -12,9 +12,12 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace cylpose::estimator::model_fit {
+
+struct PairSample;  // model_fit_geometry.h: a point's sample of a surface
 
 // The paired points of a fit's gate in blocks. Each block's points are contiguous and padded to
 // a multiple of four with copies of its last point whose inverse sigma is 0 (they add nothing).
@@ -43,13 +46,24 @@ struct Blocks {
 
 enum class BlockSurface { kCylinder, kBox, kSphere, kLinearised };
 
+// A mesh's distance field as NearestPass samples it (robots::DistanceField::Layout), and the
+// mesh's bounding box in G.
+struct BlockField {
+  double origin[3]{}, h{1}, inv_h{1};
+  int size[3]{}, bricks[3]{};
+  const std::int16_t* values{nullptr};
+  double box_centre[3]{}, box_half[3]{};
+};
+
 // A block's surface in the closed form of robots::SignedDistance (or the linearisation, for a
-// mesh) and its visual's pose X_GB (p_G = Rg p + tg, row-major).
+// mesh) and its visual's pose X_GB (p_G = Rg p + tg, row-major). A mesh's field, for
+// NearestPass.
 struct BlockSurfaceInput {
   BlockSurface surface{BlockSurface::kCylinder};
   double Rg[9]{}, tg[3]{};
   double half[3]{};  // box: half edges; cylinder: half[2] its half length
   double radius{0};  // cylinder, sphere
+  BlockField field;  // mesh (kLinearised)
 };
 
 // What a pass over one block needs beside its surface: the camera's increment, when its points
@@ -86,12 +100,15 @@ void BlockPass(const BlockPassInput& in, BlockSums* out);
 // The gate's pass: each point's distance, noise sigma (and its inverse) and Jacobian row into
 // the blocks' per-point outputs, at the posture the surface input holds.
 void GatePass(const GatePassInput& in);
-// Pair's pass over a primitive: for the points [begin, end) of px, py, pz (in B, a multiple of
+// Pair's pass over a candidate: for the points [begin, end) of px, py, pz (in B, a multiple of
 // four), |their distance| to the surface `at`; where it is below best[k], best[k] takes it and
-// visual[k] becomes `id` (visual may be null: best alone). In candidate order, a tie keeps the
-// earlier, as Nearest does.
+// visual[k] becomes `id` (visual may be null: best alone) and, for a mesh, sample[k] the sample
+// (may be null). In candidate order, a tie keeps the earlier, as Nearest does. A mesh is its
+// field's trilinear sample, as robots::DistanceField::Sample gives it (the same bits), taken only
+// where the mesh's box is nearer than best[k], as FitGeometry::Nearer takes it.
 void NearestPass(const BlockSurfaceInput& at, const double* px, const double* py, const double* pz,
-                 size_t begin, size_t end, int id, double* best, int* visual);
+                 size_t begin, size_t end, int id, double* best, int* visual,
+                 PairSample* sample = nullptr);
 // The same passes built for the baseline alone, for the test that the two builds agree.
 void BlockPassBaseline(const BlockPassInput& in, BlockSums* out);
 void GatePassBaseline(const GatePassInput& in);

@@ -194,30 +194,12 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   }
   std::fill(s.best.begin(), s.best.end(), gate_m);
   std::fill(s.best_static.begin(), s.best_static.end(), std::numeric_limits<double>::infinity());
-  // Each candidate over its group: a primitive four points at a time, a mesh point by point
-  // (its field's samples asked for kAhead points ahead, and skipped where its box is no nearer
-  // than the best so far).
+  // Each candidate over its group, four points at a time (a mesh's field sampled only where its
+  // box is nearer than the best so far, as Nearer does).
   auto pass = [&](int v, size_t begin, size_t end, std::vector<double>& best, bool keep_sample) {
-    const FitVisual& f = visuals_[v];
-    if (f.shape.type != robots::ShapeType::kMesh) {
-      NearestPass(SurfaceAt(v, X_GB[v]), s.px.data(), s.py.data(), s.pz.data(), begin, end, v,
-                  best.data(), keep_sample ? s.visual.data() : nullptr);
-      return;
-    }
-    for (size_t slot = begin; slot < end; ++slot) {
-      if (slot + kAhead < end) {
-        const Eigen::Vector3d ahead =
-            X_GB[v] *
-            Eigen::Vector3d(s.px[slot + kAhead], s.py[slot + kAhead], s.pz[slot + kAhead]);
-        if (f.BoxDistanceSq(ahead) < best[slot + kAhead] * best[slot + kAhead]) {
-          robots::PrefetchDistance(f.shape, ahead);
-        }
-      }
-      const Eigen::Vector3d p_G = X_GB[v] * Eigen::Vector3d(s.px[slot], s.py[slot], s.pz[slot]);
-      if (Nearer(v, p_G, &best[slot], keep_sample ? &s.sample[slot] : nullptr) && keep_sample) {
-        s.visual[slot] = v;
-      }
-    }
+    NearestPass(SurfaceAt(v, X_GB[v]), s.px.data(), s.py.data(), s.pz.data(), begin, end, v,
+                best.data(), keep_sample ? s.visual.data() : nullptr,
+                keep_sample ? s.sample.data() : nullptr);
   };
   for (int paint = 0; paint < 4; ++paint) {
     if (group[paint] == group[paint + 1]) continue;

@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "core/units.h"
+#include "estimator/internal/model_fit_blocks.h"
 #include "estimator/internal/model_fit_geometry.h"
 #include "estimator/internal/pcl_stages.h"
 
@@ -102,8 +103,22 @@ std::vector<Eigen::VectorXd> FitGeometry::SearchWrist(const std::vector<FitPoint
   const double cap = options_.gates_m.front();
   const int n4 = options_.wrist_steps, n5 = std::max(1, options_.wrist_steps / 2);
   std::vector<double> cost(n4 * n5, 0.0);
-  // The grid needs only the coarse shape of the cost: 64 of the points give it.
+  // The grid needs only the coarse shape of the cost: 64 of the points give it, by coordinate,
+  // padded to whole lanes with copies of the last (Pair's passes).
   const size_t stride = ThinningStride(near.size(), 64);
+  std::vector<double> px, py, pz;
+  for (size_t i = 0; i < near.size(); i += stride) {
+    px.push_back(near[i].p_B.x());
+    py.push_back(near[i].p_B.y());
+    pz.push_back(near[i].p_B.z());
+  }
+  const size_t used = px.size();
+  while (px.size() % Blocks::kLanes != 0) {
+    px.push_back(px.back());
+    py.push_back(py.back());
+    pz.push_back(pz.back());
+  }
+  std::vector<double> best(px.size());
   auto cell = [&](int a, int b) {
     Eigen::VectorXd c = q;
     c[3] = -kPi + 2 * kPi * a / n4;
@@ -113,13 +128,15 @@ std::vector<Eigen::VectorXd> FitGeometry::SearchWrist(const std::vector<FitPoint
   for (int a = 0; a < n4; ++a) {
     for (int b = 0; b < n5; ++b) {
       const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(cell(a, b)));
-      double sum = 0;
-      for (size_t i = 0; i < near.size(); i += stride) {
-        // Bounded by the cap: a visual whose box is beyond it is not sampled (d = cap then).
-        double d = 0;
-        Nearest(wrist_visuals_, X_GB, near[i].p_B, &d, cap);
-        sum += d * d;
+      // Each point's distance to the nearest wrist surface, as Nearest bounded by the cap gives
+      // it (the cap when none is nearer).
+      std::fill(best.begin(), best.end(), cap);
+      for (const int v : wrist_visuals_) {
+        NearestPass(SurfaceAt(v, X_GB[v]), px.data(), py.data(), pz.data(), 0, px.size(), v,
+                    best.data(), nullptr);
       }
+      double sum = 0;
+      for (size_t k = 0; k < used; ++k) sum += best[k] * best[k];
       cost[a * n5 + b] = sum;
     }
   }

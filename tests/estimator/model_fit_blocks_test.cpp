@@ -1,4 +1,5 @@
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -326,6 +327,85 @@ TEST(GateResiduals, AreWhatDistancesAndSigmasGiveThePairing) {
     }
   }
   EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<long>(n));
+}
+
+// A mesh's pass samples its field as robots::DistanceField::Sample does, where FitGeometry::Nearer
+// would: the same operations in the same order, in a file built without FMA contraction, so
+// every best distance, visual and sample is the same bits (EXPECT_EQ). The points reach past the
+// grid (its off-grid branch), and the bests before the pass are drawn so that some boxes are
+// nearer than the best and some are not (both branches of the box test).
+TEST(NearestPass, SamplesAMeshsFieldWhereItsBoxIsNearerAsNearerDoes) {
+  // A box of 0.2 x 0.1 x 0.3 m as a triangle mesh (each face two triangles, outward).
+  robots::TriangleMesh mesh;
+  const Eigen::Vector3f h(0.1f, 0.05f, 0.15f);
+  for (int i = 0; i < 8; ++i) {
+    mesh.vertices_G_m.emplace_back((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(),
+                                   (i & 4) ? h.z() : -h.z());
+  }
+  const int quads[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1},
+                           {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
+  for (const auto& q : quads) {
+    mesh.triangles.emplace_back(q[0], q[1], q[2]);
+    mesh.triangles.emplace_back(q[0], q[2], q[3]);
+  }
+  robots::SurfaceShape shape;
+  shape.type = robots::ShapeType::kMesh;
+  shape.field = std::make_shared<const robots::DistanceField>(mesh);
+  const Eigen::Vector3d box_centre = Eigen::Vector3d::Zero(), box_half = h.cast<double>();
+  Eigen::Isometry3d X_GB = Eigen::Isometry3d::Identity();
+  X_GB.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  X_GB.translation() = Eigen::Vector3d(0.01, -0.02, 0.03);
+  BlockSurfaceInput at = SurfaceInput(shape, X_GB);
+  for (int a = 0; a < 3; ++a) {
+    at.field.box_centre[a] = box_centre[a];
+    at.field.box_half[a] = box_half[a];
+  }
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> coordinate(-0.4, 0.4), bound(0.0, 0.25);
+  const size_t n = 4000;
+  std::vector<double> px(n), py(n), pz(n), best(n);
+  for (size_t i = 0; i < n; ++i) {
+    px[i] = coordinate(rng), py[i] = coordinate(rng), pz[i] = coordinate(rng);
+    best[i] = bound(rng);
+  }
+  std::vector<double> want_best = best;
+  std::vector<int> want_visual(n, -1), visual(n, -1);
+  std::vector<PairSample> want_sample(n), sample(n);
+  int sampled = 0, skipped = 0, off_grid = 0;
+  for (size_t i = 0; i < n; ++i) {  // Nearer, point by point
+    const Eigen::Vector3d p_G = X_GB * Eigen::Vector3d(px[i], py[i], pz[i]);
+    const double box = ((p_G - box_centre).cwiseAbs() - box_half).cwiseMax(0.0).squaredNorm();
+    if (box >= want_best[i] * want_best[i]) {
+      ++skipped;
+      continue;
+    }
+    Eigen::Vector3d n_G;
+    const double d = shape.field->Sample(p_G, &n_G);
+    const Eigen::Vector3d u = (p_G - shape.field->layout().origin) / shape.field->resolution_m();
+    off_grid += (u.array() < 0).any() ||
+                (u.array() > (shape.field->size().array() - 1).cast<double>()).any();
+    ++sampled;
+    if (!(std::abs(d) < want_best[i])) continue;
+    want_best[i] = std::abs(d);
+    want_visual[i] = 5;
+    want_sample[i] = {p_G, n_G, d};
+  }
+  NearestPass(at, px.data(), py.data(), pz.data(), 0, n, 5, best.data(), visual.data(),
+              sample.data());
+  for (size_t i = 0; i < n; ++i) {
+    ASSERT_EQ(best[i], want_best[i]) << i;
+    ASSERT_EQ(visual[i], want_visual[i]) << i;
+    if (want_visual[i] < 0) continue;
+    for (int a = 0; a < 3; ++a) {
+      ASSERT_EQ(sample[i].p_G[a], want_sample[i].p_G[a]) << i;
+      ASSERT_EQ(sample[i].n_G[a], want_sample[i].n_G[a]) << i;
+    }
+    ASSERT_EQ(sample[i].d, want_sample[i].d) << i;
+  }
+  // Both branches of the box test and the grid's outside were exercised.
+  EXPECT_GT(sampled, 500);
+  EXPECT_GT(skipped, 500);
+  EXPECT_GT(off_grid, 100);
 }
 
 }  // namespace
