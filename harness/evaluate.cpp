@@ -233,6 +233,7 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
     return OverlayPng(scenario, plan, model, methods, evaluation.rows);
   });
   evaluation.overlay_later = [&] { return overlay.get(); };
+  evaluation.plot_processes = options.threads;
   out.result = reports::WriteEvaluation(options.out_dir, evaluation);
   if (!plan.empty()) WriteFileAtomically(options.out_dir / "occlusion.json", plan.Json());
   journal.Remove();

@@ -84,7 +84,7 @@ EvaluationResult WriteEvaluation(const fs::path& dir, const Evaluation& e) {
   WriteFileAtomically(dir / "errors.csv", csv);
   const std::map<std::string, MethodSummary> summaries = SummarizeRows(e.rows);
   const std::vector<GateResult> gates = EvaluateGates(e.gates, summaries);
-  std::vector<Plot> figures = DrawPlots(dir, e.rows);
+  std::vector<Plot> figures = DrawPlots(dir, e.rows, e.plot_processes);
   const std::vector<std::uint8_t> overlay_png = e.overlay_later ? e.overlay_later() : e.overlay_png;
   const fs::path overlay = dir / "overlay.png";
   std::error_code ignored;

@@ -33,6 +33,8 @@ struct Evaluation {
   // overlay does so while gnuplot draws.
   std::vector<std::uint8_t> overlay_png;
   std::function<std::vector<std::uint8_t>()> overlay_later;
+  // gnuplot processes the plots may be drawn by at once (evaluate's --threads).
+  int plot_processes{1};
 };
 
 // The frame an overlay shows: the one with the fewest link 2 visible points, the earliest of

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <future>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -68,7 +69,7 @@ std::string PlotCommand(const std::vector<std::string>& series, const std::strin
 }  // namespace
 
 std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
-                       std::vector<Plot>* plots) {
+                       std::vector<Plot>* plots, int part, int parts) {
   plots->clear();
   const std::vector<std::string> methods = Methods(rows);
   // One error scale for every plot: 1.5 times the 99th percentile of |error| (at least 0.2
@@ -95,8 +96,17 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
   // noenhanced: names print as written (enhanced text reads model_fit's _ as a subscript).
   s << "set terminal pngcairo noenhanced size 900,540 font ',11'\n"
     << "set grid\nset key outside right top\n";
+  // The plots are numbered in order; this part draws every parts-th from `part`. A plot it does
+  // not draw keeps its settings (what follows it may inherit them), not its output and plot.
+  int plot = -1;
+  bool drawn = false;
   const auto output = [&](const std::string& file) {
-    s << "set output " << Quoted(Temp(dir, file)) << "\n";
+    ++plot;
+    drawn = parts <= 1 || plot % parts == part;
+    if (drawn) s << "set output " << Quoted(Temp(dir, file)) << "\n";
+  };
+  const auto draw = [&](const std::vector<std::string>& series, const std::string& empty) {
+    return drawn ? PlotCommand(series, empty) + "\n" : std::string();
   };
 
   for (int j = 0; j < 3; ++j) {
@@ -125,7 +135,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
       << "set xlabel " << Quoted("true q" + std::to_string(j + 1) + " (deg)") << "\n"
       << "set ylabel 'truth - estimate (deg)'\nunset logscale\nset xrange [*:*]\n"
       << "set yrange [" << -limit << ":" << limit << "]\n"
-      << PlotCommand(series, "plot 0 notitle") << "\n";
+      << draw(series, "plot 0 notitle");
     std::snprintf(text, sizeof text,
                   "q%d error against true q%d (%s); %ld points beyond +-%.3g deg not shown", j + 1,
                   j + 1, swept ? "frames of its sweep" : "all frames", outside, limit);
@@ -162,7 +172,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
     s << "set title 'Signed error, q1-q3 pooled'\nset xlabel 'truth - estimate (deg)'\n"
       << "set ylabel 'joint estimates per bin'\nunset logscale\nset xrange [" << -limit << ":"
       << limit << "]\nset yrange [0:*]\n"
-      << PlotCommand(series, "plot 0 notitle") << "\n";
+      << draw(series, "plot 0 notitle");
     std::snprintf(text, sizeof text,
                   "Signed error of q1-q3 pooled, %d bins of %.3g deg; %ld estimates beyond +-%.3g "
                   "deg not shown",
@@ -192,8 +202,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
       << "set yrange [0:" << limit << "]\n"
       << "set arrow 1 from 500, graph 0 to 500, graph 1 nohead dt 2 lw 2\n"
       << "set label 1 'compensation below 500' at 500, graph 0.95 offset 1,0\n"
-      << PlotCommand(series, "plot 1 notitle") << "\n"
-      << "unset arrow 1\nunset label 1\n";
+      << draw(series, "plot 1 notitle") << "unset arrow 1\nunset label 1\n";
     std::snprintf(text, sizeof text,
                   "|q1 error| against link 2's visible points (truth); the dashed line is the "
                   "500-point threshold; %ld points beyond %.3g deg not shown",
@@ -235,7 +244,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
       << "\nset ylabel 'MAE of q1-q3 (deg, log)'\nset y2label 'q1-q3 answered (%)'\n"
       << "set logscale y\nunset logscale x\nset xrange [0:100]\nset yrange [*:*]\n"
       << "set y2range [0:105]\nset y2tics\nset ytics nomirror\n"
-      << PlotCommand(series, "plot 1 notitle") << "\n"
+      << draw(series, "plot 1 notitle")
       << "unset y2tics\nunset y2label\nset ytics mirror\nunset logscale y\n";
     std::snprintf(text, sizeof text,
                   "Each method's MAE of q1-q3 (solid, left) and share of q1-q3 it answered "
@@ -248,36 +257,51 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
   return s.str();
 }
 
-std::vector<Plot> DrawPlots(const fs::path& dir, const std::vector<ErrorRow>& rows) {
+std::vector<Plot> DrawPlots(const fs::path& dir, const std::vector<ErrorRow>& rows, int processes) {
   std::vector<Plot> plots;
-  const std::string script = PlotScript(dir, rows, &plots);
-  const fs::path script_path = dir / "plots.gp.tmp";
-  const fs::path log_path = dir / "plots.log.tmp";
-  {
-    std::ofstream file(script_path, std::ios::trunc);
-    file << script;
-    if (!file) throw std::runtime_error(script_path.string() + ": cannot write");
-  }
+  PlotScript(dir, rows, &plots);
+  const int parts = std::max(1, std::min(processes, static_cast<int>(plots.size())));
   const auto shell_quoted = [](const std::string& text) {  // '...' with ' as '\''
     std::string out = "'";
     for (char c : text) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
     return out + "'";
   };
-  const std::string command = "gnuplot " + shell_quoted(script_path.string()) + " > " +
-                              shell_quoted(log_path.string()) + " 2>&1";
-  const int status = std::system(command.c_str());
+  // Each part's script and log, then the parts' gnuplots at once.
+  std::vector<fs::path> scripts, logs;
+  for (int part = 0; part < parts; ++part) {
+    const std::string suffix = parts == 1 ? "" : "." + std::to_string(part);
+    scripts.push_back(dir / ("plots" + suffix + ".gp.tmp"));
+    logs.push_back(dir / ("plots" + suffix + ".log.tmp"));
+    std::vector<Plot> same;
+    std::ofstream file(scripts.back(), std::ios::trunc);
+    file << PlotScript(dir, rows, &same, part, parts);
+    if (!file) throw std::runtime_error(scripts.back().string() + ": cannot write");
+  }
+  std::vector<std::future<int>> runs;
+  for (int part = 0; part < parts; ++part) {
+    const std::string command = "gnuplot " + shell_quoted(scripts[part].string()) + " > " +
+                                shell_quoted(logs[part].string()) + " 2>&1";
+    runs.push_back(std::async(parts == 1 ? std::launch::deferred : std::launch::async,
+                              [command] { return std::system(command.c_str()); }));
+  }
+  std::string failure;  // the first failed part's first line
+  for (int part = 0; part < parts; ++part) {
+    if (runs[part].get() != 0 && failure.empty()) {
+      std::ifstream log(logs[part]);
+      std::getline(log, failure);
+      if (failure.empty()) failure = "gnuplot failed";
+    }
+  }
   std::error_code ignored;
-  fs::remove(script_path, ignored);
-  if (status != 0) {
-    std::ifstream log(log_path);
-    std::string first;
-    std::getline(log, first);
-    std::cerr << "cylpose: plots not drawn: " << (first.empty() ? "gnuplot failed" : first) << "\n";
-    fs::remove(log_path, ignored);
+  for (int part = 0; part < parts; ++part) {
+    fs::remove(scripts[part], ignored);
+    fs::remove(logs[part], ignored);
+  }
+  if (!failure.empty()) {
+    std::cerr << "cylpose: plots not drawn: " << failure << "\n";
     for (const Plot& p : plots) fs::remove(Temp(dir, p.file), ignored);
     return {};
   }
-  fs::remove(log_path, ignored);
   for (const Plot& p : plots) fs::rename(Temp(dir, p.file), dir / p.file);
   return plots;
 }

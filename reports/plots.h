@@ -24,13 +24,16 @@ struct Plot {
 };
 
 // The gnuplot script that draws the plots of `rows` into `dir` (file names as above), and what
-// each shows. Pure: the data is inline, so the script alone redraws them.
+// each shows (all of them, whatever the part). Pure: the data is inline, so the script alone
+// redraws them. Of `parts` scripts, part k draws plots k, k + parts, ... with the settings the
+// whole script gives each: together they draw the same files, byte for byte.
 std::string PlotScript(const std::filesystem::path& dir, const std::vector<ErrorRow>& rows,
-                       std::vector<Plot>* plots);
+                       std::vector<Plot>* plots, int part = 0, int parts = 1);
 
-// Runs the script through `gnuplot` (each PNG written under a temporary name, then renamed).
-// Returns the plots drawn; when gnuplot is missing or fails, says so on stderr and returns none:
-// plots are a convenience, the figures are in summary.json.
-std::vector<Plot> DrawPlots(const std::filesystem::path& dir, const std::vector<ErrorRow>& rows);
+// Runs the script through `gnuplot` (each PNG written under a temporary name, then renamed), in
+// up to `processes` parts at once. Returns the plots drawn; when gnuplot is missing or fails,
+// says so on stderr and returns none: plots are a convenience, the figures are in summary.json.
+std::vector<Plot> DrawPlots(const std::filesystem::path& dir, const std::vector<ErrorRow>& rows,
+                            int processes = 1);
 
 }  // namespace cylpose::reports

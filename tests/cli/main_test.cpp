@@ -160,11 +160,20 @@ TEST(CliDeterminism, OneTwoAndFourThreadsGiveTheSameOutputs) {
     EXPECT_EQ(WithoutMs(ReadCsv(dir / "evaluate1/errors.csv")),
               WithoutMs(ReadCsv(dir / ("evaluate" + t) / "errors.csv")))
         << t << " threads";
+    // Every PNG (the plots are drawn by as many gnuplots as threads, each a part of them).
+    std::vector<std::string> pngs;
+    for (const auto& e : fs::directory_iterator(dir / "evaluate1")) {
+      if (e.path().extension() == ".png") pngs.push_back(e.path().filename().string());
+    }
     for (const char* file :
          {"overlay.png", "error_vs_q1.png", "error_histogram.png", "error_vs_link2_points.png"}) {
+      EXPECT_NE(std::find(pngs.begin(), pngs.end(), file), pngs.end()) << file;
+    }
+    for (const std::string& file : pngs) {
       EXPECT_EQ(ReadFile(dir / "evaluate1" / file), ReadFile(dir / ("evaluate" + t) / file))
           << file << ", " << t << " threads";
     }
+    EXPECT_FALSE(fs::exists(dir / ("evaluate" + t) / "plots.0.gp.tmp"));
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -65,6 +66,51 @@ TEST(Plots, NamesPrintAsWritten) {
   const std::string script = PlotScript("/out", rows, &plots);
   EXPECT_THAT(script, HasSubstr("set terminal pngcairo noenhanced"));
   EXPECT_THAT(script, HasSubstr("title 'model_fit'"));
+}
+
+// A part's script is the whole script without the other parts' plots' output and plot lines:
+// every setting before each plot is the whole script's, and each plot is drawn by one part.
+TEST(Plots, PartsDrawEachPlotOnceWithTheWholeScriptsSettings) {
+  std::vector<ErrorRow> rows;
+  for (int f = 0; f < 10; ++f) {
+    PerLinkFraction fraction = NoFractions();
+    fraction[3] = 0.1 * f;
+    rows.push_back(MakeErrorRow(f, "proposed", {f * 10.0, -90, 0},
+                                testing::MeasuredAndCompensated(f * 10.0 - 0.1, -90.1, 0.1, 5),
+                                100 * f, 1, fraction));
+  }
+  std::vector<Plot> plots;
+  const std::string whole = PlotScript("/out", rows, &plots);
+  ASSERT_EQ(plots.size(), 6u);
+  const auto lines = [](const std::string& text) {
+    std::vector<std::string> out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) out.push_back(line);
+    return out;
+  };
+  const std::vector<std::string> all = lines(whole);
+  for (int parts : {2, 3, 4}) {
+    std::vector<int> drawn(plots.size(), 0);
+    for (int part = 0; part < parts; ++part) {
+      std::vector<Plot> same;
+      const std::string script = PlotScript("/out", rows, &same, part, parts);
+      ASSERT_EQ(same.size(), plots.size());
+      // The whole script's lines, the other parts' "set output" and "plot" lines left out.
+      std::vector<std::string> want;
+      int plot = -1;
+      bool mine = false;
+      for (const std::string& line : all) {
+        if (line.rfind("set output ", 0) == 0) {
+          mine = ++plot % parts == part;
+          if (mine) ++drawn[plot];
+        }
+        const bool draws = line.rfind("set output ", 0) == 0 || line.rfind("plot ", 0) == 0;
+        if (!draws || mine) want.push_back(line);
+      }
+      EXPECT_EQ(lines(script), want) << part << " of " << parts;
+    }
+    EXPECT_EQ(drawn, std::vector<int>(plots.size(), 1)) << parts << " parts";
+  }
 }
 
 }  // namespace
