@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include <embree3/rtcore.h>
+#include <tbb/task_arena.h>
 
 #include "core/error.h"
 #include "core/units.h"
@@ -351,11 +352,17 @@ struct Scene::Impl {
     }
   }
 
+  // The top-level BVHs over a few dozen instances, rebuilt every frame, on the calling thread:
+  // Embree would hand the build to TBB's workers, which then spin (sched_yield) for more work on
+  // the cores evaluate's other frames are using.
   void CommitAll() {
-    rtcCommitScene(world);
-    for (RTCScene s : label_alone) {
-      if (s) rtcCommitScene(s);
-    }
+    tbb::task_arena alone(1);
+    alone.execute([&] {
+      rtcCommitScene(world);
+      for (RTCScene s : label_alone) {
+        if (s) rtcCommitScene(s);
+      }
+    });
   }
 
   void SetPosture(const Eigen::VectorXd& q) {
