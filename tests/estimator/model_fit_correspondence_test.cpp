@@ -116,7 +116,8 @@ TEST(Correspondence, TheStartFromCollectsCropIsTheStartFromTheClouds) {
 // Pair pairs what Nearest, one point and one candidate at a time, pairs: the same points with
 // the same surfaces, in the same order, with and without camera refinement (a camera off by
 // a small correction), every point or every third, on the cylinder UR5 and on the detailed one
-// (meshes: sampled point by point, their boxes skipped as Nearest skips them).
+// (meshes: their fields sampled four points at a time, their boxes skipped as Nearest skips
+// them).
 TEST(Correspondence, PairIsNearestPointByPoint) {
   const FitGeometry& cylinders = cylpose::testing::Ur5Geometry();
   static const robots::KinematicModel detailed_model(
