@@ -8,11 +8,14 @@
 #include <thread>
 #include <vector>
 
+#include "core/error.h"
 #include "core/files.h"
+#include "harness/fingerprint.h"
 #include "harness/interrupt.h"
 #include "harness/occlusion_plan.h"
 #include "harness/progress.h"
 #include "harness/scenario_frames.h"
+#include "reports/run_identity.h"
 #include "robots/kinematic_model.h"
 #include "robots/urdf.h"
 #include "simulator/dataset_writer.h"
@@ -97,10 +100,34 @@ class OverlappedWriter {
   std::thread thread_;  // last: starts once the rest is constructed
 };
 
+// A dataset that is not yet every frame of its scenario keeps what rendered it in
+// .resume/run.json (harness/fingerprint.h's description of all the scenario's frames, without
+// methods): a resume refuses another seed, posture, sensor, scene, robot or build, whose frames
+// would otherwise join the finished ones unseen (cameras.json alone tells only the rig).
+void CheckResumedRun(const std::filesystem::path& run_json, const std::string& run) {
+  std::error_code error;
+  if (!std::filesystem::exists(run_json, error)) return;
+  const std::string old = ReadFileBytes(run_json);
+  const reports::JsonDifference d =
+      reports::FirstJsonDifference(old.substr(0, old.find('\n')), run);
+  if (d.differs) {
+    throw InputError(run_json.string(), "",
+                     "an unfinished render of another run (its " +
+                         (d.path.empty() ? "run.json" : d.path) + " is " + d.here +
+                         ", this run's " + d.there +
+                         "); render into another folder, or remove this one first");
+  }
+}
+
 }  // namespace
 
 RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions& options) {
-  const robots::KinematicModel model(robots::ParseUrdfFile(scenario.robot_urdf));
+  const robots::RobotDescription robot = robots::ParseUrdfFile(scenario.robot_urdf);
+  const robots::KinematicModel model(robot);
+  const std::string run =
+      RunFingerprint(RunDescription(scenario, robot, scenario.num_frames(), {}, "render"), {});
+  const std::filesystem::path run_json = options.out_dir / ".resume" / "run.json";
+  if (options.resume) CheckResumedRun(run_json, run);
   simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, options.threads));
   RenderStatus status;
   status.total = FramesToRun(scenario, options.max_frames);
@@ -116,6 +143,8 @@ RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOpti
                                                  : simulator::DatasetWriter::Mode::kNew,
                                   &sim.true_rig(), files);
   if (!plan.empty()) WriteFileAtomically(options.out_dir / "occlusion.json", plan.Json());
+  std::filesystem::create_directories(run_json.parent_path());
+  WriteFileAtomically(run_json, run + "\n");
   // Which frames are left, decided before the writer thread starts changing what is finished.
   std::vector<int> todo;
   for (int f = 0; f < status.total; ++f) {
@@ -142,6 +171,10 @@ RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOpti
   status.interrupted_by = InterruptSignal();
   status.done = writer.finished_count();
   if (status.interrupted_by == 0) progress.Update(status.total);
+  if (status.done == scenario.num_frames()) {  // nothing left to resume
+    std::error_code error;
+    std::filesystem::remove_all(run_json.parent_path(), error);
+  }
   return status;
 }
 

@@ -71,5 +71,46 @@ TEST(RenderDataset, WritesTheTrueRigBesideTheNominalWhenCalibrationErrorIsInject
   EXPECT_THROW(RenderDataset(s, o), InputError);
 }
 
+// A dataset that is not every frame of its scenario yet says what rendered it
+// (.resume/run.json): a resume with another seed or posture would put frames of another
+// experiment beside the finished ones, and is refused before anything is written, naming the
+// file and the first key that differs; the same run resumes. Once every frame is there, nothing
+// is left to resume and the folder goes.
+TEST(RenderDataset, ResumesOnlyTheRunThatStartedTheDataset) {
+  const fs::path dir = testing::TestDir() / "resumed";
+  scenarios::Scenario s = Smoke();
+  ASSERT_GT(s.num_frames(), 3);
+  RenderOptions o;
+  o.out_dir = dir;
+  o.max_frames = 2;
+  o.threads = 1;
+  RenderDataset(s, o);
+  const fs::path run_json = dir / ".resume" / "run.json";
+  ASSERT_TRUE(fs::exists(run_json));
+  const DatasetPaths paths(dir);
+  const std::string frames_csv = ReadFileBytes(paths.frames_csv());
+  o.resume = true;
+  o.max_frames = 3;
+  scenarios::Scenario other_seed = s;
+  other_seed.seed += 1;
+  try {
+    RenderDataset(other_seed, o);
+    ADD_FAILURE() << "another seed resumed";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(run_json.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("seed"), std::string::npos) << e.what();
+  }
+  scenarios::Scenario other_posture = s;
+  other_posture.postures_rad[s.num_frames() - 1][0] += 0.01;  // a frame not rendered yet
+  EXPECT_THROW(RenderDataset(other_posture, o), InputError);
+  EXPECT_FALSE(fs::exists(paths.frame_dir(2)));
+  EXPECT_EQ(ReadFileBytes(paths.frames_csv()), frames_csv);
+  EXPECT_EQ(RenderDataset(s, o).done, 3);
+  EXPECT_TRUE(fs::exists(run_json));
+  o.max_frames = 0;  // all of them
+  EXPECT_EQ(RenderDataset(s, o).done, s.num_frames());
+  EXPECT_FALSE(fs::exists(dir / ".resume"));
+}
+
 }  // namespace
 }  // namespace cylpose::harness
