@@ -9,7 +9,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/error.h"
 #include "core/files.h"
+#include "reports/run_identity.h"
 
 namespace cylpose::harness {
 namespace {
@@ -221,6 +223,20 @@ std::string RunFingerprint(const std::string& description, const reports::Shard&
   json j = json::parse(description);
   j["shard"] = std::to_string(shard.index) + "/" + std::to_string(shard.count);
   return j.dump();
+}
+
+void RefuseAnotherRun(const std::filesystem::path& run_json, const std::string& fingerprint,
+                      const std::string& what, const std::string& remedy) {
+  std::error_code error;
+  if (!std::filesystem::exists(run_json, error)) return;
+  const std::string old = ReadFileBytes(run_json);
+  const reports::JsonDifference d =
+      reports::FirstJsonDifference(old.substr(0, old.find('\n')), fingerprint);
+  if (!d.differs) return;
+  throw InputError(run_json.string(), "",
+                   "an unfinished " + what + " of another run (its " +
+                       (d.path.empty() ? "run.json" : d.path) + " is " + d.here + ", this run's " +
+                       d.there + "); " + remedy);
 }
 
 }  // namespace cylpose::harness

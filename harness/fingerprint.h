@@ -3,6 +3,7 @@
 // errors.csv row. The journal (harness/journal.h) refuses to resume a run of another
 // description, `merge` refuses shards of different ones, and summary.json keeps it under "run".
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,12 @@ std::string RunDescription(const scenarios::Scenario& scenario,
 
 // The journal's fingerprint: the description and the shard.
 std::string RunFingerprint(const std::string& description, const reports::Shard& shard);
+
+// A resume's check: when run_json (an unfinished run's .resume/run.json) exists and holds
+// another fingerprint, InputError naming it and the first differing key: "an unfinished <what>
+// of another run (its K is A, this run's B); <remedy>".
+void RefuseAnotherRun(const std::filesystem::path& run_json, const std::string& fingerprint,
+                      const std::string& what, const std::string& remedy);
 
 // The code that runs: FNV-1a over the GNU build ids of the executable and of every loaded
 // libcylpose library, as 16 hex digits. Any rebuild that changes the code changes it.

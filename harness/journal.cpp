@@ -4,7 +4,7 @@
 
 #include "core/error.h"
 #include "core/files.h"
-#include "reports/run_identity.h"
+#include "harness/fingerprint.h"
 
 namespace cylpose::harness {
 namespace fs = std::filesystem;
@@ -19,16 +19,8 @@ Journal::Journal(const fs::path& out_dir, const std::string& fingerprint, int nu
   const fs::path run = dir_ / "run.json", errors = dir_ / "errors.csv";
   std::error_code error;
   if (resume && fs::exists(run, error)) {
-    const std::string old = ReadFileBytes(run);
-    const reports::JsonDifference d =
-        reports::FirstJsonDifference(old.substr(0, old.find('\n')), fingerprint);
-    if (d.differs) {
-      throw InputError(run.string(), "",
-                       "an unfinished evaluation of another run (its " +
-                           (d.path.empty() ? "run.json" : d.path) + " is " + d.here +
-                           ", this run's " + d.there +
-                           "); evaluate without --resume to start this one afresh");
-    }
+    RefuseAnotherRun(run, fingerprint, "evaluation",
+                     "evaluate without --resume to start this one afresh");
     // Keep whole lines only: a kill can leave the last one cut.
     std::string text = ReadFileBytes(errors);
     text.resize(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);

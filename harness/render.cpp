@@ -15,7 +15,6 @@
 #include "harness/occlusion_plan.h"
 #include "harness/progress.h"
 #include "harness/scenario_frames.h"
-#include "reports/run_identity.h"
 #include "robots/kinematic_model.h"
 #include "robots/urdf.h"
 #include "simulator/dataset_writer.h"
@@ -100,25 +99,6 @@ class OverlappedWriter {
   std::thread thread_;  // last: starts once the rest is constructed
 };
 
-// A dataset that is not yet every frame of its scenario keeps what rendered it in
-// .resume/run.json (harness/fingerprint.h's description of all the scenario's frames, without
-// methods): a resume refuses another seed, posture, sensor, scene, robot or build, whose frames
-// would otherwise join the finished ones unseen (cameras.json alone tells only the rig).
-void CheckResumedRun(const std::filesystem::path& run_json, const std::string& run) {
-  std::error_code error;
-  if (!std::filesystem::exists(run_json, error)) return;
-  const std::string old = ReadFileBytes(run_json);
-  const reports::JsonDifference d =
-      reports::FirstJsonDifference(old.substr(0, old.find('\n')), run);
-  if (d.differs) {
-    throw InputError(run_json.string(), "",
-                     "an unfinished render of another run (its " +
-                         (d.path.empty() ? "run.json" : d.path) + " is " + d.here +
-                         ", this run's " + d.there +
-                         "); render into another folder, or remove this one first");
-  }
-}
-
 }  // namespace
 
 RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions& options) {
@@ -126,8 +106,15 @@ RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOpti
   const robots::KinematicModel model(robot);
   const std::string run =
       RunFingerprint(RunDescription(scenario, robot, scenario.num_frames(), {}, "render"), {});
+  // A dataset that is not yet every frame of its scenario keeps what rendered it in
+  // .resume/run.json (the description of all the scenario's frames, without methods): a resume
+  // refuses another seed, posture, sensor, scene, robot or build, whose frames would otherwise
+  // join the finished ones unseen (cameras.json alone tells only the rig).
   const std::filesystem::path run_json = options.out_dir / ".resume" / "run.json";
-  if (options.resume) CheckResumedRun(run_json, run);
+  if (options.resume) {
+    RefuseAnotherRun(run_json, run, "render",
+                     "render into another folder, or remove this one first");
+  }
   simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, options.threads));
   RenderStatus status;
   status.total = FramesToRun(scenario, options.max_frames);

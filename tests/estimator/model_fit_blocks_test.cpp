@@ -10,6 +10,7 @@
 #include "estimator/internal/model_fit_blocks.h"
 #include "estimator/internal/model_fit_geometry.h"
 #include "robots/signed_distance.h"
+#include "tests/support/box_mesh.h"
 #include "tests/support/model_fit_frames.h"
 
 namespace cylpose::estimator::model_fit {
@@ -335,19 +336,8 @@ TEST(GateResiduals, AreWhatDistancesAndSigmasGiveThePairing) {
 // grid (its off-grid branch), and the bests before the pass are drawn so that some boxes are
 // nearer than the best and some are not (both branches of the box test).
 TEST(NearestPass, SamplesAMeshsFieldWhereItsBoxIsNearerAsNearerDoes) {
-  // A box of 0.2 x 0.1 x 0.3 m as a triangle mesh (each face two triangles, outward).
-  robots::TriangleMesh mesh;
   const Eigen::Vector3f h(0.1f, 0.05f, 0.15f);
-  for (int i = 0; i < 8; ++i) {
-    mesh.vertices_G_m.emplace_back((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(),
-                                   (i & 4) ? h.z() : -h.z());
-  }
-  const int quads[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1},
-                           {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
-  for (const auto& q : quads) {
-    mesh.triangles.emplace_back(q[0], q[1], q[2]);
-    mesh.triangles.emplace_back(q[0], q[2], q[3]);
-  }
+  const robots::TriangleMesh mesh = cylpose::testing::BoxTriangles(2 * h);
   robots::SurfaceShape shape;
   shape.type = robots::ShapeType::kMesh;
   shape.field = std::make_shared<const robots::DistanceField>(mesh);

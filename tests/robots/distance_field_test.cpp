@@ -11,26 +11,12 @@
 #include "robots/mesh.h"
 #include "robots/signed_distance.h"
 #include "robots/urdf.h"
+#include "tests/support/box_mesh.h"
 
 namespace cylpose::robots {
 namespace {
 
-// A closed box mesh of 12 triangles, edges `size`, centred on the origin.
-TriangleMesh BoxTriangles(const Eigen::Vector3f& size) {
-  TriangleMesh m;
-  const Eigen::Vector3f h = size / 2;
-  for (int i = 0; i < 8; ++i) {
-    m.vertices_G_m.emplace_back((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(),
-                                (i & 4) ? h.z() : -h.z());
-  }
-  const int quads[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1},
-                           {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
-  for (const auto& q : quads) {
-    m.triangles.emplace_back(q[0], q[1], q[2]);
-    m.triangles.emplace_back(q[0], q[2], q[3]);
-  }
-  return m;
-}
+using cylpose::testing::BoxTriangles;
 
 SurfaceShape BoxShape(const Eigen::Vector3d& size) {
   Visual v;
