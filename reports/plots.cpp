@@ -259,7 +259,7 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
 
 std::vector<Plot> DrawPlots(const fs::path& dir, const std::vector<ErrorRow>& rows, int processes) {
   std::vector<Plot> plots;
-  PlotScript(dir, rows, &plots);
+  const std::string whole = PlotScript(dir, rows, &plots);  // part 0 of 1
   const int parts = std::max(1, std::min(processes, static_cast<int>(plots.size())));
   const auto shell_quoted = [](const std::string& text) {  // '...' with ' as '\''
     std::string out = "'";
@@ -274,7 +274,7 @@ std::vector<Plot> DrawPlots(const fs::path& dir, const std::vector<ErrorRow>& ro
     logs.push_back(dir / ("plots" + suffix + ".log.tmp"));
     std::vector<Plot> same;
     std::ofstream file(scripts.back(), std::ios::trunc);
-    file << PlotScript(dir, rows, &same, part, parts);
+    file << (parts == 1 ? whole : PlotScript(dir, rows, &same, part, parts));
     if (!file) throw std::runtime_error(scripts.back().string() + ": cannot write");
   }
   std::vector<std::future<int>> runs;

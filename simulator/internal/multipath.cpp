@@ -74,7 +74,8 @@ namespace {
 // The range bias of receiver pixel i (a robot or occluder return), along its ray. Inlined into
 // the two passes below, each compiled for AVX2 and for the baseline (as the pixel kernels:
 // target_clones without FMA, so both give the same bytes): eight lanes are one AVX register.
-[[gnu::always_inline]] inline float BiasAt(const MultipathView& v, const MultipathSources& s, float scale, int i) {
+[[gnu::always_inline]] inline float BiasAt(const MultipathView& v, const MultipathSources& s,
+                                           float scale, int i) {
   const MultipathPixels& px = *v.pixels;
   const int n = s.size();
   const float *qx = s.qx.data(), *qy = s.qy.data(), *qz = s.qz.data();
@@ -122,8 +123,10 @@ bool IsReceiver(const MultipathView& v, int i, const float* depth_m) {
 #define CYLPOSE_MULTIPATH_KERNEL
 #endif
 
-CYLPOSE_MULTIPATH_KERNEL void ComputeMultipathSamples(const MultipathView& v, const MultipathSources& s, float scale, int v0,
-                             int v1, const float* depth_m, float* sample_bias) {
+CYLPOSE_MULTIPATH_KERNEL void ComputeMultipathSamples(const MultipathView& v,
+                                                      const MultipathSources& s, float scale,
+                                                      int v0, int v1, const float* depth_m,
+                                                      float* sample_bias) {
   for (int row = v0 + (v0 & 1); row < v1; row += 2) {
     for (int u = 0; u < v.W; u += 2) {
       const int i = row * v.W + u;
@@ -132,8 +135,9 @@ CYLPOSE_MULTIPATH_KERNEL void ComputeMultipathSamples(const MultipathView& v, co
   }
 }
 
-CYLPOSE_MULTIPATH_KERNEL void AddMultipathBias(const MultipathView& v, const MultipathSources& s, float scale, int v0,
-                      int v1, const float* sample_bias, float* depth_m) {
+CYLPOSE_MULTIPATH_KERNEL void AddMultipathBias(const MultipathView& v, const MultipathSources& s,
+                                               float scale, int v0, int v1,
+                                               const float* sample_bias, float* depth_m) {
   for (int row = v0; row < v1; ++row) {
     for (int u = 0; u < v.W; ++u) {
       const int i = row * v.W + u;
