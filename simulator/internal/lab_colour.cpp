@@ -7,6 +7,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include "simulator/internal/pixel_kernels.h"
 #include "simulator/random.h"
 
 namespace cylpose::simulator::internal {
@@ -94,60 +95,101 @@ void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
   }
 }
 
+namespace {
+
+// The registration's two passes over rows [r0, r1), as functions of plain values: a lambda's
+// captures would be reloaded after every byte it stores (a byte store may alias them).
+struct Registration {
+  int W, H, bins, pad, dv;
+  double fb, du;
+  const pcl::PointXYZRGB* points;
+  float* bin_z;
+  int* bin_pixel;
+  int* colour_bin;
+  const std::uint8_t* shaded;
+  std::uint8_t* rgb;
+  pcl::PointXYZRGB* points_out;
+};
+
+// Each return's bin, u + fb / z + pad rounded, keeps the nearest return; its bin moved by the
+// registration offset, (u + fb / z + du) + pad rounded, is where it takes its colour from.
+void BinReturns(const Registration g, int r0, int r1) {
+  for (int v = r0; v < r1; ++v) {
+    float* row_z = g.bin_z + static_cast<size_t>(v) * g.bins;
+    int* row_pixel = g.bin_pixel + static_cast<size_t>(v) * g.bins;
+    for (int u = 0; u < g.W; ++u) {
+      const int i = v * g.W + u;
+      const float z = g.points[i].z;
+      if (!(z > 0)) {
+        g.colour_bin[i] = -1;
+        continue;
+      }
+      const double q = u + g.fb / z;
+      const int b = ClampedRound(q + g.pad, g.bins - 1);
+      g.colour_bin[i] = ClampedRound(q + g.du + g.pad, g.bins - 1);
+      if (z < row_z[b]) {
+        row_z[b] = z;
+        row_pixel[b] = i;
+      }
+    }
+  }
+}
+
+void TakeColours(const Registration g, int r0, int r1) {
+  for (int v = r0; v < r1; ++v) {
+    const int vm = v + g.dv;
+    const bool row_seen = vm >= 0 && vm < g.H;
+    const int* row_pixel = g.bin_pixel + static_cast<size_t>(row_seen ? vm : 0) * g.bins;
+    for (int u = 0; u < g.W; ++u) {
+      const int i = v * g.W + u;
+      const int b = g.colour_bin[i];
+      int from = -1;
+      if (b >= 0 && row_seen) {
+        // A bin nothing maps to (the colour camera sees there what the depth camera does not):
+        // its nearest neighbour in the row, b - 1 before b + 1.
+        from = row_pixel[b];
+        for (int d = 1; d <= 2 && from < 0; ++d) {
+          if (b - d >= 0) from = row_pixel[b - d];
+          if (from < 0 && b + d < g.bins) from = row_pixel[b + d];
+        }
+      }
+      std::uint8_t rgb[3] = {0, 0, 0};
+      if (from >= 0) {
+        for (int k = 0; k < 3; ++k) rgb[k] = g.shaded[3 * from + k];
+      }
+      for (int k = 0; k < 3; ++k) g.rgb[3 * i + k] = rgb[k];
+      g.points_out[i].rgba = PackedRgb(rgb[0], rgb[1], rgb[2]);
+    }
+  }
+}
+
+}  // namespace
+
 void RegisterColour(const ViewSetup& s, ViewWorkspace::Impl* w, RenderedView* out, int threads) {
   const int W = s.W, H = s.H;
-  const CloudXYZRGB& cloud = *out->cloud;
   const double fb = s.sensor.intrinsics.fx_px * s.sensor.colour.baseline_m;
   const int pad = static_cast<int>(std::ceil(fb / std::max(s.sensor.min_range_m, 0.05))) + 4;
   const int bins = W + 2 * pad;
   w->bin_z.assign(static_cast<size_t>(bins) * H, std::numeric_limits<float>::infinity());
   w->bin_pixel.assign(static_cast<size_t>(bins) * H, -1);
+  w->colour_bin.resize(static_cast<size_t>(W) * H);
   w->shaded_rgb = out->rgb;
-  auto bin_of = [&](int u, float z, float du) {
-    const double b = u + fb / z + du + pad;
-    return static_cast<int>(std::clamp(std::lround(b), 0L, static_cast<long>(bins - 1)));
-  };
-  ParallelRows(H, threads, [&](int r0, int r1) {
-    for (int v = r0; v < r1; ++v) {
-      for (int u = 0; u < W; ++u) {
-        const float z = cloud.points[v * W + u].z;
-        if (!(z > 0)) continue;
-        const size_t b = static_cast<size_t>(v) * bins + bin_of(u, z, 0);
-        if (z < w->bin_z[b]) {
-          w->bin_z[b] = z;
-          w->bin_pixel[b] = v * W + u;
-        }
-      }
-    }
-  });
-  const int dv = static_cast<int>(std::lround(s.registration_dv));
-  ParallelRows(H, threads, [&](int r0, int r1) {
-    for (int v = r0; v < r1; ++v) {
-      const int vm = v + dv;
-      for (int u = 0; u < W; ++u) {
-        const int i = v * W + u;
-        const float z = cloud.points[i].z;
-        int from = -1;
-        if (z > 0 && vm >= 0 && vm < H) {
-          const int b = bin_of(u, z, s.registration_du);
-          // A bin nothing maps to (the colour camera sees there what the depth camera does not):
-          // its nearest neighbour in the row.
-          for (int d = 0; d <= 2 && from < 0; ++d) {
-            for (const int bb : {b - d, b + d}) {
-              if (from < 0 && bb >= 0 && bb < bins)
-                from = w->bin_pixel[static_cast<size_t>(vm) * bins + bb];
-            }
-          }
-        }
-        std::uint8_t rgb[3] = {0, 0, 0};
-        if (from >= 0) {
-          for (int k = 0; k < 3; ++k) rgb[k] = w->shaded_rgb[3 * from + k];
-        }
-        for (int k = 0; k < 3; ++k) out->rgb[3 * i + k] = rgb[k];
-        out->cloud->points[i].rgba = PackedRgb(rgb[0], rgb[1], rgb[2]);
-      }
-    }
-  });
+  const Registration g{W,
+                       H,
+                       bins,
+                       pad,
+                       static_cast<int>(std::lround(s.registration_dv)),
+                       fb,
+                       s.registration_du,
+                       out->cloud->points.data(),
+                       w->bin_z.data(),
+                       w->bin_pixel.data(),
+                       w->colour_bin.data(),
+                       w->shaded_rgb.data(),
+                       out->rgb.data(),
+                       out->cloud->points.data()};
+  ParallelRows(H, threads, [&](int r0, int r1) { BinReturns(g, r0, r1); });
+  ParallelRows(H, threads, [&](int r0, int r1) { TakeColours(g, r0, r1); });
 }
 
 }  // namespace cylpose::simulator::internal

@@ -53,6 +53,18 @@ inline double AxialSigmaOf(double z, double theta) {
   }
 }
 
+// std::clamp(std::lround(x), 0, top) without the library call (colour registration's bins):
+// truncation, then the fraction x - trunc(x), exact in double, decides the half away from zero;
+// below 0, from 2^52, or NaN, the library's own answer.
+inline int ClampedRound(double x, int top) {
+  if (!(x >= 0 && x < 0x1p52)) {
+    return static_cast<int>(std::clamp(std::lround(x), 0L, static_cast<long>(top)));
+  }
+  const long t = static_cast<long>(x);
+  const long r = t + (x - static_cast<double>(t) >= 0.5);
+  return static_cast<int>(std::min(r, static_cast<long>(top)));
+}
+
 // a . b in Eigen's order for 3-vectors, a0 b0 + (a1 b1 + a2 b2): the loops below give the bytes
 // the Eigen expressions they replace gave.
 inline float Dot3(float a0, float a1, float a2, float b0, float b1, float b2) {

@@ -29,6 +29,7 @@ struct ViewWorkspace::Impl {
   // depth and the pixel it came from; the colours before registration.
   std::vector<float> bin_z;
   std::vector<int> bin_pixel;
+  std::vector<int> colour_bin;  // each return's bin after the registration offset; -1: none
   std::vector<std::uint8_t> shaded_rgb;
   // Multipath (NoiseOptions::multipath): each pixel's hit, and the view's lit blocks.
   internal::MultipathPixels multipath;

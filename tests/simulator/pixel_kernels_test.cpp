@@ -1,8 +1,10 @@
 // The renderer's kernels against the scalar formulas they vectorize.
 #include "simulator/internal/pixel_kernels.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -19,6 +21,39 @@ TEST(PixelKernels, AcosUnitMatchesTheLibrarysAcos) {
     worst = std::max(worst, std::abs(AcosUnit(x) - std::acos(static_cast<double>(x))));
   }
   EXPECT_LT(worst, 5e-7);
+}
+
+// Registration's bins: every input the library's lround decides, clamped, the same: exact
+// halves (where truncation and rounding part), their neighbours one ulp away, the clamp's ends,
+// the fast path's end at 2^52 and what lies beyond it.
+TEST(PixelKernels, ClampedRoundIsTheLibrarysLroundClamped) {
+  const int top = 600;
+  auto library = [&](double x) {
+    return static_cast<int>(std::clamp(std::lround(x), 0L, static_cast<long>(top)));
+  };
+  std::vector<double> xs = {0.0,
+                            -0.0,
+                            -0.5,
+                            -0.49999999999999994,
+                            0.49999999999999994,
+                            1e-300,
+                            0x1p52,
+                            0x1p52 - 0.5,
+                            0x1p53,
+                            1e300,
+                            std::numeric_limits<double>::infinity(),
+                            -std::numeric_limits<double>::infinity(),
+                            std::numeric_limits<double>::quiet_NaN()};
+  for (int k = -3; k <= top + 3; ++k) {
+    const double half = k + 0.5;
+    xs.insert(xs.end(), {half, std::nextafter(half, -1e9), std::nextafter(half, 1e9), double(k)});
+  }
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> any(-20.0, top + 20.0);
+  for (int i = 0; i < 100000; ++i) xs.push_back(any(rng));
+  int differ = 0;
+  for (const double x : xs) differ += ClampedRound(x, top) != library(x);
+  EXPECT_EQ(differ, 0);
 }
 
 TEST(PixelKernels, AxialAndLateralSigmasAreTheSensorModels) {
