@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 namespace cylpose::simulator::internal {
 
@@ -10,26 +11,61 @@ namespace {
 
 constexpr float kPiF = 3.14159265f;
 
-struct Accumulator {
-  float a{0};  // sum of albedo x solid angle
-  float qx{0}, qy{0}, qz{0}, wx{0}, wy{0}, wz{0}, range{0};
-};
+// A block's sums as one vector: a (albedo x solid angle), a t x, a t y, a t (the centroid's),
+// a nx, a ny, a nz (the emission), a t ray (the range). Eight float lanes, each summed in the
+// pixels' order as eight scalars would be: the same bits, one addition a pixel.
+using Sums = float __attribute__((vector_size(32)));
+using SumsMask = std::int32_t __attribute__((vector_size(32)));
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define CYLPOSE_MULTIPATH_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define CYLPOSE_MULTIPATH_KERNEL
+#endif
+
+// Row `row`'s pixels [u0, u1) into the floor's sums and the quadrant's: each hit's terms go to
+// one of the two, the other adding +0 (which leaves any sum but -0 as it is, and no sum of these
+// is -0: they start at +0, and x + -x is +0).
+CYLPOSE_MULTIPATH_KERNEL void AddRow(const MultipathView& v, int row, int u0, int u1, Sums* floor,
+                                     Sums* quadrant) {
+  const MultipathPixels& px = *v.pixels;
+  const int base = row * v.W, floor_object = v.floor_object;
+  const int* object = px.object.data() + base;
+  const float *t = px.t.data() + base, *nx = px.nx.data() + base, *ny = px.ny.data() + base,
+              *nz = px.nz.data() + base;
+  const float *x = v.x + base, *y = v.y + base, *ray = v.ray + base;
+  const float *solid_angle = v.solid_angle + base, *albedo = v.albedo;
+  Sums f = *floor, q = *quadrant;
+  for (int u = u0; u < u1; ++u) {
+    const int o = object[u];
+    if (o < 0) continue;
+    const float a = albedo[o + 1] * solid_angle[u], at = a * t[u];
+    const Sums scale = {a, at, at, at, a, a, a, at};
+    const Sums factor = {1.0f, x[u], y[u], 1.0f, nx[u], ny[u], nz[u], ray[u]};
+    const Sums terms = scale * factor;
+    const std::int32_t m = -static_cast<std::int32_t>(o == floor_object);  // all ones or none
+    const SumsMask on_floor = {m, m, m, m, m, m, m, m};
+    f += reinterpret_cast<Sums>(reinterpret_cast<SumsMask>(terms) & on_floor);
+    q += reinterpret_cast<Sums>(reinterpret_cast<SumsMask>(terms) & ~on_floor);
+  }
+  *floor = f;
+  *quadrant = q;
+}
 
 }  // namespace
 
 void MultipathSources::Build(const MultipathView& v) {
   for (auto* s : {&qx, &qy, &qz, &wx, &wy, &wz, &range, &soft2}) s->clear();
-  const MultipathPixels& px = *v.pixels;
   const float inv_f = 1.0f / v.focal_px;  // a pixel's width / range
-  auto emit = [&](const Accumulator& c, int block) {
-    if (!(c.a > 0)) return;
-    qx.push_back(c.qx / c.a);
-    qy.push_back(c.qy / c.a);
-    qz.push_back(c.qz / c.a);
-    wx.push_back(c.wx);
-    wy.push_back(c.wy);
-    wz.push_back(c.wz);
-    const float r = c.range / c.a;
+  auto emit = [&](const Sums& c, int block) {
+    if (!(c[0] > 0)) return;
+    qx.push_back(c[1] / c[0]);
+    qy.push_back(c[2] / c[0]);
+    qz.push_back(c[3] / c[0]);
+    wx.push_back(c[4]);
+    wy.push_back(c[5]);
+    wz.push_back(c[6]);
+    const float r = c[7] / c[0];
     range.push_back(r);
     const float half = 0.5f * block * inv_f * r;
     soft2.push_back(half * half);
@@ -37,30 +73,15 @@ void MultipathSources::Build(const MultipathView& v) {
   constexpr int kFloor = 2 * kMultipathBlock;  // the floor is smooth: blocks twice the size
   for (int b0 = 0; b0 < v.H; b0 += kFloor) {
     for (int a0 = 0; a0 < v.W; a0 += kFloor) {
-      Accumulator floor;
-      std::array<Accumulator, 4> object{};  // the quadrants, row-major
+      Sums floor = {};
+      std::array<Sums, 4> object{};  // the quadrants, row-major
       for (int row = b0; row < std::min(v.H, b0 + kFloor); ++row) {
-        for (int u = a0; u < std::min(v.W, a0 + kFloor); ++u) {
-          const int i = row * v.W + u;
-          const int o = px.object[i];
-          if (o < 0) continue;
-          const float a = v.albedo[o + 1] * v.solid_angle[i], at = a * px.t[i];
-          Accumulator& c =
-              o == v.floor_object
-                  ? floor
-                  : object[2 * (row - b0 >= kMultipathBlock) + (u - a0 >= kMultipathBlock)];
-          c.a += a;
-          c.qx += at * v.x[i];
-          c.qy += at * v.y[i];
-          c.qz += at;
-          c.wx += a * px.nx[i];
-          c.wy += a * px.ny[i];
-          c.wz += a * px.nz[i];
-          c.range += at * v.ray[i];
-        }
+        Sums* half = &object[2 * (row - b0 >= kMultipathBlock)];
+        AddRow(v, row, a0, std::min(v.W, a0 + kMultipathBlock), &floor, half);
+        AddRow(v, row, a0 + kMultipathBlock, std::min(v.W, a0 + kFloor), &floor, half + 1);
       }
       emit(floor, kFloor);
-      for (const Accumulator& c : object) emit(c, kMultipathBlock);
+      for (const Sums& c : object) emit(c, kMultipathBlock);
     }
   }
   while (qx.size() % kMultipathLanes != 0) {  // sources that emit nothing
@@ -116,12 +137,6 @@ bool IsReceiver(const MultipathView& v, int i, const float* depth_m) {
 }
 
 }  // namespace
-
-#if defined(__x86_64__) && defined(__GNUC__)
-#define CYLPOSE_MULTIPATH_KERNEL __attribute__((target_clones("avx2", "default")))
-#else
-#define CYLPOSE_MULTIPATH_KERNEL
-#endif
 
 CYLPOSE_MULTIPATH_KERNEL void ComputeMultipathSamples(const MultipathView& v,
                                                       const MultipathSources& s, float scale,

@@ -2,7 +2,9 @@
 // concave corner come out too far, by the order a Lambertian bounce gives; a convex surface
 // alone and the floor keep their depths; off, nothing moves.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -11,6 +13,7 @@
 
 #include "robots/kinematic_model.h"
 #include "robots/urdf.h"
+#include "simulator/internal/multipath.h"
 #include "simulator/rig.h"
 #include "simulator/scene.h"
 #include "simulator/view_renderer.h"
@@ -76,6 +79,103 @@ double MeanBiasBetween(const std::vector<FaceSample>& face, double h0, double h1
   }
   EXPECT_GT(n, 50) << "too few face pixels between " << h0 << " and " << h1 << " m";
   return n > 0 ? sum / n : NAN;
+}
+
+// MultipathSources::Build as it was written first, pixel by pixel into the block's
+// accumulators: the oracle of the vectorized sums (each sum in the pixels' order, so the same
+// bits).
+internal::MultipathSources ReferenceSources(const internal::MultipathView& v) {
+  struct Accumulator {
+    float a{0}, qx{0}, qy{0}, qz{0}, wx{0}, wy{0}, wz{0}, range{0};
+  };
+  internal::MultipathSources s;
+  const internal::MultipathPixels& px = *v.pixels;
+  const float inv_f = 1.0f / v.focal_px;
+  auto emit = [&](const Accumulator& c, int block) {
+    if (!(c.a > 0)) return;
+    s.qx.push_back(c.qx / c.a);
+    s.qy.push_back(c.qy / c.a);
+    s.qz.push_back(c.qz / c.a);
+    s.wx.push_back(c.wx);
+    s.wy.push_back(c.wy);
+    s.wz.push_back(c.wz);
+    const float r = c.range / c.a;
+    s.range.push_back(r);
+    const float half = 0.5f * block * inv_f * r;
+    s.soft2.push_back(half * half);
+  };
+  constexpr int kBlock = internal::kMultipathBlock, kFloor = 2 * kBlock;
+  for (int b0 = 0; b0 < v.H; b0 += kFloor) {
+    for (int a0 = 0; a0 < v.W; a0 += kFloor) {
+      Accumulator floor;
+      std::array<Accumulator, 4> object{};
+      for (int row = b0; row < std::min(v.H, b0 + kFloor); ++row) {
+        for (int u = a0; u < std::min(v.W, a0 + kFloor); ++u) {
+          const int i = row * v.W + u;
+          const int o = px.object[i];
+          if (o < 0) continue;
+          const float a = v.albedo[o + 1] * v.solid_angle[i], at = a * px.t[i];
+          Accumulator& c =
+              o == v.floor_object ? floor : object[2 * (row - b0 >= kBlock) + (u - a0 >= kBlock)];
+          c.a += a;
+          c.qx += at * v.x[i];
+          c.qy += at * v.y[i];
+          c.qz += at;
+          c.wx += a * px.nx[i];
+          c.wy += a * px.ny[i];
+          c.wz += a * px.nz[i];
+          c.range += at * v.ray[i];
+        }
+      }
+      emit(floor, kFloor);
+      for (const Accumulator& c : object) emit(c, kBlock);
+    }
+  }
+  while (s.qx.size() % internal::kMultipathLanes != 0) {
+    for (auto* a : {&s.qx, &s.qy, &s.qz, &s.wx, &s.wy, &s.wz, &s.range}) a->push_back(0);
+    s.soft2.push_back(1);
+  }
+  return s;
+}
+
+// A view that is not whole blocks (the last row and column of blocks are cut), with sky, floor
+// and two objects mixed pixel by pixel, some blocks all sky and one object with albedo 0 (a
+// source that emits nothing is left out): every source bit-identical to the reference's.
+TEST(Multipath, SourcesAreEachBlocksSumsInPixelOrder) {
+  constexpr int W = 100, H = 70;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  internal::MultipathPixels px;
+  px.Resize(W * H);
+  std::vector<float> x(W * H), y(W * H), ray(W * H), solid(W * H);
+  for (int i = 0; i < W * H; ++i) {
+    const int u = i % W, v = i / W;
+    const float r = unit(rng);
+    px.object[i] = (u < 32 && v < 32) ? -1 : r < 0.2f ? -1 : r < 0.6f ? 0 : r < 0.9f ? 1 : 2;
+    px.t[i] = 0.5f + 3 * unit(rng);
+    px.nx[i] = unit(rng) - 0.5f;
+    px.ny[i] = unit(rng) - 0.5f;
+    px.nz[i] = -unit(rng);
+    x[i] = (u - 50) / 365.0f;
+    y[i] = (v - 35) / 365.0f;
+    ray[i] = std::sqrt(1 + x[i] * x[i] + y[i] * y[i]);
+    solid[i] = 7.5e-6f * unit(rng);
+  }
+  const std::vector<float> albedo = {0.0f, 0.55f, 0.8f, 0.0f};  // by object + 1
+  const internal::MultipathView view{
+      W, H, x.data(), y.data(), ray.data(), solid.data(), &px, albedo.data(), 0, 365.5f};
+  internal::MultipathSources sources;
+  sources.Build(view);
+  const internal::MultipathSources expected = ReferenceSources(view);
+  ASSERT_GT(expected.size(), 8);
+  EXPECT_EQ(sources.qx, expected.qx);
+  EXPECT_EQ(sources.qy, expected.qy);
+  EXPECT_EQ(sources.qz, expected.qz);
+  EXPECT_EQ(sources.wx, expected.wx);
+  EXPECT_EQ(sources.wy, expected.wy);
+  EXPECT_EQ(sources.wz, expected.wz);
+  EXPECT_EQ(sources.range, expected.range);
+  EXPECT_EQ(sources.soft2, expected.soft2);
 }
 
 TEST(Multipath, ABoxFaceOverTheFloorLooksFartherByWhatOneBounceGives) {
