@@ -11,32 +11,36 @@
 #include "simulator/random.h"
 
 namespace cylpose::simulator::internal {
-namespace {
 
-// A smooth random field of standard deviation 1 at the nodes of a lattice of spacing 1
-// (trilinear value noise, smoothstep weights, node values uniform in [-sqrt 3, sqrt 3]): the
-// paint's variation at p / scale.
-float PaintField(std::uint64_t key, const Eigen::Vector3f& p) {
+float PaintField::operator()(const Eigen::Vector3f& p) {
   const Eigen::Vector3f f = p.array().floor();
   const Eigen::Vector3f w = p - f;
   const Eigen::Vector3f s = w.array().square() * (3.0f - 2.0f * w.array());
   const std::uint64_t x0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.x()));
   const std::uint64_t y0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.y()));
   const std::uint64_t z0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.z()));
+  if (!valid_ || x0 != x0_ || y0 != y0_ || z0 != z0_) {
+    for (int corner = 0; corner < 8; ++corner) {
+      const int i = corner & 1, j = (corner >> 1) & 1, k = corner >> 2;
+      const std::uint64_t node =
+          Mix64(key_ ^ ((x0 + i) * 0x9E3779B97F4A7C15ULL) ^ ((y0 + j) * 0xC2B2AE3D27D4EB4FULL) ^
+                ((z0 + k) * 0x165667B19E3779F9ULL));
+      nodes_[corner] = 2 * CounterRng::UniformFFromBits(node) - 1;
+    }
+    x0_ = x0;
+    y0_ = y0;
+    z0_ = z0;
+    valid_ = true;
+  }
   float value = 0;
   for (int corner = 0; corner < 8; ++corner) {
     const int i = corner & 1, j = (corner >> 1) & 1, k = corner >> 2;
-    const std::uint64_t node =
-        Mix64(key ^ ((x0 + i) * 0x9E3779B97F4A7C15ULL) ^ ((y0 + j) * 0xC2B2AE3D27D4EB4FULL) ^
-              ((z0 + k) * 0x165667B19E3779F9ULL));
     const float weight =
         (i ? s.x() : 1 - s.x()) * (j ? s.y() : 1 - s.y()) * (k ? s.z() : 1 - s.z());
-    value += weight * (2 * CounterRng::UniformFFromBits(node) - 1);
+    value += weight * nodes_[corner];
   }
   return 1.7320508f * value;
 }
-
-}  // namespace
 
 void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
   const ColourOptions& colour = s.sensor.colour;
@@ -50,6 +54,7 @@ void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
   const float lobe_cos = std::pow(1e-4f, 1 / shininess);
   const float inv_scale = static_cast<float>(1 / colour.paint_scale_m);
   const float paint_sigma = static_cast<float>(colour.paint_sigma);
+  PaintField paint_field(s.paint_key);
   auto shaded = [&](int j) { return c.object[j] >= 0 && c.object[j] != s.floor.object; };
   // The lit points' rays to the light, with shadows.
   int num_shadow = 0;
@@ -78,7 +83,7 @@ void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
     const float lambert = c.lit[j] ? std::max(0.0f, n.dot(to_light)) : 0.0f;
     float paint = 1;
     if (colour.paint_variation) {
-      paint = std::max(0.0f, 1 + paint_sigma * PaintField(s.paint_key, inv_scale * c.points[j]));
+      paint = std::max(0.0f, 1 + paint_sigma * paint_field(inv_scale * c.points[j]));
     }
     float highlight = 0;
     if (colour.specular && lambert > 0) {

@@ -3,6 +3,7 @@
 // uniform; and, with all of it off, the bytes the renderer gave before it existed.
 #include <cmath>
 #include <cstdint>
+#include <random>
 
 #include <gtest/gtest.h>
 #include <pcl/point_cloud.h>
@@ -12,6 +13,7 @@
 #include "core/units.h"
 #include "robots/kinematic_model.h"
 #include "robots/urdf.h"
+#include "simulator/internal/lab_colour.h"
 #include "simulator/rig.h"
 #include "simulator/scene.h"
 #include "simulator/view_renderer.h"
@@ -228,6 +230,28 @@ TEST(Colour, ExposureScalesEachChannelByOneGainPerFrame) {
 // Paint variation: the robot's colours vary about their uniform value by about paint_sigma
 // (the field's standard deviation is 1 at its lattice nodes and less between them), slowly
 // over the surface; the floor keeps its colour.
+// The paint field keeps its last lattice cell's node values: along a walk of small steps (most
+// in the cell before, some across into the next, some jumps, negative coordinates included)
+// every value is the one a field that has seen no other point gives, bit for bit.
+TEST(Colour, ThePaintFieldsKeptCellGivesWhatAFreshFieldGives) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> step(-0.3f, 0.3f), jump(-40.0f, 40.0f);
+  internal::PaintField kept(0x1234abcdULL);
+  Eigen::Vector3f p(-1.2f, 0.4f, 7.9f);
+  int differ = 0, reused = 0;
+  Eigen::Vector3f cell = p.array().floor();
+  for (int i = 0; i < 20000; ++i) {
+    if (i % 500 == 0) p = Eigen::Vector3f(jump(rng), jump(rng), jump(rng));
+    p += Eigen::Vector3f(step(rng), step(rng), step(rng));
+    const Eigen::Vector3f here = p.array().floor();
+    reused += here == cell;
+    cell = here;
+    differ += kept(p) != internal::PaintField(0x1234abcdULL)(p);
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_GT(reused, 5000);  // the walk does revisit its cell: the kept values are exercised
+}
+
 TEST(Colour, PaintVariesSmoothlyOverTheRobotAndNotOnTheFloor) {
   const World world;
   const RenderedView plain = world.Render(ColourOptions{});
