@@ -55,22 +55,33 @@ void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
   const float inv_scale = static_cast<float>(1 / colour.paint_scale_m);
   const float paint_sigma = static_cast<float>(colour.paint_sigma);
   PaintField paint_field(s.paint_key);
-  auto shaded = [&](int j) { return c.object[j] >= 0 && c.object[j] != s.floor.object; };
+  // The chunk's arrays through locals: a byte stored through c.lit could alias c itself, and
+  // every pixel would reload them.
+  const int* object = c.object.data();
+  const int floor_object = s.floor.object;
+  auto shaded = [object, floor_object](int j) {
+    return object[j] >= 0 && object[j] != floor_object;
+  };
+  std::uint8_t* lit = c.lit.data();
+  std::fill(lit + j0, lit + j1, std::uint8_t{1});
   // The lit points' rays to the light, with shadows.
+  Eigen::Vector3f* points = c.points.data();
+  const float *t = c.t.data(), *dx = c.dx.data(), *dy = c.dy.data(), *dz = c.dz.data();
+  const float *nx = c.nx.data(), *ny = c.ny.data(), *nz = c.nz.data();
+  const bool shadows = colour.shadows;
   int num_shadow = 0;
   for (int j = j0; j < j1; ++j) {
-    c.lit[j] = 1;
     if (!shaded(j)) continue;
-    const Eigen::Vector3f n(c.nx[j], c.ny[j], c.nz[j]);
-    c.points[j] = s.origin_B + c.t[j] * Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]);
-    if (colour.shadows && n.dot(to_light) > 0) {
+    const Eigen::Vector3f n(nx[j], ny[j], nz[j]);
+    points[j] = s.origin_B + t[j] * Eigen::Vector3f(dx[j], dy[j], dz[j]);
+    if (shadows && n.dot(to_light) > 0) {
       c.shadow_of[num_shadow] = j;
-      c.shadow_from[num_shadow++] = c.points[j] + 1e-3f * n;  // off the surface it leaves
+      c.shadow_from[num_shadow++] = points[j] + 1e-3f * n;  // off the surface it leaves
     }
   }
   if (num_shadow > 0) {
     s.scene.Blocked(c.shadow_from.data(), to_light, num_shadow, c.blocked.data());
-    for (int k = 0; k < num_shadow; ++k) c.lit[c.shadow_of[k]] = !c.blocked[k];
+    for (int k = 0; k < num_shadow; ++k) lit[c.shadow_of[k]] = !c.blocked[k];
   }
   const double sigma = s.sensor.noise.colour_sigma;
   const float* g[3] = {c.g_r.data(), c.g_g.data(), c.g_b.data()};
@@ -78,16 +89,16 @@ void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
   const float* albedo[3] = {mat.red.data(), mat.green.data(), mat.blue.data()};
   for (int j = j0; j < j1; ++j) {
     if (!shaded(j)) continue;
-    const int o = c.object[j] + 1;
-    const Eigen::Vector3f n(c.nx[j], c.ny[j], c.nz[j]);
-    const float lambert = c.lit[j] ? std::max(0.0f, n.dot(to_light)) : 0.0f;
+    const int o = object[j] + 1;
+    const Eigen::Vector3f n(nx[j], ny[j], nz[j]);
+    const float lambert = lit[j] ? std::max(0.0f, n.dot(to_light)) : 0.0f;
     float paint = 1;
     if (colour.paint_variation) {
-      paint = std::max(0.0f, 1 + paint_sigma * paint_field(inv_scale * c.points[j]));
+      paint = std::max(0.0f, 1 + paint_sigma * paint_field(inv_scale * points[j]));
     }
     float highlight = 0;
     if (colour.specular && lambert > 0) {
-      const Eigen::Vector3f dir = Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]).normalized();
+      const Eigen::Vector3f dir = Eigen::Vector3f(dx[j], dy[j], dz[j]).normalized();
       const float nh = n.dot((to_light - dir).normalized());
       if (nh > lobe_cos) highlight = diffuse * lambert * lobe * std::pow(nh, shininess);
     }
