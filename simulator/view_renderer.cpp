@@ -149,18 +149,23 @@ void ShadeAndDepth(const ViewSetup& s, const ViewTarget& t, Chunk& c, int base, 
   }
   if (noise.dropouts) normals(kDrawAmplitude, c.g_amplitude);
   if (noise.axial != AxialNoise::kNone) normals(kDrawAxial, c.g_axial);
-  for (int j = j0; j < j1; ++j) label[j] = mat.label[c.object[j] + 1];
+  // Through locals: bytes stored through `label` and `rgb` could alias the chunk and the
+  // materials, which every pixel would otherwise reload.
+  const int* object = c.object.data();
+  const std::uint8_t* label_of = mat.label.data();
+  for (int j = j0; j < j1; ++j) label[j] = label_of[object[j] + 1];
   // Colour: the RGB camera sees the surface whether or not the depth camera gets a return.
   ShadeColours(m, c.object.data() + j0, c.nx.data() + j0, c.ny.data() + j0, c.nz.data() + j0,
                s.light_B, s.sensor.ambient, s.sensor.diffuse, mat.red.data(), mat.green.data(),
                mat.blue.data(), noise.colour_sigma, c.g_r.data() + j0, c.g_g.data() + j0,
                c.g_b.data() + j0, c.r8.data() + j0, c.g8.data() + j0, c.b8.data() + j0);
   if (s.sensor.colour.LabShading()) LabShade(s, c, j0, j1);
+  const std::uint8_t *r8 = c.r8.data(), *g8 = c.g8.data(), *b8 = c.b8.data();
   for (int j = j0; j < j1; ++j) {
-    rgb[3 * j] = c.r8[j];
-    rgb[3 * j + 1] = c.g8[j];
-    rgb[3 * j + 2] = c.b8[j];
-    points[j].rgba = PackedRgb(c.r8[j], c.g8[j], c.b8[j]);
+    rgb[3 * j] = r8[j];
+    rgb[3 * j + 1] = g8[j];
+    rgb[3 * j + 2] = b8[j];
+    points[j].rgba = PackedRgb(r8[j], g8[j], b8[j]);
   }
   const double threshold =
       noise.dropouts ? noise.amplitude_threshold : -std::numeric_limits<double>::infinity();
