@@ -8,6 +8,8 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/error.h"
 #include "core/files.h"
 #include "harness/fingerprint.h"
@@ -104,12 +106,16 @@ class OverlappedWriter {
 RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions& options) {
   const robots::RobotDescription robot = robots::ParseUrdfFile(scenario.robot_urdf);
   const robots::KinematicModel model(robot);
-  const std::string run =
-      RunFingerprint(RunDescription(scenario, robot, scenario.num_frames(), {}, "render"), {});
+  const simulator::DatasetFiles files = simulator::ParseDatasetFiles(options.write, "--write");
   // A dataset that is not yet every frame of its scenario keeps what rendered it in
-  // .resume/run.json (the description of all the scenario's frames, without methods): a resume
-  // refuses another seed, posture, sensor, scene, robot or build, whose frames would otherwise
-  // join the finished ones unseen (cameras.json alone tells only the rig).
+  // .resume/run.json (the description of all the scenario's frames, without methods, and the
+  // files each frame holds): a resume refuses another seed, posture, sensor, scene, robot, build
+  // or --write, whose frames would otherwise join the finished ones unseen (cameras.json alone
+  // tells only the rig).
+  nlohmann::json description =
+      nlohmann::json::parse(RunDescription(scenario, robot, scenario.num_frames(), {}, "render"));
+  description["write"] = simulator::ToString(files);
+  const std::string run = RunFingerprint(description.dump(), {});
   const std::filesystem::path run_json = options.out_dir / ".resume" / "run.json";
   if (options.resume) {
     RefuseAnotherRun(run_json, run, "render",
@@ -118,7 +124,6 @@ RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOpti
   simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, options.threads));
   RenderStatus status;
   status.total = FramesToRun(scenario, options.max_frames);
-  const simulator::DatasetFiles files = simulator::ParseDatasetFiles(options.write, "--write");
   InstallInterruptHandlers();
   // Before anything is written: a band out of reach is bad input.
   const OcclusionPlan plan(scenario, model, status.total, options.threads);

@@ -103,6 +103,16 @@ TEST(RenderDataset, ResumesOnlyTheRunThatStartedTheDataset) {
   scenarios::Scenario other_posture = s;
   other_posture.postures_rad[s.num_frames() - 1][0] += 0.01;  // a frame not rendered yet
   EXPECT_THROW(RenderDataset(other_posture, o), InputError);
+  // Other files than the finished frames hold (one frame would check only the first folder).
+  RenderOptions other_files = o;
+  other_files.write = "pcd,label";
+  try {
+    RenderDataset(s, other_files);
+    ADD_FAILURE() << "another --write resumed";
+  } catch (const InputError& e) {  // the run's description refuses it, before any folder is read
+    EXPECT_NE(std::string(e.what()).find(run_json.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("write"), std::string::npos) << e.what();
+  }
   EXPECT_FALSE(fs::exists(paths.frame_dir(2)));
   EXPECT_EQ(ReadFileBytes(paths.frames_csv()), frames_csv);
   EXPECT_EQ(RenderDataset(s, o).done, 3);
