@@ -15,8 +15,10 @@ TEST(Interrupt, TheFirstSignalIsRecordedNotFatal) {
   std::raise(SIGTERM);
   EXPECT_EQ(InterruptSignal(), SIGTERM);
   // SA_RESETHAND: the second would take the default action; put a handler back for the rest of
-  // the binary's tests.
-  std::signal(SIGTERM, SIG_IGN);
+  // the binary's tests, and leave no signal recorded (an occlusion plan stops at one: a later
+  // test in this process would see an unfinished plan).
+  InstallInterruptHandlers();
+  EXPECT_EQ(InterruptSignal(), 0);
 }
 
 }  // namespace
