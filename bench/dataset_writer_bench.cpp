@@ -1,14 +1,23 @@
 // What writing a dataset costs, file by file, on one rendered paper-rig view (camera 1): the
 // cloud as PCL writes it and as simulator/internal/pcd_writer.h does (the same bytes), and each
 // PNG under the zlib levels and strategies OpenCV 4.6 offers, encoded in memory (bytes counter:
-// the file's size). The dataset's PNG settings were chosen from this table.
-//   build/cylpose_bench --benchmark_filter=BM_Write
+// the file's size). The dataset's PNG settings were chosen from this table. Beside it, the
+// disk's own write bandwidth for one frame's files (BM_Disk/write).
+//   build/cylpose_bench --benchmark_filter='BM_Write|BM_Disk'
 #include <benchmark/benchmark.h>
 #include <pcl/io/pcd_io.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
+#include "core/files.h"
+#include "core/internal/png.h"
 #include "core/units.h"
 #include "robots/urdf.h"
 #include "simulator/internal/pcd_writer.h"
@@ -88,6 +97,66 @@ BENCHMARK(BM_WritePng)
                    {0, 1, 3},
                    {cv::IMWRITE_PNG_STRATEGY_DEFAULT, cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY,
                     cv::IMWRITE_PNG_STRATEGY_RLE}})
+    ->Unit(benchmark::kMillisecond);
+
+// One paper-rig frame's files as the dataset holds them (both views' PCD and three PNGs, the
+// dataset's own encoders), written into a frame folder of their own each iteration (eight
+// folders in turn, so a run of seconds holds about 19 MB). arg sync 0: the way `render` writes
+// (WriteFileBytes, into the page cache); 1: each file on the device before the next
+// (fdatasync), the disk's own bandwidth. Counters: bytes_per_second, frames_per_s.
+void BM_DiskWrite(benchmark::State& state) {
+  const RenderedFrame& frame = PaperFrame();
+  std::vector<std::pair<std::string, std::vector<char>>> files;
+  PcdScratch scratch;
+  for (size_t v = 0; v < frame.observation.views.size(); ++v) {
+    const View& view = frame.observation.views[v];
+    const int W = view.intrinsics.width_px, H = view.intrinsics.height_px;
+    const std::string camera = "camera" + std::to_string(v + 1);
+    EncodePcdBinaryCompressed(*view.cloud, &scratch);
+    files.push_back({camera + ".pcd", std::vector<char>(scratch.file.begin(), scratch.file.end())});
+    auto png = [&](const std::string& name, const void* pixels, int channels, int bit_depth) {
+      const std::vector<std::uint8_t> bytes = EncodePng({pixels, W, H, channels, bit_depth});
+      files.push_back({camera + name, std::vector<char>(bytes.begin(), bytes.end())});
+    };
+    png("_depth.png", view.depth_mm.data(), 1, 16);
+    png("_rgb.png", view.rgb.data(), 3, 8);
+    png("_label.png", frame.labels[v].data(), 1, 8);
+  }
+  size_t frame_bytes = 0;
+  for (const auto& f : files) frame_bytes += f.second.size();
+  const bool sync = state.range(0) != 0;
+  const std::filesystem::path root = Scratch(sync ? "disk_sync" : "disk");
+  for (int k = 0; k < 8; ++k) std::filesystem::create_directories(root / std::to_string(k));
+  int folder = 0;
+  for (auto _ : state) {
+    const std::filesystem::path dir = root / std::to_string(folder);
+    folder = (folder + 1) % 8;
+    for (const auto& [name, bytes] : files) {
+      const std::filesystem::path path = dir / name;
+      if (!sync) {
+        WriteFileBytes(path, bytes.data(), bytes.size());
+        continue;
+      }
+      const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      bool ok =
+          fd >= 0 && ::write(fd, bytes.data(), bytes.size()) == static_cast<ssize_t>(bytes.size());
+      ok = fd >= 0 && ::fdatasync(fd) == 0 && ok;
+      if (fd >= 0) ok = ::close(fd) == 0 && ok;
+      if (!ok) throw std::runtime_error(path.string() + ": cannot write");
+    }
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * frame_bytes));
+  state.counters["frame_bytes"] = static_cast<double>(frame_bytes);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
+  std::filesystem::remove_all(root);
+}
+BENCHMARK(BM_DiskWrite)
+    ->Name("BM_Disk/write")
+    ->ArgName("sync")
+    ->Arg(0)
+    ->Arg(1)
+    ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
