@@ -340,4 +340,19 @@ TriangleMesh LoadMeshFromMemory(const void* data, std::size_t size, const std::s
       name, scale, limits);
 }
 
+TriangleMesh BoxTriangles(const Eigen::Vector3f& half) {
+  TriangleMesh m;
+  for (int i = 0; i < 8; ++i) {
+    m.vertices_G_m.emplace_back((i & 1) ? half.x() : -half.x(), (i & 2) ? half.y() : -half.y(),
+                                (i & 4) ? half.z() : -half.z());
+  }
+  const int quads[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1},
+                           {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
+  for (const auto& q : quads) {
+    m.triangles.emplace_back(q[0], q[1], q[2]);
+    m.triangles.emplace_back(q[0], q[2], q[3]);
+  }
+  return m;
+}
+
 }  // namespace cylpose::robots

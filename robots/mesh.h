@@ -40,4 +40,9 @@ TriangleMesh LoadMeshFromMemory(const void* data, std::size_t size, const std::s
                                 const Eigen::Vector3d& scale = Eigen::Vector3d::Ones(),
                                 const MeshLimits& limits = {});
 
+// A closed box of 12 triangles (two a face, wound outward), centred on the origin with edges
+// along the axes, `half` of each edge from the centre: the simulator's box primitive and the
+// distance-field tests' mesh.
+TriangleMesh BoxTriangles(const Eigen::Vector3f& half);
+
 }  // namespace cylpose::robots

@@ -6,12 +6,14 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 #include <embree3/rtcore.h>
 #include <tbb/task_arena.h>
 
 #include "core/error.h"
 #include "core/units.h"
+#include "robots/mesh.h"
 
 namespace cylpose::simulator {
 namespace {
@@ -77,19 +79,8 @@ Mesh SphereMesh(double radius, int around = 64, int up = 32, bool upper_half_onl
 }
 
 Mesh BoxMesh(const Eigen::Vector3d& size) {
-  Mesh m;
-  const Eigen::Vector3f h = (size / 2).cast<float>();
-  for (int i = 0; i < 8; ++i) {
-    m.vertices.emplace_back((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(),
-                            (i & 4) ? h.z() : -h.z());
-  }
-  const int quads[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1},
-                           {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
-  for (const auto& q : quads) {
-    m.triangles.emplace_back(q[0], q[1], q[2]);
-    m.triangles.emplace_back(q[0], q[2], q[3]);
-  }
-  return m;
+  robots::TriangleMesh box = robots::BoxTriangles((size / 2).cast<float>());
+  return {std::move(box.vertices_G_m), std::move(box.triangles)};
 }
 
 // A tube closed by two hemispheres: no faces inside the solid, which would only slow the

@@ -9,8 +9,8 @@
 #include "estimator/internal/camera_fit.h"
 #include "estimator/internal/model_fit_blocks.h"
 #include "estimator/internal/model_fit_geometry.h"
+#include "robots/mesh.h"
 #include "robots/signed_distance.h"
-#include "tests/support/box_mesh.h"
 #include "tests/support/model_fit_frames.h"
 
 namespace cylpose::estimator::model_fit {
@@ -337,7 +337,7 @@ TEST(GateResiduals, AreWhatDistancesAndSigmasGiveThePairing) {
 // nearer than the best and some are not (both branches of the box test).
 TEST(NearestPass, SamplesAMeshsFieldWhereItsBoxIsNearerAsNearerDoes) {
   const Eigen::Vector3f h(0.1f, 0.05f, 0.15f);
-  const robots::TriangleMesh mesh = cylpose::testing::BoxTriangles(2 * h);
+  const robots::TriangleMesh mesh = robots::BoxTriangles(h);
   robots::SurfaceShape shape;
   shape.type = robots::ShapeType::kMesh;
   shape.field = std::make_shared<const robots::DistanceField>(mesh);

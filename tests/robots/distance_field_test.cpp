@@ -11,12 +11,9 @@
 #include "robots/mesh.h"
 #include "robots/signed_distance.h"
 #include "robots/urdf.h"
-#include "tests/support/box_mesh.h"
 
 namespace cylpose::robots {
 namespace {
-
-using cylpose::testing::BoxTriangles;
 
 SurfaceShape BoxShape(const Eigen::Vector3d& size) {
   Visual v;
@@ -32,7 +29,7 @@ SurfaceShape BoxShape(const Eigen::Vector3d& size) {
 // than that diagonal from the surface therefore has the closed form's sign.
 TEST(DistanceField, AgreesWithTheClosedFormOfABox) {
   const Eigen::Vector3d size(0.2, 0.1, 0.3);
-  const TriangleMesh mesh = BoxTriangles(size.cast<float>());
+  const TriangleMesh mesh = BoxTriangles(size.cast<float>() / 2);
   const DistanceField field(mesh);
   const SurfaceShape box = BoxShape(size);
   const double h = field.resolution_m(), bound = h * std::sqrt(3.0);
@@ -63,7 +60,7 @@ TEST(DistanceField, AgreesWithTheClosedFormOfABox) {
 // the other two outvote it, so the inside stays inside.
 TEST(DistanceField, AHoleInTheMeshDoesNotTurnItInsideOut) {
   const Eigen::Vector3d size(0.2, 0.1, 0.3);
-  TriangleMesh mesh = BoxTriangles(size.cast<float>());
+  TriangleMesh mesh = BoxTriangles(size.cast<float>() / 2);
   mesh.triangles.erase(mesh.triangles.begin() + 2);  // half of one face
   const DistanceField field(mesh);
   const SurfaceShape box = BoxShape(size);
