@@ -118,13 +118,12 @@ namespace {
 struct Registration {
   int W, H, bins, pad, dv;
   double fb, du;
-  const pcl::PointXYZRGB* points;
+  pcl::PointXYZRGB* points;  // the cloud: its z read, then its colour written
   float* bin_z;
   int* bin_pixel;
   int* colour_bin;
   const std::uint8_t* shaded;
   std::uint8_t* rgb;
-  pcl::PointXYZRGB* points_out;
 };
 
 // Each return's bin, u + fb / z + pad rounded, keeps the nearest return; its bin moved by the
@@ -174,7 +173,7 @@ void TakeColours(const Registration g, int r0, int r1) {
         for (int k = 0; k < 3; ++k) rgb[k] = g.shaded[3 * from + k];
       }
       for (int k = 0; k < 3; ++k) g.rgb[3 * i + k] = rgb[k];
-      g.points_out[i].rgba = PackedRgb(rgb[0], rgb[1], rgb[2]);
+      g.points[i].rgba = PackedRgb(rgb[0], rgb[1], rgb[2]);
     }
   }
 }
@@ -202,8 +201,7 @@ void RegisterColour(const ViewSetup& s, ViewWorkspace::Impl* w, RenderedView* ou
                        w->bin_pixel.data(),
                        w->colour_bin.data(),
                        w->shaded_rgb.data(),
-                       out->rgb.data(),
-                       out->cloud->points.data()};
+                       out->rgb.data()};
   ParallelRows(H, threads, [&](int r0, int r1) { BinReturns(g, r0, r1); });
   ParallelRows(H, threads, [&](int r0, int r1) { TakeColours(g, r0, r1); });
 }
