@@ -9,11 +9,14 @@ cylpose_library(estimator
   PRIVATE cylpose::robots ${PCL_LIBRARIES} nlohmann_json::nlohmann_json)
 # PCL's headers for the sources and for the stage tests that include estimator/internal/pcl_stages.h.
 target_include_directories(cylpose_estimator SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
-# The blocks' passes take the library's sqrt four lanes at a time: without errno it is one vector
-# instruction (the same correctly rounded root; nothing here reads errno). No contraction into
+# Without errno the library's sqrt is one instruction, inline and, on four lanes, one vector
+# instruction: the same correctly rounded root, and nothing in the library reads errno. (With it,
+# the wall fit's pass took each lane's root in a scalar register through the stack.)
+target_compile_options(cylpose_estimator PRIVATE -fno-math-errno)
+# The blocks' passes take the library's sqrt four lanes at a time. No contraction into
 # FMA, so that every clone of the passes gives the baseline's bits (an x86-64-v4 clone would
 # contract otherwise; without FMA it was no faster than the AVX2 one, and is not built). Their
 # file-local helpers return four-lane vectors, whose ABI GCC warns about (-Wpsabi): none crosses
 # the file.
 set_source_files_properties(internal/model_fit_blocks.cpp PROPERTIES COMPILE_OPTIONS
-                            "-fno-math-errno;-ffp-contract=off;-Wno-psabi")
+                            "-ffp-contract=off;-Wno-psabi")

@@ -312,12 +312,12 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
   }
 }
 
-// out[k] = (p[slots[k]] - p[i]).norm() for k < m, four at a time where SSE is at hand: the
-// same float operations in the same order (Eigen's (x^2 + y^2) + z^2, then an IEEE square root)
-// packed, so the same values. With the branch-free ImageNeighbours the filter took 0.62 ms one
-// square root at a time, 0.53 ms packed (BM_Stage/filter/fast); packed alone gained nothing.
+// out[k * stride] = (p[slots[k]] - p[i]).norm() for k < m, four at a time where SSE is at hand:
+// the same float operations in the same order (Eigen's (x^2 + y^2) + z^2, then an IEEE square
+// root) packed, so the same values. With the branch-free ImageNeighbours the filter took 0.62 ms
+// one square root at a time, 0.53 ms packed (BM_Stage/filter/fast); packed alone gained nothing.
 void NeighbourDistances(const std::vector<Eigen::Vector3f>& p, int i, const int* slots, int m,
-                        float* out) {
+                        int stride, float* out) {
   int k = 0;
 #if defined(__SSE2__)
   const __m128 x = _mm_set1_ps(p[i].x()), y = _mm_set1_ps(p[i].y()), z = _mm_set1_ps(p[i].z());
@@ -329,37 +329,58 @@ void NeighbourDistances(const std::vector<Eigen::Vector3f>& p, int i, const int*
     const __m128 dz = _mm_sub_ps(_mm_setr_ps(a.z(), b.z(), c.z(), d.z()), z);
     const __m128 squared =
         _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
-    _mm_storeu_ps(out + k, _mm_sqrt_ps(squared));
+    alignas(16) float root[4];
+    _mm_store_ps(root, _mm_sqrt_ps(squared));
+    for (int j = 0; j < 4; ++j) out[(k + j) * stride] = root[j];
   }
 #endif
-  for (; k < m; ++k) out[k] = (p[slots[k]] - p[i]).norm();
+  for (; k < m; ++k) out[k * stride] = (p[slots[k]] - p[i]).norm();
 }
 
 // StatisticalOutlierRemoval's rule (mean distance to k neighbours beyond the cluster's mean +
 // alpha sample standard deviations) with the k neighbours taken in the image. A point with no
 // neighbour at all is an outlier.
+//
+// A point's distances are summed in float one after another, in spiral order: a chain of k
+// dependent additions, which bounded the pass. So kBatch points are taken at once, their
+// distances in the columns of a k x kBatch table (a point's missing neighbours +0, which leaves
+// a sum of distances as it is) and summed row by row: each column the same additions in the
+// same order as one point alone, the columns side by side in vector registers.
 void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
+  constexpr int kBatch = 8;
   Cluster& cluster = s.clusters[c];
   const int n = static_cast<int>(cluster.p.size());
   if (n <= o.outlier_k) return;  // too few points to estimate the distribution: keep them
+  const int k = o.outlier_k;
   s.distance.resize(n);
-  s.neighbour.resize(o.outlier_k);
-  s.neighbour_distance.resize(o.outlier_k);
+  s.neighbour.resize(k);
+  s.neighbour_distance.resize(static_cast<size_t>(k) * kBatch);
+  float* table = s.neighbour_distance.data();
   double sum = 0, sum_sq = 0;
   int finite = 0;
-  for (int i = 0; i < n; ++i) {
-    const int W = s.grids[cluster.view[i]].width;
-    if (W != s.steps_width) SpiralSteps(s.steps_width = W, s.steps);
-    const int found =
-        ImageNeighbours(cluster, s.grids, c, i, o.outlier_k, s.steps, s.neighbour.data());
-    NeighbourDistances(cluster.p, i, s.neighbour.data(), found, s.neighbour_distance.data());
-    float total = 0;
-    for (int m = 0; m < found; ++m) total += s.neighbour_distance[m];
-    s.distance[i] = found > 0 ? total / found : std::numeric_limits<float>::infinity();
-    if (found > 0) {
-      sum += s.distance[i];
-      sum_sq += static_cast<double>(s.distance[i]) * s.distance[i];
-      ++finite;
+  for (int first = 0; first < n; first += kBatch) {
+    const int batch = std::min(kBatch, n - first);
+    std::fill(table, table + static_cast<size_t>(k) * kBatch, 0.0f);
+    int found[kBatch] = {};
+    for (int l = 0; l < batch; ++l) {
+      const int i = first + l;
+      const int W = s.grids[cluster.view[i]].width;
+      if (W != s.steps_width) SpiralSteps(s.steps_width = W, s.steps);
+      found[l] = ImageNeighbours(cluster, s.grids, c, i, k, s.steps, s.neighbour.data());
+      NeighbourDistances(cluster.p, i, s.neighbour.data(), found[l], kBatch, table + l);
+    }
+    float total[kBatch] = {};
+    for (int m = 0; m < k; ++m) {
+      for (int l = 0; l < kBatch; ++l) total[l] += table[m * kBatch + l];
+    }
+    for (int l = 0; l < batch; ++l) {
+      float& distance = s.distance[first + l];
+      distance = found[l] > 0 ? total[l] / found[l] : std::numeric_limits<float>::infinity();
+      if (found[l] > 0) {
+        sum += distance;
+        sum_sq += static_cast<double>(distance) * distance;
+        ++finite;
+      }
     }
   }
   double threshold = std::numeric_limits<double>::infinity();
@@ -510,6 +531,8 @@ const std::vector<Eigen::Vector3f>& Stages::points(int cluster) const {
 const std::vector<Eigen::Vector3f>& Stages::normals(int cluster) const {
   return s_->clusters.at(cluster).normal;
 }
+const std::vector<int>& Stages::views(int cluster) const { return s_->clusters.at(cluster).view; }
+const std::vector<int>& Stages::pixels(int cluster) const { return s_->clusters.at(cluster).pixel; }
 
 int NormalNeighbours(const std::vector<Eigen::Vector3f>& points, int cluster,
                      const EstimatorOptions& o) {

@@ -110,6 +110,9 @@ class Stages {
   int num_points(int cluster) const;
   const std::vector<Eigen::Vector3f>& points(int cluster) const;
   const std::vector<Eigen::Vector3f>& normals(int cluster) const;
+  // Where each point came from: its view and its pixel there (v * width + u).
+  const std::vector<int>& views(int cluster) const;
+  const std::vector<int>& pixels(int cluster) const;
 
  private:
   struct Scratch;

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -143,6 +145,78 @@ TEST(FastStages, NormalsByTableEqualDirectSumsAndArePerpendicularToTheAxis) {
   // Noise-free points of a 128-facet cylinder: the median normal within 3 degrees of
   // perpendicular (cos 87 deg = 0.052).
   EXPECT_LT(dots[dots.size() / 2], 0.052);
+}
+
+// The filter keeps exactly the points the rule written out plainly keeps: each point's k nearest
+// cluster neighbours in its image (pixel offsets within 6 pixels, nearest first, ties in raster
+// order), their distances summed one after another in float, the mean, and the cluster's mean +
+// alpha standard deviations over those means in double. The same points (EXPECT_EQ on each kept
+// point), on a noisy frame whose clusters have flying pixels and edges to drop; it fails when a
+// point's mean is taken over k rather than over the neighbours it has. (An ulp's change in the
+// means, from summing in another order, moves no point across the threshold on this frame: the
+// datasets' errors.csv, identical before and after, is the check of the order.)
+TEST(FastStages, RemoveOutliersKeepsWhatThePlainRuleKeeps) {
+  const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  simulator::Simulator sim(robot, simulator::PaperRig(simulator::KinectV2Sensor()),
+                           simulator::SimulatorOptions{});
+  Eigen::VectorXd q(6);
+  q << DegToRad(30), DegToRad(-70), DegToRad(40), DegToRad(-90), 0, 0;
+  const simulator::RenderedFrame frame = sim.Render(3, q);
+  const EstimatorOptions o = EstimatorOptions::ForMethod(Method::kProposed);
+  std::vector<std::pair<int, int>> offsets;  // (du, dv), nearest first, ties in raster order
+  for (int dv = -6; dv <= 6; ++dv) {
+    for (int du = -6; du <= 6; ++du) {
+      if (du * du + dv * dv <= 36 && (du != 0 || dv != 0)) offsets.emplace_back(du, dv);
+    }
+  }
+  std::stable_sort(offsets.begin(), offsets.end(), [](const auto& a, const auto& b) {
+    return a.first * a.first + a.second * a.second < b.first * b.first + b.second * b.second;
+  });
+  int dropped_in_all = 0;
+  for (int c = 0; c < 3; ++c) {
+    fast::Stages stages;
+    stages.Segment(frame.observation, o);
+    const std::vector<Eigen::Vector3f> p = stages.points(c);
+    const std::vector<int> view = stages.views(c), pixel = stages.pixels(c);
+    const int n = static_cast<int>(p.size());
+    ASSERT_GT(n, 4 * o.outlier_k) << "cluster " << c;
+    std::map<std::pair<int, int>, int> at;  // (view, pixel) -> point
+    for (int i = 0; i < n; ++i) at[{view[i], pixel[i]}] = i;
+    std::vector<float> mean(n);
+    double sum = 0, sum_sq = 0;
+    int finite = 0;
+    for (int i = 0; i < n; ++i) {
+      const pcl::PointCloud<pcl::PointXYZRGB>& cloud = *frame.observation.views[view[i]].cloud;
+      const int W = static_cast<int>(cloud.width), H = static_cast<int>(cloud.height);
+      const int u = pixel[i] % W, v = pixel[i] / W;
+      float total = 0;
+      int found = 0;
+      for (const auto& [du, dv] : offsets) {
+        if (found == o.outlier_k) break;
+        if (u + du < 0 || v + dv < 0 || u + du >= W || v + dv >= H) continue;
+        const auto it = at.find({view[i], (v + dv) * W + u + du});
+        if (it == at.end()) continue;
+        total += (p[it->second] - p[i]).norm();
+        ++found;
+      }
+      mean[i] = found > 0 ? total / found : std::numeric_limits<float>::infinity();
+      if (found > 0) sum += mean[i], sum_sq += static_cast<double>(mean[i]) * mean[i], ++finite;
+    }
+    const double threshold =
+        sum / finite +
+        o.outlier_alpha * std::sqrt(std::max(0.0, (sum_sq - sum * sum / finite) / (finite - 1)));
+    std::vector<Eigen::Vector3f> expected;
+    for (int i = 0; i < n; ++i) {
+      if (mean[i] <= threshold) expected.push_back(p[i]);
+    }
+    stages.RemoveOutliers(c, o);
+    ASSERT_EQ(stages.points(c).size(), expected.size()) << "cluster " << c;
+    for (size_t i = 0; i < expected.size(); ++i) {
+      ASSERT_EQ(stages.points(c)[i], expected[i]) << "cluster " << c << " point " << i;
+    }
+    dropped_in_all += n - static_cast<int>(expected.size());
+  }
+  EXPECT_GT(dropped_in_all, 0);  // the frame exercises the rule: some points are outliers
 }
 
 }  // namespace
