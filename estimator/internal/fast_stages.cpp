@@ -154,6 +154,50 @@ CYLPOSE_ROOT_KERNEL void SmallestRoots(const Characteristic* c, int n, double* r
   }
 }
 
+// NullVector of n matrices (n a multiple of 4, roots[i] the smallest eigenvalue of c[i] and
+// p[i].a its trace), four at a time: its operations lane by lane, in Eigen's order (cross products
+// coefficient by coefficient, squared norms (x^2 + y^2) + z^2, a correctly rounded root, each
+// coefficient divided by the norm), so the same bits. The lanes whose rows are nearly parallel
+// get settle[i] = 1 and no vector: the caller takes Eigen's solver there, as NullVector does.
+CYLPOSE_ROOT_KERNEL void NullVectors(const Eigen::Matrix3d* c, const double* roots,
+                                     const Characteristic* p, int n, Eigen::Vector3d* out,
+                                     unsigned char* settle) {
+  using Lanes = double __attribute__((vector_size(32)));
+  for (int j = 0; j < n; j += 4) {
+    Lanes m[3][3] = {};
+    for (int r = 0; r < 3; ++r) {
+      for (int q = 0; q < 3; ++q) {
+        m[r][q] = Lanes{c[j](r, q), c[j + 1](r, q), c[j + 2](r, q), c[j + 3](r, q)};
+      }
+    }
+    const Lanes x = {roots[j], roots[j + 1], roots[j + 2], roots[j + 3]};
+    for (int r = 0; r < 3; ++r) m[r][r] = m[r][r] - x;
+    // Rows (0, 1), (0, 2), (1, 2), crossed.
+    constexpr int kPairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+    Lanes cross[3][3], squared[3];
+    for (int k = 0; k < 3; ++k) {
+      const Lanes* a = m[kPairs[k][0]];
+      const Lanes* b = m[kPairs[k][1]];
+      cross[k][0] = a[1] * b[2] - a[2] * b[1];
+      cross[k][1] = a[2] * b[0] - a[0] * b[2];
+      cross[k][2] = a[0] * b[1] - a[1] * b[0];
+      squared[k] =
+          (cross[k][0] * cross[k][0] + cross[k][1] * cross[k][1]) + cross[k][2] * cross[k][2];
+    }
+    for (int l = 0; l < 4; ++l) {
+      int best = 0;
+      for (int k = 1; k < 3; ++k) {
+        if (squared[k][l] > squared[best][l]) best = k;
+      }
+      const double norm = std::sqrt(squared[best][l]), a = p[j + l].a;
+      settle[j + l] = !(norm > 1e-6 * a * a);
+      if (settle[j + l]) continue;
+      out[j + l] = Eigen::Vector3d(cross[best][0][l] / norm, cross[best][1][l] / norm,
+                                   cross[best][2][l] / norm);
+    }
+  }
+}
+
 }  // namespace root_kernels
 
 Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& c) {
@@ -169,8 +213,15 @@ void SmallestEigenvectors(const std::vector<Eigen::Matrix3d>& covariances,
   for (int i = 0; i < n; ++i) polynomials[i] = CharacteristicOf(covariances[i]);
   std::vector<double> roots(padded);
   root_kernels::SmallestRoots(polynomials.data(), padded, roots.data());
+  // Whole groups of four in lanes; the last few, and the lanes that settle, one by one.
+  const int whole = n / 4 * 4;
+  std::vector<unsigned char> settle(n, 1);
   out.resize(n);
-  for (int i = 0; i < n; ++i) out[i] = NullVector(covariances[i], roots[i], polynomials[i].a);
+  root_kernels::NullVectors(covariances.data(), roots.data(), polynomials.data(), whole, out.data(),
+                            settle.data());
+  for (int i = 0; i < n; ++i) {
+    if (settle[i]) out[i] = NullVector(covariances[i], roots[i], polynomials[i].a);
+  }
 }
 
 namespace {
@@ -438,11 +489,15 @@ void EstimateNormals(int c, int k, Buffers& s, bool direct_sums = false) {
     const int bw = u1 - u0 + 1, bh = v1 - v0 + 1, stride = (bw + 1) * kChannels;
     const bool dense = !direct_sums && static_cast<double>(bw) * bh <= 64.0 * in_view + 4096;
     if (dense) {
-      s.table.assign(static_cast<size_t>(bh + 1) * stride, 0.0);
+      // Every entry but row 0's and column 0's is written below: those alone are zeroed (the
+      // whole table was a memset of a megabyte or two a frame).
+      s.table.resize(static_cast<size_t>(bh + 1) * stride);
+      std::fill(s.table.begin(), s.table.begin() + stride, 0.0);
       for (int r = 0; r < bh; ++r) {
         double row[kChannels] = {};
         const double* above = &s.table[static_cast<size_t>(r) * stride];
         double* out = &s.table[static_cast<size_t>(r + 1) * stride];
+        std::fill(out, out + kChannels, 0.0);
         for (int q = 0; q < bw; ++q) {
           const int pixel = (v0 + r) * grid.width + u0 + q;
           if (grid.label[pixel] == c) add_point(pixel, row);
