@@ -134,6 +134,33 @@ void CylinderPassBaseline(const Cone& m, const Eigen::Vector3d& u, const Eigen::
   Pass<false>(m, u, v, points, H, g, cost);
 }
 
+// out[i] = |Residual(points[i])| for every point, four at a time: Cone::Residual's operations
+// lane by lane in Eigen's order (the dot product and the squared norm (x^2 + y^2) + z^2, a
+// correctly rounded root), so the same values.
+CYLPOSE_WALL_KERNEL void AbsResiduals(const Cone& m, const Eigen::Vector3f* points, size_t n,
+                                      double* out) {
+  const double ax = m.axis.x(), ay = m.axis.y(), az = m.axis.z();
+  const double px = m.point.x(), py = m.point.y(), pz = m.point.z();
+  size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    const Eigen::Vector3f* p = points + i;
+    const Lanes qx = Lanes{p[0].x(), p[1].x(), p[2].x(), p[3].x()} - px;
+    const Lanes qy = Lanes{p[0].y(), p[1].y(), p[2].y(), p[3].y()} - py;
+    const Lanes qz = Lanes{p[0].z(), p[1].z(), p[2].z(), p[3].z()} - pz;
+    const Lanes t = qx * ax + qy * ay + qz * az;
+    const Lanes rx = qx - t * ax, ry = qy - t * ay, rz = qz - t * az;
+    const Lanes squared = rx * rx + ry * ry + rz * rz;
+    const Lanes distance = {std::sqrt(squared[0]), std::sqrt(squared[1]), std::sqrt(squared[2]),
+                            std::sqrt(squared[3])};
+    const Lanes f = distance - (m.radius + m.slope * t);
+    using Bits = long long __attribute__((vector_size(32)));
+    const Bits no_sign = {~(1ll << 63), ~(1ll << 63), ~(1ll << 63), ~(1ll << 63)};
+    const Lanes magnitude = (Lanes)((Bits)f & no_sign);  // std::abs's bits, -0 to +0 included
+    std::memcpy(out + i, &magnitude, sizeof magnitude);
+  }
+  for (; i < n; ++i) out[i] = std::abs(m.Residual(points[i]));
+}
+
 }  // namespace wall_kernels
 
 namespace {
@@ -248,6 +275,12 @@ double Cone::Residual(const Eigen::Vector3f& p) const {
   return (q - t * axis).norm() - (radius + slope * t);
 }
 
+void AbsResiduals(const Cone& m, const std::vector<Eigen::Vector3f>& points,
+                  std::vector<double>& out) {
+  out.resize(points.size());
+  wall_kernels::AbsResiduals(m, points.data(), points.size(), out.data());
+}
+
 Cone Refine(const Cone& start, const std::vector<Eigen::Vector3f>& points,
             const std::vector<int>& kept, bool cone) {
   if (!cone) {
@@ -279,8 +312,8 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
   double limit = 0.05;
   for (int round = 0; round < options.rounds; ++round) {
     magnitude.clear();
+    AbsResiduals(m, points, residual);
     for (size_t i = 0; i < points.size(); ++i) {
-      residual[i] = std::abs(m.Residual(points[i]));
       if (residual[i] < limit) magnitude.push_back(residual[i]);
     }
     if (static_cast<int>(magnitude.size()) < options.min_points) return start;
@@ -299,8 +332,9 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
     m = next;
   }
   kept.clear();
+  AbsResiduals(m, points, residual);
   for (int i = 0; i < static_cast<int>(points.size()); ++i) {
-    if (std::abs(m.Residual(points[i])) < limit) kept.push_back(i);
+    if (residual[i] < limit) kept.push_back(i);
   }
   if (static_cast<int>(kept.size()) < options.min_points) return start;
   if (options.cone) {
@@ -311,10 +345,12 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
     Cone cylinder = m;
     cylinder.slope = 0;
     cylinder = Refine(cylinder, points, kept, false);
+    std::vector<double> cylinder_residual;
+    AbsResiduals(cylinder, points, cylinder_residual);
     double rss_cone = 0, rss_cylinder = 0;
     for (int i : kept) {
-      rss_cone += std::pow(m.Residual(points[i]), 2);
-      rss_cylinder += std::pow(cylinder.Residual(points[i]), 2);
+      rss_cone += residual[i] * residual[i];
+      rss_cylinder += cylinder_residual[i] * cylinder_residual[i];
     }
     const double n = static_cast<double>(kept.size());
     if (cylinder.axis.allFinite() && std::isfinite(cylinder.radius) && rss_cone > 0 &&

@@ -44,6 +44,10 @@ Cone Refine(const Cone& start, const std::vector<Eigen::Vector3f>& points,
 Cone RefineOnBaseline(const Cone& start, const std::vector<Eigen::Vector3f>& points,
                       const std::vector<int>& kept, bool cone);
 
+// out[i] = |m.Residual(points[i])| for every point, the same values, four points at a time.
+void AbsResiduals(const Cone& m, const std::vector<Eigen::Vector3f>& points,
+                  std::vector<double>& out);
+
 // The k-th smallest (from 0) of `values`, each in [0, bound), k < values.size(): the value
 // std::nth_element puts at k, found by a histogram and nth_element within one bin of it.
 double KthSmallest(const std::vector<double>& values, size_t k, double bound,

@@ -233,6 +233,26 @@ TEST(KthSmallest, IsWhatNthElementFinds) {
   }
 }
 
+// Four points at a time, the residuals are Residual's, bit for bit (EXPECT_EQ): on a tapered,
+// tilted cone's noisy points (so that no operation is trivially exact), points on its axis
+// (radial 0) and a count that leaves a partial group of four.
+TEST(AbsResiduals, AreResidualsMagnitudesOneByOne) {
+  Cone m;
+  m.point = Eigen::Vector3d(0.013, -0.021, 0.4);
+  m.axis = Eigen::Vector3d(0.1, 0.2, 1).normalized();
+  m.radius = 0.0551;
+  m.slope = -0.0173;
+  std::vector<Eigen::Vector3f> points =
+      HalfTube([](double t) { return 0.05 + 0.02 * t; }, 0.4, 1003, 0.002, 11);
+  for (int i = 0; i < 3; ++i) points.push_back((m.point + 0.1 * i * m.axis).cast<float>());
+  std::vector<double> residuals;
+  AbsResiduals(m, points, residuals);
+  ASSERT_EQ(residuals.size(), points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    EXPECT_EQ(residuals[i], std::abs(m.Residual(points[i]))) << i;
+  }
+}
+
 TEST(FitToWall, ReturnsTheStartWhenTooFewPointsRemain) {
   const std::vector<Eigen::Vector3f> points(5, Eigen::Vector3f(0.05f, 0, 0));
   const CylinderFit start = Start(1, 0.05);
