@@ -3,6 +3,7 @@
 #include "estimator/internal/pcl_stages.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -24,14 +25,15 @@ using testing::Point;
 
 // The prefilter stands for the double comparisons it replaces on every (max, spread) a pixel
 // can have, and never rejects a colour ClassifyColour would take: every one of the 2^24 colours
-// (exhaustive, so no tolerance), for the default thresholds and two others.
+// (exhaustive, so no tolerance), for the default thresholds and three others.
 TEST(ColourPrefilter, RejectsExactlyTheDarkAndUnsaturatedOfEveryColour) {
-  ColourThresholds other, strict;
+  ColourThresholds other, strict, half;
   other.min_value = 0.3;
   other.min_saturation = 0.55;
   strict.min_value = 0.999;
   strict.min_saturation = 1.0;
-  for (const ColourThresholds& t : {ColourThresholds{}, other, strict}) {
+  half.min_saturation = 0.5;  // bounds within the margin of whole spreads, at every even max
+  for (const ColourThresholds& t : {ColourThresholds{}, other, strict, half}) {
     const fast::ColourPrefilter prefilter(t);
     for (int max = 0; max < 256; ++max) {
       for (int min = 0; min <= max; ++min) {
@@ -49,6 +51,21 @@ TEST(ColourPrefilter, RejectsExactlyTheDarkAndUnsaturatedOfEveryColour) {
           << int(r) << " " << int(g) << " " << int(b);
     }
     EXPECT_GT(rejected, 1 << 21);  // not an empty test: the defaults reject a quarter (4.17 M)
+    // Eight at a time (the AVX2 path on this machine), every colour, packed as PCL packs rgba
+    // and strided as in a cloud of PointXYZRGB (eight words a point; the alpha byte set, as
+    // PCL sets it, which the test must ignore).
+    std::array<std::uint32_t, 64> packed{};
+    for (int c = 0; c < (1 << 24); c += 8) {
+      unsigned expected = 0;
+      for (int j = 0; j < 8; ++j) {
+        const int colour = c + j;
+        packed[8 * j] = 0xff000000u | static_cast<std::uint32_t>(colour);
+        expected |= static_cast<unsigned>(
+                        !prefilter.Rejects(colour >> 16, (colour >> 8) & 255, colour & 255))
+                    << j;
+      }
+      ASSERT_EQ(prefilter.Passing8(packed.data(), 8), expected) << "colours from " << c;
+    }
   }
 }
 
