@@ -273,7 +273,7 @@ Paint QuickColour(const ColourPrefilter& prefilter, std::uint8_t r, std::uint8_t
 // itself excluded), in spiral order, into out; returns how many it found. `delta` is the spiral
 // as steps in the grid's raster (SpiralSteps of its width). Inside the image the test is
 // branch-free: every pixel's slot is written and the count moves on only for the cluster's, as
-// the cluster's edges made the branch a coin toss.
+// the cluster's edges made the branch a coin toss. out holds count + 7.
 int ImageNeighbours(const Cluster& cluster, const std::vector<Grid>& grids, int c, int i, int count,
                     const std::vector<int>& delta, int* out) {
   const Grid& grid = grids[cluster.view[i]];
@@ -284,12 +284,22 @@ int ImageNeighbours(const Cluster& cluster, const std::vector<Grid>& grids, int 
   const std::int32_t* slot = grid.slot.data();
   int found = 0;
   if (u >= 6 && v >= 6 && u + 6 < W && v + 6 < grid.height) {  // the whole spiral is inside
-    for (size_t k = 1; k < delta.size() && found < count; ++k) {
+    // Eight offsets between tests of the count: the last block may find up to seven more than
+    // `count`, written past it (out holds count + 7) and not counted.
+    size_t k = 1;
+    for (; k + 8 <= delta.size() && found < count; k += 8) {
+      for (size_t j = k; j < k + 8; ++j) {
+        const int n = pixel + delta[j];
+        out[found] = slot[n];
+        found += label[n] == c;
+      }
+    }
+    for (; k < delta.size() && found < count; ++k) {
       const int n = pixel + delta[k];
       out[found] = slot[n];
       found += label[n] == c;
     }
-    return found;
+    return std::min(found, count);
   }
   for (size_t k = 1; k < spiral.size() && found < count; ++k) {
     const int uu = u + spiral[k].du, vv = v + spiral[k].dv;
@@ -418,7 +428,7 @@ void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
   if (n <= o.outlier_k) return;  // too few points to estimate the distribution: keep them
   const int k = o.outlier_k;
   s.distance.resize(n);
-  s.neighbour.resize(k);
+  s.neighbour.resize(k + 7);  // ImageNeighbours may write seven past k
   s.neighbour_distance.resize(static_cast<size_t>(k) * kBatch);
   float* table = s.neighbour_distance.data();
   double sum = 0, sum_sq = 0;
