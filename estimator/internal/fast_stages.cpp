@@ -14,6 +14,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include "core/avx2_clones.h"
 #include "estimator/internal/pcl_stages.h"
 #include "estimator/internal/wall_fit.h"
 
@@ -122,18 +123,12 @@ Eigen::Vector3d NullVector(const Eigen::Matrix3d& c, double x, double a) {
 
 namespace root_kernels {
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#define CYLPOSE_ROOT_KERNEL __attribute__((target_clones("avx2", "default")))
-#else
-#define CYLPOSE_ROOT_KERNEL
-#endif
-
 // SmallestRoot of n characteristic polynomials (n a multiple of 4), four at a time: Newton's
 // iterations are a chain of dependent multiplications and a division, so one polynomial leaves
 // the FPU idle most of the time. Each lane takes SmallestRoot's steps and stops where it stops
 // (a lane that has stopped keeps its x while the others go on), so the roots are its roots, bit
 // for bit; no FMA contraction in either clone.
-CYLPOSE_ROOT_KERNEL void SmallestRoots(const Characteristic* c, int n, double* roots) {
+CYLPOSE_AVX2_CLONES void SmallestRoots(const Characteristic* c, int n, double* roots) {
   using Lanes = double __attribute__((vector_size(32)));
   using Mask = long long __attribute__((vector_size(32)));
   const Lanes zero = {0, 0, 0, 0}, one = {1, 1, 1, 1};
@@ -161,7 +156,7 @@ CYLPOSE_ROOT_KERNEL void SmallestRoots(const Characteristic* c, int n, double* r
 // coefficient by coefficient, squared norms (x^2 + y^2) + z^2, a correctly rounded root, each
 // coefficient divided by the norm), so the same bits. The lanes whose rows are nearly parallel
 // get settle[i] = 1 and no vector: the caller takes Eigen's solver there, as NullVector does.
-CYLPOSE_ROOT_KERNEL void NullVectors(const Eigen::Matrix3d* c, const double* roots,
+CYLPOSE_AVX2_CLONES void NullVectors(const Eigen::Matrix3d* c, const double* roots,
                                      const Characteristic* p, int n, Eigen::Vector3d* out,
                                      unsigned char* settle) {
   using Lanes = double __attribute__((vector_size(32)));

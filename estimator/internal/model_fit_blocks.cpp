@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/avx2_clones.h"
 #include "estimator/internal/model_fit_geometry.h"
 #include "robots/distance_field.h"
 
@@ -324,13 +325,7 @@ template <bool kCorrected>
 }  // namespace
 }  // namespace block_kernels
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#define CYLPOSE_BLOCK_KERNEL __attribute__((target_clones("avx2", "default")))
-#else
-#define CYLPOSE_BLOCK_KERNEL
-#endif
-
-CYLPOSE_BLOCK_KERNEL void BlockPass(const BlockPassInput& in, BlockSums* out) {
+CYLPOSE_AVX2_CLONES void BlockPass(const BlockPassInput& in, BlockSums* out) {
   if (in.corrected) {
     block_kernels::Dispatch<true>(in, out);
   } else {
@@ -338,11 +333,11 @@ CYLPOSE_BLOCK_KERNEL void BlockPass(const BlockPassInput& in, BlockSums* out) {
   }
 }
 
-CYLPOSE_BLOCK_KERNEL void GatePass(const GatePassInput& in) { block_kernels::DispatchGate(in); }
+CYLPOSE_AVX2_CLONES void GatePass(const GatePassInput& in) { block_kernels::DispatchGate(in); }
 
-CYLPOSE_BLOCK_KERNEL void NearestPass(const BlockSurfaceInput& at, const double* px,
-                                      const double* py, const double* pz, size_t begin, size_t end,
-                                      int id, double* best, int* visual, PairSample* sample) {
+CYLPOSE_AVX2_CLONES void NearestPass(const BlockSurfaceInput& at, const double* px,
+                                     const double* py, const double* pz, size_t begin, size_t end,
+                                     int id, double* best, int* visual, PairSample* sample) {
   using block_kernels::Nearest;
   switch (at.surface) {
     case BlockSurface::kCylinder:

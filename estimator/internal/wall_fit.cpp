@@ -9,6 +9,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
+#include "core/avx2_clones.h"
+
 namespace cylpose::estimator {
 namespace {
 
@@ -105,18 +107,12 @@ template <bool kCone>
   *cost_out = Sum(cost);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#define CYLPOSE_WALL_KERNEL __attribute__((target_clones("avx2", "default")))
-#else
-#define CYLPOSE_WALL_KERNEL
-#endif
-
-CYLPOSE_WALL_KERNEL void ConePass(const Cone& m, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
+CYLPOSE_AVX2_CLONES void ConePass(const Cone& m, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
                                   const Gathered& points, double* H, double* g, double* cost) {
   Pass<true>(m, u, v, points, H, g, cost);
 }
 
-CYLPOSE_WALL_KERNEL void CylinderPass(const Cone& m, const Eigen::Vector3d& u,
+CYLPOSE_AVX2_CLONES void CylinderPass(const Cone& m, const Eigen::Vector3d& u,
                                       const Eigen::Vector3d& v, const Gathered& points, double* H,
                                       double* g, double* cost) {
   Pass<false>(m, u, v, points, H, g, cost);
@@ -137,7 +133,7 @@ void CylinderPassBaseline(const Cone& m, const Eigen::Vector3d& u, const Eigen::
 // out[i] = |Residual(points[i])| for every point, four at a time: Cone::Residual's operations
 // lane by lane in Eigen's order (the dot product and the squared norm (x^2 + y^2) + z^2, a
 // correctly rounded root), so the same values.
-CYLPOSE_WALL_KERNEL void AbsResiduals(const Cone& m, const Eigen::Vector3f* points, size_t n,
+CYLPOSE_AVX2_CLONES void AbsResiduals(const Cone& m, const Eigen::Vector3f* points, size_t n,
                                       double* out) {
   const double ax = m.axis.x(), ay = m.axis.y(), az = m.axis.z();
   const double px = m.point.x(), py = m.point.y(), pz = m.point.z();

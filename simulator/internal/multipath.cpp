@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/avx2_clones.h"
+
 namespace cylpose::simulator::internal {
 
 namespace {
@@ -17,17 +19,11 @@ constexpr float kPiF = 3.14159265f;
 using Sums = float __attribute__((vector_size(32)));
 using SumsMask = std::int32_t __attribute__((vector_size(32)));
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#define CYLPOSE_MULTIPATH_KERNEL __attribute__((target_clones("avx2", "default")))
-#else
-#define CYLPOSE_MULTIPATH_KERNEL
-#endif
-
 // Row `row`'s pixels [u0, u1) into the floor's sums and the quadrant's: each hit's terms go to
 // one of the two, the other adding +0 (which leaves any sum but -0 as it is, and no sum of these
 // is -0: they start at +0, and x + -x is +0).
-CYLPOSE_MULTIPATH_KERNEL void AddRow(const MultipathView& v, int row, int u0, int u1, Sums* floor,
-                                     Sums* quadrant) {
+CYLPOSE_AVX2_CLONES void AddRow(const MultipathView& v, int row, int u0, int u1, Sums* floor,
+                                Sums* quadrant) {
   const MultipathPixels& px = *v.pixels;
   const int base = row * v.W, floor_object = v.floor_object;
   const int* object = px.object.data() + base;
@@ -138,10 +134,9 @@ bool IsReceiver(const MultipathView& v, int i, const float* depth_m) {
 
 }  // namespace
 
-CYLPOSE_MULTIPATH_KERNEL void ComputeMultipathSamples(const MultipathView& v,
-                                                      const MultipathSources& s, float scale,
-                                                      int v0, int v1, const float* depth_m,
-                                                      float* sample_bias) {
+CYLPOSE_AVX2_CLONES void ComputeMultipathSamples(const MultipathView& v, const MultipathSources& s,
+                                                 float scale, int v0, int v1, const float* depth_m,
+                                                 float* sample_bias) {
   for (int row = v0 + (v0 & 1); row < v1; row += 2) {
     for (int u = 0; u < v.W; u += 2) {
       const int i = row * v.W + u;
@@ -150,9 +145,9 @@ CYLPOSE_MULTIPATH_KERNEL void ComputeMultipathSamples(const MultipathView& v,
   }
 }
 
-CYLPOSE_MULTIPATH_KERNEL void AddMultipathBias(const MultipathView& v, const MultipathSources& s,
-                                               float scale, int v0, int v1,
-                                               const float* sample_bias, float* depth_m) {
+CYLPOSE_AVX2_CLONES void AddMultipathBias(const MultipathView& v, const MultipathSources& s,
+                                          float scale, int v0, int v1, const float* sample_bias,
+                                          float* depth_m) {
   for (int row = v0; row < v1; ++row) {
     for (int u = 0; u < v.W; ++u) {
       const int i = row * v.W + u;

@@ -2,20 +2,15 @@
 
 #include <limits>
 
+#include "core/avx2_clones.h"
 #include "simulator/random.h"
 
 namespace cylpose::simulator::internal {
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#define CYLPOSE_PIXEL_KERNEL __attribute__((target_clones("avx2", "default")))
-#else
-#define CYLPOSE_PIXEL_KERNEL
-#endif
-
 // out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j].
-CYLPOSE_PIXEL_KERNEL void NormalsOf(const std::uint32_t* __restrict lo,
-                                    const std::uint32_t* __restrict hi, std::uint32_t k, int n,
-                                    std::uint32_t* __restrict bits, float* __restrict out) {
+CYLPOSE_AVX2_CLONES void NormalsOf(const std::uint32_t* __restrict lo,
+                                   const std::uint32_t* __restrict hi, std::uint32_t k, int n,
+                                   std::uint32_t* __restrict bits, float* __restrict out) {
   for (int j = 0; j < n; ++j) bits[j] = PixelRng::Bits23(lo[j], hi[j], k);
   for (int j = 0; j < n; ++j) out[j] = kNormalTable.Quantile(bits[j]);
 }
@@ -25,11 +20,10 @@ CYLPOSE_PIXEL_KERNEL void NormalsOf(const std::uint32_t* __restrict lo,
 
 // Normalized coordinates of the rays through pixel centres (xc, yc) displaced by sigma (nu, nv)
 // pixels, for a camera without distortion (where the displacement is exact).
-CYLPOSE_PIXEL_KERNEL void DisplaceRays(int n, const float* __restrict xc,
-                                       const float* __restrict yc, const float* __restrict sigma,
-                                       const float* __restrict nu, const float* __restrict nv,
-                                       float inv_fx, float inv_fy, float* __restrict x,
-                                       float* __restrict y) {
+CYLPOSE_AVX2_CLONES void DisplaceRays(int n, const float* __restrict xc, const float* __restrict yc,
+                                      const float* __restrict sigma, const float* __restrict nu,
+                                      const float* __restrict nv, float inv_fx, float inv_fy,
+                                      float* __restrict x, float* __restrict y) {
   for (int j = 0; j < n; ++j) {
     x[j] = xc[j] + sigma[j] * nu[j] * inv_fx;
     y[j] = yc[j] + sigma[j] * nv[j] * inv_fy;
@@ -37,9 +31,9 @@ CYLPOSE_PIXEL_KERNEL void DisplaceRays(int n, const float* __restrict xc,
 }
 
 // d = R (x, y, 1), in Eigen's order of the products' sums.
-CYLPOSE_PIXEL_KERNEL void RotateRays(int n, const Eigen::Matrix3f& R, const float* __restrict x,
-                                     const float* __restrict y, float* __restrict dx,
-                                     float* __restrict dy, float* __restrict dz) {
+CYLPOSE_AVX2_CLONES void RotateRays(int n, const Eigen::Matrix3f& R, const float* __restrict x,
+                                    const float* __restrict y, float* __restrict dx,
+                                    float* __restrict dy, float* __restrict dz) {
   const float r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2);
   const float r10 = R(1, 0), r11 = R(1, 1), r12 = R(1, 2);
   const float r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
@@ -52,10 +46,10 @@ CYLPOSE_PIXEL_KERNEL void RotateRays(int n, const Eigen::Matrix3f& R, const floa
 
 // FloorPlane::Intersect of each ray: what it hits if the grid clears it. The normal's x and y
 // are 0 (the floor's, or none).
-CYLPOSE_PIXEL_KERNEL void FloorHits(int n, const FloorPlane& floor, const Eigen::Vector3f& origin,
-                                    const float* __restrict dx, const float* __restrict dy,
-                                    const float* __restrict dz, int* __restrict object,
-                                    float* __restrict t, float* __restrict nz) {
+CYLPOSE_AVX2_CLONES void FloorHits(int n, const FloorPlane& floor, const Eigen::Vector3f& origin,
+                                   const float* __restrict dx, const float* __restrict dy,
+                                   const float* __restrict dz, int* __restrict object,
+                                   float* __restrict t, float* __restrict nz) {
   const float inf = std::numeric_limits<float>::infinity();
   const int floor_object = floor.object;
   const bool has_floor = floor_object >= 0;
@@ -73,10 +67,10 @@ CYLPOSE_PIXEL_KERNEL void FloorHits(int n, const FloorPlane& floor, const Eigen:
 }
 
 // cos(theta) of each hit (1 where nothing was hit), clamped to [0, 1].
-CYLPOSE_PIXEL_KERNEL void Incidence(int n, const int* __restrict object, const float* __restrict nx,
-                                    const float* __restrict ny, const float* __restrict nz,
-                                    const float* __restrict dx, const float* __restrict dy,
-                                    const float* __restrict dz, float* __restrict cos_theta) {
+CYLPOSE_AVX2_CLONES void Incidence(int n, const int* __restrict object, const float* __restrict nx,
+                                   const float* __restrict ny, const float* __restrict nz,
+                                   const float* __restrict dx, const float* __restrict dy,
+                                   const float* __restrict dz, float* __restrict cos_theta) {
   for (int j = 0; j < n; ++j) {
     const float dot = Dot3(nx[j], ny[j], nz[j], dx[j], dy[j], dz[j]);
     const float norm = std::sqrt(Dot3(dx[j], dy[j], dz[j], dx[j], dy[j], dz[j]));
@@ -89,15 +83,15 @@ CYLPOSE_PIXEL_KERNEL void Incidence(int n, const int* __restrict object, const f
 // Lambertian shading of each hit's albedo (ar, ag, ab of the object, indexed by object + 1) under
 // one directional light plus ambient, with Gaussian noise (g, sigma in 8-bit levels); black where
 // nothing was hit.
-CYLPOSE_PIXEL_KERNEL void ShadeColours(int n, const int* __restrict object,
-                                       const float* __restrict nx, const float* __restrict ny,
-                                       const float* __restrict nz, const Eigen::Vector3f& light,
-                                       double ambient, double diffuse, const float* __restrict ar,
-                                       const float* __restrict ag, const float* __restrict ab,
-                                       double sigma, const float* __restrict gr,
-                                       const float* __restrict gg, const float* __restrict gb,
-                                       std::uint8_t* __restrict r8, std::uint8_t* __restrict g8,
-                                       std::uint8_t* __restrict b8) {
+CYLPOSE_AVX2_CLONES void ShadeColours(int n, const int* __restrict object,
+                                      const float* __restrict nx, const float* __restrict ny,
+                                      const float* __restrict nz, const Eigen::Vector3f& light,
+                                      double ambient, double diffuse, const float* __restrict ar,
+                                      const float* __restrict ag, const float* __restrict ab,
+                                      double sigma, const float* __restrict gr,
+                                      const float* __restrict gg, const float* __restrict gb,
+                                      std::uint8_t* __restrict r8, std::uint8_t* __restrict g8,
+                                      std::uint8_t* __restrict b8) {
   const float lx = light.x(), ly = light.y(), lz = light.z();
   for (int j = 0; j < n; ++j) {
     const float lambert = std::max(0.0f, -Dot3(nx[j], ny[j], nz[j], lx, ly, lz));
@@ -141,14 +135,14 @@ __attribute__((always_inline)) inline void NoisyDepthsOf(
   }
 }
 // NoisyDepthsOf for the sensor's axial noise model (a template cannot be cloned for AVX2).
-CYLPOSE_PIXEL_KERNEL void NoisyDepths(AxialNoise model, int n, const int* __restrict object,
-                                      const float* __restrict t, const float* __restrict cos_theta,
-                                      const float* __restrict albedo,
-                                      const float* __restrict g_amplitude,
-                                      const float* __restrict g_axial, double min_range,
-                                      double max_range, double amplitude_noise,
-                                      double amplitude_threshold, double axial_scale,
-                                      float* __restrict depth) {
+CYLPOSE_AVX2_CLONES void NoisyDepths(AxialNoise model, int n, const int* __restrict object,
+                                     const float* __restrict t, const float* __restrict cos_theta,
+                                     const float* __restrict albedo,
+                                     const float* __restrict g_amplitude,
+                                     const float* __restrict g_axial, double min_range,
+                                     double max_range, double amplitude_noise,
+                                     double amplitude_threshold, double axial_scale,
+                                     float* __restrict depth) {
   switch (model) {
     case AxialNoise::kNone:
       return NoisyDepthsOf<AxialNoise::kNone>(n, object, t, cos_theta, albedo, g_amplitude, g_axial,
@@ -170,10 +164,10 @@ CYLPOSE_PIXEL_KERNEL void NoisyDepths(AxialNoise model, int n, const int* __rest
 // largest jump to a 4-neighbour with a return (tested left, right, up, down; the first of equal
 // jumps wins), that neighbour's depth, and whether the pixel has a return and the jump exceeds
 // `edge`.
-CYLPOSE_PIXEL_KERNEL void DepthJumps(int w, const float* __restrict padded,
-                                     const float* __restrict up, const float* __restrict down,
-                                     float edge, float* __restrict other,
-                                     std::uint8_t* __restrict candidate) {
+CYLPOSE_AVX2_CLONES void DepthJumps(int w, const float* __restrict padded,
+                                    const float* __restrict up, const float* __restrict down,
+                                    float edge, float* __restrict other,
+                                    std::uint8_t* __restrict candidate) {
   for (int u = 0; u < w; ++u) {
     const float centre = padded[u + 1];
     const float neighbours[4] = {padded[u], padded[u + 2], up[u], down[u]};
@@ -192,11 +186,11 @@ CYLPOSE_PIXEL_KERNEL void DepthJumps(int w, const float* __restrict padded,
 // Depth to millimetres and points: z (0 or less: no return) rounded to whole millimetres when
 // `quantise` (round half up: z >= 0); 0 mm and a NaN point where the rounded depth is none or
 // beyond 65.535 m, else the point z (xc, yc, 1) of the pixel-centre ray, as a driver computes it.
-CYLPOSE_PIXEL_KERNEL void MillimetreDepths(int w, const double* __restrict z, bool quantise,
-                                           const float* __restrict xc, const float* __restrict yc,
-                                           std::uint16_t* __restrict mm, float* __restrict px,
-                                           float* __restrict py, float* __restrict pz,
-                                           std::uint8_t* __restrict valid) {
+CYLPOSE_AVX2_CLONES void MillimetreDepths(int w, const double* __restrict z, bool quantise,
+                                          const float* __restrict xc, const float* __restrict yc,
+                                          std::uint16_t* __restrict mm, float* __restrict px,
+                                          float* __restrict py, float* __restrict pz,
+                                          std::uint8_t* __restrict valid) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int u = 0; u < w; ++u) {
     const double capped = z[u] < 66.0 ? z[u] : 66.0;  // beyond any depth a uint16 holds
@@ -213,9 +207,9 @@ CYLPOSE_PIXEL_KERNEL void MillimetreDepths(int w, const double* __restrict z, bo
 
 // The cell of a kCells x kCells grid over normalized coordinates (x - lo) * inv_cell that each ray
 // falls in, or kCells^2 for rays outside it.
-CYLPOSE_PIXEL_KERNEL void GridCells(int n, const float* __restrict x, const float* __restrict y,
-                                    float lo_x, float lo_y, float inv_x, float inv_y, int cells,
-                                    int* __restrict cell) {
+CYLPOSE_AVX2_CLONES void GridCells(int n, const float* __restrict x, const float* __restrict y,
+                                   float lo_x, float lo_y, float inv_x, float inv_y, int cells,
+                                   int* __restrict cell) {
   const float top = static_cast<float>(cells);
   for (int j = 0; j < n; ++j) {
     const float cx = (x[j] - lo_x) * inv_x, cy = (y[j] - lo_y) * inv_y;
@@ -229,10 +223,10 @@ CYLPOSE_PIXEL_KERNEL void GridCells(int n, const float* __restrict x, const floa
 
 // The lateral sigma of each grazing hit (cos(theta) below recast_cos) and whether it is one;
 // sigma0 elsewhere.
-CYLPOSE_PIXEL_KERNEL void GrazingSigmas(int n, const int* __restrict object,
-                                        const float* __restrict cos_theta, float recast_cos,
-                                        float sigma0, float* __restrict sigma,
-                                        std::uint8_t* __restrict grazing) {
+CYLPOSE_AVX2_CLONES void GrazingSigmas(int n, const int* __restrict object,
+                                       const float* __restrict cos_theta, float recast_cos,
+                                       float sigma0, float* __restrict sigma,
+                                       std::uint8_t* __restrict grazing) {
   for (int j = 0; j < n; ++j) {
     const bool again = AllOf(object[j] >= 0, cos_theta[j] < recast_cos);
     const float full = LateralSigmaPxF(AcosUnit(cos_theta[j]));
