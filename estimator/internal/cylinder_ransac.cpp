@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/avx2_clones.h"
 #include "estimator/internal/wall_fit.h"
 
 namespace cylpose::estimator::fast {
@@ -30,8 +31,8 @@ bool ModelFromSamples(const Eigen::Vector3d& p1, const Eigen::Vector3d& n1,
   return std::isfinite(m->radius);
 }
 
-// PCL's weighted inlier test: w * (angle between normal and radial direction, folded to
-// [0, pi/2]) + (1 - w) * |distance to the axis - radius| below the threshold.
+}  // namespace
+
 bool IsInlier(const Model& m, const Eigen::Vector3f& p, const Eigen::Vector3f& n, double w,
               double threshold) {
   const Eigen::Vector3d q = p.cast<double>() - m.point;
@@ -54,6 +55,69 @@ bool IsInlier(const Model& m, const Eigen::Vector3f& p, const Eigen::Vector3f& n
   return w * std::acos(cosine) + euclid < threshold;
 }
 
+namespace ransac_kernels {
+
+using Lanes = double __attribute__((vector_size(32)));
+using Mask = long long __attribute__((vector_size(32)));
+
+// IsInlier of points[indices[k]] for every k, four at a time: its operations lane by lane in
+// its order (Eigen's dot products and norms, the approximation, the margins), so the same
+// answers; the lanes the approximation leaves undecided (within the margin of the threshold)
+// take IsInlier itself, and so its library acos. Each inlier's index is appended to `inliers`
+// when given; returns how many there are.
+CYLPOSE_AVX2_CLONES int Inliers(const Model& m, const Eigen::Vector3f* points,
+                                const Eigen::Vector3f* normals, const int* indices, int n, double w,
+                                double threshold, std::vector<int>* inliers) {
+  const double ax = m.axis.x(), ay = m.axis.y(), az = m.axis.z();
+  const double px = m.point.x(), py = m.point.y(), pz = m.point.z();
+  const double margin = w * 1e-4;
+  int count = 0;
+  int k = 0;
+  for (; k + 4 <= n; k += 4) {
+    const Eigen::Vector3f *p[4], *v[4];
+    for (int l = 0; l < 4; ++l) p[l] = &points[indices[k + l]], v[l] = &normals[indices[k + l]];
+    const Lanes qx = Lanes{p[0]->x(), p[1]->x(), p[2]->x(), p[3]->x()} - px;
+    const Lanes qy = Lanes{p[0]->y(), p[1]->y(), p[2]->y(), p[3]->y()} - py;
+    const Lanes qz = Lanes{p[0]->z(), p[1]->z(), p[2]->z(), p[3]->z()} - pz;
+    const Lanes t = qx * ax + qy * ay + qz * az;
+    const Lanes rx = qx - t * ax, ry = qy - t * ay, rz = qz - t * az;
+    const Lanes squared = rx * rx + ry * ry + rz * rz;
+    const Lanes distance = {std::sqrt(squared[0]), std::sqrt(squared[1]), std::sqrt(squared[2]),
+                            std::sqrt(squared[3])};
+    const Lanes off = distance - m.radius;
+    const Lanes euclid = (1 - w) * (off < 0 ? -off : off);
+    const Mask near = (euclid < threshold) & (distance > 0);  // else not an inlier
+    const Lanes nx = {v[0]->x(), v[1]->x(), v[2]->x(), v[3]->x()};
+    const Lanes ny = {v[0]->y(), v[1]->y(), v[2]->y(), v[3]->y()};
+    const Lanes nz = {v[0]->z(), v[1]->z(), v[2]->z(), v[3]->z()};
+    const Lanes dot = nx * rx + ny * ry + nz * rz;
+    const Lanes ratio = (dot < 0 ? -dot : dot) / (near ? distance : Lanes{1, 1, 1, 1});
+    const Lanes cosine = ratio < 1.0 ? ratio : Lanes{1, 1, 1, 1};
+    const Lanes root = 1 - cosine;
+    const Lanes approx =
+        Lanes{std::sqrt(root[0]), std::sqrt(root[1]), std::sqrt(root[2]), std::sqrt(root[3])} *
+        (1.5707288 + cosine * (-0.2121144 + cosine * (0.0742610 + cosine * -0.0187293)));
+    const Lanes score = w * approx + euclid;
+    const Mask in = near & (score < threshold - margin);
+    const Mask undecided = near & ~in & ~(score >= threshold + margin);
+    for (int l = 0; l < 4; ++l) {
+      const bool inlier = in[l] || (undecided[l] && IsInlier(m, *p[l], *v[l], w, threshold));
+      count += inlier;
+      if (inlier && inliers) inliers->push_back(indices[k + l]);
+    }
+  }
+  for (; k < n; ++k) {
+    const bool inlier = IsInlier(m, points[indices[k]], normals[indices[k]], w, threshold);
+    count += inlier;
+    if (inlier && inliers) inliers->push_back(indices[k]);
+  }
+  return count;
+}
+
+}  // namespace ransac_kernels
+
+namespace {
+
 std::uint64_t SplitMix64(std::uint64_t& state) {
   std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
@@ -62,6 +126,13 @@ std::uint64_t SplitMix64(std::uint64_t& state) {
 }
 
 }  // namespace
+
+int Inliers(const Cone& m, const std::vector<Eigen::Vector3f>& points,
+            const std::vector<Eigen::Vector3f>& normals, const std::vector<int>& indices, double w,
+            double threshold, std::vector<int>* inliers) {
+  return ransac_kernels::Inliers(m, points.data(), normals.data(), indices.data(),
+                                 static_cast<int>(indices.size()), w, threshold, inliers);
+}
 
 CylinderFit FitCylinder(const std::vector<Eigen::Vector3f>& points,
                         const std::vector<Eigen::Vector3f>& normals, const EstimatorOptions& o,
@@ -99,8 +170,7 @@ CylinderFit FitCylinder(const std::vector<Eigen::Vector3f>& points,
       continue;
     }
     ++iterations;
-    int score = 0;
-    for (int k : scored) score += IsInlier(m, points[k], normals[k], w, threshold);
+    const int score = Inliers(m, points, normals, scored, w, threshold, nullptr);
     if (score > best_score) {
       best = m;
       best_score = score;
@@ -113,9 +183,7 @@ CylinderFit FitCylinder(const std::vector<Eigen::Vector3f>& points,
   if (best_score == 0) return fit;
   const auto select = [&](const Model& m) {
     std::vector<int> inliers;
-    for (int k : usable) {
-      if (IsInlier(m, points[k], normals[k], w, threshold)) inliers.push_back(k);
-    }
+    Inliers(m, points, normals, usable, w, threshold, &inliers);
     return inliers;
   };
   std::vector<int> inliers = select(best);

@@ -12,6 +12,7 @@
 
 #include "core/joint_estimate.h"
 #include "estimator/estimator.h"
+#include "estimator/internal/wall_fit.h"
 
 namespace cylpose::estimator::fast {
 
@@ -20,5 +21,17 @@ namespace cylpose::estimator::fast {
 CylinderFit FitCylinder(const std::vector<Eigen::Vector3f>& points,
                         const std::vector<Eigen::Vector3f>& normals, const EstimatorOptions& o,
                         std::uint64_t seed);
+
+// PCL's weighted inlier test of point p with normal n against a cylinder (a Cone of slope 0):
+// w * (the angle between n and the radial direction, folded to [0, pi/2]) + (1 - w) * |distance
+// to the axis - radius| below the threshold.
+bool IsInlier(const Cone& m, const Eigen::Vector3f& p, const Eigen::Vector3f& n, double w,
+              double threshold);
+
+// IsInlier of points[indices[k]] for k < n, four at a time, the same answers: how many are
+// inliers, and their indices appended to `inliers` when given (in order).
+int Inliers(const Cone& m, const std::vector<Eigen::Vector3f>& points,
+            const std::vector<Eigen::Vector3f>& normals, const std::vector<int>& indices, double w,
+            double threshold, std::vector<int>* inliers);
 
 }  // namespace cylpose::estimator::fast

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -104,6 +105,63 @@ TEST(FastFitCylinder, AgreesWithPclsFitOnTheSameClouds) {
   // 0.14 mm small (its model optimisation), which is why PCL is not the radius's oracle.
   EXPECT_LT(std::abs(radius_mean), 0.03e-3);
   EXPECT_LT(radius_sd, 0.08e-3);
+}
+
+// Four at a time, the inlier test answers as IsInlier does point by point, with the same
+// indices in the same order (EXPECT_EQ): on points spread across the threshold in distance and
+// angle, half of them within the approximation's margin of it (which take the library's acos;
+// the test fails when the lanes decide those by the approximation), a point on the axis, one
+// with a NaN normal, and a count that leaves a partial group of four.
+TEST(FastInliers, AreIsInliersAnswersPointByPoint) {
+  Cone m;
+  m.point = Eigen::Vector3d(0.02, -0.01, 0.3);
+  m.axis = Eigen::Vector3d(0.2, -0.1, 1).normalized();
+  m.radius = 0.0545;
+  // A wide threshold, so that angles up to a radian (where the approximation's error is of the
+  // order of its bound) can sit at it.
+  const double w = 0.3, threshold = 0.3;
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  const Eigen::Vector3d u = m.axis.unitOrthogonal(), v = m.axis.cross(u);
+  std::vector<Eigen::Vector3f> points, normals;
+  for (int i = 0; i < 20003; ++i) {
+    const double a = 3.14159 * unit(rng), t = 0.2 * unit(rng);
+    const Eigen::Vector3d radial = std::cos(a) * u + std::sin(a) * v;
+    // The normal tilted from the radial by an angle up to 1 rad; the point's distance from the
+    // axis the radius - 0.05 to + 0.45, or, every other point, where the score is the threshold
+    // to within the approximation's margin (w 1e-4).
+    const double angle = 0.5 * (unit(rng) + 1);
+    double off = 0.25 * (unit(rng) + 1) - 0.05;
+    if (i % 2 == 0) off = (threshold + 3e-5 * unit(rng) - w * angle) / (1 - w);
+    points.push_back((m.point + t * m.axis + (m.radius + off) * radial).cast<float>());
+    normals.push_back((std::cos(angle) * radial + std::sin(angle) * m.axis).cast<float>());
+  }
+  points.push_back(m.point.cast<float>());  // on the axis
+  normals.push_back(Eigen::Vector3f::UnitX());
+  points.push_back((m.point + m.radius * u).cast<float>());
+  normals.push_back(Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
+  std::vector<int> indices;
+  for (int i = 0; i < static_cast<int>(points.size()); i += 1 + i % 3) indices.push_back(i);
+  indices.push_back(static_cast<int>(points.size()) - 2);
+  indices.push_back(static_cast<int>(points.size()) - 1);
+  std::vector<int> expected, ours;
+  int undecided = 0;
+  for (int i : indices) {
+    if (fast::IsInlier(m, points[i], normals[i], w, threshold)) expected.push_back(i);
+  }
+  for (int i : indices) {  // how many the approximation leaves to acos: the test must have some
+    const Eigen::Vector3d q = points[i].cast<double>() - m.point;
+    const Eigen::Vector3d radial = q - q.dot(m.axis) * m.axis;
+    const double c = std::min(1.0, std::abs(normals[i].cast<double>().dot(radial)) / radial.norm());
+    const double score = w * std::acos(c) + (1 - w) * std::abs(radial.norm() - m.radius);
+    undecided += std::abs(score - threshold) < w * 1e-4;
+  }
+  ASSERT_GT(undecided, 10);
+  ASSERT_GT(expected.size(), indices.size() / 10);
+  ASSERT_LT(expected.size(), indices.size() * 9 / 10);
+  EXPECT_EQ(fast::Inliers(m, points, normals, indices, w, threshold, &ours),
+            static_cast<int>(expected.size()));
+  EXPECT_EQ(ours, expected);
 }
 
 }  // namespace
