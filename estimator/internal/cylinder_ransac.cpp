@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include "core/avx2_clones.h"
+#include "estimator/internal/radial_lanes.h"
 #include "estimator/internal/wall_fit.h"
 
 namespace cylpose::estimator::fast {
@@ -57,7 +58,7 @@ bool IsInlier(const Model& m, const Eigen::Vector3f& p, const Eigen::Vector3f& n
 
 namespace ransac_kernels {
 
-using Lanes = double __attribute__((vector_size(32)));
+using lanes::Lanes;
 using Mask = long long __attribute__((vector_size(32)));
 
 // IsInlier of points[indices[k]] for every k, four at a time: its operations lane by lane in
@@ -68,7 +69,6 @@ using Mask = long long __attribute__((vector_size(32)));
 CYLPOSE_AVX2_CLONES int Inliers(const Model& m, const Eigen::Vector3f* points,
                                 const Eigen::Vector3f* normals, const int* indices, int n, double w,
                                 double threshold, std::vector<int>* inliers) {
-  const double ax = m.axis.x(), ay = m.axis.y(), az = m.axis.z();
   const double px = m.point.x(), py = m.point.y(), pz = m.point.z();
   const double margin = w * 1e-4;
   int count = 0;
@@ -79,18 +79,16 @@ CYLPOSE_AVX2_CLONES int Inliers(const Model& m, const Eigen::Vector3f* points,
     const Lanes qx = Lanes{p[0]->x(), p[1]->x(), p[2]->x(), p[3]->x()} - px;
     const Lanes qy = Lanes{p[0]->y(), p[1]->y(), p[2]->y(), p[3]->y()} - py;
     const Lanes qz = Lanes{p[0]->z(), p[1]->z(), p[2]->z(), p[3]->z()} - pz;
-    const Lanes t = qx * ax + qy * ay + qz * az;
-    const Lanes rx = qx - t * ax, ry = qy - t * ay, rz = qz - t * az;
-    const Lanes squared = rx * rx + ry * ry + rz * rz;
-    const Lanes distance = {std::sqrt(squared[0]), std::sqrt(squared[1]), std::sqrt(squared[2]),
-                            std::sqrt(squared[3])};
+    lanes::Radial radial;
+    lanes::RadialOf(qx, qy, qz, m.axis, radial);
+    const Lanes& distance = radial.distance;
     const Lanes off = distance - m.radius;
     const Lanes euclid = (1 - w) * (off < 0 ? -off : off);
     const Mask near = (euclid < threshold) & (distance > 0);  // else not an inlier
     const Lanes nx = {v[0]->x(), v[1]->x(), v[2]->x(), v[3]->x()};
     const Lanes ny = {v[0]->y(), v[1]->y(), v[2]->y(), v[3]->y()};
     const Lanes nz = {v[0]->z(), v[1]->z(), v[2]->z(), v[3]->z()};
-    const Lanes dot = nx * rx + ny * ry + nz * rz;
+    const Lanes dot = nx * radial.x + ny * radial.y + nz * radial.z;
     const Lanes ratio = (dot < 0 ? -dot : dot) / (near ? distance : Lanes{1, 1, 1, 1});
     const Lanes cosine = ratio < 1.0 ? ratio : Lanes{1, 1, 1, 1};
     const Lanes root = 1 - cosine;

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "core/avx2_clones.h"
+#include "estimator/internal/radial_lanes.h"
 
 namespace cylpose::estimator {
 namespace {
@@ -46,7 +47,7 @@ constexpr size_t kLanes = 4;
 
 namespace wall_kernels {
 
-using Lanes = double __attribute__((vector_size(32)));  // four points' values, one per lane
+using lanes::Lanes;
 
 // By reference, not by value: a 32-byte vector in a register is an AVX calling convention.
 inline void Load(const std::vector<double>& values, size_t i, Lanes& out) {
@@ -61,7 +62,6 @@ template <bool kCone>
                                         const Eigen::Vector3d& v, const Gathered& points,
                                         double* H_upper, double* g_out, double* cost_out) {
   constexpr int kN = kCone ? 6 : 5;
-  const double ax = m.axis.x(), ay = m.axis.y(), az = m.axis.z();
   const double px = m.point.x(), py = m.point.y(), pz = m.point.z();
   const double ux = u.x(), uy = u.y(), uz = u.z(), vx = v.x(), vy = v.y(), vz = v.z();
   const double radius = m.radius, slope = m.slope;
@@ -76,11 +76,10 @@ template <bool kCone>
     qx -= px;
     qy -= py;
     qz -= pz;
-    const Lanes t = qx * ax + qy * ay + qz * az;
-    const Lanes rx = qx - t * ax, ry = qy - t * ay, rz = qz - t * az;
-    const Lanes squared = rx * rx + ry * ry + rz * rz;
-    const Lanes distance = {std::sqrt(squared[0]), std::sqrt(squared[1]), std::sqrt(squared[2]),
-                            std::sqrt(squared[3])};
+    lanes::Radial radial;
+    lanes::RadialOf(qx, qy, qz, m.axis, radial);
+    const Lanes &t = radial.t, &rx = radial.x, &ry = radial.y, &rz = radial.z;
+    const Lanes& distance = radial.distance;
     const Lanes f = distance - (radius + slope * t);
     cost += w * (f * f);
     // A point on the axis has no direction from it: it counts in the cost only.
@@ -135,7 +134,6 @@ void CylinderPassBaseline(const Cone& m, const Eigen::Vector3d& u, const Eigen::
 // correctly rounded root), so the same values.
 CYLPOSE_AVX2_CLONES void AbsResiduals(const Cone& m, const Eigen::Vector3f* points, size_t n,
                                       double* out) {
-  const double ax = m.axis.x(), ay = m.axis.y(), az = m.axis.z();
   const double px = m.point.x(), py = m.point.y(), pz = m.point.z();
   size_t i = 0;
   for (; i + kLanes <= n; i += kLanes) {
@@ -143,12 +141,9 @@ CYLPOSE_AVX2_CLONES void AbsResiduals(const Cone& m, const Eigen::Vector3f* poin
     const Lanes qx = Lanes{p[0].x(), p[1].x(), p[2].x(), p[3].x()} - px;
     const Lanes qy = Lanes{p[0].y(), p[1].y(), p[2].y(), p[3].y()} - py;
     const Lanes qz = Lanes{p[0].z(), p[1].z(), p[2].z(), p[3].z()} - pz;
-    const Lanes t = qx * ax + qy * ay + qz * az;
-    const Lanes rx = qx - t * ax, ry = qy - t * ay, rz = qz - t * az;
-    const Lanes squared = rx * rx + ry * ry + rz * rz;
-    const Lanes distance = {std::sqrt(squared[0]), std::sqrt(squared[1]), std::sqrt(squared[2]),
-                            std::sqrt(squared[3])};
-    const Lanes f = distance - (m.radius + m.slope * t);
+    lanes::Radial radial;
+    lanes::RadialOf(qx, qy, qz, m.axis, radial);
+    const Lanes f = radial.distance - (m.radius + m.slope * radial.t);
     using Bits = long long __attribute__((vector_size(32)));
     const Bits no_sign = {~(1ll << 63), ~(1ll << 63), ~(1ll << 63), ~(1ll << 63)};
     const Lanes magnitude = (Lanes)((Bits)f & no_sign);  // std::abs's bits, -0 to +0 included
