@@ -195,6 +195,40 @@ CYLPOSE_AVX2_CLONES void NullVectors(const Eigen::Matrix3d* c, const double* roo
   }
 }
 
+// Covariance of each of n windows from its sums (1, x, y, z, xx, xy, xz, yy, yz, zz, kWindowSums
+// doubles a window), four windows at a time: Eigen's second / m - mean mean' coefficient by
+// coefficient (a division, a product, a difference), so the same bits. The loop held each
+// window's nine quotients one at a time, a division's latency each and a store the next load
+// could not forward from.
+CYLPOSE_AVX2_CLONES void Covariances(const double* sums, int n, Eigen::Matrix3d* out) {
+  using Lanes = double __attribute__((vector_size(32)));
+  constexpr int kS = kWindowSums;
+  // (row, column) of the covariance and the sum of products it takes.
+  constexpr int kEntries[6][3] = {{0, 0, 4}, {0, 1, 5}, {0, 2, 6}, {1, 1, 7}, {1, 2, 8}, {2, 2, 9}};
+  int j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const double* w = sums + static_cast<size_t>(j) * kS;
+    Lanes channel[kS] = {};
+    for (int ch = 0; ch < kS; ++ch) {
+      channel[ch] = Lanes{w[ch], w[kS + ch], w[2 * kS + ch], w[3 * kS + ch]};
+    }
+    const Lanes m = channel[0];
+    const Lanes mean[3] = {channel[1] / m, channel[2] / m, channel[3] / m};
+    for (const auto& e : kEntries) {
+      const Lanes c = channel[e[2]] / m - mean[e[0]] * mean[e[1]];
+      for (int l = 0; l < 4; ++l) out[j + l](e[0], e[1]) = out[j + l](e[1], e[0]) = c[l];
+    }
+  }
+  for (; j < n; ++j) {
+    const double* w = sums + static_cast<size_t>(j) * kS;
+    const double m = w[0];
+    const Eigen::Vector3d mean(w[1] / m, w[2] / m, w[3] / m);
+    Eigen::Matrix3d second;
+    second << w[4], w[5], w[6], w[5], w[7], w[8], w[6], w[8], w[9];
+    out[j] = second / m - mean * mean.transpose();
+  }
+}
+
 }  // namespace root_kernels
 
 Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& c) {
@@ -253,7 +287,8 @@ struct Buffers {
   std::vector<int> steps;                     // the spiral as raster steps (SpiralSteps) ...
   int steps_width{-1};                        // ... for this width
   std::vector<double> table;                  // summed-area table of EstimateNormals
-  std::vector<Eigen::Matrix3d> covariances;   // EstimateNormals': the windows' covariances ...
+  std::vector<double> window_sums;            // EstimateNormals': the windows' sums ...
+  std::vector<Eigen::Matrix3d> covariances;   // ... their covariances ...
   std::vector<int> covariance_of;             // ... the point each is of ...
   std::vector<Eigen::Vector3d> eigenvectors;  // ... and their normals
 };
@@ -471,11 +506,11 @@ void EstimateNormals(int c, int k, Buffers& s, bool direct_sums = false) {
   Cluster& cluster = s.clusters[c];
   const int n = static_cast<int>(cluster.p.size());
   cluster.normal.assign(n, Eigen::Vector3f(kNaN, kNaN, kNaN));
-  s.covariances.clear();  // each point's window, solved together at the end
+  s.window_sums.clear();  // each point's window, solved together at the end
   s.covariance_of.clear();
   const int h = std::max(1, static_cast<int>(std::lround((std::sqrt(k) - 1) / 2)));
   const double full = (2.0 * h + 1) * (2 * h + 1);
-  constexpr int kChannels = 10;  // 1, x, y, z, xx, xy, xz, yy, yz, zz
+  constexpr int kChannels = kWindowSums;  // 1, x, y, z, xx, xy, xz, yy, yz, zz
   constexpr int kMaxRadius = 6;
   for (size_t v = 0; v < s.grids.size(); ++v) {
     const Grid& grid = s.grids[v];
@@ -558,15 +593,14 @@ void EstimateNormals(int c, int k, Buffers& s, bool direct_sums = false) {
       for (int r = h + 1; r <= std::max(h, kMaxRadius) && sum[0] < full; ++r) {
         window_sums(u, w, r, sum);
       }
-      const double m = sum[0];
-      if (m < 3) continue;
-      const Eigen::Vector3d mean(sum[1] / m, sum[2] / m, sum[3] / m);
-      Eigen::Matrix3d second;
-      second << sum[4], sum[5], sum[6], sum[5], sum[7], sum[8], sum[6], sum[8], sum[9];
-      s.covariances.push_back(second / m - mean * mean.transpose());
+      if (sum[0] < 3) continue;
+      s.window_sums.insert(s.window_sums.end(), sum, sum + kChannels);
       s.covariance_of.push_back(i);
     }
   }
+  s.covariances.resize(s.covariance_of.size());
+  root_kernels::Covariances(s.window_sums.data(), static_cast<int>(s.covariances.size()),
+                            s.covariances.data());
   SmallestEigenvectors(s.covariances, s.eigenvectors);
   for (size_t k = 0; k < s.covariances.size(); ++k) {
     cluster.normal[s.covariance_of[k]] = s.eigenvectors[k].cast<float>();

@@ -150,5 +150,15 @@ Eigen::Vector3d SmallestEigenvector(const Eigen::Matrix3d& covariance);
 void SmallestEigenvectors(const std::vector<Eigen::Matrix3d>& covariances,
                           std::vector<Eigen::Vector3d>& out);
 
+// The sums of a normal's window, in this order: 1, x, y, z, xx, xy, xz, yy, yz, zz.
+constexpr int kWindowSums = 10;
+
+namespace root_kernels {
+// out[i] = second / m - mean mean' for window i's sums (kWindowSums doubles from
+// sums + i kWindowSums; m, the count, positive), with mean = (x, y, z) / m: the Eigen expression's
+// bits, four windows at a time.
+void Covariances(const double* sums, int n, Eigen::Matrix3d* out);
+}  // namespace root_kernels
+
 }  // namespace fast
 }  // namespace cylpose::estimator

@@ -127,6 +127,49 @@ TEST(SmallestEigenvectors, AreSmallestEigenvectorsOneByOne) {
   }
 }
 
+// Four windows at a time, the Eigen expression's bits (EXPECT_EQ, no tolerance): windows of 3
+// to 49 points around centres 0.1 to 3 m away (where the difference of second / m and mean mean'
+// cancels most of their digits), and a count that leaves a partial group of four.
+TEST(Covariances, AreEigensCovariancesWindowByWindow) {
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  std::vector<double> sums;
+  const int n = 1003;
+  for (int w = 0; w < n; ++w) {
+    const Eigen::Vector3d centre = (0.1 + 2.9 * (unit(rng) + 1) / 2) * Eigen::Vector3d::Random();
+    const int count = 3 + w % 47;
+    double sum[fast::kWindowSums] = {};
+    for (int k = 0; k < count; ++k) {
+      const Eigen::Vector3d p = centre + 0.01 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+      const double values[fast::kWindowSums] = {1,
+                                                p.x(),
+                                                p.y(),
+                                                p.z(),
+                                                p.x() * p.x(),
+                                                p.x() * p.y(),
+                                                p.x() * p.z(),
+                                                p.y() * p.y(),
+                                                p.y() * p.z(),
+                                                p.z() * p.z()};
+      for (int ch = 0; ch < fast::kWindowSums; ++ch) sum[ch] += values[ch];
+    }
+    sums.insert(sums.end(), sum, sum + fast::kWindowSums);
+  }
+  std::vector<Eigen::Matrix3d> batched(n);
+  fast::root_kernels::Covariances(sums.data(), n, batched.data());
+  for (int w = 0; w < n; ++w) {
+    const double* s = &sums[static_cast<size_t>(w) * fast::kWindowSums];
+    const double m = s[0];
+    const Eigen::Vector3d mean(s[1] / m, s[2] / m, s[3] / m);
+    Eigen::Matrix3d second;
+    second << s[4], s[5], s[6], s[5], s[7], s[8], s[6], s[8], s[9];
+    const Eigen::Matrix3d expected = second / m - mean * mean.transpose();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(batched[w](r, c), expected(r, c)) << w;
+    }
+  }
+}
+
 // The fast normals' window sums by summed-area table equal the sums taken point by point (the
 // path a cluster sparse in its image box takes), and the normals are the surface's: on a
 // noise-free frame, perpendicular to link 2's axis for most points (the caps' are not).
