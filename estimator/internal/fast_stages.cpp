@@ -397,18 +397,24 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
       if (!InBox(q, lo, hi)) return;
       take(i, paint, q);
     };
-    // Most pixels are dark or grey: eight at a time through the prefilter first, and only those
-    // it passes one by one, in pixel order.
+    // Most pixels are dark or grey: through the prefilter first, a block of kBlock at a time (a
+    // block's points stay in L1 for the second look), and only those it passes one by one, in
+    // pixel order.
     constexpr int kStride = sizeof(pcl::PointXYZRGB) / sizeof(std::uint32_t);
     static_assert(sizeof(pcl::PointXYZRGB) % sizeof(std::uint32_t) == 0);
+    constexpr size_t kBlock = 512;
+    std::uint8_t masks[kBlock / 8];
     size_t i = 0;
-    for (; i + 8 <= n; i += 8) {
-      for (unsigned passing = prefilter.Passing8(&cloud[i].rgba, kStride); passing != 0;
-           passing &= passing - 1) {
-        pixel(i + static_cast<size_t>(__builtin_ctz(passing)));
+    for (; i + 8 <= n; i += kBlock) {
+      const size_t groups = std::min(kBlock, n - i) / 8;
+      prefilter.PassingMasks(&cloud[i].rgba, kStride, groups, masks);
+      for (size_t group = 0; group < groups; ++group) {
+        for (unsigned passing = masks[group]; passing != 0; passing &= passing - 1) {
+          pixel(i + 8 * group + static_cast<size_t>(__builtin_ctz(passing)));
+        }
       }
     }
-    for (; i < n; ++i) pixel(i);
+    for (i = n / 8 * 8; i < n; ++i) pixel(i);
   }
   for (int c = 0; c < 3; ++c) {  // thinned as the reference thins, every stride-th point kept
     Cluster& cluster = s.clusters[c];
@@ -621,46 +627,54 @@ ColourPrefilter::ColourPrefilter(const ColourThresholds& t) : min_saturation_(t.
 #if defined(__x86_64__) && defined(__GNUC__)
 // The eight pixels' test in AVX2: max and min of the three bytes, max >= least_max_, and the
 // spread against min_saturation max - 1e-6 in double, as the table was built (the spread is at
-// most max, so spread < least_spread_[max] exactly when spread < that bound).
-__attribute__((target("avx2"))) unsigned Passing8Avx2(const std::uint32_t* rgba, int stride,
-                                                      int least_max, double min_saturation) {
-  const auto at = [&](int j) { return static_cast<int>(rgba[static_cast<size_t>(j) * stride]); };
-  const __m256i colour = _mm256_setr_epi32(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
-  const __m256i byte = _mm256_set1_epi32(255);
-  const __m256i b = _mm256_and_si256(colour, byte);
-  const __m256i g = _mm256_and_si256(_mm256_srli_epi32(colour, 8), byte);
-  const __m256i r = _mm256_and_si256(_mm256_srli_epi32(colour, 16), byte);
-  const __m256i max = _mm256_max_epi32(r, _mm256_max_epi32(g, b));
-  const __m256i spread = _mm256_sub_epi32(max, _mm256_min_epi32(r, _mm256_min_epi32(g, b)));
-  const unsigned bright = static_cast<unsigned>(_mm256_movemask_ps(
-      _mm256_castsi256_ps(_mm256_cmpgt_epi32(max, _mm256_set1_epi32(least_max - 1)))));
+// most max, so spread < least_spread_[max] exactly when spread < that bound). The colours by
+// scalar loads: AVX2's gather was 3.6 times slower here.
+__attribute__((target("avx2"))) void PassingMasksAvx2(const std::uint32_t* rgba, int stride,
+                                                      size_t groups, int least_max,
+                                                      double min_saturation, std::uint8_t* masks) {
+  const __m256i byte = _mm256_set1_epi32(255), bright_from = _mm256_set1_epi32(least_max - 1);
   const __m256d saturation = _mm256_set1_pd(min_saturation), margin = _mm256_set1_pd(1e-6);
-  unsigned saturated = 0;
-  for (int half = 0; half < 2; ++half) {
-    const __m128i max4 = half ? _mm256_extracti128_si256(max, 1) : _mm256_castsi256_si128(max);
-    const __m128i spread4 =
-        half ? _mm256_extracti128_si256(spread, 1) : _mm256_castsi256_si128(spread);
-    const __m256d bound =
-        _mm256_sub_pd(_mm256_mul_pd(saturation, _mm256_cvtepi32_pd(max4)), margin);
-    saturated |= static_cast<unsigned>(_mm256_movemask_pd(
-                     _mm256_cmp_pd(_mm256_cvtepi32_pd(spread4), bound, _CMP_GE_OQ)))
-                 << (4 * half);
+  for (size_t group = 0; group < groups; ++group, rgba += 8 * static_cast<size_t>(stride)) {
+    const auto at = [&](int j) { return static_cast<int>(rgba[static_cast<size_t>(j) * stride]); };
+    const __m256i colour =
+        _mm256_setr_epi32(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
+    const __m256i b = _mm256_and_si256(colour, byte);
+    const __m256i g = _mm256_and_si256(_mm256_srli_epi32(colour, 8), byte);
+    const __m256i r = _mm256_and_si256(_mm256_srli_epi32(colour, 16), byte);
+    const __m256i max = _mm256_max_epi32(r, _mm256_max_epi32(g, b));
+    const __m256i spread = _mm256_sub_epi32(max, _mm256_min_epi32(r, _mm256_min_epi32(g, b)));
+    const unsigned bright = static_cast<unsigned>(
+        _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(max, bright_from))));
+    unsigned saturated = 0;
+    for (int half = 0; half < 2; ++half) {
+      const __m128i max4 = half ? _mm256_extracti128_si256(max, 1) : _mm256_castsi256_si128(max);
+      const __m128i spread4 =
+          half ? _mm256_extracti128_si256(spread, 1) : _mm256_castsi256_si128(spread);
+      const __m256d bound =
+          _mm256_sub_pd(_mm256_mul_pd(saturation, _mm256_cvtepi32_pd(max4)), margin);
+      saturated |= static_cast<unsigned>(_mm256_movemask_pd(
+                       _mm256_cmp_pd(_mm256_cvtepi32_pd(spread4), bound, _CMP_GE_OQ)))
+                   << (4 * half);
+    }
+    masks[group] = static_cast<std::uint8_t>(bright & saturated);
   }
-  return bright & saturated;
 }
 #endif
 
-unsigned ColourPrefilter::Passing8(const std::uint32_t* rgba, int stride) const {
+void ColourPrefilter::PassingMasks(const std::uint32_t* rgba, int stride, size_t groups,
+                                   std::uint8_t* masks) const {
 #if defined(__x86_64__) && defined(__GNUC__)
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) return Passing8Avx2(rgba, stride, least_max_, min_saturation_);
+  if (avx2) return PassingMasksAvx2(rgba, stride, groups, least_max_, min_saturation_, masks);
 #endif
-  unsigned passing = 0;
-  for (int j = 0; j < 8; ++j) {
-    const std::uint32_t c = rgba[static_cast<size_t>(j) * stride];
-    passing |= static_cast<unsigned>(!Rejects(c >> 16 & 255, c >> 8 & 255, c & 255)) << j;
+  for (size_t group = 0; group < groups; ++group) {
+    unsigned passing = 0;
+    for (int j = 0; j < 8; ++j) {
+      const std::uint32_t c = rgba[(8 * group + j) * static_cast<size_t>(stride)];
+      passing |= static_cast<unsigned>(!Rejects(c >> 16 & 255, c >> 8 & 255, c & 255)) << j;
+    }
+    masks[group] = static_cast<std::uint8_t>(passing);
   }
-  return passing;
 }
 
 struct Stages::Scratch : Buffers {};

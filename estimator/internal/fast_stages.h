@@ -38,10 +38,11 @@ class ColourPrefilter {
     const int max = std::max({r, g, b}), min = std::min({r, g, b});
     return max < least_max_ || max - min < least_spread_[max];
   }
-  // Of eight pixels whose packed colours (PCL's rgba: b in the low byte, then g, r) are
-  // rgba[0], rgba[stride], ..., rgba[7 stride]: bit j set where pixel j is not rejected. On an
-  // AVX2 CPU the eight at once, the spread's bound as the double comparison it stands for.
-  unsigned Passing8(const std::uint32_t* rgba, int stride) const;
+  // Of 8 groups pixels whose packed colours (PCL's rgba: b in the low byte, then g, r) are
+  // rgba[0], rgba[stride], ...: bit j of masks[g] set where pixel 8 g + j is not rejected. On an
+  // AVX2 CPU eight at once, the spread's bound as the double comparison it stands for.
+  void PassingMasks(const std::uint32_t* rgba, int stride, size_t groups,
+                    std::uint8_t* masks) const;
 
  private:
   int least_max_{256};                   // the least max not below min_value 255 - 1e-6

@@ -54,17 +54,24 @@ TEST(ColourPrefilter, RejectsExactlyTheDarkAndUnsaturatedOfEveryColour) {
     // Eight at a time (the AVX2 path on this machine), every colour, packed as PCL packs rgba
     // and strided as in a cloud of PointXYZRGB (eight words a point; the alpha byte set, as
     // PCL sets it, which the test must ignore).
-    std::array<std::uint32_t, 64> packed{};
-    for (int c = 0; c < (1 << 24); c += 8) {
-      unsigned expected = 0;
-      for (int j = 0; j < 8; ++j) {
-        const int colour = c + j;
-        packed[8 * j] = 0xff000000u | static_cast<std::uint32_t>(colour);
-        expected |= static_cast<unsigned>(
-                        !prefilter.Rejects(colour >> 16, (colour >> 8) & 255, colour & 255))
-                    << j;
+    constexpr int kGroups = 64;
+    std::vector<std::uint32_t> packed(8 * 8 * kGroups);
+    std::array<std::uint8_t, kGroups> masks{};
+    for (int c = 0; c < (1 << 24); c += 8 * kGroups) {
+      for (int j = 0; j < 8 * kGroups; ++j) {
+        packed[8 * j] = 0xff000000u | static_cast<std::uint32_t>(c + j);
       }
-      ASSERT_EQ(prefilter.Passing8(packed.data(), 8), expected) << "colours from " << c;
+      prefilter.PassingMasks(packed.data(), 8, kGroups, masks.data());
+      for (int group = 0; group < kGroups; ++group) {
+        unsigned expected = 0;
+        for (int j = 0; j < 8; ++j) {
+          const int colour = c + 8 * group + j;
+          expected |= static_cast<unsigned>(
+                          !prefilter.Rejects(colour >> 16, (colour >> 8) & 255, colour & 255))
+                      << j;
+        }
+        ASSERT_EQ(masks[group], expected) << "colours from " << c + 8 * group;
+      }
     }
   }
 }
