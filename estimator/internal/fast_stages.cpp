@@ -282,8 +282,7 @@ struct Buffers {
   std::array<Cluster, 3> clusters;
   std::vector<Grid> grids;
   std::vector<float> distance;
-  std::vector<int> neighbour;                 // RemoveOutliers': one point's neighbours' slots ...
-  std::vector<float> neighbour_distance;      // ... and their distances from it
+  std::vector<int> neighbour;                 // RemoveOutliers': eight points' neighbours' slots
   std::vector<int> steps;                     // the spiral as raster steps (SpiralSteps) ...
   int steps_width{-1};                        // ... for this width
   std::vector<double> table;                  // summed-area table of EstimateNormals
@@ -423,29 +422,42 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
   }
 }
 
-// out[k * stride] = (p[slots[k]] - p[i]).norm() for k < m, four at a time where SSE is at hand:
-// the same float operations in the same order (Eigen's (x^2 + y^2) + z^2, then an IEEE square
-// root) packed, so the same values. With the branch-free ImageNeighbours the filter took 0.62 ms
-// one square root at a time, 0.53 ms packed (BM_Stage/filter/fast); packed alone gained nothing.
-void NeighbourDistances(const std::vector<Eigen::Vector3f>& p, int i, const int* slots, int m,
-                        int stride, float* out) {
-  int k = 0;
+// total[l] = the sum over m < k of (p[slots[l][m]] - p[centre[l]]).norm(), in m's order, for
+// eight points l side by side (slots[l] of row length `row`): the same float operations in the
+// same order as one point alone (Eigen's (x^2 + y^2) + z^2, an IEEE square root, the sum from
+// +0), four lanes to an SSE register where SSE is at hand. A row's neighbour m of point l is a
+// vector's lane, so no distance is stored and read back.
+void SumsOfDistances(const std::vector<Eigen::Vector3f>& p, const int* centre, const int* slots,
+                     int row, int k, float* total) {
 #if defined(__SSE2__)
-  const __m128 x = _mm_set1_ps(p[i].x()), y = _mm_set1_ps(p[i].y()), z = _mm_set1_ps(p[i].z());
-  for (; k + 4 <= m; k += 4) {
-    const Eigen::Vector3f &a = p[slots[k]], &b = p[slots[k + 1]], &c = p[slots[k + 2]],
-                          &d = p[slots[k + 3]];
-    const __m128 dx = _mm_sub_ps(_mm_setr_ps(a.x(), b.x(), c.x(), d.x()), x);
-    const __m128 dy = _mm_sub_ps(_mm_setr_ps(a.y(), b.y(), c.y(), d.y()), y);
-    const __m128 dz = _mm_sub_ps(_mm_setr_ps(a.z(), b.z(), c.z(), d.z()), z);
-    const __m128 squared =
-        _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
-    alignas(16) float root[4];
-    _mm_store_ps(root, _mm_sqrt_ps(squared));
-    for (int j = 0; j < 4; ++j) out[(k + j) * stride] = root[j];
+  for (int half = 0; half < 2; ++half) {
+    const int* lane = centre + 4 * half;
+    const int* s = slots + static_cast<size_t>(4 * half) * row;
+    const Eigen::Vector3f &a = p[lane[0]], &b = p[lane[1]], &c = p[lane[2]], &d = p[lane[3]];
+    const __m128 x = _mm_setr_ps(a.x(), b.x(), c.x(), d.x());
+    const __m128 y = _mm_setr_ps(a.y(), b.y(), c.y(), d.y());
+    const __m128 z = _mm_setr_ps(a.z(), b.z(), c.z(), d.z());
+    __m128 sum = _mm_setzero_ps();
+    for (int m = 0; m < k; ++m) {
+      const Eigen::Vector3f &e = p[s[m]], &f = p[s[row + m]], &g = p[s[2 * row + m]],
+                            &h = p[s[3 * row + m]];
+      const __m128 dx = _mm_sub_ps(_mm_setr_ps(e.x(), f.x(), g.x(), h.x()), x);
+      const __m128 dy = _mm_sub_ps(_mm_setr_ps(e.y(), f.y(), g.y(), h.y()), y);
+      const __m128 dz = _mm_sub_ps(_mm_setr_ps(e.z(), f.z(), g.z(), h.z()), z);
+      const __m128 squared =
+          _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+      sum = _mm_add_ps(sum, _mm_sqrt_ps(squared));
+    }
+    _mm_storeu_ps(total + 4 * half, sum);
+  }
+#else
+  for (int l = 0; l < 8; ++l) {
+    total[l] = 0;
+    for (int m = 0; m < k; ++m) {
+      total[l] += (p[slots[static_cast<size_t>(l) * row + m]] - p[centre[l]]).norm();
+    }
   }
 #endif
-  for (; k < m; ++k) out[k * stride] = (p[slots[k]] - p[i]).norm();
 }
 
 // StatisticalOutlierRemoval's rule (mean distance to k neighbours beyond the cluster's mean +
@@ -453,37 +465,35 @@ void NeighbourDistances(const std::vector<Eigen::Vector3f>& p, int i, const int*
 // neighbour at all is an outlier.
 //
 // A point's distances are summed in float one after another, in spiral order: a chain of k
-// dependent additions, which bounded the pass. So kBatch points are taken at once, their
-// distances in the columns of a k x kBatch table (a point's missing neighbours +0, which leaves
-// a sum of distances as it is) and summed row by row: each column the same additions in the
-// same order as one point alone, the columns side by side in vector registers.
+// dependent additions, which bounded the pass. So kBatch points are taken at once, side by side
+// in vector registers, each lane the same additions in the same order as one point alone. A
+// point's missing neighbours are the point itself, whose distance +0 leaves its sum as it is.
 void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
   constexpr int kBatch = 8;
   Cluster& cluster = s.clusters[c];
   const int n = static_cast<int>(cluster.p.size());
-  if (n <= o.outlier_k) return;  // too few points to estimate the distribution: keep them
-  const int k = o.outlier_k;
+  if (n <= o.outlier_k) return;            // too few points to estimate the distribution: keep them
+  const int k = o.outlier_k, row = k + 7;  // ImageNeighbours may write seven past k
   s.distance.resize(n);
-  s.neighbour.resize(k + 7);  // ImageNeighbours may write seven past k
-  s.neighbour_distance.resize(static_cast<size_t>(k) * kBatch);
-  float* table = s.neighbour_distance.data();
+  s.neighbour.resize(static_cast<size_t>(row) * kBatch);
   double sum = 0, sum_sq = 0;
   int finite = 0;
   for (int first = 0; first < n; first += kBatch) {
     const int batch = std::min(kBatch, n - first);
-    std::fill(table, table + static_cast<size_t>(k) * kBatch, 0.0f);
-    int found[kBatch] = {};
-    for (int l = 0; l < batch; ++l) {
-      const int i = first + l;
-      const int W = s.grids[cluster.view[i]].width;
-      if (W != s.steps_width) SpiralSteps(s.steps_width = W, s.steps);
-      found[l] = ImageNeighbours(cluster, s.grids, c, i, k, s.steps, s.neighbour.data());
-      NeighbourDistances(cluster.p, i, s.neighbour.data(), found[l], kBatch, table + l);
+    int found[kBatch] = {}, centre[kBatch];
+    for (int l = 0; l < kBatch; ++l) {
+      // Lanes past the cluster's end: its first point with itself as every neighbour, unused.
+      const int i = centre[l] = l < batch ? first + l : first;
+      int* slots = s.neighbour.data() + static_cast<size_t>(l) * row;
+      if (l < batch) {
+        const int W = s.grids[cluster.view[i]].width;
+        if (W != s.steps_width) SpiralSteps(s.steps_width = W, s.steps);
+        found[l] = ImageNeighbours(cluster, s.grids, c, i, k, s.steps, slots);
+      }
+      std::fill(slots + found[l], slots + k, i);
     }
-    float total[kBatch] = {};
-    for (int m = 0; m < k; ++m) {
-      for (int l = 0; l < kBatch; ++l) total[l] += table[m * kBatch + l];
-    }
+    float total[kBatch];
+    SumsOfDistances(cluster.p, centre, s.neighbour.data(), row, k, total);
     for (int l = 0; l < batch; ++l) {
       float& distance = s.distance[first + l];
       distance = found[l] > 0 ? total[l] / found[l] : std::numeric_limits<float>::infinity();
