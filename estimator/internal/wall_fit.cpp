@@ -290,6 +290,28 @@ Cone RefineOnBaseline(const Cone& start, const std::vector<Eigen::Vector3f>& poi
   return out;
 }
 
+namespace {
+
+// The indices of the residuals below limit into kept, and with `values` the residuals too, in
+// order: without a branch per point (a trimmed wall's points about the limit made it a coin
+// toss), every point written and the count moved on by the comparison.
+void Below(const std::vector<double>& residual, double limit, std::vector<int>& kept,
+           std::vector<double>* values = nullptr) {
+  const size_t n = residual.size();
+  kept.resize(n);
+  if (values) values->resize(n);
+  size_t count = 0;
+  for (size_t i = 0; i < n; ++i) {
+    kept[count] = static_cast<int>(i);
+    if (values) (*values)[count] = residual[i];
+    count += residual[i] < limit;
+  }
+  kept.resize(count);
+  if (values) values->resize(count);
+}
+
+}  // namespace
+
 CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const CylinderFit& start,
                       const WallFitOptions& options) {
   if (!start.valid || static_cast<int>(points.size()) < options.min_points) return start;
@@ -302,18 +324,12 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
   // Round 0's scale from the RANSAC inliers' slack: those within 5 cm, as PCL's tutorial keeps.
   double limit = 0.05;
   for (int round = 0; round < options.rounds; ++round) {
-    magnitude.clear();
     AbsResiduals(m, points, residual);
-    for (size_t i = 0; i < points.size(); ++i) {
-      if (residual[i] < limit) magnitude.push_back(residual[i]);
-    }
+    Below(residual, limit, kept, &magnitude);
     if (static_cast<int>(magnitude.size()) < options.min_points) return start;
     const double sigma = 1.4826 * KthSmallest(magnitude, magnitude.size() / 2, limit, &scratch);
     limit = std::max(options.trim_sigmas * sigma, options.min_trim_m);
-    kept.clear();
-    for (int i = 0; i < static_cast<int>(points.size()); ++i) {
-      if (residual[i] < limit) kept.push_back(i);
-    }
+    Below(residual, limit, kept);
     if (static_cast<int>(kept.size()) < options.min_points) return start;
     const Cone next = Refine(m, points, kept, options.cone);
     if (!(next.point.allFinite() && next.axis.allFinite() && std::isfinite(next.radius) &&
@@ -322,11 +338,8 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
     }
     m = next;
   }
-  kept.clear();
   AbsResiduals(m, points, residual);
-  for (int i = 0; i < static_cast<int>(points.size()); ++i) {
-    if (residual[i] < limit) kept.push_back(i);
-  }
+  Below(residual, limit, kept);
   if (static_cast<int>(kept.size()) < options.min_points) return start;
   if (options.cone) {
     // The slope is one parameter more: kept only where it explains the wall better than a
