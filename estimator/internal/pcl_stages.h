@@ -73,10 +73,13 @@ int AdaptiveNeighbourCount(const Points& points, double radius_m, double patch_f
                            int k_max) {
   if (points.size() < 3) return k_min;
   const Eigen::Vector3d c = Centroid(points);
+  // The lower triangle alone, which is all the solver reads (d d' is symmetric).
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   for (const auto& p : points) {
     const Eigen::Vector3d d = Position(p) - c;
-    scatter += d * d.transpose();
+    for (int r = 0; r < 3; ++r) {
+      for (int q = 0; q <= r; ++q) scatter(r, q) += d[r] * d[q];
+    }
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
   const Eigen::Vector3d principal = eig.eigenvectors().col(2);
