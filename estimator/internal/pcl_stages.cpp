@@ -46,7 +46,10 @@ Paint ClassifyColour(std::uint8_t r8, std::uint8_t g8, std::uint8_t b8, const Co
   double hue;
   const double delta = max - min;
   if (max == r) {
-    hue = 60.0 * std::fmod((g - b) / delta, 6.0);
+    // The HSV formula's fmod((g - b) / delta, 6) is the quotient itself: g and b lie in [min,
+    // max], so |g - b| <= delta and the quotient is within [-1, 1] (or NaN where delta is 0),
+    // where fmod by 6 returns its argument. Without the library call.
+    hue = 60.0 * ((g - b) / delta);
   } else if (max == g) {
     hue = 60.0 * ((b - r) / delta + 2.0);
   } else {

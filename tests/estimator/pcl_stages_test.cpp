@@ -20,6 +20,44 @@ namespace {
 using testing::HalfCylinder;
 using testing::Point;
 
+// ClassifyColour is the HSV windows' rule as written with the formula's fmod, on every one of
+// the 2^24 colours (exhaustive, so no tolerance), for the default thresholds and for windows and
+// a saturation of 0 that take the colours whose max - min is 0 (a hue of NaN).
+TEST(ClassifyColour, IsTheHsvRuleOnEveryColour) {
+  const auto rule = [](std::uint8_t r8, std::uint8_t g8, std::uint8_t b8,
+                       const ColourThresholds& t) {
+    const double r = r8 / 255.0, g = g8 / 255.0, b = b8 / 255.0;
+    const double max = std::max({r, g, b}), min = std::min({r, g, b}), delta = max - min;
+    if (max < t.min_value || max <= 0 || delta / max < t.min_saturation) return Paint::kNone;
+    const double hue = max == r   ? 60.0 * std::fmod((g - b) / delta, 6.0)
+                       : max == g ? 60.0 * ((b - r) / delta + 2.0)
+                                  : 60.0 * ((r - g) / delta + 4.0);
+    const auto in = [&](const double(&w)[2]) {
+      return (hue >= w[0] && hue <= w[1]) || (hue - 360 >= w[0] && hue - 360 <= w[1]) ||
+             (hue + 360 >= w[0] && hue + 360 <= w[1]);
+    };
+    return in(t.blue_hue_deg)    ? Paint::kBlue
+           : in(t.red_hue_deg)   ? Paint::kRed
+           : in(t.green_hue_deg) ? Paint::kGreen
+                                 : Paint::kNone;
+  };
+  ColourThresholds wide;
+  wide.min_saturation = 0;
+  wide.min_value = 0;
+  wide.red_hue_deg[0] = -60;
+  wide.red_hue_deg[1] = 60.5;
+  for (const ColourThresholds& t : {ColourThresholds{}, wide}) {
+    long red = 0;
+    for (int c = 0; c < (1 << 24); ++c) {
+      const std::uint8_t r = c >> 16, g = (c >> 8) & 255, b = c & 255;
+      const Paint paint = ClassifyColour(r, g, b, t);
+      ASSERT_EQ(paint, rule(r, g, b, t)) << int(r) << " " << int(g) << " " << int(b);
+      red += paint == Paint::kRed;
+    }
+    EXPECT_GT(red, 1 << 18);  // not an empty test: the red window takes a share of the colours
+  }
+}
+
 TEST(FitCylinder, RecoversTheAxisOfAHalfVisibleNoisyCylinder) {
   std::mt19937_64 rng(42);
   const Eigen::Vector3d axis(-0.6, 0.3, 0.74);
