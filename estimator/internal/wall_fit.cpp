@@ -184,7 +184,7 @@ Cone RefineTemplate(Cone m, const std::vector<Eigen::Vector3f>& points,
   constexpr int kN = kCone ? 6 : 5;
   using Vec = Eigen::Matrix<double, kN, 1>;
   if (kept.empty()) return m;
-  Gathered gathered;
+  thread_local Gathered gathered;  // kept between calls: no allocation and zeroing per refinement
   const size_t padded = (kept.size() + kLanes - 1) / kLanes * kLanes;
   for (std::vector<double>* values : {&gathered.x, &gathered.y, &gathered.z, &gathered.weight}) {
     values->resize(padded);
@@ -319,8 +319,9 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
   m.point = start.point_B;
   m.axis = start.axis_B.normalized();
   m.radius = start.radius_m;
-  std::vector<int> kept;
-  std::vector<double> magnitude, residual(points.size()), scratch;
+  // Kept between calls: no allocation and zeroing per fit.
+  thread_local std::vector<int> kept;
+  thread_local std::vector<double> magnitude, residual, scratch, cylinder_residual;
   // Round 0's scale from the RANSAC inliers' slack: those within 5 cm, as PCL's tutorial keeps.
   double limit = 0.05;
   for (int round = 0; round < options.rounds; ++round) {
@@ -349,7 +350,6 @@ CylinderFit FitToWall(const std::vector<Eigen::Vector3f>& points, const Cylinder
     Cone cylinder = m;
     cylinder.slope = 0;
     cylinder = Refine(cylinder, points, kept, false);
-    std::vector<double> cylinder_residual;
     AbsResiduals(cylinder, points, cylinder_residual);
     double rss_cone = 0, rss_cylinder = 0;
     for (int i : kept) {
