@@ -56,6 +56,55 @@ inline void Load(const std::vector<double>& values, size_t i, Lanes& out) {
 
 inline double Sum(const Lanes& x) { return (x[0] + x[1]) + (x[2] + x[3]); }
 
+// One block of four points' terms added to H's upper triangle, g and the cost. kUnit: every
+// lane has weight 1 and a direction from the axis (wj = 1, every block but the padded last in
+// practice), where the products by wj and by J[4] = -1 are exact without being made: x 1 = x,
+// x (-1) = -x, and a + (-x) is a - x. So both forms give the same bits, the unit one with 13
+// fewer products a block.
+template <bool kCone, bool kUnit>
+[[gnu::always_inline]] inline void Accumulate(const Lanes& w, const Lanes& wj, const Lanes& f,
+                                              const Lanes& t, const Lanes& eu, const Lanes& ev,
+                                              const Lanes& qu, const Lanes& qv, double slope,
+                                              Lanes* H, Lanes* g, Lanes& cost) {
+  constexpr int kN = kCone ? 6 : 5;
+  Lanes J[kN];
+  if constexpr (kUnit) {
+    cost += f * f;
+    J[0] = -eu;
+    J[1] = -ev;
+    J[2] = -t * eu - slope * qu;
+    J[3] = -t * ev - slope * qv;
+    if constexpr (kCone) J[5] = -t;
+  } else {
+    cost += w * (f * f);
+    J[0] = -eu * wj;
+    J[1] = -ev * wj;
+    J[2] = (-t * eu - slope * qu) * wj;
+    J[3] = (-t * ev - slope * qv) * wj;
+    J[4] = -wj;
+    if constexpr (kCone) J[5] = -t * wj;
+  }
+  int k = 0;
+  for (int r = 0; r < kN; ++r) {
+    if (kUnit && r == 4) {
+      g[r] -= f;
+    } else {
+      g[r] += J[r] * f;
+    }
+    for (int c = r; c < kN; ++c, ++k) {
+      if (kUnit && r == 4 && c == 4) {
+        H[k] += 1.0;
+      } else if (kUnit && c == 4) {
+        H[k] -= J[r];
+      } else if (kUnit && r == 4) {
+        H[k] -= J[c];
+      } else {
+        H[k] += J[r] * J[c];
+      }
+    }
+  }
+}
+
 // H's upper triangle and g, row by row, and the cost, at m; u, v span the axis's normal plane.
 template <bool kCone>
 [[gnu::always_inline]] inline void Pass(const Cone& m, const Eigen::Vector3d& u,
@@ -81,24 +130,18 @@ template <bool kCone>
     const Lanes &t = radial.t, &rx = radial.x, &ry = radial.y, &rz = radial.z;
     const Lanes& distance = radial.distance;
     const Lanes f = distance - (radius + slope * t);
-    cost += w * (f * f);
     // A point on the axis has no direction from it: it counts in the cost only.
     const Lanes wj = distance > tiny ? w : zero;
     const Lanes safe = distance > tiny ? distance : one;
     const Lanes ex = rx / safe, ey = ry / safe, ez = rz / safe;
     const Lanes eu = ex * ux + ey * uy + ez * uz, ev = ex * vx + ey * vy + ez * vz;
     // Turning the axis by a u changes t by a (q . u) and |radial| by -a t (e . u).
-    Lanes J[kN];
-    J[0] = -eu * wj;
-    J[1] = -ev * wj;
-    J[2] = (-t * eu - slope * (qx * ux + qy * uy + qz * uz)) * wj;
-    J[3] = (-t * ev - slope * (qx * vx + qy * vy + qz * vz)) * wj;
-    J[4] = -wj;
-    if constexpr (kCone) J[5] = -t * wj;
-    int k = 0;
-    for (int r = 0; r < kN; ++r) {
-      g[r] += J[r] * f;
-      for (int c = r; c < kN; ++c) H[k++] += J[r] * J[c];
+    const Lanes qu = qx * ux + qy * uy + qz * uz, qv = qx * vx + qy * vy + qz * vz;
+    const auto unit = (wj == one);
+    if (unit[0] & unit[1] & unit[2] & unit[3]) {
+      Accumulate<kCone, true>(w, wj, f, t, eu, ev, qu, qv, slope, H, g, cost);
+    } else {
+      Accumulate<kCone, false>(w, wj, f, t, eu, ev, qu, qv, slope, H, g, cost);
     }
   }
   for (int k = 0; k < kN * (kN + 1) / 2; ++k) H_upper[k] = Sum(H[k]);
