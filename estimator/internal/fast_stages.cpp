@@ -128,26 +128,47 @@ namespace root_kernels {
 // the FPU idle most of the time. Each lane takes SmallestRoot's steps and stops where it stops
 // (a lane that has stopped keeps its x while the others go on), so the roots are its roots, bit
 // for bit; no FMA contraction in either clone.
+//
+// Two groups of four side by side (kGroups): an iteration is a chain of a division's latency, so
+// one group left the divider idle between its steps. A group that has stopped keeps its x.
 CYLPOSE_AVX2_CLONES void SmallestRoots(const Characteristic* c, int n, double* roots) {
   using Lanes = double __attribute__((vector_size(32)));
   using Mask = long long __attribute__((vector_size(32)));
+  constexpr int kGroups = 2;
   const Lanes zero = {0, 0, 0, 0}, one = {1, 1, 1, 1};
-  for (int j = 0; j < n; j += 4) {
-    const Lanes a = {c[j].a, c[j + 1].a, c[j + 2].a, c[j + 3].a};
-    const Lanes b = {c[j].b, c[j + 1].b, c[j + 2].b, c[j + 3].b};
-    const Lanes d = {c[j].d, c[j + 1].d, c[j + 2].d, c[j + 3].d};
-    const Lanes tolerance = 1e-12 * a;
-    Lanes x = zero;
-    Mask active = {-1, -1, -1, -1};
-    for (int i = 0; i < 50 && (active[0] | active[1] | active[2] | active[3]); ++i) {
-      const Lanes p = ((x - a) * x + b) * x - d, slope = (3 * x - 2 * a) * x + b;
-      const Mask ok = active & (slope > zero);
-      const Lanes step = p / (ok ? slope : one);
-      x = ok ? x - step : x;
-      const Lanes magnitude = step < zero ? -step : step;
-      active = ok & ~(magnitude <= tolerance);
+  for (int j0 = 0; j0 < n; j0 += 4 * kGroups) {
+    const int groups = std::min(kGroups, (n - j0) / 4);
+    Lanes a[kGroups] = {}, b[kGroups] = {}, d[kGroups] = {}, tolerance[kGroups] = {};
+    Lanes x[kGroups] = {};
+    Mask active[kGroups] = {};
+    for (int q = 0; q < groups; ++q) {
+      const int j = j0 + 4 * q;
+      a[q] = Lanes{c[j].a, c[j + 1].a, c[j + 2].a, c[j + 3].a};
+      b[q] = Lanes{c[j].b, c[j + 1].b, c[j + 2].b, c[j + 3].b};
+      d[q] = Lanes{c[j].d, c[j + 1].d, c[j + 2].d, c[j + 3].d};
+      tolerance[q] = 1e-12 * a[q];
+      active[q] = Mask{-1, -1, -1, -1};
     }
-    for (int k = 0; k < 4; ++k) roots[j + k] = x[k];
+    const auto any = [&] {
+      long long bits = 0;
+      for (int q = 0; q < kGroups; ++q)
+        bits |= active[q][0] | active[q][1] | active[q][2] | active[q][3];
+      return bits != 0;
+    };
+    for (int i = 0; i < 50 && any(); ++i) {
+      for (int q = 0; q < kGroups; ++q) {
+        const Lanes p = ((x[q] - a[q]) * x[q] + b[q]) * x[q] - d[q];
+        const Lanes slope = (3 * x[q] - 2 * a[q]) * x[q] + b[q];
+        const Mask ok = active[q] & (slope > zero);
+        const Lanes step = p / (ok ? slope : one);
+        x[q] = ok ? x[q] - step : x[q];
+        const Lanes magnitude = step < zero ? -step : step;
+        active[q] = ok & ~(magnitude <= tolerance[q]);
+      }
+    }
+    for (int q = 0; q < groups; ++q) {
+      for (int k = 0; k < 4; ++k) roots[j0 + 4 * q + k] = x[q][k];
+    }
   }
 }
 
