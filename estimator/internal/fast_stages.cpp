@@ -560,18 +560,7 @@ void EstimateNormals(int c, int k, Buffers& s, bool direct_sums = false) {
     }
     if (u1 < 0) continue;
     auto add_point = [&](int pixel, double* sum) {
-      const Eigen::Vector3d p = cluster.p[grid.slot[pixel]].cast<double>();
-      const double values[kChannels] = {1,
-                                        p.x(),
-                                        p.y(),
-                                        p.z(),
-                                        p.x() * p.x(),
-                                        p.x() * p.y(),
-                                        p.x() * p.z(),
-                                        p.y() * p.y(),
-                                        p.y() * p.z(),
-                                        p.z() * p.z()};
-      for (int ch = 0; ch < kChannels; ++ch) sum[ch] += values[ch];
+      AddToWindowSums(cluster.p[grid.slot[pixel]].cast<double>(), sum);
     };
     // Table row r, column q holds the sums over pixels [u0, u0 + q) x [v0, v0 + r): doubles, as
     // the sums of squares grow with the box and the covariance is their small difference. A box

@@ -154,6 +154,21 @@ void SmallestEigenvectors(const std::vector<Eigen::Matrix3d>& covariances,
 // The sums of a normal's window, in this order: 1, x, y, z, xx, xy, xz, yy, yz, zz.
 constexpr int kWindowSums = 10;
 
+// p's terms added to a window's sums.
+inline void AddToWindowSums(const Eigen::Vector3d& p, double* sum) {
+  const double values[kWindowSums] = {1,
+                                      p.x(),
+                                      p.y(),
+                                      p.z(),
+                                      p.x() * p.x(),
+                                      p.x() * p.y(),
+                                      p.x() * p.z(),
+                                      p.y() * p.y(),
+                                      p.y() * p.z(),
+                                      p.z() * p.z()};
+  for (int ch = 0; ch < kWindowSums; ++ch) sum[ch] += values[ch];
+}
+
 namespace root_kernels {
 // out[i] = second / m - mean mean' for window i's sums (kWindowSums doubles from
 // sums + i kWindowSums; m, the count, positive), with mean = (x, y, z) / m: the Eigen expression's

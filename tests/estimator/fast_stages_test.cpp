@@ -148,17 +148,7 @@ TEST(Covariances, AreEigensCovariancesWindowByWindow) {
     double sum[fast::kWindowSums] = {};
     for (int k = 0; k < count; ++k) {
       const Eigen::Vector3d p = centre + 0.01 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
-      const double values[fast::kWindowSums] = {1,
-                                                p.x(),
-                                                p.y(),
-                                                p.z(),
-                                                p.x() * p.x(),
-                                                p.x() * p.y(),
-                                                p.x() * p.z(),
-                                                p.y() * p.y(),
-                                                p.y() * p.z(),
-                                                p.z() * p.z()};
-      for (int ch = 0; ch < fast::kWindowSums; ++ch) sum[ch] += values[ch];
+      fast::AddToWindowSums(p, sum);
     }
     sums.insert(sums.end(), sum, sum + fast::kWindowSums);
   }
