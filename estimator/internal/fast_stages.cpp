@@ -16,6 +16,7 @@
 
 #include "core/avx2_clones.h"
 #include "estimator/internal/pcl_stages.h"
+#include "estimator/internal/radial_lanes.h"
 #include "estimator/internal/wall_fit.h"
 
 namespace cylpose::estimator::fast {
@@ -123,6 +124,8 @@ Eigen::Vector3d NullVector(const Eigen::Matrix3d& c, double x, double a) {
 
 namespace root_kernels {
 
+using lanes::Lanes;
+
 // SmallestRoot of n characteristic polynomials (n a multiple of 4), four at a time: Newton's
 // iterations are a chain of dependent multiplications and a division, so one polynomial leaves
 // the FPU idle most of the time. Each lane takes SmallestRoot's steps and stops where it stops
@@ -132,7 +135,6 @@ namespace root_kernels {
 // Two groups of four side by side (kGroups): an iteration is a chain of a division's latency, so
 // one group left the divider idle between its steps. A group that has stopped keeps its x.
 CYLPOSE_AVX2_CLONES void SmallestRoots(const Characteristic* c, int n, double* roots) {
-  using Lanes = double __attribute__((vector_size(32)));
   using Mask = long long __attribute__((vector_size(32)));
   constexpr int kGroups = 2;
   const Lanes zero = {0, 0, 0, 0}, one = {1, 1, 1, 1};
@@ -180,7 +182,6 @@ CYLPOSE_AVX2_CLONES void SmallestRoots(const Characteristic* c, int n, double* r
 CYLPOSE_AVX2_CLONES void NullVectors(const Eigen::Matrix3d* c, const double* roots,
                                      const Characteristic* p, int n, Eigen::Vector3d* out,
                                      unsigned char* settle) {
-  using Lanes = double __attribute__((vector_size(32)));
   for (int j = 0; j < n; j += 4) {
     Lanes m[3][3] = {};
     for (int r = 0; r < 3; ++r) {
@@ -222,7 +223,6 @@ CYLPOSE_AVX2_CLONES void NullVectors(const Eigen::Matrix3d* c, const double* roo
 // window's nine quotients one at a time, a division's latency each and a store the next load
 // could not forward from.
 CYLPOSE_AVX2_CLONES void Covariances(const double* sums, int n, Eigen::Matrix3d* out) {
-  using Lanes = double __attribute__((vector_size(32)));
   constexpr int kS = kWindowSums;
   // (row, column) of the covariance and the sum of products it takes.
   constexpr int kEntries[6][3] = {{0, 0, 4}, {0, 1, 5}, {0, 2, 6}, {1, 1, 7}, {1, 2, 8}, {2, 2, 9}};

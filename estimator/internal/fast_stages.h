@@ -38,7 +38,7 @@ class ColourPrefilter {
     const int max = std::max({r, g, b}), min = std::min({r, g, b});
     return max < least_max_ || max - min < least_spread_[max];
   }
-  // Of 8 groups pixels whose packed colours (PCL's rgba: b in the low byte, then g, r) are
+  // Of 8 x groups pixels whose packed colours (PCL's rgba: b in the low byte, then g, r) are
   // rgba[0], rgba[stride], ...: bit j of masks[g] set where pixel 8 g + j is not rejected. On an
   // AVX2 CPU eight at once, the spread's bound as the double comparison it stands for.
   void PassingMasks(const std::uint32_t* rgba, int stride, size_t groups,

@@ -6,6 +6,7 @@
 
 #include "core/avx2_clones.h"
 #include "estimator/internal/model_fit_geometry.h"
+#include "estimator/internal/radial_lanes.h"
 #include "robots/distance_field.h"
 
 namespace cylpose::estimator::model_fit {
@@ -15,7 +16,7 @@ namespace {
 
 // The helpers below return four-lane vectors by value, which GCC warns would pass differently
 // with AVX than without (-Wpsabi, off for this file): they are in this file alone, inlined.
-using Lanes = double __attribute__((vector_size(32)));  // four points' values, one per lane
+using lanes::Lanes;
 constexpr size_t kLanes = Blocks::kLanes;
 
 // By reference, not by value: a 32-byte vector in a register is an AVX calling convention.

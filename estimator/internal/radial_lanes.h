@@ -1,10 +1,11 @@
 #pragma once
-// Four points' radial offsets from an axis at once, for the lane kernels of the wall fit and of
-// RANSAC's inlier test (wall_fit.cpp, cylinder_ransac.cpp): the operations of Cone::Residual and
-// IsInlier in Eigen's order (the dot product (x a_x + y a_y) + z a_z, the squared norm
-// (x^2 + y^2) + z^2, a correctly rounded root), so each lane has the bits one point alone gets.
-// The including file is built without errno (estimator/CMakeLists.txt), so the four roots are
-// one vector instruction. Internal to estimator/.
+// The estimator's four-lane vector type (Lanes: the wall fit's, RANSAC's, the normals' roots and
+// covariances', model_fit's blocks'), and four points' radial offsets from an axis at once, for
+// the wall fit and RANSAC's inlier test (wall_fit.cpp, cylinder_ransac.cpp): the operations of
+// Cone::Residual and IsInlier in Eigen's order (the dot product (x a_x + y a_y) + z a_z, the
+// squared norm (x^2 + y^2) + z^2, a correctly rounded root), so each lane has the bits one point
+// alone gets. The including file is built without errno (estimator/CMakeLists.txt), so the four
+// roots are one vector instruction. Internal to estimator/.
 
 #include <cmath>
 
