@@ -35,6 +35,11 @@ void BM_RenderView(benchmark::State& state) {
   int frame = 0;
   RenderedView view;  // reused across iterations
   ViewWorkspace workspace;
+  // A first view outside the timing: it allocates the buffers (thousands of page faults) that
+  // every later view reuses, as a dataset's or an evaluation's views do.
+  scene.SetPosture(PaperPosture(frame));
+  RenderView(scene, rig.cameras[0].sensor, rig.cameras[0].X_BC, 1, frame, 0,
+             static_cast<int>(state.range(0)), &workspace, &view);
   for (auto _ : state) {
     scene.SetPosture(PaperPosture(frame));
     RenderView(scene, rig.cameras[0].sensor, rig.cameras[0].X_BC, 1, frame++, 0,
@@ -102,6 +107,10 @@ void BM_RenderFrame(benchmark::State& state, bool with_operator, bool detailed, 
       with_operator ? HumanOperator(X_BF) : std::vector<Occluder>{};
   int frame = 0;
   RenderedFrame f;  // reused, as a streaming evaluation reuses it
+  // A first frame outside the timing: it allocates the clouds and the workspaces' buffers (with
+  // the lab's colour and multipath about 15,000 page faults, some 30 ms on this VM, 0.3-0.7 ms
+  // a frame over a one-second run) that a dataset's or an evaluation's later frames reuse.
+  sim.Render(frame, PaperPosture(frame), occluders, &f);
   for (auto _ : state) {
     sim.Render(frame, PaperPosture(frame), occluders, &f);
     ++frame;
