@@ -1,9 +1,9 @@
 #include "simulator/internal/multipath.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "core/avx2_clones.h"
 
@@ -18,12 +18,16 @@ constexpr float kPiF = 3.14159265f;
 // pixels' order as eight scalars would be: the same bits, one addition a pixel.
 using Sums = float __attribute__((vector_size(32)));
 using SumsMask = std::int32_t __attribute__((vector_size(32)));
+// For a std::vector of them: a vector type as a template argument loses its alignment.
+struct alignas(32) BlockSums {
+  Sums s;
+};
 
 // Row `row`'s pixels [u0, u1) into the floor's sums and the quadrant's: each hit's terms go to
 // one of the two, the other adding +0 (which leaves any sum but -0 as it is, and no sum of these
 // is -0: they start at +0, and x + -x is +0).
-CYLPOSE_AVX2_CLONES void AddRow(const MultipathView& v, int row, int u0, int u1, Sums* floor,
-                                Sums* quadrant) {
+[[gnu::always_inline]] inline void AddSegment(const MultipathView& v, int row, int u0, int u1,
+                                              Sums* floor, Sums* quadrant) {
   const MultipathPixels& px = *v.pixels;
   const int base = row * v.W, floor_object = v.floor_object;
   const int* object = px.object.data() + base;
@@ -48,6 +52,22 @@ CYLPOSE_AVX2_CLONES void AddRow(const MultipathView& v, int row, int u0, int u1,
   *quadrant = q;
 }
 
+constexpr int kFloorBlock = 2 * kMultipathBlock;  // the floor is smooth: blocks twice the size
+
+// A whole row, block by block, into each floor block's sums and its quadrants' (four a block,
+// row-major; `half` picks the upper or the lower two). A block's pixels still reach its sums in
+// its own rows' and columns' order, so the sums are those of a block-at-a-time walk, while the
+// nine arrays are read in their memory order.
+CYLPOSE_AVX2_CLONES void AddRow(const MultipathView& v, int row, int half, BlockSums* floor,
+                                BlockSums* quadrants) {
+  for (int a0 = 0, k = 0; a0 < v.W; a0 += kFloorBlock, ++k) {
+    BlockSums* q = quadrants + 4 * k + 2 * half;
+    AddSegment(v, row, a0, std::min(v.W, a0 + kMultipathBlock), &floor[k].s, &q[0].s);
+    AddSegment(v, row, a0 + kMultipathBlock, std::min(v.W, a0 + kFloorBlock), &floor[k].s,
+               &q[1].s);
+  }
+}
+
 }  // namespace
 
 void MultipathSources::Build(const MultipathView& v) {
@@ -66,18 +86,17 @@ void MultipathSources::Build(const MultipathView& v) {
     const float half = 0.5f * block * inv_f * r;
     soft2.push_back(half * half);
   };
-  constexpr int kFloor = 2 * kMultipathBlock;  // the floor is smooth: blocks twice the size
-  for (int b0 = 0; b0 < v.H; b0 += kFloor) {
-    for (int a0 = 0; a0 < v.W; a0 += kFloor) {
-      Sums floor = {};
-      std::array<Sums, 4> object{};  // the quadrants, row-major
-      for (int row = b0; row < std::min(v.H, b0 + kFloor); ++row) {
-        Sums* half = &object[2 * (row - b0 >= kMultipathBlock)];
-        AddRow(v, row, a0, std::min(v.W, a0 + kMultipathBlock), &floor, half);
-        AddRow(v, row, a0 + kMultipathBlock, std::min(v.W, a0 + kFloor), &floor, half + 1);
-      }
-      emit(floor, kFloor);
-      for (const Sums& c : object) emit(c, kMultipathBlock);
+  const int blocks = (v.W + kFloorBlock - 1) / kFloorBlock;  // a row of floor blocks
+  std::vector<BlockSums> floor(blocks), quadrants(4 * blocks);
+  for (int b0 = 0; b0 < v.H; b0 += kFloorBlock) {
+    std::fill(floor.begin(), floor.end(), BlockSums{});
+    std::fill(quadrants.begin(), quadrants.end(), BlockSums{});
+    for (int row = b0; row < std::min(v.H, b0 + kFloorBlock); ++row) {
+      AddRow(v, row, row - b0 >= kMultipathBlock, floor.data(), quadrants.data());
+    }
+    for (int k = 0; k < blocks; ++k) {
+      emit(floor[k].s, kFloorBlock);
+      for (int j = 0; j < 4; ++j) emit(quadrants[4 * k + j].s, kMultipathBlock);
     }
   }
   while (qx.size() % kMultipathLanes != 0) {  // sources that emit nothing
