@@ -38,12 +38,15 @@ enum Draw : std::uint32_t {
 };
 
 // Pixels [i0, i1) of the view as sky: no label, black, no return. Every pixel of every buffer is
-// written by this or by the passes, so reused buffers need no clearing.
-void FillSky(const ViewTarget& t, int i0, int i1) {
+// written by this or by the passes, so reused buffers need no clearing. With the colour camera's
+// registration the cloud's colours are all its pass's (TakeReadyRows): not written here.
+void FillSky(const ViewSetup& s, const ViewTarget& t, int i0, int i1) {
   std::fill(t.out.label.begin() + i0, t.out.label.begin() + i1, kLabelNothing);
   std::fill(t.out.rgb.begin() + 3 * i0, t.out.rgb.begin() + 3 * i1, 0);
   std::fill(t.depth_m.begin() + i0, t.depth_m.begin() + i1, 0.0f);
-  for (int i = i0; i < i1; ++i) t.cloud.points[i].rgba = 0xff000000u;
+  if (!s.sensor.colour.registration) {
+    for (int i = i0; i < i1; ++i) t.cloud.points[i].rgba = 0xff000000u;
+  }
   if (t.multipath)
     std::fill(t.multipath->object.begin() + i0, t.multipath->object.begin() + i1, -1);
 }
@@ -165,7 +168,9 @@ void ShadeAndDepth(const ViewSetup& s, const ViewTarget& t, Chunk& c, int base, 
     rgb[3 * j] = r8[j];
     rgb[3 * j + 1] = g8[j];
     rgb[3 * j + 2] = b8[j];
-    points[j].rgba = PackedRgb(r8[j], g8[j], b8[j]);
+  }
+  if (!s.sensor.colour.registration) {  // else the registration colours every point
+    for (int j = j0; j < j1; ++j) points[j].rgba = PackedRgb(r8[j], g8[j], b8[j]);
   }
   const double threshold =
       noise.dropouts ? noise.amplitude_threshold : -std::numeric_limits<double>::infinity();
@@ -223,7 +228,7 @@ void RenderSpan(const ViewSetup& s, const ViewTarget& t, Chunk& c, int chunk_bas
     for (int j = b0; j < b1; ++j) hits += c.object[j] >= 0;
     if (hits > 0) continue;
     if (span < b0) ShadeAndDepth(s, t, c, base, span, b0);
-    FillSky(t, base + b0, base + b1);
+    FillSky(s, t, base + b0, base + b1);
     span = b1;
   }
   if (span < n) ShadeAndDepth(s, t, c, base, span, n);
@@ -256,7 +261,7 @@ void RenderChunk(const ViewSetup& s, const ViewTarget& t, Chunk& c, int v0, int 
       }
       if (span >= 0) RenderSpan(s, t, c, chunk_base, span, j0);
       span = -1;
-      FillSky(t, chunk_base + j0, chunk_base + j1);
+      FillSky(s, t, chunk_base + j0, chunk_base + j1);
     }
   }
   if (span >= 0) RenderSpan(s, t, c, chunk_base, span, chunk_n);
@@ -386,6 +391,9 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   if (edge > noise.flying_edge_m)
     edge = std::nextafter(edge, -std::numeric_limits<float>::infinity());
   std::array<std::atomic<int>, kNumLabels> labelled{}, visible{};
+  const bool registration = sensor.colour.registration;
+  ColourRegistration colour{};
+  if (registration) colour = StartRegistration(s, &w, out);
   ParallelRows(s.H, threads, [&](int r0, int r1) {
     RowScratch& r = w.rows.local();
     r.Resize(s.W);
@@ -396,6 +404,10 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
       for (int u = 0; u < s.W; ++u) r.z[u] = row[u];
       if (flying) FlyingPixels(s, row, v, edge, r);
       Quantise(s, t, v, r);
+      if (registration) {
+        BinRow(colour, v, r.pz.data(), r.bin.data());
+        TakeReadyRows(colour, r0, v);
+      }
       const std::uint8_t* label = out->label.data() + v * s.W;
       for (int u = 0; u < s.W; ++u) {
         ++labelled_here[u & 3][label[u]];
@@ -417,7 +429,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
   for (const AloneBox& box : s.alone_boxes) {
     out->alone_pixels[box.link] = out->labelled_pixels[box.link] + alone_cast_hits[box.link];
   }
-  if (sensor.colour.registration) RegisterColour(s, &w, out, threads);
+  if (registration) TakeRemainingRows(colour);
 }
 
 RenderedView RenderView(const Scene& scene, const SensorModel& sensor,

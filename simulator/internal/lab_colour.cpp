@@ -111,46 +111,56 @@ void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
   }
 }
 
-namespace {
-
-// The registration's two passes over rows [r0, r1), as functions of plain values: a lambda's
-// captures would be reloaded after every byte it stores (a byte store may alias them).
-struct Registration {
-  int W, H, bins, pad, dv;
-  double fb, du;
-  pcl::PointXYZRGB* points;  // the cloud: its z read, then its colour written
-  float* bin_z;
-  int* bin_pixel;
-  int* colour_bin;
-  const std::uint8_t* shaded;
-  std::uint8_t* rgb;
-};
+ColourRegistration StartRegistration(const ViewSetup& s, ViewWorkspace::Impl* w,
+                                     RenderedView* out) {
+  const int W = s.W, H = s.H;
+  const double fb = s.sensor.intrinsics.fx_px * s.sensor.colour.baseline_m;
+  const int pad = static_cast<int>(std::ceil(fb / std::max(s.sensor.min_range_m, 0.05))) + 4;
+  const int bins = W + 2 * pad;
+  const size_t N = static_cast<size_t>(W) * H;
+  w->bin_z.resize(static_cast<size_t>(bins) * H);  // each row reset by BinRow
+  w->bin_pixel.resize(static_cast<size_t>(bins) * H);
+  w->colour_bin.resize(N);
+  std::swap(w->shaded_rgb, out->rgb);  // the shaded colours kept; TakeRows writes every byte
+  out->rgb.resize(3 * N);
+  w->colour_taken.assign(H, 0);
+  return {W,
+          H,
+          bins,
+          pad,
+          static_cast<int>(std::lround(s.registration_dv)),
+          fb,
+          s.registration_du,
+          out->cloud->points.data(),
+          w->bin_z.data(),
+          w->bin_pixel.data(),
+          w->colour_bin.data(),
+          w->shaded_rgb.data(),
+          out->rgb.data(),
+          w->colour_taken.data()};
+}
 
 // Each return's bin, u + fb / z + pad rounded, keeps the nearest return; its bin moved by the
 // registration offset, (u + fb / z + du) + pad rounded, is where it takes its colour from.
-void BinReturns(const Registration g, int r0, int r1) {
-  for (int v = r0; v < r1; ++v) {
-    float* row_z = g.bin_z + static_cast<size_t>(v) * g.bins;
-    int* row_pixel = g.bin_pixel + static_cast<size_t>(v) * g.bins;
-    for (int u = 0; u < g.W; ++u) {
-      const int i = v * g.W + u;
-      const float z = g.points[i].z;
-      if (!(z > 0)) {
-        g.colour_bin[i] = -1;
-        continue;
-      }
-      const double q = u + g.fb / z;
-      const int b = ClampedRound(q + g.pad, g.bins - 1);
-      g.colour_bin[i] = ClampedRound(q + g.du + g.pad, g.bins - 1);
-      if (z < row_z[b]) {
-        row_z[b] = z;
-        row_pixel[b] = i;
-      }
+void BinRow(const ColourRegistration g, int v, const float* z, int* bin) {
+  float* row_z = g.bin_z + static_cast<size_t>(v) * g.bins;
+  int* row_pixel = g.bin_pixel + static_cast<size_t>(v) * g.bins;
+  std::fill_n(row_z, g.bins, std::numeric_limits<float>::infinity());
+  std::fill_n(row_pixel, g.bins, -1);
+  RegistrationBins(g.W, z, g.fb, g.pad, g.du, g.bins - 1, bin,
+                   g.colour_bin + static_cast<size_t>(v) * g.W);
+  for (int u = 0; u < g.W; ++u) {
+    const int b = bin[u];
+    if (b >= 0 && z[u] < row_z[b]) {
+      row_z[b] = z[u];
+      row_pixel[b] = v * g.W + u;
     }
   }
 }
 
-void TakeColours(const Registration g, int r0, int r1) {
+namespace {
+
+void TakeRows(const ColourRegistration g, int r0, int r1) {
   for (int v = r0; v < r1; ++v) {
     const int vm = v + g.dv;
     const bool row_seen = vm >= 0 && vm < g.H;
@@ -180,30 +190,23 @@ void TakeColours(const Registration g, int r0, int r1) {
 
 }  // namespace
 
-void RegisterColour(const ViewSetup& s, ViewWorkspace::Impl* w, RenderedView* out, int threads) {
-  const int W = s.W, H = s.H;
-  const double fb = s.sensor.intrinsics.fx_px * s.sensor.colour.baseline_m;
-  const int pad = static_cast<int>(std::ceil(fb / std::max(s.sensor.min_range_m, 0.05))) + 4;
-  const int bins = W + 2 * pad;
-  w->bin_z.assign(static_cast<size_t>(bins) * H, std::numeric_limits<float>::infinity());
-  w->bin_pixel.assign(static_cast<size_t>(bins) * H, -1);
-  w->colour_bin.resize(static_cast<size_t>(W) * H);
-  w->shaded_rgb = out->rgb;
-  const Registration g{W,
-                       H,
-                       bins,
-                       pad,
-                       static_cast<int>(std::lround(s.registration_dv)),
-                       fb,
-                       s.registration_du,
-                       out->cloud->points.data(),
-                       w->bin_z.data(),
-                       w->bin_pixel.data(),
-                       w->colour_bin.data(),
-                       w->shaded_rgb.data(),
-                       out->rgb.data()};
-  ParallelRows(H, threads, [&](int r0, int r1) { BinReturns(g, r0, r1); });
-  ParallelRows(H, threads, [&](int r0, int r1) { TakeColours(g, r0, r1); });
+void TakeReadyRows(const ColourRegistration& g, int r0, int v) {
+  auto take = [&](int row) {
+    TakeRows(g, row, row + 1);
+    g.taken[row] = 1;
+  };
+  if (g.dv >= 0) {
+    if (v - g.dv >= r0) take(v - g.dv);  // its bins' row is v, just binned
+    if (v + g.dv >= g.H) take(v);        // its bins' row is outside the view: black
+  } else if (v + g.dv < 0 || v + g.dv >= r0) {
+    take(v);  // its bins' row is outside the view, or binned before v in this range
+  }
+}
+
+void TakeRemainingRows(const ColourRegistration& g) {
+  for (int row = 0; row < g.H; ++row) {
+    if (!g.taken[row]) TakeRows(g, row, row + 1);
+  }
 }
 
 }  // namespace cylpose::simulator::internal

@@ -63,8 +63,7 @@ CYLPOSE_AVX2_CLONES void AddRow(const MultipathView& v, int row, int half, Block
   for (int a0 = 0, k = 0; a0 < v.W; a0 += kFloorBlock, ++k) {
     BlockSums* q = quadrants + 4 * k + 2 * half;
     AddSegment(v, row, a0, std::min(v.W, a0 + kMultipathBlock), &floor[k].s, &q[0].s);
-    AddSegment(v, row, a0 + kMultipathBlock, std::min(v.W, a0 + kFloorBlock), &floor[k].s,
-               &q[1].s);
+    AddSegment(v, row, a0 + kMultipathBlock, std::min(v.W, a0 + kFloorBlock), &floor[k].s, &q[1].s);
   }
 }
 

@@ -1,5 +1,6 @@
 #include "simulator/internal/pixel_kernels.h"
 
+#include <cstring>
 #include <limits>
 
 #include "core/avx2_clones.h"
@@ -202,6 +203,74 @@ CYLPOSE_AVX2_CLONES void MillimetreDepths(int w, const double* __restrict z, boo
     py[u] = ok ? static_cast<float>(yc[u] * zq) : nan;
     pz[u] = ok ? static_cast<float>(zq) : nan;
     valid[u] = ok;
+  }
+}
+
+namespace {
+
+// Four doubles, and the int lanes and masks of their conversions and comparisons (GCC's vector
+// extensions: one AVX register in the AVX2 clone, two SSE2 registers in the baseline's).
+using Doubles4 = double __attribute__((vector_size(32)));
+using Mask4 = long long __attribute__((vector_size(32)));
+using Ints4 = int __attribute__((vector_size(16)));
+using Floats4 = float __attribute__((vector_size(16)));
+
+// ClampedRound of four values, x clamped to [0, top] as there (taken by reference: a 32-byte
+// vector argument's ABI differs between the clones' targets), then floor(c + 1/2) for c >= 1/2,
+// which is round-half-up exactly: c + 1/2 rounded to a double can reach the integer above only
+// from within half its ulp, and a multiple of c's ulp below an integer is at least one ulp of c
+// away from it, at least half an ulp of the sum. Below 1/2 (where 0.5 - 2^-54 + 1/2 rounds to 1)
+// the answer is 0. Fewer conversions than truncation and fraction: the kernel's bound.
+[[gnu::always_inline]] inline Ints4 ClampedRound4(const Doubles4& x, int top) {
+  const double h = static_cast<double>(top);
+  const Doubles4 high = {h, h, h, h}, zero = {}, half = {0.5, 0.5, 0.5, 0.5};
+  const Doubles4 below = x < high ? x : high;
+  const Doubles4 c = x >= half ? below : zero;  // below 1/2 or NaN: 0
+  Doubles4 up = c + half;
+  for (int k = 0; k < 4; ++k) up[k] = __builtin_floor(up[k]);
+  return __builtin_convertvector(up, Ints4);
+}
+
+}  // namespace
+
+CYLPOSE_AVX2_CLONES void ClampedRounds(int n, const double* __restrict x, int top,
+                                       int* __restrict out) {
+  int j = 0;
+  for (; j + 4 <= n; j += 4) {
+    Doubles4 x4;
+    std::memcpy(&x4, x + j, sizeof x4);
+    const Ints4 r = ClampedRound4(x4, top);
+    std::memcpy(out + j, &r, sizeof r);
+  }
+  for (; j < n; ++j) out[j] = ClampedRound(x[j], top);
+}
+
+CYLPOSE_AVX2_CLONES void RegistrationBins(int w, const float* __restrict z, double fb, double pad,
+                                          double du, int top, int* __restrict bin,
+                                          int* __restrict colour_bin) {
+  const Doubles4 zero = {}, one = {1, 1, 1, 1};
+  const Ints4 none = {-1, -1, -1, -1};
+  int u = 0;
+  for (; u + 4 <= w; u += 4) {
+    Floats4 z4;
+    std::memcpy(&z4, z + u, sizeof z4);
+    Doubles4 zd = __builtin_convertvector(z4, Doubles4);
+    const Mask4 ok = zd > zero;
+    zd = ok ? zd : one;
+    const double u0 = u;
+    const Doubles4 columns = {u0, u0 + 1, u0 + 2, u0 + 3};
+    const Doubles4 q = columns + fb / zd;
+    const Ints4 returns = __builtin_convertvector(ok, Ints4);
+    const Ints4 b = returns ? ClampedRound4(q + pad, top) : none;
+    const Ints4 c = returns ? ClampedRound4(q + du + pad, top) : none;
+    std::memcpy(bin + u, &b, sizeof b);
+    std::memcpy(colour_bin + u, &c, sizeof c);
+  }
+  for (; u < w; ++u) {
+    const bool ok = z[u] > 0;
+    const double q = u + fb / static_cast<double>(ok ? z[u] : 1.0f);
+    bin[u] = ok ? ClampedRound(q + pad, top) : -1;
+    colour_bin[u] = ok ? ClampedRound(q + du + pad, top) : -1;
   }
 }
 

@@ -53,16 +53,14 @@ inline double AxialSigmaOf(double z, double theta) {
   }
 }
 
-// std::clamp(std::lround(x), 0, top) without the library call (colour registration's bins):
-// truncation, then the fraction x - trunc(x), exact in double, decides the half away from zero;
-// below 0, from 2^52, or NaN, the library's own answer.
+// std::clamp(std::lround(x), 0, top) without the library call or a branch (colour
+// registration's bins), top >= 0: x clamped to [0, top] first (below 0 or NaN: 0; above top:
+// top, where lround's answer would be clamped to it), then truncation and the fraction x -
+// trunc(x), exact in double, decide the half away from zero.
 inline int ClampedRound(double x, int top) {
-  if (!(x >= 0 && x < 0x1p52)) {
-    return static_cast<int>(std::clamp(std::lround(x), 0L, static_cast<long>(top)));
-  }
-  const long t = static_cast<long>(x);
-  const long r = t + (x - static_cast<double>(t) >= 0.5);
-  return static_cast<int>(std::min(r, static_cast<long>(top)));
+  const double c = x >= 0 ? std::min(x, static_cast<double>(top)) : 0.0;
+  const int t = static_cast<int>(c);
+  return t + (c - static_cast<double>(t) >= 0.5);
 }
 
 // a . b in Eigen's order for 3-vectors, a0 b0 + (a1 b1 + a2 b2): the loops below give the bytes
@@ -145,6 +143,15 @@ void MillimetreDepths(int w, const double* __restrict z, bool quantise, const fl
                       const float* __restrict yc, std::uint16_t* __restrict mm,
                       float* __restrict px, float* __restrict py, float* __restrict pz,
                       std::uint8_t* __restrict valid);
+
+// out[j] = ClampedRound(x[j], top), four at a time.
+void ClampedRounds(int n, const double* __restrict x, int top, int* __restrict out);
+
+// Colour registration's bins of a row's returns z (NaN or 0 and less: none, -1): for pixel u,
+// q = u + fb / z, its bin ClampedRound(q + pad, top) and the bin it takes its colour from,
+// ClampedRound(q + du + pad, top).
+void RegistrationBins(int w, const float* __restrict z, double fb, double pad, double du, int top,
+                      int* __restrict bin, int* __restrict colour_bin);
 
 // The cell of a kCells x kCells grid over normalized coordinates (x - lo) * inv_cell that each ray
 // falls in, or kCells^2 for rays outside it.

@@ -82,6 +82,7 @@ struct RowScratch {
   std::vector<float> px, py, pz;
   std::vector<double> z;
   std::vector<std::uint8_t> candidate, valid;
+  std::vector<int> bin;  // colour registration's
 
   void Resize(int w) {
     padded.assign(w + 2, 0.0f);
@@ -91,6 +92,7 @@ struct RowScratch {
     candidate.resize(w);
     valid.resize(w);
     z.resize(w);
+    bin.resize(w);
   }
 };
 

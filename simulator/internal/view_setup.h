@@ -31,6 +31,7 @@ struct ViewWorkspace::Impl {
   std::vector<int> bin_pixel;
   std::vector<int> colour_bin;  // each return's bin after the registration offset; -1: none
   std::vector<std::uint8_t> shaded_rgb;
+  std::vector<std::uint8_t> colour_taken;  // by row: its registered colours taken
   // Multipath (NoiseOptions::multipath): each pixel's hit, and the view's lit blocks.
   internal::MultipathPixels multipath;
   internal::MultipathSources multipath_sources;

@@ -25,10 +25,14 @@ TEST(PixelKernels, AcosUnitMatchesTheLibrarysAcos) {
 
 // Registration's bins: every input the library's lround decides, clamped, the same: exact
 // halves (where truncation and rounding part), their neighbours one ulp away, the clamp's ends,
-// the fast path's end at 2^52 and what lies beyond it.
+// 2^52 (where doubles stop having halves) and what lies beyond it. Where the rounded value is
+// beyond a long, lround's result is unspecified (C11 7.12.9.7; glibc gives LONG_MIN, clamped to
+// 0): there the clamp decides, top above and 0 below; NaN gives 0.
 TEST(PixelKernels, ClampedRoundIsTheLibrarysLroundClamped) {
   const int top = 600;
   auto library = [&](double x) {
+    if (std::isnan(x)) return 0;
+    if (std::abs(x) >= 0x1p62) return x > 0 ? top : 0;
     return static_cast<int>(std::clamp(std::lround(x), 0L, static_cast<long>(top)));
   };
   std::vector<double> xs = {0.0,
@@ -54,6 +58,42 @@ TEST(PixelKernels, ClampedRoundIsTheLibrarysLroundClamped) {
   int differ = 0;
   for (const double x : xs) differ += ClampedRound(x, top) != library(x);
   EXPECT_EQ(differ, 0);
+  // The four-lane kernel on the same inputs (a count not a multiple of four: its scalar tail too).
+  xs.push_back(0.5);
+  std::vector<int> rounded(xs.size());
+  ClampedRounds(static_cast<int>(xs.size()), xs.data(), top, rounded.data());
+  int differ4 = 0;
+  for (size_t j = 0; j < xs.size(); ++j) differ4 += rounded[j] != library(xs[j]);
+  EXPECT_EQ(differ4, 0);
+}
+
+// A row's bins, four pixels at a time, are ClampedRound's of u + fb / z one pixel at a time:
+// depths across the range, none (0, below 0, NaN), the smallest float above 0 (fb / z beyond any
+// bin), over a width that is not whole groups of four.
+TEST(PixelKernels, RegistrationBinsAreEachReturnsClampedRounds) {
+  const int w = 515, top = 595;
+  const double fb = 365.5 * 0.052, pad = 42, du = -3.25;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> depth(0.3f, 6.0f);
+  std::vector<float> z(w);
+  for (int u = 0; u < w; ++u) z[u] = depth(rng);
+  z[0] = 0;
+  z[5] = -1;
+  z[10] = std::numeric_limits<float>::quiet_NaN();
+  z[11] = std::numeric_limits<float>::denorm_min();
+  z[w - 1] = 0;
+  std::vector<int> bin(w), colour(w);
+  RegistrationBins(w, z.data(), fb, pad, du, top, bin.data(), colour.data());
+  int differ = 0;
+  for (int u = 0; u < w; ++u) {
+    const bool ok = z[u] > 0;
+    const double q = u + fb / z[u];
+    differ += bin[u] != (ok ? ClampedRound(q + pad, top) : -1);
+    differ += colour[u] != (ok ? ClampedRound(q + du + pad, top) : -1);
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_EQ(bin[0], -1);
+  EXPECT_EQ(bin[11], top);  // fb / z overflows no bin: the last
 }
 
 TEST(PixelKernels, AxialAndLateralSigmasAreTheSensorModels) {

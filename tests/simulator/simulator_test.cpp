@@ -139,7 +139,8 @@ TEST(Simulator, ReusedBuffersGiveTheSameFrameAsFreshOnes) {
   }
 }
 
-// Renders `frames` frames into `dir` with `threads` threads per view (and the lab's sensor:
+// Renders `frames` frames into `dir` with `threads` threads (the two views in parallel, each on
+// threads / 2 of them: 4 splits each view's rows in two) (and the lab's sensor:
 // every ColourOptions artefact, which casts shadow rays and registers colour across rows, and
 // multipath, which sums over the whole view's blocks).
 void RenderDataset(const fs::path& dir, int threads, int frames, bool lab = false) {
@@ -168,15 +169,18 @@ TEST(Simulator, SameSeedGivesTheSameBytesWhateverTheThreadCount) {
     const fs::path dir = TestDir() / (lab ? "lab" : "ideal");
     RenderDataset(dir / "one_thread", 1, 3, lab);
     RenderDataset(dir / "two_threads", 2, 3, lab);
-    int files = 0;
-    for (const auto& entry : fs::recursive_directory_iterator(dir / "one_thread")) {
-      if (!entry.is_regular_file()) continue;
-      const fs::path relative = fs::relative(entry.path(), dir / "one_thread");
-      ASSERT_TRUE(fs::exists(dir / "two_threads" / relative)) << relative;
-      EXPECT_EQ(Slurp(entry.path()), Slurp(dir / "two_threads" / relative)) << relative;
-      ++files;
+    RenderDataset(dir / "four_threads", 4, 3, lab);
+    for (const char* other : {"two_threads", "four_threads"}) {
+      int files = 0;
+      for (const auto& entry : fs::recursive_directory_iterator(dir / "one_thread")) {
+        if (!entry.is_regular_file()) continue;
+        const fs::path relative = fs::relative(entry.path(), dir / "one_thread");
+        ASSERT_TRUE(fs::exists(dir / other / relative)) << other << " " << relative;
+        EXPECT_EQ(Slurp(entry.path()), Slurp(dir / other / relative)) << other << " " << relative;
+        ++files;
+      }
+      EXPECT_EQ(files, 2 + 3 * 2 * 4);  // cameras.json, frames.csv; per frame and camera 4 files
     }
-    EXPECT_EQ(files, 2 + 3 * 2 * 4);  // cameras.json, frames.csv; per frame and camera 4 files
   }
 }
 
