@@ -38,10 +38,11 @@ void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
   out->truth.q_rad = q_rad;
   out->truth.views.resize(num_views);
   std::vector<RenderedView> rendered(num_views);
-  // Views in parallel when there are threads for it: each view's passes then run on one thread,
-  // which wastes less than splitting every pass. Results do not depend on the split.
-  const int parallel_views = std::min(options_.threads, num_views);
-  const int threads_per_view = std::max(1, options_.threads / std::max(1, parallel_views));
+  // Views in parallel when there are threads for it, in one arena whose threads also split each
+  // view's row passes (ParallelRows runs them in the arena it is called in): a thread whose view
+  // is done takes rows of the other's, where views of one thread each waited for the slower view
+  // (an operator seen by one camera: 1.13x). Results do not depend on the split.
+  const bool parallel_views = options_.threads > 1 && num_views > 1;
   auto render = [&](int c) {
     View& view = out->observation.views[c];
     RenderedView& r = rendered[c];
@@ -50,10 +51,10 @@ void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
     r.rgb = std::move(view.rgb);
     r.label = std::move(out->labels[c]);
     RenderView(scene_, nominal_.cameras[c].sensor, true_.cameras[c].X_BC, options_.seed, frame, c,
-               threads_per_view, &workspaces_[c], &r);
+               options_.threads, &workspaces_[c], &r);
   };
-  if (parallel_views > 1) {
-    tbb::task_arena arena(parallel_views);
+  if (parallel_views) {
+    tbb::task_arena arena(options_.threads);
     arena.execute([&] { tbb::parallel_for(0, num_views, render); });
   } else {
     for (int c = 0; c < num_views; ++c) render(c);

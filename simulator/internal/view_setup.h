@@ -98,18 +98,24 @@ ViewSetup PrepareView(const Scene& scene, const SensorModel& sensor, const Eigen
                       std::uint64_t seed, int frame, int camera, ViewWorkspace::Impl* w);
 
 // body(r0, r1) over rows [0, rows) in blocks of 8 on `threads` threads (TBB), or at once on this
-// one.
+// one: in the arena it is called in when that has `threads` (the simulator's views share one),
+// else in an arena of its own.
 template <typename F>
 void ParallelRows(int rows, int threads, F body) {
   if (threads <= 1) {
     body(0, rows);
     return;
   }
-  tbb::task_arena arena(threads);
-  arena.execute([&] {
+  auto rows_in_parallel = [&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, rows, 8),
                       [&](const tbb::blocked_range<int>& r) { body(r.begin(), r.end()); });
-  });
+  };
+  if (tbb::this_task_arena::max_concurrency() == threads) {
+    rows_in_parallel();
+  } else {
+    tbb::task_arena arena(threads);
+    arena.execute(rows_in_parallel);
+  }
 }
 
 }  // namespace internal
