@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -118,8 +117,7 @@ ColourRegistration StartRegistration(const ViewSetup& s, ViewWorkspace::Impl* w,
   const int pad = static_cast<int>(std::ceil(fb / std::max(s.sensor.min_range_m, 0.05))) + 4;
   const int bins = W + 2 * pad;
   const size_t N = static_cast<size_t>(W) * H;
-  w->bin_z.resize(static_cast<size_t>(bins) * H);  // each row reset by BinRow
-  w->bin_pixel.resize(static_cast<size_t>(bins) * H);
+  w->bin_pixel.resize(static_cast<size_t>(bins) * H);  // each row reset by BinRow
   w->colour_bin.resize(N);
   std::swap(w->shaded_rgb, out->rgb);  // the shaded colours kept; TakeRows writes every byte
   out->rgb.resize(3 * N);
@@ -132,7 +130,6 @@ ColourRegistration StartRegistration(const ViewSetup& s, ViewWorkspace::Impl* w,
           fb,
           s.registration_du,
           out->cloud->points.data(),
-          w->bin_z.data(),
           w->bin_pixel.data(),
           w->colour_bin.data(),
           w->shaded_rgb.data(),
@@ -143,18 +140,17 @@ ColourRegistration StartRegistration(const ViewSetup& s, ViewWorkspace::Impl* w,
 // Each return's bin, u + fb / z + pad rounded, keeps the nearest return; its bin moved by the
 // registration offset, (u + fb / z + du) + pad rounded, is where it takes its colour from.
 void BinRow(const ColourRegistration g, int v, const float* z, int* bin) {
-  float* row_z = g.bin_z + static_cast<size_t>(v) * g.bins;
   int* row_pixel = g.bin_pixel + static_cast<size_t>(v) * g.bins;
-  std::fill_n(row_z, g.bins, std::numeric_limits<float>::infinity());
   std::fill_n(row_pixel, g.bins, -1);
   RegistrationBins(g.W, z, g.fb, g.pad, g.du, g.bins - 1, bin,
                    g.colour_bin + static_cast<size_t>(v) * g.W);
+  // A bin's pixel is in this row: its depth is z[its column], no bin depths kept.
+  const int base = v * g.W;
   for (int u = 0; u < g.W; ++u) {
     const int b = bin[u];
-    if (b >= 0 && z[u] < row_z[b]) {
-      row_z[b] = z[u];
-      row_pixel[b] = v * g.W + u;
-    }
+    if (b < 0) continue;
+    const int held = row_pixel[b];
+    if (held < 0 || z[u] < z[held - base]) row_pixel[b] = base + u;
   }
 }
 

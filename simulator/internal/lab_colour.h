@@ -51,7 +51,6 @@ struct ColourRegistration {
   int W, H, bins, pad, dv;
   double fb, du;
   pcl::PointXYZRGB* points;  // the cloud: its colour written
-  float* bin_z;
   int* bin_pixel;
   int* colour_bin;
   const std::uint8_t* shaded;  // the colours before registration

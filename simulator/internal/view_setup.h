@@ -25,9 +25,8 @@ struct ViewWorkspace::Impl {
   internal::CentreTable centres;
   internal::FrustumGrid grid;
   std::vector<float> depth_m;  // before flying pixels; 0: no return
-  // Colour registration (ColourOptions::registration): per colour-camera bin the nearest
-  // depth and the pixel it came from; the colours before registration.
-  std::vector<float> bin_z;
+  // Colour registration (ColourOptions::registration): per colour-camera bin the pixel of the
+  // nearest return; the colours before registration.
   std::vector<int> bin_pixel;
   std::vector<int> colour_bin;  // each return's bin after the registration offset; -1: none
   std::vector<std::uint8_t> shaded_rgb;
