@@ -208,10 +208,9 @@ CYLPOSE_AVX2_CLONES void MillimetreDepths(int w, const double* __restrict z, boo
 
 namespace {
 
-// Four doubles, and the int lanes and masks of their conversions and comparisons (GCC's vector
-// extensions: one AVX register in the AVX2 clone, two SSE2 registers in the baseline's).
+// Four doubles, floats and ints (GCC's vector extensions: one AVX register in the AVX2 clone, two
+// SSE2 registers in the baseline's).
 using Doubles4 = double __attribute__((vector_size(32)));
-using Mask4 = long long __attribute__((vector_size(32)));
 using Ints4 = int __attribute__((vector_size(16)));
 using Floats4 = float __attribute__((vector_size(16)));
 
@@ -225,10 +224,8 @@ using Floats4 = float __attribute__((vector_size(16)));
   const double h = static_cast<double>(top);
   const Doubles4 high = {h, h, h, h}, zero = {}, half = {0.5, 0.5, 0.5, 0.5};
   const Doubles4 below = x < high ? x : high;
-  const Doubles4 c = x >= half ? below : zero;  // below 1/2 or NaN: 0
-  Doubles4 up = c + half;
-  for (int k = 0; k < 4; ++k) up[k] = __builtin_floor(up[k]);
-  return __builtin_convertvector(up, Ints4);
+  const Doubles4 c = x >= half ? below : zero;      // below 1/2 or NaN: 0
+  return __builtin_convertvector(c + half, Ints4);  // truncation: c + 1/2 >= 0, its floor
 }
 
 }  // namespace
@@ -248,19 +245,16 @@ CYLPOSE_AVX2_CLONES void ClampedRounds(int n, const double* __restrict x, int to
 CYLPOSE_AVX2_CLONES void RegistrationBins(int w, const float* __restrict z, double fb, double pad,
                                           double du, int top, int* __restrict bin,
                                           int* __restrict colour_bin) {
-  const Doubles4 zero = {}, one = {1, 1, 1, 1};
+  const Floats4 zero = {}, one = {1, 1, 1, 1};
   const Ints4 none = {-1, -1, -1, -1};
+  const Doubles4 four = {4, 4, 4, 4};
+  Doubles4 columns = {0, 1, 2, 3};  // u, exact
   int u = 0;
-  for (; u + 4 <= w; u += 4) {
+  for (; u + 4 <= w; u += 4, columns += four) {
     Floats4 z4;
     std::memcpy(&z4, z + u, sizeof z4);
-    Doubles4 zd = __builtin_convertvector(z4, Doubles4);
-    const Mask4 ok = zd > zero;
-    zd = ok ? zd : one;
-    const double u0 = u;
-    const Doubles4 columns = {u0, u0 + 1, u0 + 2, u0 + 3};
-    const Doubles4 q = columns + fb / zd;
-    const Ints4 returns = __builtin_convertvector(ok, Ints4);
+    const Ints4 returns = z4 > zero;  // all ones where there is a return
+    const Doubles4 q = columns + fb / __builtin_convertvector(returns ? z4 : one, Doubles4);
     const Ints4 b = returns ? ClampedRound4(q + pad, top) : none;
     const Ints4 c = returns ? ClampedRound4(q + du + pad, top) : none;
     std::memcpy(bin + u, &b, sizeof b);
