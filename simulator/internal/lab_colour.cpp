@@ -6,12 +6,13 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include "core/avx2_clones.h"
 #include "simulator/internal/pixel_kernels.h"
 #include "simulator/random.h"
 
 namespace cylpose::simulator::internal {
 
-float PaintField::operator()(const Eigen::Vector3f& p) {
+void PaintField::Terms(const Eigen::Vector3f& p, float* terms, int stride, int k) {
   const Eigen::Vector3f f = p.array().floor();
   const Eigen::Vector3f w = p - f;
   const Eigen::Vector3f s = w.array().square() * (3.0f - 2.0f * w.array());
@@ -20,10 +21,10 @@ float PaintField::operator()(const Eigen::Vector3f& p) {
   const std::uint64_t z0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.z()));
   if (!valid_ || x0 != x0_ || y0 != y0_ || z0 != z0_) {
     for (int corner = 0; corner < 8; ++corner) {
-      const int i = corner & 1, j = (corner >> 1) & 1, k = corner >> 2;
+      const int i = corner & 1, j = (corner >> 1) & 1, l = corner >> 2;
       const std::uint64_t node =
           Mix64(key_ ^ ((x0 + i) * 0x9E3779B97F4A7C15ULL) ^ ((y0 + j) * 0xC2B2AE3D27D4EB4FULL) ^
-                ((z0 + k) * 0x165667B19E3779F9ULL));
+                ((z0 + l) * 0x165667B19E3779F9ULL));
       nodes_[corner] = 2 * CounterRng::UniformFFromBits(node) - 1;
     }
     x0_ = x0;
@@ -31,14 +32,30 @@ float PaintField::operator()(const Eigen::Vector3f& p) {
     z0_ = z0;
     valid_ = true;
   }
-  float value = 0;
-  for (int corner = 0; corner < 8; ++corner) {
-    const int i = corner & 1, j = (corner >> 1) & 1, k = corner >> 2;
-    const float weight =
-        (i ? s.x() : 1 - s.x()) * (j ? s.y() : 1 - s.y()) * (k ? s.z() : 1 - s.z());
-    value += weight * nodes_[corner];
+  for (int a = 0; a < 3; ++a) terms[a * stride + k] = s[a];
+  for (int corner = 0; corner < 8; ++corner) terms[(3 + corner) * stride + k] = nodes_[corner];
+}
+
+float PaintField::operator()(const Eigen::Vector3f& p) {
+  float terms[kPaintTerms], value;
+  Terms(p, terms, 1, 0);
+  BlendPaint(1, terms, 1, &value);
+  return value;
+}
+
+CYLPOSE_AVX2_CLONES void BlendPaint(int n, const float* __restrict terms, int stride,
+                                    float* __restrict out) {
+  const float *sx = terms, *sy = terms + stride, *sz = terms + 2 * stride;
+  for (int k = 0; k < n; ++k) {
+    float value = 0;
+    for (int corner = 0; corner < 8; ++corner) {
+      const int i = corner & 1, j = (corner >> 1) & 1, l = corner >> 2;
+      const float weight =
+          (i ? sx[k] : 1 - sx[k]) * (j ? sy[k] : 1 - sy[k]) * (l ? sz[k] : 1 - sz[k]);
+      value += weight * terms[(3 + corner) * stride + k];
+    }
+    out[k] = 1.7320508f * value;
   }
-  return 1.7320508f * value;
 }
 
 void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
@@ -54,6 +71,7 @@ void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
   const float inv_scale = static_cast<float>(1 / colour.paint_scale_m);
   const float paint_sigma = static_cast<float>(colour.paint_sigma);
   PaintField paint_field(s.paint_key);
+  const bool paint_variation = colour.paint_variation;
   // The chunk's arrays through locals: a byte stored through c.lit could alias c itself, and
   // every pixel would reload them.
   const int* object = c.object.data();
@@ -68,11 +86,15 @@ void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
   const float *t = c.t.data(), *dx = c.dx.data(), *dy = c.dy.data(), *dz = c.dz.data();
   const float *nx = c.nx.data(), *ny = c.ny.data(), *nz = c.nz.data();
   const bool shadows = colour.shadows;
-  int num_shadow = 0;
+  int num_shadow = 0, num_shaded = 0;
+  float* paint_terms = c.paint_terms.data();
+  const int stride = static_cast<int>(c.paint.size());
   for (int j = j0; j < j1; ++j) {
     if (!shaded(j)) continue;
     const Eigen::Vector3f n(nx[j], ny[j], nz[j]);
     points[j] = s.origin_B + t[j] * Eigen::Vector3f(dx[j], dy[j], dz[j]);
+    if (paint_variation) paint_field.Terms(inv_scale * points[j], paint_terms, stride, num_shaded);
+    ++num_shaded;
     if (shadows && n.dot(to_light) > 0) {
       c.shadow_of[num_shadow] = j;
       c.shadow_from[num_shadow++] = points[j] + 1e-3f * n;  // off the surface it leaves
@@ -82,19 +104,19 @@ void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
     s.scene.Blocked(c.shadow_from.data(), to_light, num_shadow, c.blocked.data());
     for (int k = 0; k < num_shadow; ++k) lit[c.shadow_of[k]] = !c.blocked[k];
   }
+  float* paint_value = c.paint.data();
+  if (paint_variation) BlendPaint(num_shaded, paint_terms, stride, paint_value);
   const double sigma = s.sensor.noise.colour_sigma;
   const float* g[3] = {c.g_r.data(), c.g_g.data(), c.g_b.data()};
   std::uint8_t* out[3] = {c.r8.data(), c.g8.data(), c.b8.data()};
   const float* albedo[3] = {mat.red.data(), mat.green.data(), mat.blue.data()};
-  for (int j = j0; j < j1; ++j) {
+  for (int j = j0, k = 0; j < j1; ++j) {
     if (!shaded(j)) continue;
     const int o = object[j] + 1;
     const Eigen::Vector3f n(nx[j], ny[j], nz[j]);
     const float lambert = lit[j] ? std::max(0.0f, n.dot(to_light)) : 0.0f;
     float paint = 1;
-    if (colour.paint_variation) {
-      paint = std::max(0.0f, 1 + paint_sigma * paint_field(inv_scale * points[j]));
-    }
+    if (paint_variation) paint = std::max(0.0f, 1 + paint_sigma * paint_value[k++]);
     float highlight = 0;
     if (colour.specular && lambert > 0) {
       const Eigen::Vector3f dir = Eigen::Vector3f(dx[j], dy[j], dz[j]).normalized();

@@ -26,6 +26,9 @@ struct CentreTable {
   std::vector<float> ray, solid_angle;
 };
 
+// A point's terms of the paint field (PaintField::Terms): three weights, eight node values.
+inline constexpr int kPaintTerms = 11;
+
 // Rows are rendered a chunk at a time, every per-pixel quantity of the chunk in its own array
 // (structure of arrays): the loops over them vectorize and the chunk stays in cache between
 // passes. Reused across chunks and views (one per thread of a ViewWorkspace): allocating (and
@@ -55,6 +58,7 @@ struct Chunk {
   std::vector<Eigen::Vector3f> points, shadow_from;
   std::vector<std::uint8_t> lit, blocked;
   std::vector<int> shadow_of;
+  std::vector<float> paint, paint_terms;  // by shaded pixel: the paint field, its terms
   AloneScratch alone;
 
   void Resize(int n) {
@@ -73,6 +77,8 @@ struct Chunk {
     for (auto* v : {&points, &shadow_from}) v->resize(n);
     for (auto* v : {&lit, &blocked}) v->resize(n);
     shadow_of.resize(n);
+    paint.resize(n);
+    paint_terms.resize(static_cast<size_t>(n) * kPaintTerms);
   }
 };
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <pcl/point_cloud.h>
@@ -250,6 +251,26 @@ TEST(Colour, ThePaintFieldsKeptCellGivesWhatAFreshFieldGives) {
   }
   EXPECT_EQ(differ, 0);
   EXPECT_GT(reused, 5000);  // the walk does revisit its cell: the kept values are exercised
+}
+
+// The field of many points blended at once (BlendPaint over Terms, as the shading takes it) is
+// the field of each point alone, bit for bit, over a count that is not whole vectors.
+TEST(Colour, ThePaintFieldBlendedManyAtOnceIsEachPointsField) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> coordinate(-30.0f, 30.0f);
+  constexpr int n = 1003;
+  std::vector<float> terms(static_cast<size_t>(n) * internal::kPaintTerms), blended(n);
+  std::vector<Eigen::Vector3f> points(n);
+  internal::PaintField field(0x5eedULL);
+  for (int k = 0; k < n; ++k) {
+    points[k] = Eigen::Vector3f(coordinate(rng), coordinate(rng), coordinate(rng));
+    if (k % 3 == 1) points[k] = points[k - 1] + Eigen::Vector3f(0.01f, -0.02f, 0.005f);
+    field.Terms(points[k], terms.data(), n, k);
+  }
+  internal::BlendPaint(n, terms.data(), n, blended.data());
+  int differ = 0;
+  for (int k = 0; k < n; ++k) differ += blended[k] != internal::PaintField(0x5eedULL)(points[k]);
+  EXPECT_EQ(differ, 0);
 }
 
 TEST(Colour, PaintVariesSmoothlyOverTheRobotAndNotOnTheFloor) {
