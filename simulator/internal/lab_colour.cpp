@@ -141,7 +141,7 @@ ColourRegistration StartRegistration(const ViewSetup& s, ViewWorkspace::Impl* w,
   const size_t N = static_cast<size_t>(W) * H;
   w->bin_pixel.resize(static_cast<size_t>(bins) * H);  // each row reset by BinRow
   w->colour_bin.resize(N);
-  std::swap(w->shaded_rgb, out->rgb);  // the shaded colours kept; TakeRows writes every byte
+  std::swap(w->shaded_rgb, out->rgb);  // the shaded colours kept; TakeRow writes every byte
   out->rgb.resize(3 * N);
   w->colour_taken.assign(H, 0);
   return {W,
@@ -178,31 +178,30 @@ void BinRow(const ColourRegistration g, int v, const float* z, int* bin) {
 
 namespace {
 
-void TakeRows(const ColourRegistration g, int r0, int r1) {
-  for (int v = r0; v < r1; ++v) {
-    const int vm = v + g.dv;
-    const bool row_seen = vm >= 0 && vm < g.H;
-    const int* row_pixel = g.bin_pixel + static_cast<size_t>(row_seen ? vm : 0) * g.bins;
-    for (int u = 0; u < g.W; ++u) {
-      const int i = v * g.W + u;
-      const int b = g.colour_bin[i];
-      int from = -1;
-      if (b >= 0 && row_seen) {
-        // A bin nothing maps to (the colour camera sees there what the depth camera does not):
-        // its nearest neighbour in the row, b - 1 before b + 1.
-        from = row_pixel[b];
-        for (int d = 1; d <= 2 && from < 0; ++d) {
-          if (b - d >= 0) from = row_pixel[b - d];
-          if (from < 0 && b + d < g.bins) from = row_pixel[b + d];
-        }
+// Row v's colours, from the bins of row v + dv.
+void TakeRow(const ColourRegistration g, int v) {
+  const int vm = v + g.dv;
+  const bool row_seen = vm >= 0 && vm < g.H;
+  const int* row_pixel = g.bin_pixel + static_cast<size_t>(row_seen ? vm : 0) * g.bins;
+  for (int u = 0; u < g.W; ++u) {
+    const int i = v * g.W + u;
+    const int b = g.colour_bin[i];
+    int from = -1;
+    if (b >= 0 && row_seen) {
+      // A bin nothing maps to (the colour camera sees there what the depth camera does not):
+      // its nearest neighbour in the row, b - 1 before b + 1.
+      from = row_pixel[b];
+      for (int d = 1; d <= 2 && from < 0; ++d) {
+        if (b - d >= 0) from = row_pixel[b - d];
+        if (from < 0 && b + d < g.bins) from = row_pixel[b + d];
       }
-      std::uint8_t rgb[3] = {0, 0, 0};
-      if (from >= 0) {
-        for (int k = 0; k < 3; ++k) rgb[k] = g.shaded[3 * from + k];
-      }
-      for (int k = 0; k < 3; ++k) g.rgb[3 * i + k] = rgb[k];
-      g.points[i].rgba = PackedRgb(rgb[0], rgb[1], rgb[2]);
     }
+    std::uint8_t rgb[3] = {0, 0, 0};
+    if (from >= 0) {
+      for (int k = 0; k < 3; ++k) rgb[k] = g.shaded[3 * from + k];
+    }
+    for (int k = 0; k < 3; ++k) g.rgb[3 * i + k] = rgb[k];
+    g.points[i].rgba = PackedRgb(rgb[0], rgb[1], rgb[2]);
   }
 }
 
@@ -210,7 +209,7 @@ void TakeRows(const ColourRegistration g, int r0, int r1) {
 
 void TakeReadyRows(const ColourRegistration& g, int r0, int v) {
   auto take = [&](int row) {
-    TakeRows(g, row, row + 1);
+    TakeRow(g, row);
     g.taken[row] = 1;
   };
   if (g.dv >= 0) {
@@ -223,7 +222,7 @@ void TakeReadyRows(const ColourRegistration& g, int r0, int v) {
 
 void TakeRemainingRows(const ColourRegistration& g) {
   for (int row = 0; row < g.H; ++row) {
-    if (!g.taken[row]) TakeRows(g, row, row + 1);
+    if (!g.taken[row]) TakeRow(g, row);
   }
 }
 
