@@ -214,12 +214,8 @@ using Doubles4 = double __attribute__((vector_size(32)));
 using Ints4 = int __attribute__((vector_size(16)));
 using Floats4 = float __attribute__((vector_size(16)));
 
-// ClampedRound of four values, x clamped to [0, top] as there (taken by reference: a 32-byte
-// vector argument's ABI differs between the clones' targets), then floor(c + 1/2) for c >= 1/2,
-// which is round-half-up exactly: c + 1/2 rounded to a double can reach the integer above only
-// from within half its ulp, and a multiple of c's ulp below an integer is at least one ulp of c
-// away from it, at least half an ulp of the sum. Below 1/2 (where 0.5 - 2^-54 + 1/2 rounds to 1)
-// the answer is 0. Fewer conversions than truncation and fraction: the kernel's bound.
+// ClampedRound's operations on four values (taken by reference: a 32-byte vector argument's ABI
+// differs between the clones' targets).
 [[gnu::always_inline]] inline Ints4 ClampedRound4(const Doubles4& x, int top) {
   const double h = static_cast<double>(top);
   const Doubles4 high = {h, h, h, h}, zero = {}, half = {0.5, 0.5, 0.5, 0.5};

@@ -54,13 +54,15 @@ inline double AxialSigmaOf(double z, double theta) {
 }
 
 // std::clamp(std::lround(x), 0, top) without the library call or a branch (colour
-// registration's bins), top >= 0: x clamped to [0, top] first (below 0 or NaN: 0; above top:
-// top, where lround's answer would be clamped to it), then truncation and the fraction x -
-// trunc(x), exact in double, decide the half away from zero.
+// registration's bins), top >= 0: x clamped to [0, top] (below 1/2 or NaN: 0), then
+// floor(c + 1/2), which is round-half-up exactly: c + 1/2 rounded to a double can reach the
+// integer above only from within half its ulp, and a multiple of c's ulp below an integer is at
+// least one ulp of c away from it, at least half an ulp of the sum. Below 1/2 the answer is 0
+// (and 0.5 - 2^-54 + 1/2 would round to 1). c + 1/2 >= 0, so truncation is its floor.
+// RegistrationBins takes the same operations four lanes at a time.
 inline int ClampedRound(double x, int top) {
-  const double c = x >= 0 ? std::min(x, static_cast<double>(top)) : 0.0;
-  const int t = static_cast<int>(c);
-  return t + (c - static_cast<double>(t) >= 0.5);
+  const double c = x >= 0.5 ? std::min(x, static_cast<double>(top)) : 0.0;
+  return static_cast<int>(c + 0.5);
 }
 
 // a . b in Eigen's order for 3-vectors, a0 b0 + (a1 b1 + a2 b2): the loops below give the bytes
