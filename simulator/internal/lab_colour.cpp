@@ -12,123 +12,154 @@
 
 namespace cylpose::simulator::internal {
 
-void PaintField::Terms(const Eigen::Vector3f& p, float* terms, int stride, int k) {
-  const Eigen::Vector3f f = p.array().floor();
-  const Eigen::Vector3f w = p - f;
-  const Eigen::Vector3f s = w.array().square() * (3.0f - 2.0f * w.array());
-  const std::uint64_t x0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.x()));
-  const std::uint64_t y0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.y()));
-  const std::uint64_t z0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.z()));
-  if (!valid_ || x0 != x0_ || y0 != y0_ || z0 != z0_) {
-    for (int corner = 0; corner < 8; ++corner) {
-      const int i = corner & 1, j = (corner >> 1) & 1, l = corner >> 2;
-      const std::uint64_t node =
-          Mix64(key_ ^ ((x0 + i) * 0x9E3779B97F4A7C15ULL) ^ ((y0 + j) * 0xC2B2AE3D27D4EB4FULL) ^
-                ((z0 + l) * 0x165667B19E3779F9ULL));
-      nodes_[corner] = 2 * CounterRng::UniformFFromBits(node) - 1;
-    }
-    x0_ = x0;
-    y0_ = y0;
-    z0_ = z0;
-    valid_ = true;
-  }
-  for (int a = 0; a < 3; ++a) terms[a * stride + k] = s[a];
-  for (int corner = 0; corner < 8; ++corner) terms[(3 + corner) * stride + k] = nodes_[corner];
-}
+namespace {
 
-float PaintField::operator()(const Eigen::Vector3f& p) {
-  float terms[kPaintTerms], value;
-  Terms(p, terms, 1, 0);
-  BlendPaint(1, terms, 1, &value);
-  return value;
-}
-
-CYLPOSE_AVX2_CLONES void BlendPaint(int n, const float* __restrict terms, int stride,
-                                    float* __restrict out) {
-  const float *sx = terms, *sy = terms + stride, *sz = terms + 2 * stride;
+// Each shaded pixel's Lambert factor (0 where it is in shadow) and n . h, the cosine between its
+// normal and the half vector of the light and the ray (-1 where it is not lit): as Eigen's
+// expressions of one pixel gave them (normalized() divides by the square root of the squared norm
+// where that is positive).
+CYLPOSE_AVX2_CLONES void LabTerms(int n, const float* __restrict nx, const float* __restrict ny,
+                                  const float* __restrict nz, const float* __restrict dx,
+                                  const float* __restrict dy, const float* __restrict dz,
+                                  const std::uint8_t* __restrict lit, float lx, float ly, float lz,
+                                  float* __restrict lambert, float* __restrict nh) {
   for (int k = 0; k < n; ++k) {
-    float value = 0;
-    for (int corner = 0; corner < 8; ++corner) {
-      const int i = corner & 1, j = (corner >> 1) & 1, l = corner >> 2;
-      const float weight =
-          (i ? sx[k] : 1 - sx[k]) * (j ? sy[k] : 1 - sy[k]) * (l ? sz[k] : 1 - sz[k]);
-      value += weight * terms[(3 + corner) * stride + k];
-    }
-    out[k] = 1.7320508f * value;
+    const float facing = std::max(0.0f, Dot3(nx[k], ny[k], nz[k], lx, ly, lz));
+    const float l = lit[k] ? facing : 0.0f;
+    const float dd = Dot3(dx[k], dy[k], dz[k], dx[k], dy[k], dz[k]), dn = std::sqrt(dd);
+    const float hx = lx - (dd > 0 ? dx[k] / dn : dx[k]), hy = ly - (dd > 0 ? dy[k] / dn : dy[k]),
+                hz = lz - (dd > 0 ? dz[k] / dn : dz[k]);
+    const float hh = Dot3(hx, hy, hz, hx, hy, hz), hn = std::sqrt(hh);
+    const float cos_h = Dot3(nx[k], ny[k], nz[k], hh > 0 ? hx / hn : hx, hh > 0 ? hy / hn : hy,
+                             hh > 0 ? hz / hn : hz);
+    lambert[k] = l;
+    nh[k] = l > 0 ? cos_h : -1.0f;
   }
 }
 
-void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
+// Each shaded pixel's colour: 255 (albedo paint shade + gain highlight) plus the colour noise,
+// rounded and clamped as ShadeColours does; paint = max(0, 1 + paint_sigma field).
+CYLPOSE_AVX2_CLONES void LabColours(int n, const float* __restrict lambert,
+                                    const float* __restrict highlight,
+                                    const float* __restrict field, float paint_sigma, float ambient,
+                                    float diffuse, const float* __restrict ar,
+                                    const float* __restrict ag, const float* __restrict ab,
+                                    float gain_r, float gain_g, float gain_b, double sigma,
+                                    const float* __restrict gr, const float* __restrict gg,
+                                    const float* __restrict gb, std::uint8_t* __restrict r8,
+                                    std::uint8_t* __restrict g8, std::uint8_t* __restrict b8) {
+  for (int k = 0; k < n; ++k) {
+    const float paint = std::max(0.0f, 1 + paint_sigma * field[k]);
+    const float shade = ambient + diffuse * lambert[k];
+    // std::clamp(level, 0, 255), written as max then min.
+    const double r = 255.0 * (ar[k] * paint * shade + gain_r * highlight[k]) + sigma * gr[k] + 0.5;
+    const double g = 255.0 * (ag[k] * paint * shade + gain_g * highlight[k]) + sigma * gg[k] + 0.5;
+    const double b = 255.0 * (ab[k] * paint * shade + gain_b * highlight[k]) + sigma * gb[k] + 0.5;
+    r8[k] = static_cast<std::uint8_t>(std::min(std::max(r, 0.0), 255.0));
+    g8[k] = static_cast<std::uint8_t>(std::min(std::max(g, 0.0), 255.0));
+    b8[k] = static_cast<std::uint8_t>(std::min(std::max(b, 0.0), 255.0));
+  }
+}
+
+}  // namespace
+
+// In passes over the chunk's shaded pixels, in order (k): their inputs gathered into planes
+// with the paint's terms (scalar: the field keeps the cells it has seen); the shadow rays; the
+// paint blended, then the Lambert factors and half-vector cosines, the few highlights (a power
+// each) and the colours, many pixels at a time; last, the colours written back to their pixels.
+CYLPOSE_AVX2_CLONES void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) {
   const ColourOptions& colour = s.sensor.colour;
   const Materials& mat = s.materials;
   const Eigen::Vector3f to_light = -s.light_B;
-  const float ambient = static_cast<float>(s.sensor.ambient);
-  const float diffuse = static_cast<float>(s.sensor.diffuse);
   const float lobe = static_cast<float>(colour.specular_reflectance * (colour.shininess + 8) / 8);
   const float shininess = static_cast<float>(colour.shininess);
+  const float diffuse = static_cast<float>(s.sensor.diffuse);
   // Below this n.h the highlight is under 1e-4 of its peak (a hundredth of a level): skipped.
   const float lobe_cos = std::pow(1e-4f, 1 / shininess);
   const float inv_scale = static_cast<float>(1 / colour.paint_scale_m);
-  const float paint_sigma = static_cast<float>(colour.paint_sigma);
-  PaintField paint_field(s.paint_key);
+  PaintField& paint_field = c.paint_field;
+  paint_field.Rekey(s.paint_key);
   const bool paint_variation = colour.paint_variation;
-  // The chunk's arrays through locals: a byte stored through c.lit could alias c itself, and
+  // The chunk's arrays through locals: a store through one of them could alias c itself, and
   // every pixel would reload them.
   const int* object = c.object.data();
   const int floor_object = s.floor.object;
-  auto shaded = [object, floor_object](int j) {
-    return object[j] >= 0 && object[j] != floor_object;
-  };
-  std::uint8_t* lit = c.lit.data();
-  std::fill(lit + j0, lit + j1, std::uint8_t{1});
-  // The lit points' rays to the light, with shadows.
-  Eigen::Vector3f* points = c.points.data();
   const float *t = c.t.data(), *dx = c.dx.data(), *dy = c.dy.data(), *dz = c.dz.data();
   const float *nx = c.nx.data(), *ny = c.ny.data(), *nz = c.nz.data();
-  const bool shadows = colour.shadows;
-  int num_shadow = 0, num_shaded = 0;
+  const float *g_r = c.g_r.data(), *g_g = c.g_g.data(), *g_b = c.g_b.data();
+  const float *red = mat.red.data(), *green = mat.green.data(), *blue = mat.blue.data();
+  const bool shadows = colour.shadows, specular = colour.specular;
+  int* shaded_pixel = c.shaded_pixel.data();
+  std::uint8_t* lit = c.lit.data();
   float* paint_terms = c.paint_terms.data();
-  const int stride = static_cast<int>(c.paint.size());
-  for (int j = j0; j < j1; ++j) {
-    if (!shaded(j)) continue;
+  float* lab = c.lab.data();
+  // The shaded pixels, eight pixels' test at a time (most of a chunk is sky or floor).
+  int count = 0, j = j0;
+  for (; j + 8 <= j1; j += 8) {
+    unsigned mask = 0;
+    for (int i = 0; i < 8; ++i) {
+      mask |= static_cast<unsigned>(object[j + i] >= 0 && object[j + i] != floor_object) << i;
+    }
+    for (; mask != 0; mask &= mask - 1) shaded_pixel[count++] = j + __builtin_ctz(mask);
+  }
+  for (; j < j1; ++j) {
+    if (object[j] >= 0 && object[j] != floor_object) shaded_pixel[count++] = j;
+  }
+  if (count == 0) return;
+  // The planes (and the paint's terms) as many floats apart as there are shaded pixels, rounded
+  // up to an odd number of cache lines: a multiple of 4 KB would put every plane's k-th float
+  // in one set of the L1 cache, and two dozen planes evict each other.
+  const int lines = (count + 15) / 16;
+  const int stride = 16 * (lines | 1);
+  float* plane[kLabPlanes];
+  for (int p = 0; p < kLabPlanes; ++p) plane[p] = lab + p * stride;
+  int num_shadow = 0;
+  const int num_shaded = count;
+  for (int k = 0; k < num_shaded; ++k) {
+    const int j = shaded_pixel[k], o = object[j] + 1;
+    const float in[kLabLambert] = {nx[j],  ny[j],    nz[j],   dx[j],  dy[j],  dz[j],
+                                   red[o], green[o], blue[o], g_r[j], g_g[j], g_b[j]};
+    for (int p = 0; p < kLabLambert; ++p) plane[p][k] = in[p];
     const Eigen::Vector3f n(nx[j], ny[j], nz[j]);
-    points[j] = s.origin_B + t[j] * Eigen::Vector3f(dx[j], dy[j], dz[j]);
-    if (paint_variation) paint_field.Terms(inv_scale * points[j], paint_terms, stride, num_shaded);
-    ++num_shaded;
+    const Eigen::Vector3f point = s.origin_B + t[j] * Eigen::Vector3f(dx[j], dy[j], dz[j]);
+    if (paint_variation) paint_field.Terms(inv_scale * point, paint_terms, stride, k);
+    lit[k] = 1;
     if (shadows && n.dot(to_light) > 0) {
-      c.shadow_of[num_shadow] = j;
-      c.shadow_from[num_shadow++] = points[j] + 1e-3f * n;  // off the surface it leaves
+      c.shadow_of[num_shadow] = k;
+      c.shadow_from[num_shadow++] = point + 1e-3f * n;  // off the surface it leaves
     }
   }
   if (num_shadow > 0) {
     s.scene.Blocked(c.shadow_from.data(), to_light, num_shadow, c.blocked.data());
-    for (int k = 0; k < num_shadow; ++k) lit[c.shadow_of[k]] = !c.blocked[k];
+    for (int i = 0; i < num_shadow; ++i) lit[c.shadow_of[i]] = !c.blocked[i];
   }
-  float* paint_value = c.paint.data();
-  if (paint_variation) BlendPaint(num_shaded, paint_terms, stride, paint_value);
-  const double sigma = s.sensor.noise.colour_sigma;
-  const float* g[3] = {c.g_r.data(), c.g_g.data(), c.g_b.data()};
-  std::uint8_t* out[3] = {c.r8.data(), c.g8.data(), c.b8.data()};
-  const float* albedo[3] = {mat.red.data(), mat.green.data(), mat.blue.data()};
-  for (int j = j0, k = 0; j < j1; ++j) {
-    if (!shaded(j)) continue;
-    const int o = object[j] + 1;
-    const Eigen::Vector3f n(nx[j], ny[j], nz[j]);
-    const float lambert = lit[j] ? std::max(0.0f, n.dot(to_light)) : 0.0f;
-    float paint = 1;
-    if (paint_variation) paint = std::max(0.0f, 1 + paint_sigma * paint_value[k++]);
-    float highlight = 0;
-    if (colour.specular && lambert > 0) {
-      const Eigen::Vector3f dir = Eigen::Vector3f(dx[j], dy[j], dz[j]).normalized();
-      const float nh = n.dot((to_light - dir).normalized());
-      if (nh > lobe_cos) highlight = diffuse * lambert * lobe * std::pow(nh, shininess);
-    }
-    const float shade = ambient + diffuse * lambert;
-    for (int k = 0; k < 3; ++k) {
-      const double level =
-          255.0 * (albedo[k][o] * paint * shade + s.gain[k] * highlight) + sigma * g[k][j] + 0.5;
-      out[k][j] = static_cast<std::uint8_t>(std::min(std::max(level, 0.0), 255.0));
-    }
+  // Without the paint's variation its field is 0 and its sigma 0: a paint of exactly 1.
+  float* field = c.paint.data();
+  if (paint_variation) {
+    BlendPaint(num_shaded, paint_terms, stride, field);
+  } else {
+    std::fill_n(field, num_shaded, 0.0f);
+  }
+  float *lambert = plane[kLabLambert], *nh = plane[kLabNh], *highlight = plane[kLabHighlight];
+  LabTerms(num_shaded, plane[kLabNx], plane[kLabNy], plane[kLabNz], plane[kLabDx], plane[kLabDy],
+           plane[kLabDz], lit, to_light.x(), to_light.y(), to_light.z(), lambert, nh);
+  for (int k = 0; k < num_shaded; ++k) {
+    highlight[k] =
+        specular && nh[k] > lobe_cos ? diffuse * lambert[k] * lobe * std::pow(nh[k], shininess) : 0;
+  }
+  std::uint8_t* rgb = c.lab_rgb.data();
+  LabColours(num_shaded, lambert, highlight, field,
+             paint_variation ? static_cast<float>(colour.paint_sigma) : 0.0f,
+             static_cast<float>(s.sensor.ambient), diffuse, plane[kLabAr], plane[kLabAg],
+             plane[kLabAb], s.gain[0], s.gain[1], s.gain[2], s.sensor.noise.colour_sigma,
+             plane[kLabGr], plane[kLabGg], plane[kLabGb], rgb, rgb + num_shaded,
+             rgb + 2 * num_shaded);
+  std::uint8_t *r8 = c.r8.data(), *g8 = c.g8.data(), *b8 = c.b8.data();
+  for (int k = 0; k < num_shaded; ++k) {
+    const int j = shaded_pixel[k];
+    r8[j] = rgb[k];
+    g8[j] = rgb[num_shaded + k];
+    b8[j] = rgb[2 * num_shaded + k];
   }
 }
 

@@ -7,36 +7,10 @@
 
 #include <Eigen/Core>
 
+#include "simulator/internal/paint_field.h"
 #include "simulator/internal/view_setup.h"
 
 namespace cylpose::simulator::internal {
-
-// A smooth random field of standard deviation 1 at the nodes of a lattice of spacing 1
-// (trilinear value noise, smoothstep weights, node values uniform in [-sqrt 3, sqrt 3]): the
-// paint's variation at p / scale. Neighbouring pixels mostly fall in the same lattice cell: the
-// last cell's eight node values are kept (a pure function of the cell: the same values).
-//
-// In two steps, for many points: Terms, a point's smoothstep weights and its cell's node values
-// (in point order, for the kept cell), into a structure of arrays; then BlendPaint, the
-// trilinear sums of many points at once (eight corners a point, a chain of additions each).
-class PaintField {
- public:
-  explicit PaintField(std::uint64_t key) : key_(key) {}
-
-  float operator()(const Eigen::Vector3f& p);
-  // Point k's terms into terms[t * stride + k], t = 0..2 the weights along x, y, z and 3..10
-  // the corners' node values (corner = i + 2 j + 4 k).
-  void Terms(const Eigen::Vector3f& p, float* terms, int stride, int k);
-
- private:
-  std::uint64_t key_;
-  bool valid_{false};
-  std::uint64_t x0_{0}, y0_{0}, z0_{0};
-  float nodes_[8] = {};
-};
-
-// out[k] = the field at point k of n, from the terms Terms gave (the sum of operator()).
-void BlendPaint(int n, const float* terms, int stride, float* out);
 
 // The lab's shading of the robot's and occluders' pixels among chunk pixels [j0, j1), over
 // what ShadeColours gave (ColourOptions; the frame's gains are in the materials already): the

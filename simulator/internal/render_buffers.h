@@ -11,6 +11,7 @@
 
 #include "core/camera.h"
 #include "simulator/internal/link_visibility.h"
+#include "simulator/internal/paint_field.h"
 #include "simulator/scene.h"
 
 namespace cylpose::simulator::internal {
@@ -26,8 +27,27 @@ struct CentreTable {
   std::vector<float> ray, solid_angle;
 };
 
-// A point's terms of the paint field (PaintField::Terms): three weights, eight node values.
-inline constexpr int kPaintTerms = 11;
+// A shaded pixel's inputs and terms of the lab's shading (LabShade), each a plane of the chunk's
+// shaded pixels in order: normal, ray, albedo (r, g, b), colour draws (r, g, b), Lambert factor,
+// n . h, highlight.
+enum LabPlane {
+  kLabNx,
+  kLabNy,
+  kLabNz,
+  kLabDx,
+  kLabDy,
+  kLabDz,
+  kLabAr,
+  kLabAg,
+  kLabAb,
+  kLabGr,
+  kLabGg,
+  kLabGb,
+  kLabLambert,
+  kLabNh,
+  kLabHighlight,
+  kLabPlanes
+};
 
 // Rows are rendered a chunk at a time, every per-pixel quantity of the chunk in its own array
 // (structure of arrays): the loops over them vectorize and the chunk stays in cache between
@@ -53,12 +73,16 @@ struct Chunk {
   std::vector<std::uint8_t> grazing;
   std::vector<Eigen::Vector3f> cast_dirs;
   std::vector<RayHit> cast_hits;
-  // The lab's shading (ColourOptions): hit points, which are lit, the shadow rays' pixels,
-  // origins and results.
-  std::vector<Eigen::Vector3f> points, shadow_from;
-  std::vector<std::uint8_t> lit, blocked;
+  // The lab's shading (ColourOptions), by shaded pixel: its pixel, whether it is lit, its
+  // paint field, the field's terms, its planes (LabPlane), its colour; the shadow rays' shaded
+  // pixels, origins and results.
+  std::vector<int> shaded_pixel;
+  std::vector<std::uint8_t> lit, lab_rgb;
+  std::vector<float> paint, paint_terms, lab;
+  std::vector<Eigen::Vector3f> shadow_from;
+  std::vector<std::uint8_t> blocked;
   std::vector<int> shadow_of;
-  std::vector<float> paint, paint_terms;  // by shaded pixel: the paint field, its terms
+  PaintField paint_field{0};  // its cells kept from chunk to chunk
   AloneScratch alone;
 
   void Resize(int n) {
@@ -74,11 +98,15 @@ struct Chunk {
     grazing.resize(n);
     cast_dirs.resize(n);
     cast_hits.resize(n);
-    for (auto* v : {&points, &shadow_from}) v->resize(n);
+    shaded_pixel.resize(n);
     for (auto* v : {&lit, &blocked}) v->resize(n);
-    shadow_of.resize(n);
+    lab_rgb.resize(3 * static_cast<size_t>(n));
     paint.resize(n);
-    paint_terms.resize(static_cast<size_t>(n) * kPaintTerms);
+    // LabShade's planes are up to n + 31 floats apart (an odd number of cache lines).
+    paint_terms.resize(static_cast<size_t>(n + 31) * kPaintTerms);
+    lab.resize(static_cast<size_t>(n + 31) * kLabPlanes);
+    shadow_from.resize(n);
+    shadow_of.resize(n);
   }
 };
 

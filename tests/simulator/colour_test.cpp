@@ -253,6 +253,29 @@ TEST(Colour, ThePaintFieldsKeptCellGivesWhatAFreshFieldGives) {
   EXPECT_GT(reused, 5000);  // the walk does revisit its cell: the kept values are exercised
 }
 
+// The field keeps many cells: one walked back to after others (a row's cells met again a row
+// later) gives what a fresh field gives, and a field given another key forgets its cells and
+// gives the other key's values.
+TEST(Colour, ThePaintFieldsCellsKeptAndForgottenGiveAFreshFieldsValues) {
+  internal::PaintField kept(0x1234abcdULL);
+  std::vector<Eigen::Vector3f> row;
+  for (int u = 0; u < 60; ++u) row.emplace_back(0.3f * u - 9.0f, 2.2f, 0.05f * u + 3.1f);
+  int differ = 0;
+  for (int pass = 0; pass < 3; ++pass) {  // the same cells, each pass after all the others
+    for (const Eigen::Vector3f& p : row)
+      differ += kept(p) != internal::PaintField(0x1234abcdULL)(p);
+  }
+  EXPECT_EQ(differ, 0);
+  kept.Rekey(0x5eedULL);
+  int other = 0, changed = 0;
+  for (const Eigen::Vector3f& p : row) {
+    other += kept(p) != internal::PaintField(0x5eedULL)(p);
+    changed += internal::PaintField(0x5eedULL)(p) != internal::PaintField(0x1234abcdULL)(p);
+  }
+  EXPECT_EQ(other, 0);
+  EXPECT_GT(changed, 50);  // the two keys' fields differ: keeping the old cells would show
+}
+
 // The field of many points blended at once (BlendPaint over Terms, as the shading takes it) is
 // the field of each point alone, bit for bit, over a count that is not whole vectors.
 TEST(Colour, ThePaintFieldBlendedManyAtOnceIsEachPointsField) {
