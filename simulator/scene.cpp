@@ -436,8 +436,8 @@ namespace {
 
 // Casts the rays through `scene` in coherent 16-wide packets, each ray ending at far(i) (a
 // callable, or nullptr for no limit); `use(first, count, rh)` reads each packet's results.
-// (rtcOccluded16 would do for hit-or-miss, but hung on instanced scenes with Embree 3.13.5 here, so
-// both paths intersect.)
+// (rtcOccluded16 would do for hit-or-miss, but hung on instanced scenes with Embree 3.13.5 here
+// in these coherent packets, so both paths intersect; Blocked's incoherent ones do not.)
 template <typename Far, typename Use>
 void CastPackets(RTCScene scene, const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B,
                  int n, Far far, Use use) {
@@ -511,9 +511,13 @@ void Scene::Blocked(const Eigen::Vector3f* points_B, const Eigen::Vector3f& dir_
       rh.ray.dir_y[k] = dir_B.y();
       rh.ray.dir_z[k] = dir_B.z();
     }
-    rtcIntersect16(valid, impl_->world, &context, &rh);
+    // Any hit will do: occlusion rays stop at the first (tfar set to -inf), where an intersection
+    // goes on to the nearest. The same answer for every ray (datasets identical, lab frame 3 %
+    // faster); unlike CastPackets' coherent packets, these incoherent ones do not hang on the
+    // instanced scenes (every robot scene; checked with an operator too, 200 frames).
+    rtcOccluded16(valid, impl_->world, &context, &rh.ray);
     for (int k = 0; k < count; ++k) {
-      blocked[first + k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+      blocked[first + k] = rh.ray.tfar[k] < 0;
     }
   }
 }

@@ -2,10 +2,13 @@
 #include "simulator/scene.h"
 
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "robots/kinematic_model.h"
+#include "simulator/occluder.h"
 #include "tests/support/one_cylinder.h"
 #include "tests/support/ur5.h"
 
@@ -38,6 +41,38 @@ TEST(Scene, RaysHitTheCylinderAndTheFloorWhereGeometrySays) {
   EXPECT_TRUE(alone[0]);
   EXPECT_FALSE(alone[1]);  // passes below the cylinder's bottom (z = -0.3) at x = 0: z = -0.7
   EXPECT_FALSE(alone[2]);
+}
+
+// A shadow ray is blocked exactly when an intersection along it meets a robot visual or an
+// occluder (Blocked stops at any hit; Intersect finds the nearest, the floor included): over a
+// grid of origins just above the floor, around a posed UR5 and an operator (instanced shapes),
+// towards a light from above.
+TEST(Scene, ShadowRaysAreBlockedWhereAnIntersectionMeetsAnObject) {
+  Scene scene(testing::Ur5());
+  scene.SetPosture(testing::Posture(30, -60, 45));
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+  X_BF.translation() = Eigen::Vector3d(0.2, -0.8, -0.7);
+  scene.SetOccluders(HumanOperator(X_BF));
+  const Eigen::Vector3f dir = Eigen::Vector3f(0.3f, -0.2f, 1.0f).normalized();
+  std::vector<Eigen::Vector3f> origins;
+  for (float x = -1.0f; x <= 1.0f; x += 0.04f) {
+    for (float y = -1.2f; y <= 0.6f; y += 0.04f) origins.emplace_back(x, y, -0.69f);
+  }
+  std::vector<std::uint8_t> blocked(origins.size());
+  scene.Blocked(origins.data(), dir, static_cast<int>(origins.size()), blocked.data());
+  int disagree = 0, num_blocked = 0;
+  for (size_t i = 0; i < origins.size(); ++i) {
+    RayHit hit;
+    scene.Intersect(origins[i], &dir, 1, &hit);
+    const bool meets = hit.object >= 0 && scene.object(hit.object).label != kLabelFloor;
+    disagree += meets != (blocked[i] != 0);
+    num_blocked += blocked[i];
+  }
+  EXPECT_EQ(disagree, 0);
+  // Both answers occur: the arm's and the operator's shadows fall on the grid (358 of its 2,300
+  // origins), and most of it is in the light.
+  EXPECT_GT(num_blocked, 100);
+  EXPECT_LT(num_blocked, static_cast<int>(origins.size()) / 2);
 }
 
 TEST(Scene, BoundsFollowThePosture) {
