@@ -11,16 +11,16 @@ namespace cylpose::simulator::internal {
 void PaintField::Rekey(std::uint64_t key) {
   if (key == key_) return;
   key_ = key;
-  last_ = nullptr;
+  last_ = -1;
   std::fill(std::begin(filled_), std::end(filled_), false);
 }
 
-const PaintField::Cell& PaintField::Find(std::uint64_t x0, std::uint64_t y0, std::uint64_t z0) {
+int PaintField::Find(std::uint64_t x0, std::uint64_t y0, std::uint64_t z0) {
   const int slot = static_cast<int>(
       (x0 * 0x9E3779B97F4A7C15ULL + y0 * 0xC2B2AE3D27D4EB4FULL + z0 * 0x165667B19E3779F9ULL) >> 56);
   static_assert(kCells == 256, "the slot is the hash's top 8 bits");
   Cell& cell = cells_[slot];
-  if (filled_[slot] && cell.x0 == x0 && cell.y0 == y0 && cell.z0 == z0) return cell;
+  if (filled_[slot] && cell.x0 == x0 && cell.y0 == y0 && cell.z0 == z0) return slot;
   for (int corner = 0; corner < 8; ++corner) {
     const int i = corner & 1, j = (corner >> 1) & 1, l = corner >> 2;
     const std::uint64_t node =
@@ -32,7 +32,7 @@ const PaintField::Cell& PaintField::Find(std::uint64_t x0, std::uint64_t y0, std
   cell.y0 = y0;
   cell.z0 = z0;
   filled_[slot] = true;
-  return cell;
+  return slot;
 }
 
 float PaintField::operator()(const Eigen::Vector3f& p) {

@@ -38,12 +38,12 @@ class PaintField {
     const std::uint64_t x0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.x()));
     const std::uint64_t y0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.y()));
     const std::uint64_t z0 = static_cast<std::uint64_t>(static_cast<std::int64_t>(f.z()));
-    if (last_ == nullptr || x0 != last_->x0 || y0 != last_->y0 || z0 != last_->z0) {
-      last_ = &Find(x0, y0, z0);
+    if (last_ < 0 || x0 != cells_[last_].x0 || y0 != cells_[last_].y0 || z0 != cells_[last_].z0) {
+      last_ = Find(x0, y0, z0);
     }
     for (int a = 0; a < 3; ++a) terms[a * stride + k] = s[a];
     for (int corner = 0; corner < 8; ++corner) {
-      terms[(3 + corner) * stride + k] = last_->nodes[corner];
+      terms[(3 + corner) * stride + k] = cells_[last_].nodes[corner];
     }
   }
 
@@ -53,10 +53,11 @@ class PaintField {
     float nodes[8];
   };
   static constexpr int kCells = 256;  // a direct-mapped table
-  const Cell& Find(std::uint64_t x0, std::uint64_t y0, std::uint64_t z0);
+  // The cell's slot, filled with its node values if it held another cell.
+  int Find(std::uint64_t x0, std::uint64_t y0, std::uint64_t z0);
 
   std::uint64_t key_;
-  const Cell* last_{nullptr};
+  int last_{-1};  // the last cell's slot (an index: a copied field stays whole)
   bool filled_[kCells] = {};
   Cell cells_[kCells];  // each filled before it is read
 };

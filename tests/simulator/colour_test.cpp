@@ -3,6 +3,7 @@
 // uniform; and, with all of it off, the bytes the renderer gave before it existed.
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -274,6 +275,20 @@ TEST(Colour, ThePaintFieldsCellsKeptAndForgottenGiveAFreshFieldsValues) {
   }
   EXPECT_EQ(other, 0);
   EXPECT_GT(changed, 50);  // the two keys' fields differ: keeping the old cells would show
+}
+
+// A copy of a field that has kept cells (a chunk's buffers copied) is whole: it outlives the
+// field it was copied from and gives a fresh field's values (a copied pointer to the old
+// field's last cell would read freed memory, which the sanitizer build reports).
+TEST(Colour, ACopiedPaintFieldOutlivesItsOriginal) {
+  const Eigen::Vector3f p(0.37f, -4.2f, 1.9f);
+  auto copied = [&] {
+    auto original = std::make_unique<internal::PaintField>(0x1234abcdULL);
+    (*original)(p);  // its last cell is p's
+    internal::PaintField copy = *original;
+    return copy;
+  }();
+  EXPECT_EQ(copied(p), internal::PaintField(0x1234abcdULL)(p));
 }
 
 // The field of many points blended at once (BlendPaint over Terms, as the shading takes it) is
