@@ -8,7 +8,6 @@
 
 #include "core/avx2_clones.h"
 #include "simulator/internal/pixel_kernels.h"
-#include "simulator/random.h"
 
 namespace cylpose::simulator::internal {
 
@@ -93,28 +92,28 @@ CYLPOSE_AVX2_CLONES void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) 
   std::uint8_t* lit = c.lit.data();
   float* paint_terms = c.paint_terms.data();
   float* lab = c.lab.data();
+  auto shaded = [object, floor_object](int j) {  // the floor keeps ShadeColours' colour
+    return object[j] >= 0 && object[j] != floor_object;
+  };
   // The shaded pixels, eight pixels' test at a time (most of a chunk is sky or floor).
-  int count = 0, j = j0;
+  int num_shaded = 0, j = j0;
   for (; j + 8 <= j1; j += 8) {
     unsigned mask = 0;
-    for (int i = 0; i < 8; ++i) {
-      mask |= static_cast<unsigned>(object[j + i] >= 0 && object[j + i] != floor_object) << i;
-    }
-    for (; mask != 0; mask &= mask - 1) shaded_pixel[count++] = j + __builtin_ctz(mask);
+    for (int i = 0; i < 8; ++i) mask |= static_cast<unsigned>(shaded(j + i)) << i;
+    for (; mask != 0; mask &= mask - 1) shaded_pixel[num_shaded++] = j + __builtin_ctz(mask);
   }
   for (; j < j1; ++j) {
-    if (object[j] >= 0 && object[j] != floor_object) shaded_pixel[count++] = j;
+    if (shaded(j)) shaded_pixel[num_shaded++] = j;
   }
-  if (count == 0) return;
+  if (num_shaded == 0) return;
   // The planes (and the paint's terms) as many floats apart as there are shaded pixels, rounded
   // up to an odd number of cache lines: a multiple of 4 KB would put every plane's k-th float
   // in one set of the L1 cache, and two dozen planes evict each other.
-  const int lines = (count + 15) / 16;
+  const int lines = (num_shaded + 15) / 16;
   const int stride = 16 * (lines | 1);
   float* plane[kLabPlanes];
   for (int p = 0; p < kLabPlanes; ++p) plane[p] = lab + p * stride;
   int num_shadow = 0;
-  const int num_shaded = count;
   for (int k = 0; k < num_shaded; ++k) {
     const int j = shaded_pixel[k], o = object[j] + 1;
     const float in[kLabLambert] = {nx[j],  ny[j],    nz[j],   dx[j],  dy[j],  dz[j],
