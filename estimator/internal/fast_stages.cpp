@@ -697,6 +697,74 @@ void ColourPrefilter::PassingMasks(const std::uint32_t* rgba, int stride, size_t
   }
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+// Eight points' coordinates by eight 16-byte loads and a 4 x 4 transpose in each half; the
+// tests as IsReturn's (x - x is 0 exactly when x is finite) and the box widened by `margin`.
+__attribute__((target("avx2"))) void BoxCandidateMasksAvx2(const float* xyz, int stride,
+                                                           size_t groups, const float* m,
+                                                           std::uint8_t* masks) {
+  const size_t s = static_cast<size_t>(stride);
+  const __m256 zero = _mm256_setzero_ps();
+  __m256 c[18];  // R row by row, t, lo, hi
+  for (int k = 0; k < 18; ++k) c[k] = _mm256_set1_ps(m[k]);
+  for (size_t group = 0; group < groups; ++group, xyz += 8 * s) {
+    __m256 q[4];  // points j and j + 4
+    for (size_t j = 0; j < 4; ++j) {
+      q[j] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(xyz + j * s)),
+                                  _mm_loadu_ps(xyz + (j + 4) * s), 1);
+    }
+    const __m256 ab_lo = _mm256_unpacklo_ps(q[0], q[1]), cd_lo = _mm256_unpacklo_ps(q[2], q[3]);
+    const __m256 ab_hi = _mm256_unpackhi_ps(q[0], q[1]), cd_hi = _mm256_unpackhi_ps(q[2], q[3]);
+    const __m256 p[3] = {_mm256_shuffle_ps(ab_lo, cd_lo, 0x44),
+                         _mm256_shuffle_ps(ab_lo, cd_lo, 0xee),
+                         _mm256_shuffle_ps(ab_hi, cd_hi, 0x44)};
+    __m256 keep = _mm256_cmp_ps(_mm256_setzero_ps(), zero, _CMP_EQ_OQ);  // all set
+    __m256 nonzero = zero;
+    for (int i = 0; i < 3; ++i) {
+      keep = _mm256_and_ps(keep, _mm256_cmp_ps(_mm256_sub_ps(p[i], p[i]), zero, _CMP_EQ_OQ));
+      nonzero = _mm256_or_ps(nonzero, _mm256_cmp_ps(p[i], zero, _CMP_NEQ_UQ));
+    }
+    keep = _mm256_and_ps(keep, nonzero);
+    for (int i = 0; i < 3; ++i) {
+      const __m256 v = _mm256_add_ps(
+          _mm256_add_ps(
+              _mm256_mul_ps(c[3 * i], p[0]),
+              _mm256_add_ps(_mm256_mul_ps(c[3 * i + 1], p[1]), _mm256_mul_ps(c[3 * i + 2], p[2]))),
+          c[9 + i]);
+      keep = _mm256_and_ps(keep, _mm256_and_ps(_mm256_cmp_ps(v, c[12 + i], _CMP_GE_OQ),
+                                               _mm256_cmp_ps(v, c[15 + i], _CMP_LE_OQ)));
+    }
+    masks[group] = static_cast<std::uint8_t>(_mm256_movemask_ps(keep));
+  }
+}
+#endif
+
+void BoxCandidateMasks(const float* xyz, int stride, size_t groups, const Eigen::Matrix3f& R,
+                       const Eigen::Vector3f& t, const Eigen::Vector3f& lo,
+                       const Eigen::Vector3f& hi, std::uint8_t* masks) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  // A point the box holds after the exact transform has |p| <= |p_B| + |t| (R a rotation), so
+  // the transform's rounding is a few float ulps of the box's and the translation's scale.
+  const float scale =
+      1 + std::max({lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff(), t.cwiseAbs().maxCoeff()});
+  const float margin = 1e-5f * scale;
+  if (avx2 && std::isfinite(margin)) {
+    float m[18];
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) m[3 * i + j] = R(i, j);
+      m[9 + i] = t[i];
+      m[12 + i] = lo[i] - margin;
+      m[15 + i] = hi[i] + margin;
+    }
+    return BoxCandidateMasksAvx2(xyz, stride, groups, m, masks);
+  }
+#else
+  (void)xyz, (void)stride, (void)R, (void)t, (void)lo, (void)hi;
+#endif
+  std::fill(masks, masks + groups, std::uint8_t{0xff});
+}
+
 struct Stages::Scratch : Buffers {};
 Stages::Stages() : s_(std::make_unique<Scratch>()) {}
 Stages::~Stages() = default;

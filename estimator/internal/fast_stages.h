@@ -50,6 +50,17 @@ class ColourPrefilter {
   double min_saturation_{0};
 };
 
+// Of 8 x groups points whose x, y, z are the first three of `stride` floats a point (PCL's
+// layouts): bit j of masks[g] set where point 8 g + j may be a return (IsReturn) that the
+// transform p -> R p + t moves into the box [lo, hi]. A superset of those points: the box is
+// widened by a margin that covers the transform's rounding in any order of its sums (1e-5 of the
+// coordinates' scale, against float's few 1e-7), so a caller that tests the set bits exactly
+// finds every point it would have found testing them all. On an AVX2 CPU eight points at once;
+// elsewhere every bit is set.
+void BoxCandidateMasks(const float* xyz, int stride, size_t groups, const Eigen::Matrix3f& R,
+                       const Eigen::Vector3f& t, const Eigen::Vector3f& lo,
+                       const Eigen::Vector3f& hi, std::uint8_t* masks);
+
 // A frame's returns in the crop box, each view's in pixel order with its point in B (the view's
 // X_BC in float, as Segment transforms it): what model_fit's Collect finds anyway, handed to
 // Segment so that the frame's clouds are read once, not twice. For the box it was made with.

@@ -1,8 +1,10 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "core/error.h"
+#include "estimator/internal/fast_stages.h"
 #include "estimator/internal/model_fit_geometry.h"
 #include "estimator/internal/pcl_stages.h"
 
@@ -49,11 +51,11 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
     const Eigen::Vector3d eye = view.X_BC.translation();
     const std::vector<pcl::PointXYZRGB, Eigen::aligned_allocator<pcl::PointXYZRGB>>& cloud =
         view.cloud->points;
-    for (size_t i = 0; i < cloud.size(); ++i) {
+    const auto visit = [&](size_t i) {
       const pcl::PointXYZRGB& p = cloud[i];
-      if (!IsReturn(p)) continue;
+      if (!IsReturn(p)) return;
       const Eigen::Vector3f p_B = R * p.getVector3fMap() + t;
-      if (!InBox(p_B, lo, hi)) continue;
+      if (!InBox(p_B, lo, hi)) return;
       if (crop.complete && ++cropped > fast::Crop::kMaxReturns) {
         crop.complete = false;
         for (std::vector<fast::Crop::Return>& returns : crop.views) {
@@ -64,10 +66,27 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
       const int paint = PaintClass(ClassifyColour(p.r, p.g, p.b, o.colour));
       // A point painted like a link but beyond that link's reach is something else painted so
       // (a colour confuser): neither the fit's nor its coverage's.
-      if (paint != kUnpainted && !gate.Within(paint, p_B)) continue;
+      if (paint != kUnpainted && !gate.Within(paint, p_B)) return;
       keep(paint == kUnpainted ? &unpainted : &by[paint], paint,
            {p_B.cast<double>(), eye, paint, camera});
+    };
+    // Most of a view's pixels are sky or outside the box: eight at a time the points that may be
+    // returns in it are found (a superset), and only those are tested one by one, in pixel order.
+    static_assert(sizeof(pcl::PointXYZRGB) == 8 * sizeof(float), "x, y, z then 5 floats");
+    const float* xyz = reinterpret_cast<const float*>(cloud.data());
+    constexpr size_t kGroups = 512;
+    std::uint8_t masks[kGroups];
+    const size_t num_groups = cloud.size() / 8;
+    for (size_t first = 0; first < num_groups; first += kGroups) {
+      const size_t groups = std::min(kGroups, num_groups - first);
+      fast::BoxCandidateMasks(xyz + 64 * first, 8, groups, R, t, lo, hi, masks);
+      for (size_t g = 0; g < groups; ++g) {
+        for (unsigned m = masks[g]; m != 0; m &= m - 1) {
+          visit(8 * (first + g) + static_cast<size_t>(__builtin_ctz(m)));
+        }
+      }
     }
+    for (size_t i = 8 * num_groups; i < cloud.size(); ++i) visit(i);
   }
   // Most unpainted points are the pedestal's: thin them to a few times the quota before the
   // distance test that drops them, then to the quota.

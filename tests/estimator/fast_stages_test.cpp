@@ -23,6 +23,74 @@ namespace {
 using testing::HalfCylinder;
 using testing::Point;
 
+// The box's candidates hold every return that the exact test (IsReturn, then R p + t in Eigen's
+// float order, InBox) finds in the box, including points within an ulp or two of its faces, where
+// a transform summed in another order could land either side; and, where the CPU has AVX2 (the
+// eight-lane path), no point that is not a return and none more than the margin (1e-5 of the
+// coordinates' scale, here 3e-5 m; tested at 1e-4) outside the box. No tolerance on the first
+// property: it is what lets Collect test only the candidates.
+TEST(BoxCandidateMasks, HoldEveryReturnInTheBoxAndNoFarPoint) {
+  const Eigen::Matrix3f R =
+      Eigen::AngleAxisf(0.7f, Eigen::Vector3f(0.3f, -0.8f, 0.5f).normalized()).toRotationMatrix();
+  const Eigen::Vector3f t(0.2f, -0.1f, 0.8f);  // inside the box: (0, 0, 0) would be in it
+  const Eigen::Vector3f lo(-0.5f, -0.6f, 0.0f), hi(0.7f, 0.5f, 1.2f);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> wide(-2.0f, 2.0f), unit(0.0f, 1.0f);
+  std::vector<pcl::PointXYZRGB> points;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  for (int k = 0; k < 40000; ++k) {
+    pcl::PointXYZRGB p;
+    if (k % 4 == 0) {  // anywhere, most outside the box
+      p.getVector3fMap() = Eigen::Vector3f(wide(rng), wide(rng), wide(rng));
+    } else {  // on a face, then a few ulps either way: exactly at the test's edge
+      Eigen::Vector3f p_B =
+          lo + (hi - lo).cwiseProduct(Eigen::Vector3f(unit(rng), unit(rng), unit(rng)));
+      const int axis = k % 3;
+      p_B[axis] = (k / 3) % 2 ? lo[axis] : hi[axis];
+      for (int step = static_cast<int>(rng() % 5); step > 0; --step) {
+        p_B[axis] = std::nextafter(p_B[axis], rng() % 2 ? inf : -inf);
+      }
+      p.getVector3fMap() = R.transpose() * (p_B - t);
+    }
+    if (k % 97 == 0) p.x = nan;
+    if (k % 89 == 0) p.z = -inf;
+    if (k % 83 == 0) p.getVector3fMap().setZero();
+    points.push_back(p);
+  }
+  const size_t groups = points.size() / 8;
+  std::vector<std::uint8_t> masks(groups);
+  fast::BoxCandidateMasks(reinterpret_cast<const float*>(points.data()), 8, groups, R, t, lo, hi,
+                          masks.data());
+#if defined(__x86_64__) && defined(__GNUC__)
+  const bool eight_lanes = __builtin_cpu_supports("avx2");
+#else
+  const bool eight_lanes = false;
+#endif
+  const Eigen::Vector3f far(1e-4f, 1e-4f, 1e-4f);
+  int inside = 0, candidates = 0;
+  for (size_t i = 0; i < 8 * groups; ++i) {
+    const pcl::PointXYZRGB& p = points[i];
+    const bool candidate = (masks[i / 8] >> (i % 8)) & 1;
+    candidates += candidate;
+    const bool is_return = IsReturn(p);
+    const Eigen::Vector3f p_B = R * p.getVector3fMap() + t;
+    if (is_return && InBox(p_B, lo, hi)) {
+      ++inside;
+      ASSERT_TRUE(candidate) << "point " << i << " at " << p_B.transpose();
+    } else if (eight_lanes && candidate) {
+      ASSERT_TRUE(is_return) << "point " << i;
+      ASSERT_TRUE(InBox(p_B, lo - far, hi + far)) << "point " << i << " at " << p_B.transpose();
+    }
+  }
+  // Not an empty test: about half of the points on the faces are inside (rounded either way).
+  EXPECT_GT(inside, 10000);
+  EXPECT_LT(inside, 30000);
+  if (eight_lanes) {
+    EXPECT_LT(candidates, 31000);
+  }
+}
+
 // The prefilter stands for the double comparisons it replaces on every (max, spread) a pixel
 // can have, and never rejects a colour ClassifyColour would take: every one of the 2^24 colours
 // (exhaustive, so no tolerance), for the default thresholds and three others.
