@@ -154,11 +154,13 @@ void FitGeometry::Distances(const std::vector<Eigen::Vector3d>& p_B, const std::
 }
 
 std::array<int, kJoints> FitGeometry::Informative(const Residuals& r) const {
+  // Without a branch per coefficient (a coin toss for the wrist's joints), the threshold in a
+  // local: the counts' stores could alias the options, which every coefficient would reload.
+  const double least = options_.informative_m_per_rad;
+  const double* J = r.J.data();
   std::array<int, kJoints> count{};
-  for (size_t i = 0; i < r.d.size(); ++i) {
-    for (int j = 0; j < kJoints; ++j) {
-      if (std::abs(r.J[kJoints * i + j]) >= options_.informative_m_per_rad) ++count[j];
-    }
+  for (size_t i = 0; i < r.d.size(); ++i, J += kJoints) {
+    for (int j = 0; j < kJoints; ++j) count[j] += std::abs(J[j]) >= least;
   }
   return count;
 }
