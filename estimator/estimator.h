@@ -75,6 +75,7 @@ struct ColourThresholds {
   double blue_hue_deg[2]{195, 255};
   double red_hue_deg[2]{-25, 25};  // wraps through 0
   double green_hue_deg[2]{90, 165};
+  bool operator==(const ColourThresholds&) const = default;
 };
 
 struct EstimatorOptions {

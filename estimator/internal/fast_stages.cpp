@@ -400,9 +400,7 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
     };
     if (cropped) {
       for (const Crop::Return& r : crop->views[v]) {
-        const pcl::PointXYZRGB& p = cloud[r.pixel];
-        const Paint paint = QuickColour(prefilter, p.r, p.g, p.b, o.colour);
-        if (paint != Paint::kNone) take(static_cast<size_t>(r.pixel), paint, r.p_B);
+        take(static_cast<size_t>(r.pixel), static_cast<Paint>(r.paint), r.p_B);
       }
       continue;
     }

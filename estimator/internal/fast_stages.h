@@ -61,25 +61,29 @@ void BoxCandidateMasks(const float* xyz, int stride, size_t groups, const Eigen:
                        const Eigen::Vector3f& t, const Eigen::Vector3f& lo,
                        const Eigen::Vector3f& hi, std::uint8_t* masks);
 
-// A frame's returns in the crop box, each view's in pixel order with its point in B (the view's
-// X_BC in float, as Segment transforms it): what model_fit's Collect finds anyway, handed to
-// Segment so that the frame's clouds are read once, not twice. For the box it was made with.
+// A frame's painted returns in the crop box, each view's in pixel order with its point in B
+// (the view's X_BC in float, as Segment transforms it) and its paint (ClassifyColour's Paint
+// under `colour`): what model_fit's Collect finds anyway, handed to Segment so that the frame's
+// clouds are read and classified once, not twice. For the box and colours it was made with.
 struct Crop {
   struct Return {
     int pixel{0};
     Eigen::Vector3f p_B{Eigen::Vector3f::Zero()};
+    std::int8_t paint{-1};
   };
-  // At most this many returns in all (2 MB; a paper-rig frame has about 27,000 in the box of
-  // its 434,176 pixels): a cloud with more in the box leaves the crop incomplete, and Segment
+  // At most this many returns in all (2.5 MB; a paper-rig frame has about 7,000 painted ones in
+  // the box of its 434,176 pixels): a cloud with more leaves the crop incomplete, and Segment
   // reads the clouds.
   static constexpr size_t kMaxReturns = size_t{1} << 17;
   Eigen::Vector3f lo{Eigen::Vector3f::Zero()}, hi{Eigen::Vector3f::Zero()};
+  ColourThresholds colour;
   std::vector<std::vector<Return>> views;
   bool complete{false};
-  // Whether it is the whole crop of `o`'s box, with a list for each of `num_views` views.
+  // Whether it is the whole crop of `o`'s box and colours, with a list for each of `num_views`
+  // views.
   bool Of(const EstimatorOptions& o, size_t num_views) const {
     return complete && lo == o.crop_min_m.cast<float>() && hi == o.crop_max_m.cast<float>() &&
-           views.size() == num_views;
+           colour == o.colour && views.size() == num_views;
   }
 };
 

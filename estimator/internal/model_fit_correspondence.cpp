@@ -38,6 +38,7 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
   fast::Crop& crop = w->crop;  // for the start's segmentation (fast::Crop)
   crop.lo = lo;
   crop.hi = hi;
+  crop.colour = o.colour;
   crop.views.resize(observation.views.size());
   crop.complete = true;
   size_t cropped = 0;
@@ -56,14 +57,18 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
       if (!IsReturn(p)) return;
       const Eigen::Vector3f p_B = R * p.getVector3fMap() + t;
       if (!InBox(p_B, lo, hi)) return;
-      if (crop.complete && ++cropped > fast::Crop::kMaxReturns) {
+      const Paint colour = ClassifyColour(p.r, p.g, p.b, o.colour);
+      if (colour != Paint::kNone && crop.complete && ++cropped > fast::Crop::kMaxReturns) {
         crop.complete = false;
         for (std::vector<fast::Crop::Return>& returns : crop.views) {
           std::vector<fast::Crop::Return>().swap(returns);
         }
       }
-      if (crop.complete) crop.views[camera].push_back({static_cast<int>(i), p_B});
-      const int paint = PaintClass(ClassifyColour(p.r, p.g, p.b, o.colour));
+      if (colour != Paint::kNone && crop.complete) {
+        crop.views[camera].push_back(
+            {static_cast<int>(i), p_B, static_cast<std::int8_t>(static_cast<int>(colour))});
+      }
+      const int paint = PaintClass(colour);
       // A point painted like a link but beyond that link's reach is something else painted so
       // (a colour confuser): neither the fit's nor its coverage's.
       if (paint != kUnpainted && !gate.Within(paint, p_B)) return;

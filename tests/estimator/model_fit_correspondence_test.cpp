@@ -78,7 +78,8 @@ TEST(Correspondence, UnrefineGivesThePairingOfTheNominalRig) {
 }
 
 // The start's estimate from Collect's crop is the estimate from the clouds, field for field: the
-// same returns in the same order. A crop of another box is not taken for the options' own.
+// same painted returns in the same order, with the same paints. A crop of other colours or of
+// another box is not taken for the options' own.
 TEST(Correspondence, TheStartFromCollectsCropIsTheStartFromTheClouds) {
   const FitGeometry& g = cylpose::testing::Ur5Geometry();
   const Observation frame = cylpose::testing::NoiseFreeFrame(cylpose::testing::ModelFitPosture());
@@ -108,6 +109,13 @@ TEST(Correspondence, TheStartFromCollectsCropIsTheStartFromTheClouds) {
   const JointEstimate from_clouds = Estimate(frame, o);
   EXPECT_GT(from_clouds.cluster_points[PaperLink::kShoulder], 100);
   same(EstimateFromCrop(frame, o, &w.crop), from_clouds);
+  EstimatorOptions other_colours = o;
+  other_colours.colour.min_value = 0.6;  // the shaded side of each link no longer painted
+  EXPECT_FALSE(w.crop.Of(other_colours, frame.views.size()));
+  const JointEstimate strict = Estimate(frame, other_colours);
+  EXPECT_LT(strict.cluster_points[PaperLink::kShoulder],
+            from_clouds.cluster_points[PaperLink::kShoulder]);  // not an idle change
+  same(EstimateFromCrop(frame, other_colours, &w.crop), strict);
   o.crop_min_m.z() += 0.3;  // a box the crop was not made with: the clouds are read
   same(EstimateFromCrop(frame, o, &w.crop), Estimate(frame, o));
   EXPECT_FALSE(w.crop.Of(o, frame.views.size()));

@@ -266,10 +266,10 @@ TEST(ModelFit, AHostileCloudIsFittedInBoundedMemory) {
   // mark already holds it; what the fit adds is its own. It keeps at most 4,000 points per paint
   // and 1,500 unpainted (ModelFitOptions), about 0.1 MB of fit points; measured growth 28.9 MB
   // (run alone, 5 runs within 0.2 MB): about 3 bytes of per-point bookkeeping; Collect also
-  // keeps the returns in the box for the start, up to fast::Crop::kMaxReturns (2 MB) before it
-  // gives up on them. 64 MB bounds that; a fit that gathered every painted
-  // point before thinning (10 M x 40-odd bytes) would add 400 MB and fail, as would a crop
-  // without its bound (290 MB measured).
+  // keeps the painted returns in the box for the start, up to fast::Crop::kMaxReturns (2.5 MB)
+  // before it gives up on them. 64 MB bounds that; a fit that gathered every painted point before
+  // thinning (10 M x 40-odd bytes) would add 400 MB and fail, as would a crop without its bound
+  // (290 MB measured).
   const long before_kb = PeakRssKb();
   ASSERT_NO_THROW(e = fit.FitFrom(o, cylpose::testing::Posture(0, -90, 0)));
   const long grown_kb = PeakRssKb() - before_kb;
