@@ -39,49 +39,73 @@ inline Lanes Sqrt(const Lanes& x) {
   return Lanes{std::sqrt(x[0]), std::sqrt(x[1]), std::sqrt(x[2]), std::sqrt(x[3])};
 }
 
-// robots::SignedDistance's closed forms, lane by lane, with selects for its branches.
-template <BlockSurface kSurface>
+// Whether any lane of a comparison holds.
+template <typename Mask>
+inline bool Any(const Mask& m) {
+  return (m[0] | m[1] | m[2] | m[3]) != 0;
+}
+
+// robots::SignedDistance's closed forms, lane by lane, with selects for its branches; the
+// normal too with kNormals. The normal of a branch that no lane takes is not computed (a
+// cylinder's rim, a box's outside: their divisions): the lanes select the same values either way.
+template <BlockSurface kSurface, bool kNormals = true>
 [[gnu::always_inline]] inline void Surface(const BlockSurfaceInput& in, const Blocks* b, size_t i,
                                            const Lanes& gx, const Lanes& gy, const Lanes& gz,
                                            Lanes& d, Lanes& nx, Lanes& ny, Lanes& nz) {
   const Lanes zero = Splat(0), one = Splat(1);
   if constexpr (kSurface == BlockSurface::kCylinder) {
     const Lanes rho = Sqrt(gx * gx + gy * gy);
-    const auto on_axis = rho <= 1e-12;
-    const Lanes safe_rho = on_axis ? one : rho;
-    const Lanes rad_x = on_axis ? one : gx / safe_rho, rad_y = on_axis ? zero : gy / safe_rho;
-    const Lanes axial = gz >= 0 ? one : -one;
     const Lanes dr = rho - in.radius, dz = Abs(gz) - in.half[2];
     const auto rim = (dr > 0) & (dz > 0);
-    const Lanes rim_d = Sqrt(dr * dr + dz * dz);
-    const Lanes safe_rim = rim ? rim_d : one;
     const auto side = dr > dz;
+    const Lanes rim_d = Sqrt(dr * dr + dz * dz);
     d = rim ? rim_d : side ? dr : dz;
-    nx = rim ? (dr * rad_x) / safe_rim : side ? rad_x : zero;
-    ny = rim ? (dr * rad_y) / safe_rim : side ? rad_y : zero;
-    nz = rim ? (dz * axial) / safe_rim : side ? zero : axial;
+    if constexpr (kNormals) {
+      const auto on_axis = rho <= 1e-12;
+      const Lanes safe_rho = on_axis ? one : rho;
+      const Lanes rad_x = on_axis ? one : gx / safe_rho, rad_y = on_axis ? zero : gy / safe_rho;
+      const Lanes axial = gz >= 0 ? one : -one;
+      nx = side ? rad_x : zero;
+      ny = side ? rad_y : zero;
+      nz = side ? zero : axial;
+      if (Any(rim)) {
+        const Lanes safe_rim = rim ? rim_d : one;
+        nx = rim ? (dr * rad_x) / safe_rim : nx;
+        ny = rim ? (dr * rad_y) / safe_rim : ny;
+        nz = rim ? (dz * axial) / safe_rim : nz;
+      }
+    }
   } else if constexpr (kSurface == BlockSurface::kBox) {
     const Lanes qx = Abs(gx) - in.half[0], qy = Abs(gy) - in.half[1], qz = Abs(gz) - in.half[2];
-    const Lanes sx = gx >= 0 ? one : -one, sy = gy >= 0 ? one : -one, sz = gz >= 0 ? one : -one;
     const Lanes ox = qx > 0 ? qx : zero, oy = qy > 0 ? qy : zero, oz = qz > 0 ? qz : zero;
     const Lanes outside = Sqrt(ox * ox + oy * oy + oz * oz);
     const auto out = outside > 0;
-    const Lanes safe = out ? outside : one;
     // Inside: the first axis of the largest q (Eigen's maxCoeff).
     const auto ax = (qx >= qy) & (qx >= qz);
     const auto ay = ~ax & (qy >= qz);
     const auto az = ~ax & ~ay;
     d = out ? outside : ax ? qx : ay ? qy : qz;
-    nx = out ? (sx * ox) / safe : ax ? sx : zero;
-    ny = out ? (sy * oy) / safe : ay ? sy : zero;
-    nz = out ? (sz * oz) / safe : az ? sz : zero;
+    if constexpr (kNormals) {
+      const Lanes sx = gx >= 0 ? one : -one, sy = gy >= 0 ? one : -one, sz = gz >= 0 ? one : -one;
+      nx = ax ? sx : zero;
+      ny = ay ? sy : zero;
+      nz = az ? sz : zero;
+      if (Any(out)) {
+        const Lanes safe = out ? outside : one;
+        nx = out ? (sx * ox) / safe : nx;
+        ny = out ? (sy * oy) / safe : ny;
+        nz = out ? (sz * oz) / safe : nz;
+      }
+    }
   } else if constexpr (kSurface == BlockSurface::kSphere) {
     const Lanes r = Sqrt(gx * gx + gy * gy + gz * gz);
-    const auto centre = r <= 1e-12;
-    const Lanes safe = centre ? one : r;
-    nx = centre ? one : gx / safe;
-    ny = centre ? zero : gy / safe;
-    nz = centre ? zero : gz / safe;
+    if constexpr (kNormals) {
+      const auto centre = r <= 1e-12;
+      const Lanes safe = centre ? one : r;
+      nx = centre ? one : gx / safe;
+      ny = centre ? zero : gy / safe;
+      nz = centre ? zero : gz / safe;
+    }
     d = r - in.radius;
   } else {  // a mesh's distance linearised at its sample: d0 + n0 . (p - p0)
     Lanes px, py, pz, d0;
@@ -135,11 +159,16 @@ template <BlockSurface kSurface, bool kCorrected>
     Surface<kSurface>(in.at, &b, i, gx, gy, gz, d, ngx, ngy, ngz);
     ToBase(in.at, ngx, ngy, ngz, nx, ny, nz);
     // Huber (HuberResidual): f = z within k, sign(z) sqrt(2 k |z| - k^2) beyond; slope 1, k / |f|.
+    // Where every lane is within k (most blocks), f = z and s = 1 w = w without the root and
+    // the division.
     const Lanes z = d * w, a = Abs(z);
     const auto inside = a <= k;
-    const Lanes beyond = Sqrt(inside ? one : 2 * k * a - k * k);
-    const Lanes f = inside ? z : z >= 0 ? beyond : -beyond;
-    const Lanes s = (inside ? one : k / beyond) * w;
+    Lanes f = z, s = w;
+    if (Any(~inside)) {
+      const Lanes beyond = Sqrt(inside ? one : 2 * k * a - k * k);
+      f = inside ? z : z >= 0 ? beyond : -beyond;
+      s = (inside ? one : k / beyond) * w;
+    }
     cost += f * f;
     const Lanes u[6] = {s * (my * nz - mz * ny),
                         s * (mz * nx - mx * nz),
@@ -279,7 +308,7 @@ template <BlockSurface kSurface>
       FieldSample(at.field, g, near_box, d, n);
       nearer = near_box & (Abs(d) < b);
     } else {
-      Surface<kSurface>(at, nullptr, 0, g[0], g[1], g[2], d, n[0], n[1], n[2]);
+      Surface<kSurface, false>(at, nullptr, 0, g[0], g[1], g[2], d, n[0], n[1], n[2]);
       nearer = Abs(d) < b;
     }
     const Lanes a = Abs(d);
