@@ -45,6 +45,19 @@ inline bool Any(const Mask& m) {
   return (m[0] | m[1] | m[2] | m[3]) != 0;
 }
 
+// n = (a / length) in the lanes of `where`, n as it is in the others; nothing computed where no
+// lane is in it.
+template <typename Mask>
+[[gnu::always_inline]] inline void DividedWhere(const Mask& where, const Lanes& length,
+                                                const Lanes& ax, const Lanes& ay, const Lanes& az,
+                                                Lanes& nx, Lanes& ny, Lanes& nz) {
+  if (!Any(where)) return;
+  const Lanes safe = where ? length : Splat(1);
+  nx = where ? ax / safe : nx;
+  ny = where ? ay / safe : ny;
+  nz = where ? az / safe : nz;
+}
+
 // robots::SignedDistance's closed forms, lane by lane, with selects for its branches; the
 // normal too with kNormals. The normal of a branch that no lane takes is not computed (a
 // cylinder's rim, a box's outside: their divisions): the lanes select the same values either way.
@@ -68,12 +81,7 @@ template <BlockSurface kSurface, bool kNormals = true>
       nx = side ? rad_x : zero;
       ny = side ? rad_y : zero;
       nz = side ? zero : axial;
-      if (Any(rim)) {
-        const Lanes safe_rim = rim ? rim_d : one;
-        nx = rim ? (dr * rad_x) / safe_rim : nx;
-        ny = rim ? (dr * rad_y) / safe_rim : ny;
-        nz = rim ? (dz * axial) / safe_rim : nz;
-      }
+      DividedWhere(rim, rim_d, dr * rad_x, dr * rad_y, dz * axial, nx, ny, nz);
     }
   } else if constexpr (kSurface == BlockSurface::kBox) {
     const Lanes qx = Abs(gx) - in.half[0], qy = Abs(gy) - in.half[1], qz = Abs(gz) - in.half[2];
@@ -90,12 +98,7 @@ template <BlockSurface kSurface, bool kNormals = true>
       nx = ax ? sx : zero;
       ny = ay ? sy : zero;
       nz = az ? sz : zero;
-      if (Any(out)) {
-        const Lanes safe = out ? outside : one;
-        nx = out ? (sx * ox) / safe : nx;
-        ny = out ? (sy * oy) / safe : ny;
-        nz = out ? (sz * oz) / safe : nz;
-      }
+      DividedWhere(out, outside, sx * ox, sy * oy, sz * oz, nx, ny, nz);
     }
   } else if constexpr (kSurface == BlockSurface::kSphere) {
     const Lanes r = Sqrt(gx * gx + gy * gy + gz * gz);
