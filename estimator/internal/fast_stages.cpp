@@ -415,24 +415,16 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
       if (!InBox(q, lo, hi)) return;
       take(i, paint, q);
     };
-    // Most pixels are dark or grey: through the prefilter first, a block of kBlock at a time (a
-    // block's points stay in L1 for the second look), and only those it passes one by one, in
-    // pixel order.
+    // Most pixels are dark or grey: through the prefilter first, and only those it passes one
+    // by one, in pixel order.
     constexpr int kStride = sizeof(pcl::PointXYZRGB) / sizeof(std::uint32_t);
     static_assert(sizeof(pcl::PointXYZRGB) % sizeof(std::uint32_t) == 0);
-    constexpr size_t kBlock = 512;
-    std::uint8_t masks[kBlock / 8];
-    size_t i = 0;
-    for (; i + 8 <= n; i += kBlock) {
-      const size_t groups = std::min(kBlock, n - i) / 8;
-      prefilter.PassingMasks(&cloud[i].rgba, kStride, groups, masks);
-      for (size_t group = 0; group < groups; ++group) {
-        for (unsigned passing = masks[group]; passing != 0; passing &= passing - 1) {
-          pixel(i + 8 * group + static_cast<size_t>(__builtin_ctz(passing)));
-        }
-      }
-    }
-    for (i = n / 8 * 8; i < n; ++i) pixel(i);
+    VisitMasked(
+        n,
+        [&](size_t first, size_t groups, std::uint8_t* masks) {
+          prefilter.PassingMasks(&cloud[8 * first].rgba, kStride, groups, masks);
+        },
+        pixel);
   }
   for (int c = 0; c < 3; ++c) {  // thinned as the reference thins, every stride-th point kept
     Cluster& cluster = s.clusters[c];
@@ -716,7 +708,7 @@ __attribute__((target("avx2"))) void BoxCandidateMasksAvx2(const float* xyz, int
     const __m256 p[3] = {_mm256_shuffle_ps(ab_lo, cd_lo, 0x44),
                          _mm256_shuffle_ps(ab_lo, cd_lo, 0xee),
                          _mm256_shuffle_ps(ab_hi, cd_hi, 0x44)};
-    __m256 keep = _mm256_cmp_ps(_mm256_setzero_ps(), zero, _CMP_EQ_OQ);  // all set
+    __m256 keep = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
     __m256 nonzero = zero;
     for (int i = 0; i < 3; ++i) {
       keep = _mm256_and_ps(keep, _mm256_cmp_ps(_mm256_sub_ps(p[i], p[i]), zero, _CMP_EQ_OQ));

@@ -50,6 +50,27 @@ class ColourPrefilter {
   double min_saturation_{0};
 };
 
+// visit(i), in order, for each of n points whose bit is set: masks_of(first, groups, masks)
+// sets bit j of masks[g] for point 8 (first + g) + j, 64 groups (512 points, which stay in L1
+// for the second look) at a time; the last n % 8 points are visited all. Segment's colour
+// prefilter and Collect's box candidates go through it.
+template <typename MasksOf, typename Visit>
+void VisitMasked(size_t n, MasksOf masks_of, Visit visit) {
+  constexpr size_t kGroups = 64;
+  std::uint8_t masks[kGroups];
+  const size_t num_groups = n / 8;
+  for (size_t first = 0; first < num_groups; first += kGroups) {
+    const size_t groups = std::min(kGroups, num_groups - first);
+    masks_of(first, groups, masks);
+    for (size_t g = 0; g < groups; ++g) {
+      for (unsigned m = masks[g]; m != 0; m &= m - 1) {
+        visit(8 * (first + g) + static_cast<size_t>(__builtin_ctz(m)));
+      }
+    }
+  }
+  for (size_t i = 8 * num_groups; i < n; ++i) visit(i);
+}
+
 // Of 8 x groups points whose x, y, z are the first three of `stride` floats a point (PCL's
 // layouts): bit j of masks[g] set where point 8 g + j may be a return (IsReturn) that the
 // transform p -> R p + t moves into the box [lo, hi]. A superset of those points: the box is

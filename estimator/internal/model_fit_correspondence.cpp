@@ -58,15 +58,16 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
       const Eigen::Vector3f p_B = R * p.getVector3fMap() + t;
       if (!InBox(p_B, lo, hi)) return;
       const Paint colour = ClassifyColour(p.r, p.g, p.b, o.colour);
-      if (colour != Paint::kNone && crop.complete && ++cropped > fast::Crop::kMaxReturns) {
-        crop.complete = false;
-        for (std::vector<fast::Crop::Return>& returns : crop.views) {
-          std::vector<fast::Crop::Return>().swap(returns);
-        }
-      }
       if (colour != Paint::kNone && crop.complete) {
-        crop.views[camera].push_back(
-            {static_cast<int>(i), p_B, static_cast<std::int8_t>(static_cast<int>(colour))});
+        if (++cropped <= fast::Crop::kMaxReturns) {
+          crop.views[camera].push_back(
+              {static_cast<int>(i), p_B, static_cast<std::int8_t>(colour)});
+        } else {
+          crop.complete = false;
+          for (std::vector<fast::Crop::Return>& returns : crop.views) {
+            std::vector<fast::Crop::Return>().swap(returns);
+          }
+        }
       }
       const int paint = PaintClass(colour);
       // A point painted like a link but beyond that link's reach is something else painted so
@@ -79,19 +80,12 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
     // returns in it are found (a superset), and only those are tested one by one, in pixel order.
     static_assert(sizeof(pcl::PointXYZRGB) == 8 * sizeof(float), "x, y, z then 5 floats");
     const float* xyz = reinterpret_cast<const float*>(cloud.data());
-    constexpr size_t kGroups = 512;
-    std::uint8_t masks[kGroups];
-    const size_t num_groups = cloud.size() / 8;
-    for (size_t first = 0; first < num_groups; first += kGroups) {
-      const size_t groups = std::min(kGroups, num_groups - first);
-      fast::BoxCandidateMasks(xyz + 64 * first, 8, groups, R, t, lo, hi, masks);
-      for (size_t g = 0; g < groups; ++g) {
-        for (unsigned m = masks[g]; m != 0; m &= m - 1) {
-          visit(8 * (first + g) + static_cast<size_t>(__builtin_ctz(m)));
-        }
-      }
-    }
-    for (size_t i = 8 * num_groups; i < cloud.size(); ++i) visit(i);
+    fast::VisitMasked(
+        cloud.size(),
+        [&](size_t first, size_t groups, std::uint8_t* masks) {
+          fast::BoxCandidateMasks(xyz + 64 * first, 8, groups, R, t, lo, hi, masks);
+        },
+        visit);
   }
   // Most unpainted points are the pedestal's: thin them to a few times the quota before the
   // distance test that drops them, then to the quota.
