@@ -26,15 +26,17 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 // Pixel offsets within a radius of 6 pixels, nearest first (ties in raster order): the order in
 // which a point's image neighbours are taken.
+constexpr int kSpiralRadius = 6;
 struct Offset {
   int du, dv;
 };
 const std::vector<Offset>& Spiral() {
   static const std::vector<Offset> offsets = [] {
+    constexpr int r = kSpiralRadius;
     std::vector<Offset> o;
-    for (int dv = -6; dv <= 6; ++dv) {
-      for (int du = -6; du <= 6; ++du) {
-        if (du * du + dv * dv <= 36) o.push_back({du, dv});
+    for (int dv = -r; dv <= r; ++dv) {
+      for (int du = -r; du <= r; ++du) {
+        if (du * du + dv * dv <= r * r) o.push_back({du, dv});
       }
     }
     std::stable_sort(o.begin(), o.end(), [](const Offset& a, const Offset& b) {
@@ -45,11 +47,15 @@ const std::vector<Offset>& Spiral() {
   return offsets;
 }
 
-// Per view, which cluster each pixel's point is in (-1: none) and its index there.
+// Per view, which cluster each pixel's point is in (-1: none), its index there and its
+// coordinates in B, a plane each (RemoveOutliers reads eight neighbouring pixels' at once). A
+// pixel that holds no point keeps whatever coordinates a frame left there (zero at first): read
+// only under a mask.
 struct Grid {
   int width{0}, height{0};
   std::vector<std::int8_t> label;
   std::vector<std::int32_t> slot;
+  std::array<std::vector<float>, 3> xyz;
 };
 
 // One cluster's points in B, and where each came from.
@@ -302,8 +308,9 @@ void Cluster::Compact(std::vector<Grid>& grids, Keep keep) {
 struct Buffers {
   std::array<Cluster, 3> clusters;
   std::vector<Grid> grids;
-  std::vector<float> distance;
-  std::vector<int> neighbour;                 // RemoveOutliers': eight points' neighbours' slots
+  std::vector<float> distance;                // RemoveOutliers': each point's sum, then mean ...
+  std::vector<int> found;                     // ... over this many neighbours ...
+  std::vector<int> neighbour;                 // ... eight points' neighbours' slots
   std::vector<int> steps;                     // the spiral as raster steps (SpiralSteps) ...
   int steps_width{-1};                        // ... for this width
   std::vector<double> table;                  // summed-area table of EstimateNormals
@@ -333,7 +340,8 @@ int ImageNeighbours(const Cluster& cluster, const std::vector<Grid>& grids, int 
   const std::int8_t* label = grid.label.data();
   const std::int32_t* slot = grid.slot.data();
   int found = 0;
-  if (u >= 6 && v >= 6 && u + 6 < W && v + 6 < grid.height) {  // the whole spiral is inside
+  const int r = kSpiralRadius;
+  if (u >= r && v >= r && u + r < W && v + r < grid.height) {  // the whole spiral is inside
     // Eight offsets between tests of the count: the last block may find up to seven more than
     // `count`, written past it (out holds count + 7) and not counted.
     size_t k = 1;
@@ -385,6 +393,7 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
     const size_t n = static_cast<size_t>(grid.width) * grid.height;
     grid.label.assign(n, -1);
     grid.slot.resize(n);
+    for (std::vector<float>& plane : grid.xyz) plane.resize(n);
     if (n == 0) continue;
     const CloudXYZRGB& cloud = *view.cloud;
     // Pixel i, a return in the box at q in B, of paint `paint`.
@@ -394,6 +403,7 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
       Cluster& cluster = s.clusters[c];
       grid.label[i] = static_cast<std::int8_t>(c);
       grid.slot[i] = static_cast<std::int32_t>(cluster.p.size());
+      for (int a = 0; a < 3; ++a) grid.xyz[a][i] = q[a];
       cluster.p.push_back(q);
       cluster.view.push_back(static_cast<int>(v));
       cluster.pixel.push_back(static_cast<int>(i));
@@ -471,14 +481,74 @@ void SumsOfDistances(const std::vector<Eigen::Vector3f>& p, const int* centre, c
 #endif
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+// ImageNeighbours and SumsOfDistances at once for the m <= 8 points at consecutive pixels
+// p0 .. p0 + m - 1 of a grid, whose spirals lie inside the image, and the eight pixels from p0 in
+// each spiral's rows: at each of the spiral's offsets the neighbours are consecutive pixels,
+// whose labels and coordinates are plain loads. A lane takes the pixel where it is of cluster c
+// and the lane has fewer than k (a lane past m starts with k), so each lane adds the distances of
+// ImageNeighbours' neighbours in their order, the same float operations as SumsOfDistances
+// ((x^2 + y^2) + z^2, an IEEE root), and +0 (its sum as it is) where it takes none.
+__attribute__((target("avx2"))) void RunSumsAvx2(const Grid& grid, int p0, int m, int c, int k,
+                                                 const std::vector<int>& steps, float* total,
+                                                 int* found) {
+  const float *x = grid.xyz[0].data(), *y = grid.xyz[1].data(), *z = grid.xyz[2].data();
+  const __m256 cx = _mm256_loadu_ps(x + p0), cy = _mm256_loadu_ps(y + p0);
+  const __m256 cz = _mm256_loadu_ps(z + p0);
+  const __m256i mine = _mm256_set1_epi32(c), limit = _mm256_set1_epi32(k);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  __m256i count = _mm256_andnot_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32(m), lane), limit);
+  __m256 sum = _mm256_setzero_ps();
+  for (size_t j = 1; j < steps.size(); ++j) {
+    const int q = p0 + steps[j];
+    const __m256i labels = _mm256_cvtepi8_epi32(
+        _mm_loadl_epi64(reinterpret_cast<const __m128i*>(grid.label.data() + q)));
+    const __m256i take =
+        _mm256_and_si256(_mm256_cmpeq_epi32(labels, mine), _mm256_cmpgt_epi32(limit, count));
+    const __m256 dx = _mm256_sub_ps(_mm256_loadu_ps(x + q), cx);
+    const __m256 dy = _mm256_sub_ps(_mm256_loadu_ps(y + q), cy);
+    const __m256 dz = _mm256_sub_ps(_mm256_loadu_ps(z + q), cz);
+    const __m256 squared = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
+    sum = _mm256_add_ps(sum, _mm256_and_ps(_mm256_castsi256_ps(take), _mm256_sqrt_ps(squared)));
+    count = _mm256_sub_epi32(count, take);  // take's lanes are -1
+    if (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(limit, count))) == 0) break;
+  }
+  alignas(32) float sums[8];
+  alignas(32) int counts[8];
+  _mm256_store_ps(sums, sum);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(counts), count);
+  std::copy(sums, sums + m, total);
+  std::copy(counts, counts + m, found);
+}
+#endif
+
+// How many of points i, i + 1, ... (at most 8) lie at consecutive pixels of one view from point
+// i's, with the spirals of eight pixels from there inside the image (RunSumsAvx2's case); 0
+// where point i's is not so.
+int RunFrom(const Cluster& cluster, const std::vector<Grid>& grids, int i) {
+  const int view = cluster.view[i], p0 = cluster.pixel[i];
+  const Grid& grid = grids[view];
+  const int u = p0 % grid.width, v = p0 / grid.width, r = kSpiralRadius;
+  if (!(u >= r && v >= r && u + 7 + r < grid.width && v + r < grid.height)) return 0;
+  const int end = std::min(i + 8, static_cast<int>(cluster.p.size()));
+  int m = 1;
+  while (i + m < end && cluster.view[i + m] == view && cluster.pixel[i + m] == p0 + m) ++m;
+  return m;
+}
+
 // StatisticalOutlierRemoval's rule (mean distance to k neighbours beyond the cluster's mean +
 // alpha sample standard deviations) with the k neighbours taken in the image. A point with no
 // neighbour at all is an outlier.
 //
 // A point's distances are summed in float one after another, in spiral order: a chain of k
-// dependent additions, which bounded the pass. So kBatch points are taken at once, side by side
-// in vector registers, each lane the same additions in the same order as one point alone. A
-// point's missing neighbours are the point itself, whose distance +0 leaves its sum as it is.
+// dependent additions, which bounded the pass. So up to eight points are taken at once, side by
+// side in vector registers, each lane the same additions in the same order as one point alone:
+// on an AVX2 CPU those at consecutive pixels, a cluster's rows eight at a time, by RunSumsAvx2;
+// the others (near the image's edges, or on other CPUs) gathered kBatch at a time by
+// ImageNeighbours and SumsOfDistances. A point's missing
+// neighbours are the point itself, whose distance +0 leaves its sum as it is. The statistics
+// then in the points' order.
 void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
   constexpr int kBatch = 8;
   Cluster& cluster = s.clusters[c];
@@ -486,33 +556,59 @@ void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
   if (n <= o.outlier_k) return;            // too few points to estimate the distribution: keep them
   const int k = o.outlier_k, row = k + 7;  // ImageNeighbours may write seven past k
   s.distance.resize(n);
+  s.found.resize(n);
   s.neighbour.resize(static_cast<size_t>(row) * kBatch);
-  double sum = 0, sum_sq = 0;
-  int finite = 0;
-  for (int first = 0; first < n; first += kBatch) {
-    const int batch = std::min(kBatch, n - first);
+  auto steps_for = [&](int view) {
+    const int W = s.grids[view].width;
+    if (W != s.steps_width) SpiralSteps(s.steps_width = W, s.steps);
+  };
+  int pending[kBatch], batch = 0;
+  auto gathered = [&] {
     int found[kBatch] = {}, centre[kBatch];
     for (int l = 0; l < kBatch; ++l) {
-      // Lanes past the cluster's end: its first point with itself as every neighbour, unused.
-      const int i = centre[l] = l < batch ? first + l : first;
+      // Lanes past the batch: its first point with itself as every neighbour, unused.
+      const int i = centre[l] = l < batch ? pending[l] : pending[0];
       int* slots = s.neighbour.data() + static_cast<size_t>(l) * row;
       if (l < batch) {
-        const int W = s.grids[cluster.view[i]].width;
-        if (W != s.steps_width) SpiralSteps(s.steps_width = W, s.steps);
+        steps_for(cluster.view[i]);
         found[l] = ImageNeighbours(cluster, s.grids, c, i, k, s.steps, slots);
       }
       std::fill(slots + found[l], slots + k, i);
     }
     float total[kBatch];
     SumsOfDistances(cluster.p, centre, s.neighbour.data(), row, k, total);
-    for (int l = 0; l < batch; ++l) {
-      float& distance = s.distance[first + l];
-      distance = found[l] > 0 ? total[l] / found[l] : std::numeric_limits<float>::infinity();
-      if (found[l] > 0) {
-        sum += distance;
-        sum_sq += static_cast<double>(distance) * distance;
-        ++finite;
-      }
+    for (int l = 0; l < batch; ++l)
+      s.found[pending[l]] = found[l], s.distance[pending[l]] = total[l];
+    batch = 0;
+  };
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool runs = __builtin_cpu_supports("avx2");
+#else
+  constexpr bool runs = false;
+#endif
+  for (int i = 0; i < n;) {
+#if defined(__x86_64__) && defined(__GNUC__)
+    if (const int m = runs ? RunFrom(cluster, s.grids, i) : 0; m > 0) {
+      steps_for(cluster.view[i]);
+      RunSumsAvx2(s.grids[cluster.view[i]], cluster.pixel[i], m, c, k, s.steps, &s.distance[i],
+                  &s.found[i]);
+      i += m;
+      continue;
+    }
+#endif
+    pending[batch++] = i++;
+    if (batch == kBatch) gathered();
+  }
+  if (batch > 0) gathered();
+  double sum = 0, sum_sq = 0;
+  int finite = 0;
+  for (int i = 0; i < n; ++i) {
+    float& distance = s.distance[i];
+    distance = s.found[i] > 0 ? distance / s.found[i] : std::numeric_limits<float>::infinity();
+    if (s.found[i] > 0) {
+      sum += distance;
+      sum_sq += static_cast<double>(distance) * distance;
+      ++finite;
     }
   }
   double threshold = std::numeric_limits<double>::infinity();

@@ -272,22 +272,12 @@ TEST(FastStages, NormalsByTableEqualDirectSumsAndArePerpendicularToTheAxis) {
   EXPECT_LT(dots[dots.size() / 2], 0.052);
 }
 
-// The filter keeps exactly the points the rule written out plainly keeps: each point's k nearest
-// cluster neighbours in its image (pixel offsets within 6 pixels, nearest first, ties in raster
-// order), their distances summed one after another in float, the mean, and the cluster's mean +
-// alpha standard deviations over those means in double. The same points (EXPECT_EQ on each kept
-// point), on a noisy frame whose clusters have flying pixels and edges to drop; it fails when a
-// point's mean is taken over k rather than over the neighbours it has. (An ulp's change in the
-// means, from summing in another order, moves no point across the threshold on this frame: the
-// datasets' errors.csv, identical before and after, is the check of the order.)
-TEST(FastStages, RemoveOutliersKeepsWhatThePlainRuleKeeps) {
-  const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
-  simulator::Simulator sim(robot, simulator::PaperRig(simulator::KinectV2Sensor()),
-                           simulator::SimulatorOptions{});
-  Eigen::VectorXd q(6);
-  q << DegToRad(30), DegToRad(-70), DegToRad(40), DegToRad(-90), 0, 0;
-  const simulator::RenderedFrame frame = sim.Render(3, q);
-  const EstimatorOptions o = EstimatorOptions::ForMethod(Method::kProposed);
+// The points of each cluster of more than k points that the rule written out plainly keeps:
+// each point's k nearest cluster neighbours in its image (pixel offsets within 6 pixels, nearest
+// first, ties in raster order), their distances summed one after another in float, the mean, and
+// the cluster's mean + alpha standard deviations over those means in double. Checked against
+// RemoveOutliers' (ASSERT_EQ on each kept point); returns how many points the rule dropped.
+int ExpectThePlainRulesPoints(const Observation& observation, const EstimatorOptions& o) {
   std::vector<std::pair<int, int>> offsets;  // (du, dv), nearest first, ties in raster order
   for (int dv = -6; dv <= 6; ++dv) {
     for (int du = -6; du <= 6; ++du) {
@@ -297,21 +287,21 @@ TEST(FastStages, RemoveOutliersKeepsWhatThePlainRuleKeeps) {
   std::stable_sort(offsets.begin(), offsets.end(), [](const auto& a, const auto& b) {
     return a.first * a.first + a.second * a.second < b.first * b.first + b.second * b.second;
   });
-  int dropped_in_all = 0;
+  int dropped = 0;
   for (int c = 0; c < 3; ++c) {
     fast::Stages stages;
-    stages.Segment(frame.observation, o);
+    stages.Segment(observation, o);
     const std::vector<Eigen::Vector3f> p = stages.points(c);
     const std::vector<int> view = stages.views(c), pixel = stages.pixels(c);
     const int n = static_cast<int>(p.size());
-    ASSERT_GT(n, 4 * o.outlier_k) << "cluster " << c;
+    if (n <= o.outlier_k) continue;         // the filter keeps such a cluster whole
     std::map<std::pair<int, int>, int> at;  // (view, pixel) -> point
     for (int i = 0; i < n; ++i) at[{view[i], pixel[i]}] = i;
     std::vector<float> mean(n);
     double sum = 0, sum_sq = 0;
     int finite = 0;
     for (int i = 0; i < n; ++i) {
-      const pcl::PointCloud<pcl::PointXYZRGB>& cloud = *frame.observation.views[view[i]].cloud;
+      const pcl::PointCloud<pcl::PointXYZRGB>& cloud = *observation.views[view[i]].cloud;
       const int W = static_cast<int>(cloud.width), H = static_cast<int>(cloud.height);
       const int u = pixel[i] % W, v = pixel[i] / W;
       float total = 0;
@@ -335,13 +325,72 @@ TEST(FastStages, RemoveOutliersKeepsWhatThePlainRuleKeeps) {
       if (mean[i] <= threshold) expected.push_back(p[i]);
     }
     stages.RemoveOutliers(c, o);
-    ASSERT_EQ(stages.points(c).size(), expected.size()) << "cluster " << c;
-    for (size_t i = 0; i < expected.size(); ++i) {
-      ASSERT_EQ(stages.points(c)[i], expected[i]) << "cluster " << c << " point " << i;
+    EXPECT_EQ(stages.points(c).size(), expected.size()) << "cluster " << c;
+    for (size_t i = 0; i < std::min(expected.size(), stages.points(c).size()); ++i) {
+      EXPECT_EQ(stages.points(c)[i], expected[i]) << "cluster " << c << " point " << i;
+      if (stages.points(c)[i] != expected[i]) break;
     }
-    dropped_in_all += n - static_cast<int>(expected.size());
+    dropped += n - static_cast<int>(expected.size());
   }
-  EXPECT_GT(dropped_in_all, 0);  // the frame exercises the rule: some points are outliers
+  return dropped;
+}
+
+// The filter keeps exactly the points the plain rule keeps, on a noisy frame whose clusters have
+// flying pixels and edges to drop. It fails when a point's mean is taken over k rather than over
+// the neighbours it has. (An ulp's change in the means, from summing in another order, moves no
+// point across the threshold on this frame: the datasets' errors.csv, identical before and after,
+// is the check of the order.)
+TEST(FastStages, RemoveOutliersKeepsWhatThePlainRuleKeeps) {
+  const robots::KinematicModel robot(robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5")));
+  simulator::Simulator sim(robot, simulator::PaperRig(simulator::KinectV2Sensor()),
+                           simulator::SimulatorOptions{});
+  Eigen::VectorXd q(6);
+  q << DegToRad(30), DegToRad(-70), DegToRad(40), DegToRad(-90), 0, 0;
+  const simulator::RenderedFrame frame = sim.Render(3, q);
+  const EstimatorOptions o = EstimatorOptions::ForMethod(Method::kProposed);
+  for (int c = 0; c < 3; ++c) {
+    fast::Stages stages;
+    stages.Segment(frame.observation, o);
+    ASSERT_GT(stages.num_points(c), 4 * o.outlier_k) << "cluster " << c;
+  }
+  // The frame exercises the rule: some points are outliers.
+  EXPECT_GT(ExpectThePlainRulesPoints(frame.observation, o), 0);
+}
+
+// The same where the points' spirals leave the image (within 6 pixels of its edges) and where
+// dropouts break a row's consecutive pixels: a small red patch that fills its image, with noise,
+// holes and flying pixels. Most of its points are in the image's border; the pass takes those one
+// by one and the rows' runs eight at a time, and both must be the rule's.
+TEST(FastStages, RemoveOutliersKeepsWhatThePlainRuleKeepsAtTheImagesEdges) {
+  constexpr int W = 40, H = 30;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> noise(0, 0.002);
+  std::uniform_real_distribution<double> unit(0, 1);
+  auto cloud = std::make_shared<CloudXYZRGB>();
+  cloud->width = W;
+  cloud->height = H;
+  cloud->is_dense = false;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const double roll = unit(rng);
+      Eigen::Vector3d p((u - W / 2) * 0.004, (v - H / 2) * 0.004, 0.8 + noise(rng));
+      if (roll < 0.05) p.z() += 0.05 + 0.1 * unit(rng);  // a flying pixel
+      pcl::PointXYZRGB point = Point(p);
+      if (roll > 0.9) point.x = point.y = point.z = nan;  // a dropout
+      cloud->push_back(point);
+    }
+  }
+  Observation observation;
+  observation.views.emplace_back();
+  observation.views.back().cloud = cloud;
+  const EstimatorOptions o = EstimatorOptions::ForMethod(Method::kProposed);
+  fast::Stages stages;
+  stages.Segment(observation, o);
+  int largest = 0;
+  for (int c = 0; c < 3; ++c) largest = std::max(largest, stages.num_points(c));
+  ASSERT_GT(largest, W * H / 2);                            // the patch is one cluster
+  EXPECT_GT(ExpectThePlainRulesPoints(observation, o), 0);  // the flying pixels at least
 }
 
 }  // namespace
