@@ -59,8 +59,9 @@ template <typename Mask>
 }
 
 // robots::SignedDistance's closed forms, lane by lane, with selects for its branches; the
-// normal too with kNormals. The normal of a branch that no lane takes is not computed (a
-// cylinder's rim, a box's outside: their divisions): the lanes select the same values either way.
+// normal too with kNormals. A branch that no lane takes is not computed (a cylinder's rim, a
+// box's outside: their roots and their normals' divisions): the lanes select the same values
+// either way.
 template <BlockSurface kSurface, bool kNormals = true>
 [[gnu::always_inline]] inline void Surface(const BlockSurfaceInput& in, const Blocks* b, size_t i,
                                            const Lanes& gx, const Lanes& gy, const Lanes& gz,
@@ -71,8 +72,12 @@ template <BlockSurface kSurface, bool kNormals = true>
     const Lanes dr = rho - in.radius, dz = Abs(gz) - in.half[2];
     const auto rim = (dr > 0) & (dz > 0);
     const auto side = dr > dz;
-    const Lanes rim_d = Sqrt(dr * dr + dz * dz);
-    d = rim ? rim_d : side ? dr : dz;
+    d = side ? dr : dz;
+    Lanes rim_d = d;  // read in the rim's lanes alone: its root only where some lane is on it
+    if (Any(rim)) {
+      rim_d = Sqrt(dr * dr + dz * dz);
+      d = rim ? rim_d : d;
+    }
     if constexpr (kNormals) {
       const auto on_axis = rho <= 1e-12;
       const Lanes safe_rho = on_axis ? one : rho;
@@ -86,8 +91,11 @@ template <BlockSurface kSurface, bool kNormals = true>
   } else if constexpr (kSurface == BlockSurface::kBox) {
     const Lanes qx = Abs(gx) - in.half[0], qy = Abs(gy) - in.half[1], qz = Abs(gz) - in.half[2];
     const Lanes ox = qx > 0 ? qx : zero, oy = qy > 0 ? qy : zero, oz = qz > 0 ? qz : zero;
-    const Lanes outside = Sqrt(ox * ox + oy * oy + oz * oz);
-    const auto out = outside > 0;
+    // Outside where the squares' sum is positive (its root is exactly then), the root only
+    // where some lane is.
+    const Lanes outside_sq = ox * ox + oy * oy + oz * oz;
+    const auto out = outside_sq > 0;
+    const Lanes outside = Any(out) ? Sqrt(outside_sq) : zero;
     // Inside: the first axis of the largest q (Eigen's maxCoeff).
     const auto ax = (qx >= qy) & (qx >= qz);
     const auto ay = ~ax & (qy >= qz);
