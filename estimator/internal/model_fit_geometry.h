@@ -308,8 +308,9 @@ class FitGeometry {
   // Which of the gates a fit runs: all; the first alone, on its thinned points, and no
   // covariance (a start); the last alone (a start already within the last gate).
   // kLastPaired: the last alone from the pairing w holds (Unrefine's), paired again only where
-  // the fit moves a point by more than half the gate.
-  enum class Gates { kAll, kCoarse, kLast, kLastPaired };
+  // the fit moves a point by more than half the gate. kAllPosture: all, and no covariance (the
+  // wrist's candidates, of which only the posture is read).
+  enum class Gates { kAll, kCoarse, kLast, kLastPaired, kAllPosture };
   // The gates' fits from q over `points`, of the joints `allowed` (all when null), and the
   // covariance at the last gate's pairing.
   // With camera refinement on (w->cameras not empty) and `cameras`, w->cameras' corrections

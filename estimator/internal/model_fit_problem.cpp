@@ -26,6 +26,8 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   q = Clamp(q);
   const int C = cameras ? static_cast<int>(w->cameras.size()) : 0;
   if (C > 0 && (gates == Gates::kLast || gates == Gates::kLastPaired)) gates = Gates::kAll;
+  const bool posture_only = gates == Gates::kAllPosture;
+  if (posture_only) gates = Gates::kAll;
   const bool paired_already = gates == Gates::kLastPaired;
   const bool coarse = gates == Gates::kCoarse;
   const int P = kJoints + kCam * C;
@@ -287,7 +289,7 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   FitResult out;
   out.q_rad = q;
   out.sigma_rad.fill(std::numeric_limits<double>::infinity());
-  if (coarse) return out;
+  if (coarse || posture_only) return out;
   // The covariance at the last gate's pairing (every point; made again if the gates stopped
   // early): s^2 H^-1 over the free joints and the cameras (the prior included), so that a
   // joint's sigma carries the cameras' uncertainty; the residuals robustified as the fit saw

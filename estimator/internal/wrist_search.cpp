@@ -189,7 +189,8 @@ Eigen::VectorXd FitGeometry::ChooseWrist(const std::vector<Eigen::VectorXd>& sta
   wrist[3] = wrist[4] = true;
   std::vector<std::pair<double, Eigen::VectorXd>> fits;
   for (const Eigen::VectorXd& start : starts) {
-    const Eigen::VectorXd q = Fit(near, start, w, &wrist, Gates::kAll, /*cameras=*/false).q_rad;
+    const Eigen::VectorXd q =
+        Fit(near, start, w, &wrist, Gates::kAllPosture, /*cameras=*/false).q_rad;
     fits.push_back({WristCost(near, q), q});
   }
   auto by_cost = [](const auto& a, const auto& b) { return a.first < b.first; };
@@ -222,7 +223,7 @@ Eigen::VectorXd FitGeometry::ChooseWrist(const std::vector<Eigen::VectorXd>& sta
       Eigen::VectorXd start = best;
       start[3 + j] = WrapRad(start[3 + j] + sign * step[j]);
       const Eigen::VectorXd q =
-          Fit(near, Clamp(start), w, &wrist, Gates::kAll, /*cameras=*/false).q_rad;
+          Fit(near, Clamp(start), w, &wrist, Gates::kAllPosture, /*cameras=*/false).q_rad;
       if (WristCost(near, q) - best_cost <= kIndistinguishable) rival(q);
     }
   }
