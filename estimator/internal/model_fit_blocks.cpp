@@ -473,9 +473,10 @@ void FitGeometry::GatherBlocks(const Workspace& w, int num_cameras, Blocks* b) c
   }
 }
 
-void FitGeometry::GateResiduals(const Eigen::VectorXd& q, int num_cameras, Workspace* w) const {
+void FitGeometry::GateResiduals(const Eigen::VectorXd& q, int num_cameras, Workspace* w,
+                                bool gathered) const {
   Blocks& b = w->blocks;
-  GatherBlocks(*w, num_cameras, &b);
+  if (!gathered) GatherBlocks(*w, num_cameras, &b);
   const std::vector<Eigen::Isometry3d> X_BL = model_.LinkPoses(q);
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(X_BL);
   const Eigen::Matrix<double, 6, 6> forms = Forms(X_BL);  // the joints' lines, negated

@@ -267,8 +267,10 @@ class FitGeometry {
   // w->blocks, and each paired point's distance, noise sigma (NormalSigma, along its surface's
   // normal) and Jacobian row into w->r, in the pairing's order (what Distances with the
   // Jacobian and Sigmas give, to rounding), and the inverse sigmas into the blocks for the
-  // fit's evaluations.
-  void GateResiduals(const Eigen::VectorXd& q, int num_cameras, Workspace* w) const;
+  // fit's evaluations. With `gathered`, w->blocks already holds this pairing's blocks (for
+  // these num_cameras): they are not gathered again.
+  void GateResiduals(const Eigen::VectorXd& q, int num_cameras, Workspace* w,
+                     bool gathered = false) const;
   // A visual's surface for the blocks' passes, at its pose X_GB.
   BlockSurfaceInput SurfaceAt(int visual, const Eigen::Isometry3d& X_GB) const;
   // Which joints move visual v, as an index into masks(): visuals moved by the same joints

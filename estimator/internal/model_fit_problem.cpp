@@ -294,8 +294,9 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   // early): s^2 H^-1 over the free joints and the cameras (the prior included), so that a
   // joint's sigma carries the cameras' uncertainty; the residuals robustified as the fit saw
   // them.
+  // (With the last gate's pairing, its blocks as that gate's residuals gathered them.)
   if (!paired_all) Pair(points, q, options_.gates_m.back(), 1, w);
-  GateResiduals(q, C, w);
+  GateResiduals(q, C, w, /*gathered=*/paired_all);
   out.informative = Informative(r);
   int num_free = 0;
   for (int j = 0; j < kJoints; ++j) {
