@@ -147,51 +147,85 @@ template <BlockSurface kSurface, bool kNormals = true>
   nz = Rg[2] * gx + Rg[5] * gy + Rg[8] * gz;
 }
 
+// A chunk of Pass's blocks of four points: each block's f and u[0..5] (kTerms lanes).
+constexpr size_t kChunk = 32, kTerms = 7;
+
+// The Gauss-Newton sums of column kCol over a chunk's blocks, in their order: v[kCol] += f u[kCol]
+// and S(row, kCol) += u[row] u[kCol] for row <= kCol (S's upper triangle column by column). One
+// column's accumulators and its terms fit in the registers; all 28 at once did not, and were
+// spilled to the stack and read back every block.
+template <int kCol>
+[[gnu::always_inline]] inline void AccumulateColumn(const Lanes (*terms)[kTerms], size_t blocks,
+                                                    Lanes* S, Lanes* v) {
+  constexpr int first = kCol * (kCol + 1) / 2;
+  Lanes acc[kCol + 1], va = v[kCol];
+  for (int row = 0; row <= kCol; ++row) acc[row] = S[first + row];
+  for (size_t k = 0; k < blocks; ++k) {
+    const Lanes* t = terms[k];
+    const Lanes u = t[1 + kCol];
+    va += t[0] * u;
+    for (int row = 0; row <= kCol; ++row) acc[row] += t[1 + row] * u;
+  }
+  for (int row = 0; row <= kCol; ++row) S[first + row] = acc[row];
+  v[kCol] = va;
+}
+
+// A point's sums (S, v over its u = s (m x n, n), f its Huber residual, and f^2) in four lanes,
+// the blocks in order. The surface's terms of a chunk of blocks first, then the sums column by
+// column over the chunk: each accumulator adds the same products in the same order as one loop
+// over blocks would.
 template <BlockSurface kSurface, bool kCorrected>
 [[gnu::always_inline]] inline void Pass(const BlockPassInput& in, BlockSums* out) {
   const Blocks& b = *in.blocks;
   const double* Rc = in.Rc;
   const Lanes one = Splat(1), k = Splat(in.huber);
   Lanes S[21] = {}, v[6] = {}, cost = {};
-  for (size_t i = in.begin; i < in.end; i += kLanes) {
-    Lanes mx, my, mz, w;
-    Load3(b.px, b.py, b.pz, i, mx, my, mz);
-    Load(b.inv_sigma, i, w);
-    if constexpr (kCorrected) {  // turned about its eye by the camera's increment
-      Lanes ex, ey, ez;
-      Load3(b.ex, b.ey, b.ez, i, ex, ey, ez);
-      const Lanes rx = mx - ex, ry = my - ey, rz = mz - ez;
-      mx = (Rc[0] * rx + Rc[1] * ry + Rc[2] * rz) + ex + in.tc[0];
-      my = (Rc[3] * rx + Rc[4] * ry + Rc[5] * rz) + ey + in.tc[1];
-      mz = (Rc[6] * rx + Rc[7] * ry + Rc[8] * rz) + ez + in.tc[2];
+  Lanes terms[kChunk][kTerms];
+  for (size_t i = in.begin; i < in.end;) {
+    size_t blocks = 0;
+    for (; blocks < kChunk && i < in.end; ++blocks, i += kLanes) {
+      Lanes mx, my, mz, w;
+      Load3(b.px, b.py, b.pz, i, mx, my, mz);
+      Load(b.inv_sigma, i, w);
+      if constexpr (kCorrected) {  // turned about its eye by the camera's increment
+        Lanes ex, ey, ez;
+        Load3(b.ex, b.ey, b.ez, i, ex, ey, ez);
+        const Lanes rx = mx - ex, ry = my - ey, rz = mz - ez;
+        mx = (Rc[0] * rx + Rc[1] * ry + Rc[2] * rz) + ex + in.tc[0];
+        my = (Rc[3] * rx + Rc[4] * ry + Rc[5] * rz) + ey + in.tc[1];
+        mz = (Rc[6] * rx + Rc[7] * ry + Rc[8] * rz) + ez + in.tc[2];
+      }
+      Lanes gx, gy, gz, d, ngx, ngy, ngz, nx, ny, nz;
+      ToGeometry(in.at, mx, my, mz, gx, gy, gz);
+      Surface<kSurface>(in.at, &b, i, gx, gy, gz, d, ngx, ngy, ngz);
+      ToBase(in.at, ngx, ngy, ngz, nx, ny, nz);
+      // Huber (HuberResidual): f = z within k, sign(z) sqrt(2 k |z| - k^2) beyond; slope 1,
+      // k / |f|. Where every lane is within k (most blocks), f = z and s = 1 w = w without the
+      // root and the division.
+      const Lanes z = d * w, a = Abs(z);
+      const auto inside = a <= k;
+      Lanes f = z, s = w;
+      if (Any(~inside)) {
+        const Lanes beyond = Sqrt(inside ? one : 2 * k * a - k * k);
+        f = inside ? z : z >= 0 ? beyond : -beyond;
+        s = (inside ? one : k / beyond) * w;
+      }
+      cost += f * f;
+      Lanes* t = terms[blocks];
+      t[0] = f;
+      t[1] = s * (my * nz - mz * ny);
+      t[2] = s * (mz * nx - mx * nz);
+      t[3] = s * (mx * ny - my * nx);
+      t[4] = s * nx;
+      t[5] = s * ny;
+      t[6] = s * nz;
     }
-    Lanes gx, gy, gz, d, ngx, ngy, ngz, nx, ny, nz;
-    ToGeometry(in.at, mx, my, mz, gx, gy, gz);
-    Surface<kSurface>(in.at, &b, i, gx, gy, gz, d, ngx, ngy, ngz);
-    ToBase(in.at, ngx, ngy, ngz, nx, ny, nz);
-    // Huber (HuberResidual): f = z within k, sign(z) sqrt(2 k |z| - k^2) beyond; slope 1, k / |f|.
-    // Where every lane is within k (most blocks), f = z and s = 1 w = w without the root and
-    // the division.
-    const Lanes z = d * w, a = Abs(z);
-    const auto inside = a <= k;
-    Lanes f = z, s = w;
-    if (Any(~inside)) {
-      const Lanes beyond = Sqrt(inside ? one : 2 * k * a - k * k);
-      f = inside ? z : z >= 0 ? beyond : -beyond;
-      s = (inside ? one : k / beyond) * w;
-    }
-    cost += f * f;
-    const Lanes u[6] = {s * (my * nz - mz * ny),
-                        s * (mz * nx - mx * nz),
-                        s * (mx * ny - my * nx),
-                        s * nx,
-                        s * ny,
-                        s * nz};
-    int index = 0;
-    for (int col = 0; col < 6; ++col) {
-      v[col] += f * u[col];
-      for (int row = 0; row <= col; ++row) S[index++] += u[row] * u[col];
-    }
+    AccumulateColumn<0>(terms, blocks, S, v);
+    AccumulateColumn<1>(terms, blocks, S, v);
+    AccumulateColumn<2>(terms, blocks, S, v);
+    AccumulateColumn<3>(terms, blocks, S, v);
+    AccumulateColumn<4>(terms, blocks, S, v);
+    AccumulateColumn<5>(terms, blocks, S, v);
   }
   for (int j = 0; j < 21; ++j) out->S[j] = Sum(S[j]);
   for (int j = 0; j < 6; ++j) out->v[j] = Sum(v[j]);
