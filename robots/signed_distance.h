@@ -35,55 +35,79 @@ inline void PrefetchDistance(const SurfaceShape& s, const Eigen::Vector3d& p_G) 
   if (s.type == ShapeType::kMesh && s.field) s.field->Prefetch(p_G);
 }
 
-// Signed distance from p_G to the shape's surface (negative inside) and its gradient n_G (unit);
-// +infinity and a zero gradient for a mesh that has no field. Inline: a fit calls it for every
-// point and candidate surface, millions of times a frame.
-inline double SignedDistance(const SurfaceShape& s, const Eigen::Vector3d& p, Eigen::Vector3d* n) {
+namespace signed_distance_internal {
+
+// The distance, and with kGradient its gradient into *n: the distance by the same operations
+// either way.
+template <bool kGradient>
+inline double Of(const SurfaceShape& s, const Eigen::Vector3d& p, Eigen::Vector3d* n) {
   switch (s.type) {
     case ShapeType::kCylinder: {
       const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
-      const Eigen::Vector3d radial =
-          rho > 1e-12 ? Eigen::Vector3d(p.x() / rho, p.y() / rho, 0) : Eigen::Vector3d::UnitX();
-      const Eigen::Vector3d axial(0, 0, p.z() >= 0 ? 1.0 : -1.0);
       const double dr = rho - s.radius_m, dz = std::abs(p.z()) - s.half.z();
+      auto radial = [&] {
+        return rho > 1e-12 ? Eigen::Vector3d(p.x() / rho, p.y() / rho, 0)
+                           : Eigen::Vector3d::UnitX();
+      };
+      const Eigen::Vector3d axial(0, 0, p.z() >= 0 ? 1.0 : -1.0);
       if (dr > 0 && dz > 0) {  // beyond the rim: distance to the circle
         const double d = std::sqrt(dr * dr + dz * dz);
-        *n = (dr * radial + dz * axial) / d;
+        if constexpr (kGradient) *n = (dr * radial() + dz * axial) / d;
         return d;
       }
       if (dr > dz) {
-        *n = radial;
+        if constexpr (kGradient) *n = radial();
         return dr;
       }
-      *n = axial;
+      if constexpr (kGradient) *n = axial;
       return dz;
     }
     case ShapeType::kBox: {
       const Eigen::Vector3d q = p.cwiseAbs() - s.half;
-      const Eigen::Vector3d sign(p.x() >= 0 ? 1 : -1, p.y() >= 0 ? 1 : -1, p.z() >= 0 ? 1 : -1);
       const Eigen::Vector3d outside = q.cwiseMax(0.0);
       const double d = outside.norm();
+      const Eigen::Vector3d sign(p.x() >= 0 ? 1 : -1, p.y() >= 0 ? 1 : -1, p.z() >= 0 ? 1 : -1);
       if (d > 0) {
-        *n = sign.cwiseProduct(outside) / d;
+        if constexpr (kGradient) *n = sign.cwiseProduct(outside) / d;
         return d;
       }
       int axis = 0;
       q.maxCoeff(&axis);
-      *n = Eigen::Vector3d::Zero();
-      (*n)[axis] = sign[axis];
+      if constexpr (kGradient) {
+        *n = Eigen::Vector3d::Zero();
+        (*n)[axis] = sign[axis];
+      }
       return q[axis];
     }
     case ShapeType::kSphere: {
       const double r = p.norm();
-      *n = r > 1e-12 ? Eigen::Vector3d(p / r) : Eigen::Vector3d::UnitX();
+      if constexpr (kGradient) *n = r > 1e-12 ? Eigen::Vector3d(p / r) : Eigen::Vector3d::UnitX();
       return r - s.radius_m;
     }
     case ShapeType::kMesh:
-      if (s.field) return s.field->Sample(p, n);
+      if (s.field) {
+        Eigen::Vector3d unused;
+        return s.field->Sample(p, kGradient ? n : &unused);
+      }
       break;
   }
-  *n = Eigen::Vector3d::Zero();
+  if constexpr (kGradient) *n = Eigen::Vector3d::Zero();
   return std::numeric_limits<double>::infinity();
+}
+
+}  // namespace signed_distance_internal
+
+// Signed distance from p_G to the shape's surface (negative inside) and its gradient n_G (unit);
+// +infinity and a zero gradient for a mesh that has no field. Inline: a fit calls it for every
+// point and candidate surface, millions of times a frame.
+inline double SignedDistance(const SurfaceShape& s, const Eigen::Vector3d& p, Eigen::Vector3d* n) {
+  return signed_distance_internal::Of<true>(s, p, n);
+}
+
+// The signed distance alone, the same value (a primitive's gradient costs two or three
+// divisions that a caller testing the distance alone does not need).
+inline double SignedDistance(const SurfaceShape& s, const Eigen::Vector3d& p) {
+  return signed_distance_internal::Of<false>(s, p, nullptr);
 }
 
 }  // namespace cylpose::robots

@@ -267,7 +267,11 @@ void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::Vec
     int v = surface[i];
     if (v >= 0) {  // its surface known: sampled there, kept if within the gate
       sample.p_G = X_GB[v] * p.p_B;
-      sample.d = robots::SignedDistance(visuals_[v].shape, sample.p_G, &sample.n_G);
+      // (AddPair keeps a mesh's sample alone: a primitive's distance without its normal.)
+      const robots::SurfaceShape& shape = visuals_[v].shape;
+      sample.d = shape.type == robots::ShapeType::kMesh
+                     ? robots::SignedDistance(shape, sample.p_G, &sample.n_G)
+                     : robots::SignedDistance(shape, sample.p_G);
       if (!(std::abs(sample.d) < gate_m)) continue;
     } else {  // else as Pair pairs it without cameras
       double d = 0, d_static = 0;

@@ -394,7 +394,8 @@ class FitGeometry {
     const FitVisual& f = visuals_[v];
     if (f.BoxDistanceSq(p_G) >= *best * *best) return false;
     Eigen::Vector3d n;
-    const double signed_d = robots::SignedDistance(f.shape, p_G, &n);
+    const double signed_d =
+        sample ? robots::SignedDistance(f.shape, p_G, &n) : robots::SignedDistance(f.shape, p_G);
     const double d = std::abs(signed_d);
     if (!(d < *best)) return false;
     *best = d;

@@ -70,5 +70,24 @@ TEST(SignedDistance, GradientIsTheDerivativeOfTheDistance) {
   }
 }
 
+// The distance alone is the distance with the gradient, bit for bit (the fit's pairing tests it
+// against its gates either way): every branch of each primitive (a cylinder's side, cap and rim,
+// a box's inside and outside, a sphere's), on points spread inside and around each.
+TEST(SignedDistance, WithoutTheGradientIsTheSameDistance) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  for (ShapeType type : {ShapeType::kCylinder, ShapeType::kBox, ShapeType::kSphere}) {
+    const SurfaceShape s = SurfaceShape::Of(Shape(type));
+    for (int i = 0; i < 2000; ++i) {
+      const Eigen::Vector3d p(u(rng), u(rng), u(rng));
+      Eigen::Vector3d n;
+      const double d = SignedDistance(s, p, &n);
+      ASSERT_EQ(SignedDistance(s, p), d) << static_cast<int>(type) << " at " << p.transpose();
+    }
+  }
+  const SurfaceShape mesh = SurfaceShape::Of(Shape(ShapeType::kMesh));  // no field: infinite
+  EXPECT_TRUE(std::isinf(SignedDistance(mesh, {0, 0, 0})));
+}
+
 }  // namespace
 }  // namespace cylpose::robots
