@@ -194,6 +194,11 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
   const int coarse_shift = std::min(2, static_cast<int>(options_.gates_m.size()) - 1);
   bool paired_all = false;
   Eigen::VectorXd x(P);
+  // The iterations' matrices and factorizations, made once (a wrist's fit over its 256 points
+  // spent a good part of each iteration allocating them).
+  Eigen::LDLT<Eigen::MatrixXd> newton(P), damped(P);
+  Eigen::MatrixXd A(P, P), H_at_x(P, P);
+  Eigen::VectorXd newton_step(P), step(P), g_at_x(P), trial_x(P);
   int repairs = 0;
   for (int gate = 0; gate < num_gates; ++gate) {
     const size_t stride = size_t{1} << (coarse ? coarse_shift : std::min(2, num_gates - 1 - gate));
@@ -227,18 +232,20 @@ FitResult FitGeometry::Fit(const std::vector<FitPoint>& points, Eigen::VectorXd 
         // below), without the evaluation that would confirm it: a cost is in squared noise
         // sigmas over two, so 1e-5 of one of some thousands moves the estimate by a few
         // hundredths of its sigma. Saves about one evaluation in four.
-        const Eigen::LDLT<Eigen::MatrixXd> newton(H);
-        if (newton.info() == Eigen::Success && newton.isPositive() &&
-            g.dot(newton.solve(g)) / 2 < 1e-5 * cost) {
-          break;
+        newton.compute(H);
+        if (newton.info() == Eigen::Success && newton.isPositive()) {
+          newton_step = newton.solve(g);
+          if (g.dot(newton_step) / 2 < 1e-5 * cost) break;
         }
-        Eigen::MatrixXd A = H;
+        A = H;
         A.diagonal() += lambda * H.diagonal() + Eigen::VectorXd::Constant(P, 1e-12);
-        const Eigen::VectorXd step = -A.ldlt().solve(g);
+        damped.compute(A);
+        step = -damped.solve(g);
         if (!step.allFinite()) break;
-        const Eigen::MatrixXd H_at_x = H;
-        const Eigen::VectorXd g_at_x = g;
-        const double trial = evaluate(x + step, nullptr);
+        H_at_x = H;
+        g_at_x = g;
+        trial_x = x + step;
+        const double trial = evaluate(trial_x, nullptr);
         ++evaluations;
         if (trial < cost) {
           x += step;
