@@ -254,8 +254,9 @@ void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::Vec
   const double gate_m = options_.gates_m.back();
   ClearPairing(w);
   auto ahead = [&](const FitPoint& p, int v) {
-    if (v >= 0) {
-      robots::PrefetchDistance(visuals_[v].shape, X_GB[v] * p.p_B);
+    if (v >= 0) {  // (a primitive has nothing to ask for: not even its point transformed)
+      const robots::SurfaceShape& shape = visuals_[v].shape;
+      if (shape.type == robots::ShapeType::kMesh) robots::PrefetchDistance(shape, X_GB[v] * p.p_B);
     } else {
       Prefetch(by_paint_[p.paint], X_GB, p.p_B, gate_m);
     }
