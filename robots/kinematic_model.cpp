@@ -127,12 +127,28 @@ void KinematicModel::CheckJointVector(const Eigen::VectorXd& q_rad) const {
 std::vector<Eigen::Isometry3d> KinematicModel::LinkPoses(const Eigen::VectorXd& q_rad) const {
   CheckJointVector(q_rad);
   std::vector<Eigen::Isometry3d> X_BL(links_.size(), Eigen::Isometry3d::Identity());
-  for (size_t i = 1; i < links_.size(); ++i) {  // link 0 is the root, B itself
-    const ModelLink& link = links_[i];
-    X_BL[i] = X_BL[link.parent] * link.X_PJ;
-    if (link.q_index >= 0) X_BL[i].rotate(Eigen::AngleAxisd(q_rad[link.q_index], link.axis));
-  }
+  for (size_t i = 1; i < links_.size(); ++i) PoseLink(q_rad, i, &X_BL);  // link 0 is B itself
   return X_BL;
+}
+
+void KinematicModel::UpdateLinkPoses(const Eigen::VectorXd& q_rad, int joint,
+                                     std::vector<Eigen::Isometry3d>* X_BL) const {
+  CheckJointVector(q_rad);
+  if (X_BL->size() != links_.size()) {
+    throw std::invalid_argument("UpdateLinkPoses: need one pose per link");
+  }
+  std::vector<bool> moved(links_.size(), false);
+  for (size_t i = 1; i < links_.size(); ++i) {
+    moved[i] = links_[i].q_index == joint || moved[links_[i].parent];
+    if (moved[i]) PoseLink(q_rad, i, X_BL);
+  }
+}
+
+void KinematicModel::PoseLink(const Eigen::VectorXd& q_rad, size_t i,
+                              std::vector<Eigen::Isometry3d>* X_BL) const {
+  const ModelLink& link = links_[i];
+  (*X_BL)[i] = (*X_BL)[link.parent] * link.X_PJ;
+  if (link.q_index >= 0) (*X_BL)[i].rotate(Eigen::AngleAxisd(q_rad[link.q_index], link.axis));
 }
 
 bool KinematicModel::MovedBy(int link, int joint) const {

@@ -67,12 +67,19 @@ class KinematicModel {
 
   // X_BL of every link, indexed like the links, for joint angles q (radians, joint order).
   std::vector<Eigen::Isometry3d> LinkPoses(const Eigen::VectorXd& q_rad) const;
+  // LinkPoses(q_rad) into *X_BL, which holds LinkPoses of a q that differs from q_rad in movable
+  // joint `joint` alone: only the links that joint moves are posed again, by the same products,
+  // so the poses are LinkPoses(q_rad)'s bit for bit (a search over one joint's values).
+  void UpdateLinkPoses(const Eigen::VectorXd& q_rad, int joint,
+                       std::vector<Eigen::Isometry3d>* X_BL) const;
   // Every visual posed in B, in the order of visuals().
   std::vector<PosedVisual> PosedVisuals(const Eigen::VectorXd& q_rad) const;
   // The same from link poses already computed by LinkPoses().
   std::vector<PosedVisual> PosedVisuals(const std::vector<Eigen::Isometry3d>& X_BL) const;
 
  private:
+  // Link i's pose from its parent's in *X_BL (LinkPoses' step).
+  void PoseLink(const Eigen::VectorXd& q_rad, size_t i, std::vector<Eigen::Isometry3d>* X_BL) const;
   struct ModelLink {
     std::string name;
     int parent{-1};  // -1 for the root; parents come before their children

@@ -125,9 +125,16 @@ std::vector<Eigen::VectorXd> FitGeometry::SearchWrist(const std::vector<FitPoint
     c[4] = -kPi + 2 * kPi * b / n5;
     return Clamp(c);
   };
+  std::vector<Eigen::Isometry3d> X_BL;
   for (int a = 0; a < n4; ++a) {
     for (int b = 0; b < n5; ++b) {
-      const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(cell(a, b)));
+      // Along a row of the grid only q5 changes: the links it moves alone are posed again.
+      if (b == 0) {
+        X_BL = model_.LinkPoses(cell(a, b));
+      } else {
+        model_.UpdateLinkPoses(cell(a, b), 4, &X_BL);
+      }
+      const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(X_BL);
       // Each point's distance to the nearest wrist surface, as Nearest bounded by the cap gives
       // it (the cap when none is nearer).
       std::fill(best.begin(), best.end(), cap);

@@ -82,6 +82,27 @@ TEST_F(Ur5Test, HasSixRevoluteJointsInChainOrder) {
   }
 }
 
+// Posing again only the links one joint moves gives LinkPoses' poses bit for bit (the wrist
+// search relies on it), for each joint in turn; and the links that joint does not move keep
+// their old poses, which a pose left from another q would expose.
+TEST_F(Ur5Test, UpdatedLinkPosesAreLinkPosesBitForBit) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> angle(-kPi, kPi);
+  Eigen::VectorXd q(6);
+  for (int i = 0; i < 6; ++i) q[i] = angle(rng);
+  std::vector<Eigen::Isometry3d> X_BL = model().LinkPoses(q);
+  for (int step = 0; step < 60; ++step) {
+    const int joint = step % 6;
+    q[joint] = angle(rng);
+    model().UpdateLinkPoses(q, joint, &X_BL);
+    const std::vector<Eigen::Isometry3d> expected = model().LinkPoses(q);
+    ASSERT_EQ(X_BL.size(), expected.size());
+    for (size_t l = 0; l < X_BL.size(); ++l) {
+      ASSERT_TRUE(X_BL[l].matrix() == expected[l].matrix()) << "link " << l << " step " << step;
+    }
+  }
+}
+
 // Every shipped UR, cylinders or meshes, against its own table.
 class DhTest : public ::testing::TestWithParam<DhTable> {};
 
