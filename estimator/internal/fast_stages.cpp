@@ -48,9 +48,9 @@ const std::vector<Offset>& Spiral() {
 }
 
 // Per view, which cluster each pixel's point is in (-1: none), its index there and its
-// coordinates in B, a plane each (RemoveOutliers reads eight neighbouring pixels' at once). A
-// pixel that holds no point keeps whatever coordinates a frame left there (zero at first): read
-// only under a mask.
+// coordinates in B, a plane each, where the options filter outliers (RemoveOutliers reads eight
+// neighbouring pixels' at once). A pixel that holds no point keeps whatever coordinates a frame
+// left there (zero at first): read only under a mask.
 struct Grid {
   int width{0}, height{0};
   std::vector<std::int8_t> label;
@@ -313,6 +313,7 @@ struct Buffers {
   std::vector<int> neighbour;                 // ... eight points' neighbours' slots
   std::vector<int> steps;                     // the spiral as raster steps (SpiralSteps) ...
   int steps_width{-1};                        // ... for this width
+  bool planes{false};                         // whether Segment wrote the grids' coordinates
   std::vector<double> table;                  // summed-area table of EstimateNormals
   std::vector<double> window_sums;            // EstimateNormals': the windows' sums ...
   std::vector<Eigen::Matrix3d> covariances;   // ... their covariances ...
@@ -385,6 +386,8 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
   const ReachGate gate(o);
   const ColourPrefilter prefilter(o.colour);
   const bool cropped = crop && crop->Of(o, observation.views.size());
+  // The coordinate planes for the outlier filter alone (the original method has none).
+  const bool planes = s.planes = o.outlier_removal;
   for (size_t v = 0; v < observation.views.size(); ++v) {
     const View& view = observation.views[v];
     Grid& grid = s.grids[v];
@@ -393,7 +396,9 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
     const size_t n = static_cast<size_t>(grid.width) * grid.height;
     grid.label.assign(n, -1);
     grid.slot.resize(n);
-    for (std::vector<float>& plane : grid.xyz) plane.resize(n);
+    if (planes) {
+      for (std::vector<float>& plane : grid.xyz) plane.resize(n);
+    }
     if (n == 0) continue;
     const CloudXYZRGB& cloud = *view.cloud;
     // Pixel i, a return in the box at q in B, of paint `paint`.
@@ -403,7 +408,9 @@ void Segment(const Observation& observation, const EstimatorOptions& o, Buffers&
       Cluster& cluster = s.clusters[c];
       grid.label[i] = static_cast<std::int8_t>(c);
       grid.slot[i] = static_cast<std::int32_t>(cluster.p.size());
-      for (int a = 0; a < 3; ++a) grid.xyz[a][i] = q[a];
+      if (planes) {
+        for (int a = 0; a < 3; ++a) grid.xyz[a][i] = q[a];
+      }
       cluster.p.push_back(q);
       cluster.view.push_back(static_cast<int>(v));
       cluster.pixel.push_back(static_cast<int>(i));
@@ -582,7 +589,8 @@ void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
     batch = 0;
   };
 #if defined(__x86_64__) && defined(__GNUC__)
-  static const bool runs = __builtin_cpu_supports("avx2");
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  const bool runs = avx2 && s.planes;
 #else
   constexpr bool runs = false;
 #endif
