@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -56,56 +57,39 @@ inline void Load(const std::vector<double>& values, size_t i, Lanes& out) {
 
 inline double Sum(const Lanes& x) { return (x[0] + x[1]) + (x[2] + x[3]); }
 
-// One block of four points' terms added to H's upper triangle, g and the cost. kUnit: every
-// lane has weight 1 and a direction from the axis (wj = 1, every block but the padded last in
-// practice), where the products by wj and by J[4] = -1 are exact without being made: x 1 = x,
-// x (-1) = -x, and a + (-x) is a - x. So both forms give the same bits, the unit one with 13
-// fewer products a block.
-template <bool kCone, bool kUnit>
-[[gnu::always_inline]] inline void Accumulate(const Lanes& w, const Lanes& wj, const Lanes& f,
-                                              const Lanes& t, const Lanes& eu, const Lanes& ev,
-                                              const Lanes& qu, const Lanes& qv, double slope,
-                                              Lanes* H, Lanes* g, Lanes& cost) {
-  constexpr int kN = kCone ? 6 : 5;
-  Lanes J[kN];
-  if constexpr (kUnit) {
-    cost += f * f;
-    J[0] = -eu;
-    J[1] = -ev;
-    J[2] = -t * eu - slope * qu;
-    J[3] = -t * ev - slope * qv;
-    if constexpr (kCone) J[5] = -t;
-  } else {
-    cost += w * (f * f);
-    J[0] = -eu * wj;
-    J[1] = -ev * wj;
-    J[2] = (-t * eu - slope * qu) * wj;
-    J[3] = (-t * ev - slope * qv) * wj;
-    J[4] = -wj;
-    if constexpr (kCone) J[5] = -t * wj;
+// A chunk of the pass's blocks of four points: each block's residual f and its Jacobian's kN
+// entries, in terms[block][0] and [1 .. kN].
+constexpr size_t kChunk = 32, kMaxTerms = 7;
+
+// H's column c (its upper triangle's H(r, c), r <= c, at r kN - r (r - 1) / 2 + c - r) and g[c]
+// over a chunk's blocks, in their order: one column's accumulators fit in the registers, where
+// all of H's, g's and the cost's did not and were spilled and read back every block.
+template <int kN, int kC>
+[[gnu::always_inline]] inline void AccumulateColumn(const Lanes (*terms)[kMaxTerms], size_t blocks,
+                                                    Lanes* H, Lanes* g) {
+  Lanes acc[kC + 1], ga = g[kC];
+  for (int r = 0; r <= kC; ++r) acc[r] = H[r * kN - r * (r - 1) / 2 + kC - r];
+  for (size_t k = 0; k < blocks; ++k) {
+    const Lanes* t = terms[k];
+    const Lanes j = t[1 + kC];
+    ga += j * t[0];
+    for (int r = 0; r <= kC; ++r) acc[r] += t[1 + r] * j;
   }
-  int k = 0;
-  for (int r = 0; r < kN; ++r) {
-    if (kUnit && r == 4) {
-      g[r] -= f;
-    } else {
-      g[r] += J[r] * f;
-    }
-    for (int c = r; c < kN; ++c, ++k) {
-      if (kUnit && r == 4 && c == 4) {
-        H[k] += 1.0;
-      } else if (kUnit && c == 4) {
-        H[k] -= J[r];
-      } else if (kUnit && r == 4) {
-        H[k] -= J[c];
-      } else {
-        H[k] += J[r] * J[c];
-      }
-    }
-  }
+  for (int r = 0; r <= kC; ++r) H[r * kN - r * (r - 1) / 2 + kC - r] = acc[r];
+  g[kC] = ga;
+}
+
+template <int kN, int... kC>
+[[gnu::always_inline]] inline void AccumulateColumns(const Lanes (*terms)[kMaxTerms], size_t blocks,
+                                                     Lanes* H, Lanes* g,
+                                                     std::integer_sequence<int, kC...>) {
+  (AccumulateColumn<kN, kC>(terms, blocks, H, g), ...);
 }
 
 // H's upper triangle and g, row by row, and the cost, at m; u, v span the axis's normal plane.
+// Each block's terms by the weighted forms (J[r] wj, J[4] = -wj, w f^2): where a lane's weights
+// are 1 (every block but the padded last, in practice) the products by 1 and by -1 are exact
+// (x 1 = x, x (-1) = -x, a + (-x) = a - x), so one form serves all blocks.
 template <bool kCone>
 [[gnu::always_inline]] inline void Pass(const Cone& m, const Eigen::Vector3d& u,
                                         const Eigen::Vector3d& v, const Gathered& points,
@@ -116,33 +100,41 @@ template <bool kCone>
   const double radius = m.radius, slope = m.slope;
   const Lanes zero = {0, 0, 0, 0}, one = {1, 1, 1, 1}, tiny = {1e-12, 1e-12, 1e-12, 1e-12};
   Lanes H[kN * (kN + 1) / 2] = {}, g[kN] = {}, cost = {};
-  for (size_t i = 0; i < points.x.size(); i += kLanes) {
-    Lanes w, qx, qy, qz;
-    Load(points.weight, i, w);
-    Load(points.x, i, qx);
-    Load(points.y, i, qy);
-    Load(points.z, i, qz);
-    qx -= px;
-    qy -= py;
-    qz -= pz;
-    lanes::Radial radial;
-    lanes::RadialOf(qx, qy, qz, m.axis, radial);
-    const Lanes &t = radial.t, &rx = radial.x, &ry = radial.y, &rz = radial.z;
-    const Lanes& distance = radial.distance;
-    const Lanes f = distance - (radius + slope * t);
-    // A point on the axis has no direction from it: it counts in the cost only.
-    const Lanes wj = distance > tiny ? w : zero;
-    const Lanes safe = distance > tiny ? distance : one;
-    const Lanes ex = rx / safe, ey = ry / safe, ez = rz / safe;
-    const Lanes eu = ex * ux + ey * uy + ez * uz, ev = ex * vx + ey * vy + ez * vz;
-    // Turning the axis by a u changes t by a (q . u) and |radial| by -a t (e . u).
-    const Lanes qu = qx * ux + qy * uy + qz * uz, qv = qx * vx + qy * vy + qz * vz;
-    const auto unit = (wj == one);
-    if (unit[0] & unit[1] & unit[2] & unit[3]) {
-      Accumulate<kCone, true>(w, wj, f, t, eu, ev, qu, qv, slope, H, g, cost);
-    } else {
-      Accumulate<kCone, false>(w, wj, f, t, eu, ev, qu, qv, slope, H, g, cost);
+  Lanes terms[kChunk][kMaxTerms];
+  for (size_t i = 0; i < points.x.size();) {
+    size_t blocks = 0;
+    for (; blocks < kChunk && i < points.x.size(); ++blocks, i += kLanes) {
+      Lanes w, qx, qy, qz;
+      Load(points.weight, i, w);
+      Load(points.x, i, qx);
+      Load(points.y, i, qy);
+      Load(points.z, i, qz);
+      qx -= px;
+      qy -= py;
+      qz -= pz;
+      lanes::Radial radial;
+      lanes::RadialOf(qx, qy, qz, m.axis, radial);
+      const Lanes &t = radial.t, &rx = radial.x, &ry = radial.y, &rz = radial.z;
+      const Lanes& distance = radial.distance;
+      const Lanes f = distance - (radius + slope * t);
+      // A point on the axis has no direction from it: it counts in the cost only.
+      const Lanes wj = distance > tiny ? w : zero;
+      const Lanes safe = distance > tiny ? distance : one;
+      const Lanes ex = rx / safe, ey = ry / safe, ez = rz / safe;
+      const Lanes eu = ex * ux + ey * uy + ez * uz, ev = ex * vx + ey * vy + ez * vz;
+      // Turning the axis by a u changes t by a (q . u) and |radial| by -a t (e . u).
+      const Lanes qu = qx * ux + qy * uy + qz * uz, qv = qx * vx + qy * vy + qz * vz;
+      cost += w * (f * f);
+      Lanes* J = terms[blocks] + 1;
+      terms[blocks][0] = f;
+      J[0] = -eu * wj;
+      J[1] = -ev * wj;
+      J[2] = (-t * eu - slope * qu) * wj;
+      J[3] = (-t * ev - slope * qv) * wj;
+      J[4] = -wj;
+      if constexpr (kCone) J[5] = -t * wj;
     }
+    AccumulateColumns<kN>(terms, blocks, H, g, std::make_integer_sequence<int, kN>{});
   }
   for (int k = 0; k < kN * (kN + 1) / 2; ++k) H_upper[k] = Sum(H[k]);
   for (int r = 0; r < kN; ++r) g_out[r] = Sum(g[r]);
