@@ -553,9 +553,8 @@ int RunFrom(const Cluster& cluster, const std::vector<Grid>& grids, int i) {
 // side in vector registers, each lane the same additions in the same order as one point alone:
 // on an AVX2 CPU those at consecutive pixels, a cluster's rows eight at a time, by RunSumsAvx2;
 // the others (near the image's edges, or on other CPUs) gathered kBatch at a time by
-// ImageNeighbours and SumsOfDistances. A point's missing
-// neighbours are the point itself, whose distance +0 leaves its sum as it is. The statistics
-// then in the points' order.
+// ImageNeighbours and SumsOfDistances. A point's missing neighbours are the point itself, whose
+// distance +0 leaves its sum as it is. The statistics then in the points' order.
 void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
   constexpr int kBatch = 8;
   Cluster& cluster = s.clusters[c];
@@ -584,15 +583,15 @@ void RemoveOutliers(int c, const EstimatorOptions& o, Buffers& s) {
     }
     float total[kBatch];
     SumsOfDistances(cluster.p, centre, s.neighbour.data(), row, k, total);
-    for (int l = 0; l < batch; ++l)
-      s.found[pending[l]] = found[l], s.distance[pending[l]] = total[l];
+    for (int l = 0; l < batch; ++l) {
+      s.found[pending[l]] = found[l];
+      s.distance[pending[l]] = total[l];
+    }
     batch = 0;
   };
 #if defined(__x86_64__) && defined(__GNUC__)
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  const bool runs = avx2 && s.planes;
-#else
-  constexpr bool runs = false;
+  const bool runs = avx2 && s.planes;  // else every point by the gathered path
 #endif
   for (int i = 0; i < n;) {
 #if defined(__x86_64__) && defined(__GNUC__)
