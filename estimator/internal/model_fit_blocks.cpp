@@ -147,28 +147,8 @@ template <BlockSurface kSurface, bool kNormals = true>
   nz = Rg[2] * gx + Rg[5] * gy + Rg[8] * gz;
 }
 
-// A chunk of Pass's blocks of four points: each block's f and u[0..5] (kTerms lanes).
-constexpr size_t kChunk = 32, kTerms = 7;
-
-// The Gauss-Newton sums of column kCol over a chunk's blocks, in their order: v[kCol] += f u[kCol]
-// and S(row, kCol) += u[row] u[kCol] for row <= kCol (S's upper triangle column by column). One
-// column's accumulators and its terms fit in the registers; all 28 at once did not, and were
-// spilled to the stack and read back every block.
-template <int kCol>
-[[gnu::always_inline]] inline void AccumulateColumn(const Lanes (*terms)[kTerms], size_t blocks,
-                                                    Lanes* S, Lanes* v) {
-  constexpr int first = kCol * (kCol + 1) / 2;
-  Lanes acc[kCol + 1], va = v[kCol];
-  for (int row = 0; row <= kCol; ++row) acc[row] = S[first + row];
-  for (size_t k = 0; k < blocks; ++k) {
-    const Lanes* t = terms[k];
-    const Lanes u = t[1 + kCol];
-    va += t[0] * u;
-    for (int row = 0; row <= kCol; ++row) acc[row] += t[1 + row] * u;
-  }
-  for (int row = 0; row <= kCol; ++row) S[first + row] = acc[row];
-  v[kCol] = va;
-}
+// A chunk of Pass's blocks of four points (each block's f and u[0..5]: lanes::AccumulateChunk).
+constexpr size_t kChunk = 32;
 
 // A point's sums (S, v over its u = s (m x n, n), f its Huber residual, and f^2) in four lanes,
 // the blocks in order. The surface's terms of a chunk of blocks first, then the sums column by
@@ -180,7 +160,7 @@ template <BlockSurface kSurface, bool kCorrected>
   const double* Rc = in.Rc;
   const Lanes one = Splat(1), k = Splat(in.huber);
   Lanes S[21] = {}, v[6] = {}, cost = {};
-  Lanes terms[kChunk][kTerms];
+  Lanes terms[kChunk][lanes::kMaxTerms];
   for (size_t i = in.begin; i < in.end;) {
     size_t blocks = 0;
     for (; blocks < kChunk && i < in.end; ++blocks, i += kLanes) {
@@ -220,12 +200,7 @@ template <BlockSurface kSurface, bool kCorrected>
       t[5] = s * ny;
       t[6] = s * nz;
     }
-    AccumulateColumn<0>(terms, blocks, S, v);
-    AccumulateColumn<1>(terms, blocks, S, v);
-    AccumulateColumn<2>(terms, blocks, S, v);
-    AccumulateColumn<3>(terms, blocks, S, v);
-    AccumulateColumn<4>(terms, blocks, S, v);
-    AccumulateColumn<5>(terms, blocks, S, v);
+    lanes::AccumulateChunk<6, lanes::Upper::kByColumn>(terms, blocks, S, v);
   }
   for (int j = 0; j < 21; ++j) out->S[j] = Sum(S[j]);
   for (int j = 0; j < 6; ++j) out->v[j] = Sum(v[j]);

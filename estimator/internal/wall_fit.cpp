@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <utility>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -57,34 +56,9 @@ inline void Load(const std::vector<double>& values, size_t i, Lanes& out) {
 
 inline double Sum(const Lanes& x) { return (x[0] + x[1]) + (x[2] + x[3]); }
 
-// A chunk of the pass's blocks of four points: each block's residual f and its Jacobian's kN
-// entries, in terms[block][0] and [1 .. kN].
-constexpr size_t kChunk = 32, kMaxTerms = 7;
-
-// H's column c (its upper triangle's H(r, c), r <= c, at r kN - r (r - 1) / 2 + c - r) and g[c]
-// over a chunk's blocks, in their order: one column's accumulators fit in the registers, where
-// all of H's, g's and the cost's did not and were spilled and read back every block.
-template <int kN, int kC>
-[[gnu::always_inline]] inline void AccumulateColumn(const Lanes (*terms)[kMaxTerms], size_t blocks,
-                                                    Lanes* H, Lanes* g) {
-  Lanes acc[kC + 1], ga = g[kC];
-  for (int r = 0; r <= kC; ++r) acc[r] = H[r * kN - r * (r - 1) / 2 + kC - r];
-  for (size_t k = 0; k < blocks; ++k) {
-    const Lanes* t = terms[k];
-    const Lanes j = t[1 + kC];
-    ga += j * t[0];
-    for (int r = 0; r <= kC; ++r) acc[r] += t[1 + r] * j;
-  }
-  for (int r = 0; r <= kC; ++r) H[r * kN - r * (r - 1) / 2 + kC - r] = acc[r];
-  g[kC] = ga;
-}
-
-template <int kN, int... kC>
-[[gnu::always_inline]] inline void AccumulateColumns(const Lanes (*terms)[kMaxTerms], size_t blocks,
-                                                     Lanes* H, Lanes* g,
-                                                     std::integer_sequence<int, kC...>) {
-  (AccumulateColumn<kN, kC>(terms, blocks, H, g), ...);
-}
+// A chunk of the pass's blocks of four points (each block's residual f and its Jacobian's kN
+// entries: lanes::AccumulateChunk).
+constexpr size_t kChunk = 32;
 
 // H's upper triangle and g, row by row, and the cost, at m; u, v span the axis's normal plane.
 // Each block's terms by the weighted forms (J[r] wj, J[4] = -wj, w f^2): where a lane's weights
@@ -100,7 +74,7 @@ template <bool kCone>
   const double radius = m.radius, slope = m.slope;
   const Lanes zero = {0, 0, 0, 0}, one = {1, 1, 1, 1}, tiny = {1e-12, 1e-12, 1e-12, 1e-12};
   Lanes H[kN * (kN + 1) / 2] = {}, g[kN] = {}, cost = {};
-  Lanes terms[kChunk][kMaxTerms];
+  Lanes terms[kChunk][lanes::kMaxTerms];
   for (size_t i = 0; i < points.x.size();) {
     size_t blocks = 0;
     for (; blocks < kChunk && i < points.x.size(); ++blocks, i += kLanes) {
@@ -134,7 +108,7 @@ template <bool kCone>
       J[4] = -wj;
       if constexpr (kCone) J[5] = -t * wj;
     }
-    AccumulateColumns<kN>(terms, blocks, H, g, std::make_integer_sequence<int, kN>{});
+    lanes::AccumulateChunk<kN, lanes::Upper::kByRow>(terms, blocks, H, g);
   }
   for (int k = 0; k < kN * (kN + 1) / 2; ++k) H_upper[k] = Sum(H[k]);
   for (int r = 0; r < kN; ++r) g_out[r] = Sum(g[r]);
