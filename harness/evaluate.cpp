@@ -96,6 +96,51 @@ std::vector<reports::Gate> JudgedGates(const std::vector<reports::Gate>& gates,
   return out;
 }
 
+// The method the overlay shows: the last built-in one (estimated again when the frame must be
+// rendered again), or with own estimators only the last one (its angles from its row).
+size_t OverlayMethod(const std::vector<RunMethod>& methods) {
+  for (size_t m = methods.size(); m-- > 0;) {
+    if (methods[m].builtin) return m;
+  }
+  return methods.empty() ? 0 : methods.size() - 1;
+}
+
+// The overlay's frame as the workers rendered it: the frame with the fewest link 2 points
+// (reports::OverlayFrame's choice, ties to the lower frame) among those this run evaluated, its
+// first view, true angles and the shown method's estimate (a built-in method's; an own
+// estimator's angles are taken from its row either way). A worker swaps its view in (no copy;
+// it renders its next frame into the old one's buffers), so the overlay needs no second render
+// and estimate after the last frame.
+class OverlayCandidate {
+ public:
+  void Offer(int frame, int link2_points, const JointDeg& truth, const JointEstimate& estimate,
+             View* view) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (frame_ >= 0 &&
+        (link2_points > link2_points_ || (link2_points == link2_points_ && frame > frame_))) {
+      return;
+    }
+    frame_ = frame;
+    link2_points_ = link2_points;
+    truth_ = truth;
+    estimate_ = estimate;
+    std::swap(view_, *view);
+  }
+  // After the workers: frame -1 when this run evaluated none.
+  int frame() const { return frame_; }
+  const View& view() const { return view_; }
+  const JointDeg& truth() const { return truth_; }
+  const JointEstimate& estimate() const { return estimate_; }
+
+ private:
+  std::mutex mutex_;
+  int frame_{-1};
+  int link2_points_{0};
+  JointDeg truth_{};
+  JointEstimate estimate_;
+  View view_;
+};
+
 // What the workers share: the run's inputs and the rows they fill.
 struct FrameRun {
   const scenarios::Scenario& scenario;
@@ -106,6 +151,7 @@ struct FrameRun {
   const std::vector<int>& todo;    // indices into frames still to evaluate
   Journal& journal;
   std::vector<std::vector<ErrorRow>>& rows;  // per index into frames
+  OverlayCandidate& overlay;
 };
 
 // Renders and estimates the frames of `run.todo` on `threads` workers; returns how many of the
@@ -130,42 +176,49 @@ int EvaluateFrames(const FrameRun& run, int threads, int already_done) {
         reports::PerLinkFraction fraction = reports::NoFractions();
         for (PaperLink l : kAllPaperLinks)
           fraction[Number(l)] = w.frame.truth.links[l].visible_fraction;
-        for (const RunMethod& m : run.methods) {
-          const JointEstimate e = m.estimate(w.frame.observation, f);
-          run.rows[k].push_back(reports::MakeErrorRow(f, m.name, truth, e, link2,
+        const size_t shown = OverlayMethod(run.methods);
+        JointEstimate shown_estimate;
+        for (size_t m = 0; m < run.methods.size(); ++m) {
+          JointEstimate e = run.methods[m].estimate(w.frame.observation, f);
+          run.rows[k].push_back(reports::MakeErrorRow(f, run.methods[m].name, truth, e, link2,
                                                       run.scenario.swept_joint[f], fraction));
+          if (m == shown) shown_estimate = std::move(e);
         }
         run.journal.Append(run.rows[k]);
+        run.overlay.Offer(f, link2, truth, shown_estimate, &w.frame.observation.views[0]);
         return true;
       });
 }
 
-// The overlay of the frame with the fewest link 2 points, rendered again, as the last built-in
-// method saw it (estimated again, with its cylinders); with own estimators only, the last one's
-// angles from its row (an own estimator is not called twice on a frame). Empty without rows.
-// Rendered on one thread (the thread count changes no byte): it runs while gnuplot draws.
+// The overlay of the frame with the fewest link 2 points, as the shown method (OverlayMethod)
+// saw it, with its cylinders: the workers' candidate when it is that frame, else (the frame was
+// evaluated before a resume) rendered and estimated again, on one thread (the thread count
+// changes no byte); an own estimator is not called twice on a frame, its angles come from its
+// row. Empty without rows. It runs while gnuplot draws.
 std::vector<std::uint8_t> OverlayPng(const scenarios::Scenario& scenario, const OcclusionPlan& plan,
                                      const robots::KinematicModel& model,
                                      const std::vector<RunMethod>& methods,
-                                     const std::vector<ErrorRow>& rows) {
+                                     const std::vector<ErrorRow>& rows,
+                                     const OverlayCandidate& candidate) {
   const int f = reports::OverlayFrame(rows);
   if (f < 0) return {};
+  const RunMethod& shown = methods[OverlayMethod(methods)];
+  const std::string title = scenario.name + " frame " + std::to_string(f) + ", " + shown.name;
+  JointEstimate e;
+  if (!shown.builtin) {
+    for (const ErrorRow& row : rows) {
+      if (row.frame == f && row.method == shown.name) e = row.estimate;
+    }
+  }
+  if (candidate.frame() == f) {
+    return reports::OverlayPng(candidate.view(), shown.builtin ? candidate.estimate() : e,
+                               candidate.truth(), title);
+  }
   simulator::Simulator sim(model, scenario.rig, SimulatorOptionsFor(scenario, 1));
   const simulator::RenderedFrame frame =
       sim.Render(f, scenario.postures_rad[f], plan.OccludersAt(f));
-  auto shown =
-      std::find_if(methods.rbegin(), methods.rend(), [](const RunMethod& m) { return m.builtin; });
-  JointEstimate e;
-  if (shown != methods.rend()) {
-    e = shown->estimate(frame.observation, f);
-  } else {
-    shown = methods.rbegin();
-    for (const ErrorRow& row : rows) {
-      if (row.frame == f && row.method == shown->name) e = row.estimate;
-    }
-  }
-  return reports::OverlayPng(frame.observation.views[0], e, TruthDeg(frame),
-                             scenario.name + " frame " + std::to_string(f) + ", " + shown->name);
+  if (shown.builtin) e = shown.estimate(frame.observation, f);
+  return reports::OverlayPng(frame.observation.views[0], e, TruthDeg(frame), title);
 }
 
 }  // namespace
@@ -214,10 +267,11 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
   }
 
   std::vector<std::vector<ErrorRow>> rows(frames.size());
+  OverlayCandidate candidate;
   out.status.total = static_cast<int>(frames.size());
   out.status.done =
-      EvaluateFrames({scenario, plan, model, methods, frames, todo, journal, rows}, options.threads,
-                     out.status.total - static_cast<int>(todo.size()));
+      EvaluateFrames({scenario, plan, model, methods, frames, todo, journal, rows, candidate},
+                     options.threads, out.status.total - static_cast<int>(todo.size()));
   out.status.interrupted_by = InterruptSignal();
   if (out.status.interrupted_by != 0) return out;
 
@@ -228,9 +282,9 @@ EvaluateOutcome Evaluate(const scenarios::Scenario& scenario, const EvaluateOpti
     }
   }
   evaluation.frames = out.status.total;
-  // The overlay is rendered while gnuplot draws the plots.
+  // The overlay is drawn while gnuplot draws the plots.
   std::future<std::vector<std::uint8_t>> overlay = std::async(std::launch::async, [&] {
-    return OverlayPng(scenario, plan, model, methods, evaluation.rows);
+    return OverlayPng(scenario, plan, model, methods, evaluation.rows, candidate);
   });
   evaluation.overlay_later = [&] { return overlay.get(); };
   evaluation.plot_processes = options.threads;

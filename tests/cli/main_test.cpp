@@ -346,6 +346,54 @@ TEST(CliEvaluate, InterruptedAndResumedGivesTheUninterruptedEvaluation) {
   EXPECT_EQ(ReadCsv(part / "errors.csv")[2], journalled[2]);
 }
 
+// The overlay is drawn from the frame as the workers rendered it, or, when that frame was
+// finished before a resume, from the frame rendered and estimated again: the same bytes either
+// way. Here the journal holds the overlay's frame (its rows copied from the whole run).
+TEST(CliEvaluate, ResumedWithTheOverlaysFrameFinishedDrawsTheSameOverlay) {
+  const fs::path dir = TestDir();
+  const std::string frames = "10";
+  const CommandResult one = Cylpose(
+      "evaluate " + kSmoke + " --frames " + frames + " --out " + (dir / "one").string(), dir);
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  // The overlay's frame: the fewest link 2 points, ties to the lower frame.
+  const auto rows = ReadCsv(dir / "one/errors.csv");
+  const auto column = std::find(rows[0].begin(), rows[0].end(), "link2_visible_points");
+  ASSERT_NE(column, rows[0].end());
+  const size_t points = column - rows[0].begin();
+  const auto key = [&](size_t i) {
+    return std::pair(std::stoi(rows[i][points]), std::stoi(rows[i][0]));
+  };
+  ASSERT_GT(rows.size(), 1u);
+  size_t best = 1;
+  for (size_t i = 2; i < rows.size(); ++i) {
+    if (key(i) < key(best)) best = i;
+  }
+  const std::string overlay_frame = rows[best][0];
+
+  const fs::path part = dir / "part";
+  const fs::path journal = part / ".resume/errors.csv";
+  const pid_t pid =
+      Start({"evaluate", kSmoke, "--frames", frames, "--threads", "1", "--out", part.string()},
+            dir / "err.txt");
+  WaitForLines(journal, 3, pid);
+  kill(pid, SIGTERM);
+  ASSERT_EQ(ExitCode(pid), 143) << ReadFile(dir / "err.txt");
+  bool journalled = false;
+  for (const auto& row : ReadCsv(journal)) journalled |= row[0] == overlay_frame;
+  if (!journalled) {  // its rows as the whole run wrote them, appended as a worker appends them
+    std::ifstream whole(dir / "one/errors.csv");
+    std::ofstream out(journal, std::ios::app);
+    for (std::string line; std::getline(whole, line);) {
+      if (line.substr(0, line.find(',')) == overlay_frame) out << line << "\n";
+    }
+  }
+  const CommandResult resume = Cylpose(
+      "evaluate " + kSmoke + " --frames " + frames + " --resume --out " + part.string(), dir);
+  ASSERT_EQ(resume.exit_code, 0) << resume.err;
+  EXPECT_EQ(WithoutMs(ReadCsv(dir / "one/errors.csv")), WithoutMs(ReadCsv(part / "errors.csv")));
+  EXPECT_EQ(ReadFile(dir / "one/overlay.png"), ReadFile(part / "overlay.png"));
+}
+
 TEST(CliEvaluate, EveryBadScenarioExitsTwoWithOneLineNamingIt) {
   const fs::path dir = TestDir();
   for (const testing::BadScenario& c : testing::BadScenarios()) {
