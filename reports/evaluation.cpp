@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <future>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -82,9 +83,17 @@ EvaluationResult WriteEvaluation(const fs::path& dir, const Evaluation& e) {
   std::string csv = ErrorsCsvHeader() + "\n";
   for (const ErrorRow& r : e.rows) csv += ErrorsCsvRow(r) + "\n";
   WriteFileAtomically(dir / "errors.csv", csv);
+  // gnuplot draws while the statistics are computed (about 0.05 s of 543 frames' bootstrap and
+  // sorting, once serial after the plots).
+  std::future<std::vector<Plot>> drawn =
+      std::async(std::launch::async, [&] { return DrawPlots(dir, e.rows, e.plot_processes); });
   const std::map<std::string, MethodSummary> summaries = SummarizeRows(e.rows);
   const std::vector<GateResult> gates = EvaluateGates(e.gates, summaries);
-  std::vector<Plot> figures = DrawPlots(dir, e.rows, e.plot_processes);
+  const ReductionIntervals intervals = BootstrapReductions(e.rows, "original", "proposed");
+  const std::string summary_json =
+      SummaryJson(e.scenario, e.frames, summaries, gates, e.shard, e.implementation, e.run,
+                  intervals, ByOcclusion(e.rows));
+  std::vector<Plot> figures = drawn.get();
   const std::vector<std::uint8_t> overlay_png = e.overlay_later ? e.overlay_later() : e.overlay_png;
   const fs::path overlay = dir / "overlay.png";
   std::error_code ignored;
@@ -95,10 +104,7 @@ EvaluationResult WriteEvaluation(const fs::path& dir, const Evaluation& e) {
         {"overlay.png", "Frame " + std::to_string(OverlayFrame(e.rows)) +
                             " (the fewest link 2 points), camera 1, with the fitted cylinders"});
   }
-  const ReductionIntervals intervals = BootstrapReductions(e.rows, "original", "proposed");
-  WriteFileAtomically(dir / "summary.json",
-                      SummaryJson(e.scenario, e.frames, summaries, gates, e.shard, e.implementation,
-                                  e.run, intervals, ByOcclusion(e.rows)));
+  WriteFileAtomically(dir / "summary.json", summary_json);
   WriteFileAtomically(dir / "report.md",
                       ReportMarkdown(e.scenario + " (" + e.implementation + ")", e.frames,
                                      summaries, gates, figures, intervals));
