@@ -253,10 +253,48 @@ void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::Vec
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(model_.LinkPoses(q));
   const double gate_m = options_.gates_m.back();
   ClearPairing(w);
+  const auto mesh = [&](int v) { return visuals_[v].shape.type == robots::ShapeType::kMesh; };
+  // The points whose known surface is a primitive, by surface in groups padded to whole lanes:
+  // each surface's distances four at a time (NearestPass from best = the gate, so that best stays
+  // the gate exactly where !(|d| < gate), the test below; AddPair keeps no primitive's sample).
+  PairScratch& s = w->pair;
+  std::vector<int>& group = s.group;
+  group.assign(num_visuals() + 1, 0);
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (surface[i] >= 0 && !mesh(surface[i])) ++group[surface[i] + 1];
+  }
+  constexpr int kLanes = static_cast<int>(Blocks::kLanes);
+  for (int v = 0; v < num_visuals(); ++v) {
+    group[v + 1] = group[v] + (group[v + 1] + kLanes - 1) / kLanes * kLanes;
+  }
+  const auto padded = static_cast<size_t>(group[num_visuals()]);
+  for (std::vector<double>* v : {&s.px, &s.py, &s.pz}) v->resize(padded);
+  s.best.assign(padded, gate_m);
+  s.slot.resize(points.size());
+  std::vector<int>& next = s.next;
+  next.assign(group.begin(), group.end() - 1);
+  for (size_t i = 0; i < points.size(); ++i) {
+    const int v = surface[i];
+    if (v < 0 || mesh(v)) continue;
+    const size_t slot = static_cast<size_t>(next[v]++);
+    s.slot[i] = slot;
+    s.px[slot] = points[i].p_B.x();
+    s.py[slot] = points[i].p_B.y();
+    s.pz[slot] = points[i].p_B.z();
+  }
+  for (int v = 0; v < num_visuals(); ++v) {
+    if (next[v] == group[v]) continue;
+    for (int slot = next[v]; slot < group[v + 1]; ++slot) {  // the group's last point
+      s.px[slot] = s.px[slot - 1];
+      s.py[slot] = s.py[slot - 1];
+      s.pz[slot] = s.pz[slot - 1];
+    }
+    NearestPass(SurfaceAt(v, X_GB[v]), s.px.data(), s.py.data(), s.pz.data(), group[v],
+                group[v + 1], v, s.best.data(), nullptr);
+  }
   auto ahead = [&](const FitPoint& p, int v) {
     if (v >= 0) {  // (a primitive has nothing to ask for: not even its point transformed)
-      const robots::SurfaceShape& shape = visuals_[v].shape;
-      if (shape.type == robots::ShapeType::kMesh) robots::PrefetchDistance(shape, X_GB[v] * p.p_B);
+      if (mesh(v)) robots::PrefetchDistance(visuals_[v].shape, X_GB[v] * p.p_B);
     } else {
       Prefetch(by_paint_[p.paint], X_GB, p.p_B, gate_m);
     }
@@ -266,13 +304,11 @@ void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::Vec
     const FitPoint& p = points[i];
     Sample sample;
     int v = surface[i];
-    if (v >= 0) {  // its surface known: sampled there, kept if within the gate
+    if (v >= 0 && !mesh(v)) {  // its surface a primitive: kept if within the gate
+      if (!(s.best[s.slot[i]] < gate_m)) continue;
+    } else if (v >= 0) {  // a mesh: sampled there, kept if within the gate
       sample.p_G = X_GB[v] * p.p_B;
-      // (AddPair keeps a mesh's sample alone: a primitive's distance without its normal.)
-      const robots::SurfaceShape& shape = visuals_[v].shape;
-      sample.d = shape.type == robots::ShapeType::kMesh
-                     ? robots::SignedDistance(shape, sample.p_G, &sample.n_G)
-                     : robots::SignedDistance(shape, sample.p_G);
+      sample.d = robots::SignedDistance(visuals_[v].shape, sample.p_G, &sample.n_G);
       if (!(std::abs(sample.d) < gate_m)) continue;
     } else {  // else as Pair pairs it without cameras
       double d = 0, d_static = 0;

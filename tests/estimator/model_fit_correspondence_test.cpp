@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "core/units.h"
 #include "estimator/internal/camera_fit.h"
 #include "robots/urdf.h"
@@ -75,6 +77,59 @@ TEST(Correspondence, UnrefineGivesThePairingOfTheNominalRig) {
   for (int paint = 0; paint < 4; ++paint) {
     EXPECT_NEAR(paired[paint], w.paired[paint], 0.01 * w.paired[paint] + 1) << "paint " << paint;
   }
+}
+
+// Unrefine's rule for a point the corrected pairing put on a moved surface: kept, with that
+// surface, exactly where its distance to it at q is within the gate (Distances: the scalar
+// distance; Unrefine takes a primitive's four points at a time, and must decide as it does, bit
+// for bit). The points are moved after the corrected pairing by up to two gates each way along
+// x, so that both outcomes are common.
+TEST(Correspondence, UnrefineKeepsAKnownSurfacesPointExactlyWhereItIsWithinTheGate) {
+  const FitGeometry& g = cylpose::testing::Ur5Geometry();
+  ASSERT_TRUE(g.options().refine_cameras);
+  const Eigen::VectorXd q = cylpose::testing::ModelFitPosture();
+  Workspace w;
+  g.Collect(cylpose::testing::NoiseFreeFrame(q), &w);
+  ASSERT_GE(w.cameras.size(), 1u);
+  const double gate = g.options().gates_m.back();
+  Eigen::Matrix<double, 6, 1> xi;
+  xi << DegToRad(0.01), 0, 0, 0, 1e-4, 0;
+  w.cameras[0].T = IncrementAbout(xi, w.cameras[0].eye);
+  g.Pair(w.points, q, gate, 1, &w);
+  for (size_t i = 0; i < w.points.size(); ++i) {
+    w.points[i].p_B.x() += 2 * gate * (static_cast<double>(i % 64) / 32.0 - 1.0);
+  }
+  std::vector<int> known(w.points.size(), -1);
+  for (size_t k = 0; k < w.source.size(); ++k) {
+    const std::array<bool, kJoints>& moved_by = g.masks()[g.MaskOf(w.visual[k])];
+    if (std::find(moved_by.begin(), moved_by.end(), true) != moved_by.end()) {
+      known[w.source[k]] = w.visual[k];
+    }
+  }
+  w.cameras.clear();
+  g.Unrefine(w.points, q, &w);
+  std::vector<int> unrefined(w.points.size(), -1);
+  for (size_t k = 0; k < w.source.size(); ++k) unrefined[w.source[k]] = w.visual[k];
+  std::vector<Eigen::Vector3d> p_B;
+  std::vector<int> visual;
+  std::vector<size_t> index;
+  for (size_t i = 0; i < known.size(); ++i) {
+    if (known[i] < 0) continue;
+    p_B.push_back(w.points[i].p_B);
+    visual.push_back(known[i]);
+    index.push_back(i);
+  }
+  Residuals r;
+  g.Distances(p_B, visual, q, Derivatives::kNone, &r);
+  int kept = 0, dropped = 0, wrong = 0;
+  for (size_t k = 0; k < index.size(); ++k) {
+    const bool within = std::abs(r.d[k]) < gate;
+    (within ? kept : dropped) += 1;
+    wrong += unrefined[index[k]] != (within ? visual[k] : -1);
+  }
+  EXPECT_EQ(wrong, 0) << kept << " within the gate, " << dropped << " beyond";
+  EXPECT_GT(kept, 1000);  // both outcomes tested
+  EXPECT_GT(dropped, 100);
 }
 
 // The start's estimate from Collect's crop is the estimate from the clouds, field for field: the
