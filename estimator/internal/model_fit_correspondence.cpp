@@ -14,15 +14,17 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
   const Eigen::Vector3f lo = o.crop_min_m.cast<float>(), hi = o.crop_max_m.cast<float>();
   std::array<std::vector<FitPoint>, 4>& by = w->by_paint;
   for (auto& b : by) b.clear();
-  std::vector<FitPoint>& unpainted = w->unpainted;
+  std::vector<UnpaintedReturn>& unpainted = w->unpainted;
   unpainted.clear();
+  w->eyes.clear();
+  for (const View& view : observation.views) w->eyes.push_back(view.X_BC.translation());
   const std::vector<Eigen::Isometry3d> X_GB = GeometryFromBase(
       model_.LinkPoses(Eigen::VectorXd::Zero(kJoints)));  // static visuals: any posture
   // Memory stays bounded on a hostile cloud (millions of points in the box): past 2 x 64
   // times a paint's quota, every other point kept is dropped and only every (doubled)
   // stride-th one taken, which still samples the cloud evenly. A Kinect frame never gets there.
   std::array<size_t, 4> stride{1, 1, 1, 1}, seen{};
-  auto keep = [&](std::vector<FitPoint>* v, int paint, const FitPoint& p) {
+  auto keep = [&](auto* v, int paint, const auto& p) {
     if (seen[paint]++ % stride[paint] != 0) return;
     v->push_back(p);
     const size_t bound =
@@ -73,8 +75,11 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
       // A point painted like a link but beyond that link's reach is something else painted so
       // (a colour confuser): neither the fit's nor its coverage's.
       if (paint != kUnpainted && !gate.Within(paint, p_B)) return;
-      keep(paint == kUnpainted ? &unpainted : &by[paint], paint,
-           {p_B.cast<double>(), eye, paint, camera});
+      if (paint == kUnpainted) {
+        keep(&unpainted, paint, UnpaintedReturn{p_B, camera});
+      } else {
+        keep(&by[paint], paint, FitPoint{p_B.cast<double>(), eye, paint, camera});
+      }
     };
     // Most of a view's pixels are sky or outside the box: eight at a time the points that may be
     // returns in it are found (a superset), and only those are tested one by one, in pixel order.
@@ -94,12 +99,13 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
   std::vector<FitPoint>& anchors = w->anchors;
   anchors.clear();
   for (size_t i = 0; i < unpainted.size(); i += pre) {
+    const FitPoint p = w->Unpainted(i);
     double d = 0;
-    if (Nearest(static_visuals_, X_GB, unpainted[i].p_B, &d, options_.static_margin_m) >= 0) {
-      if (options_.refine_cameras) anchors.push_back(unpainted[i]);
+    if (Nearest(static_visuals_, X_GB, p.p_B, &d, options_.static_margin_m) >= 0) {
+      if (options_.refine_cameras) anchors.push_back(p);
       continue;
     }
-    by[kUnpainted].push_back(unpainted[i]);
+    by[kUnpainted].push_back(p);
   }
   std::vector<FitPoint>& out = w->points;
   out.clear();

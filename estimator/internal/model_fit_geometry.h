@@ -70,6 +70,14 @@ struct FitPoint {
   int camera{-1};  // the view's index; -1: not to be corrected (already, or no camera)
 };
 
+// An unpainted return as Collect keeps it, before the thinning that takes one in four or so:
+// its position in B as the cloud's floats give it (a FitPoint's p_B is their exact double) and
+// its view; 16 bytes where a FitPoint is 56.
+struct UnpaintedReturn {
+  Eigen::Vector3f p_B;
+  int camera{-1};
+};
+
 struct Residuals {
   std::vector<double> d;      // signed distances, m
   std::vector<double> sigma;  // their standard deviations by the noise model, m (1 without one)
@@ -121,7 +129,9 @@ struct PairScratch {
 struct Workspace {
   std::array<std::vector<FitPoint>, 4> by_paint;
   std::vector<Eigen::Vector3d> p_B, eye_B;  // the paired points
-  std::vector<FitPoint> unpainted, near, painted;
+  std::vector<UnpaintedReturn> unpainted;   // Collect's, every one (Unpainted(): as a FitPoint)
+  std::vector<Eigen::Vector3d> eyes;        // each view's camera centre in B
+  std::vector<FitPoint> near, painted;
   std::vector<FitPoint> near_uncorrected;  // NearWrist's
   std::vector<FitPoint> on_wrist;          // WithWrist's: those of them on the wrist's surfaces
   std::vector<FitPoint> with_wrist;        // points with the wrist's at full density (WithWrist)
@@ -147,6 +157,11 @@ struct Workspace {
   Blocks blocks;  // the pairing as the fit's evaluations read it (GatherBlocks)
   PairScratch pair;
   fast::Crop crop;  // Collect's returns in the crop box, for the start's segmentation
+
+  FitPoint Unpainted(size_t i) const {
+    const UnpaintedReturn& u = unpainted[i];
+    return {u.p_B.cast<double>(), eyes[u.camera], kUnpainted, u.camera};
+  }
 };
 
 // The workspace of the calling thread.

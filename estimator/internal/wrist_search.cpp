@@ -31,7 +31,8 @@ void FitGeometry::NearWrist(const Eigen::VectorXd& q, Workspace* w) const {
       model_.LinkPoses(Eigen::VectorXd::Zero(kJoints)));  // static visuals: any posture
   std::vector<FitPoint>& raw = w->near_uncorrected;
   raw.clear();
-  for (const FitPoint& p : w->unpainted) {
+  for (size_t i = 0; i < w->unpainted.size(); ++i) {
+    const FitPoint p = w->Unpainted(i);
     double d = 0;
     if ((CorrectedPoint(p, *w).p_B - origin[4]).norm() < wrist_radius_m_ &&
         Nearest(static_visuals_, X_GB, p.p_B, &d, options_.static_margin_m) < 0) {

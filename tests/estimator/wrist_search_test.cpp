@@ -59,7 +59,9 @@ TEST(WristSearch, TakesTheWristsPointsAtFullDensity) {
     return static_cast<size_t>(std::count_if(points.begin(), points.begin() + end, near));
   };
   const size_t moving = w.points.size() - w.num_anchors;
-  const size_t thinned = count(w.points, moving), seen = count(w.unpainted, w.unpainted.size());
+  std::vector<FitPoint> unpainted;
+  for (size_t i = 0; i < w.unpainted.size(); ++i) unpainted.push_back(w.Unpainted(i));
+  const size_t thinned = count(w.points, moving), seen = count(unpainted, unpainted.size());
   g.NearWrist(truth, &w);
   const size_t stride = ThinningStride(seen, options.max_unpainted_points);
   EXPECT_EQ(w.near.size(), (seen + stride - 1) / stride);  // (none on a static visual here)
