@@ -459,14 +459,15 @@ void FitGeometry::GatherBlocks(const Workspace& w, int num_cameras, Blocks* b) c
     b->ez[slot] = w.eye_B[i].z();
     b->index[slot] = static_cast<int>(i);
     // The linearisation is read for a mesh's blocks alone.
-    if (visuals_[w.visual[i]].shape.type != robots::ShapeType::kMesh) return;
-    b->p0x[slot] = w.linear_p_G[i].x();
-    b->p0y[slot] = w.linear_p_G[i].y();
-    b->p0z[slot] = w.linear_p_G[i].z();
-    b->n0x[slot] = w.linear_n_G[i].x();
-    b->n0y[slot] = w.linear_n_G[i].y();
-    b->n0z[slot] = w.linear_n_G[i].z();
-    b->d0[slot] = w.linear_d[i];
+    if (w.linear[i] < 0) return;
+    const PairSample& linear = w.linear_samples[static_cast<size_t>(w.linear[i])];
+    b->p0x[slot] = linear.p_G.x();
+    b->p0y[slot] = linear.p_G.y();
+    b->p0z[slot] = linear.p_G.z();
+    b->n0x[slot] = linear.n_G.x();
+    b->n0y[slot] = linear.n_G.y();
+    b->n0z[slot] = linear.n_G.z();
+    b->d0[slot] = linear.d;
   };
   b->last.assign(num_keys, -1);
   for (size_t i = 0; i < n; ++i) {

@@ -148,9 +148,8 @@ void FitGeometry::ClearPairing(Workspace* w) {
   w->p_B.clear();
   w->eye_B.clear();
   w->visual.clear();
-  w->linear_p_G.clear();
-  w->linear_n_G.clear();
-  w->linear_d.clear();
+  w->linear.clear();
+  w->linear_samples.clear();
   w->camera.clear();
   w->source.clear();
   w->paired.fill(0);
@@ -167,9 +166,8 @@ void FitGeometry::AddPair(const Eigen::Vector3d& p_B, const Eigen::Vector3d& eye
   ++w->paired[paint];
   // The linearisation is a mesh's alone; a closed form is evaluated exactly.
   const bool mesh = visuals_[visual].shape.type == robots::ShapeType::kMesh;
-  w->linear_p_G.push_back(mesh ? sample.p_G : Eigen::Vector3d::Zero());
-  w->linear_n_G.push_back(mesh ? sample.n_G : Eigen::Vector3d::Zero());
-  w->linear_d.push_back(mesh ? sample.d : 0.0);
+  w->linear.push_back(mesh ? static_cast<int>(w->linear_samples.size()) : -1);
+  if (mesh) w->linear_samples.push_back(sample);
 }
 
 void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorXd& q, double gate_m,

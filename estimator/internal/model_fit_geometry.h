@@ -148,9 +148,10 @@ struct Workspace {
   // For a paired point on a mesh visual, its distance linearised at the pairing's posture (the
   // sample's value, normal and point in G): the fit's passes use d + n . (p - p0) instead of
   // sampling the field again, the point-to-plane step of ICP. Re-made by every Pair and
-  // Unrefine; zero for points on primitives, whose closed forms are evaluated exactly.
-  std::vector<Eigen::Vector3d> linear_p_G, linear_n_G;
-  std::vector<double> linear_d;
+  // Unrefine. linear: each paired point's index into linear_samples, -1 for a point on a
+  // primitive, whose closed form is evaluated exactly (and which stores no sample).
+  std::vector<int> linear;
+  std::vector<PairSample> linear_samples;
   std::array<int, 4> paired{};  // by the last Pair(), per paint
   std::vector<double> scratch;
   Residuals r;
