@@ -42,6 +42,18 @@ TEST(Correspondence, PaintedPointsPairWithTheirLinksAtTheTruth) {
   EXPECT_NEAR(w.paired[0], all_paired / 2.0, 0.02 * all_paired);
 }
 
+// A noise-free frame at q collected with camera refinement and paired within the last gate,
+// camera 0 corrected by 0.01 deg and 0.1 mm.
+void PairWithASmallCorrection(const FitGeometry& g, const Eigen::VectorXd& q, Workspace* w) {
+  ASSERT_TRUE(g.options().refine_cameras);
+  g.Collect(cylpose::testing::NoiseFreeFrame(q), w);
+  ASSERT_GE(w->cameras.size(), 1u);
+  Eigen::Matrix<double, 6, 1> xi;
+  xi << DegToRad(0.01), 0, 0, 0, 1e-4, 0;
+  w->cameras[0].T = IncrementAbout(xi, w->cameras[0].eye);
+  g.Pair(w->points, q, g.options().gates_m.back(), 1, w);
+}
+
 // A correction too small to matter (0.01 deg, 0.1 mm: the noise moves a point by millimetres)
 // on one camera: Unrefine's pairing through the nominal rig, made from the corrected pairing, is
 // the one Pair makes through the nominal rig but for the few points on a gate's or a surface's
@@ -49,16 +61,10 @@ TEST(Correspondence, PaintedPointsPairWithTheirLinksAtTheTruth) {
 // few hundred silhouette points grazing the surfaces within a millimetre of the gate).
 TEST(Correspondence, UnrefineGivesThePairingOfTheNominalRig) {
   const FitGeometry& g = cylpose::testing::Ur5Geometry();
-  ASSERT_TRUE(g.options().refine_cameras);
   const Eigen::VectorXd q = cylpose::testing::ModelFitPosture();
   Workspace w;
-  g.Collect(cylpose::testing::NoiseFreeFrame(q), &w);
-  ASSERT_GE(w.cameras.size(), 1u);
-  Eigen::Matrix<double, 6, 1> xi;
-  xi << DegToRad(0.01), 0, 0, 0, 1e-4, 0;
-  w.cameras[0].T = IncrementAbout(xi, w.cameras[0].eye);
+  ASSERT_NO_FATAL_FAILURE(PairWithASmallCorrection(g, q, &w));
   const double gate = g.options().gates_m.back();
-  g.Pair(w.points, q, gate, 1, &w);
   w.cameras.clear();
   g.Unrefine(w.points, q, &w);
   const std::vector<int> source = w.source, visual = w.visual;
@@ -86,16 +92,10 @@ TEST(Correspondence, UnrefineGivesThePairingOfTheNominalRig) {
 // x, so that both outcomes are common.
 TEST(Correspondence, UnrefineKeepsAKnownSurfacesPointExactlyWhereItIsWithinTheGate) {
   const FitGeometry& g = cylpose::testing::Ur5Geometry();
-  ASSERT_TRUE(g.options().refine_cameras);
   const Eigen::VectorXd q = cylpose::testing::ModelFitPosture();
   Workspace w;
-  g.Collect(cylpose::testing::NoiseFreeFrame(q), &w);
-  ASSERT_GE(w.cameras.size(), 1u);
+  ASSERT_NO_FATAL_FAILURE(PairWithASmallCorrection(g, q, &w));
   const double gate = g.options().gates_m.back();
-  Eigen::Matrix<double, 6, 1> xi;
-  xi << DegToRad(0.01), 0, 0, 0, 1e-4, 0;
-  w.cameras[0].T = IncrementAbout(xi, w.cameras[0].eye);
-  g.Pair(w.points, q, gate, 1, &w);
   for (size_t i = 0; i < w.points.size(); ++i) {
     w.points[i].p_B.x() += 2 * gate * (static_cast<double>(i % 64) / 32.0 - 1.0);
   }
