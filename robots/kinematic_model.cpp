@@ -137,10 +137,8 @@ void KinematicModel::UpdateLinkPoses(const Eigen::VectorXd& q_rad, int joint,
   if (X_BL->size() != links_.size()) {
     throw std::invalid_argument("UpdateLinkPoses: need one pose per link");
   }
-  std::vector<bool> moved(links_.size(), false);
   for (size_t i = 1; i < links_.size(); ++i) {
-    moved[i] = links_[i].q_index == joint || moved[links_[i].parent];
-    if (moved[i]) PoseLink(q_rad, i, X_BL);
+    if (MovedBy(static_cast<int>(i), joint)) PoseLink(q_rad, i, X_BL);
   }
 }
 
