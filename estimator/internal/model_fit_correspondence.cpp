@@ -9,6 +9,48 @@
 #include "estimator/internal/pcl_stages.h"
 
 namespace cylpose::estimator::model_fit {
+namespace {
+
+// Points k = 0 .. n-1 (key(k) their group, -1: in none) by coordinate (position(k)) into s->px,
+// py, pz in groups of one key in key order, each group padded to whole lanes with copies of its
+// last point: group g's slots are [s->group[g], s->group[g + 1]), point k's is s->slot[k]. The
+// passes then take a group four points at a time.
+template <typename Key, typename Position>
+void GroupByKey(size_t n, int num_keys, Key key, Position position, PairScratch* s) {
+  std::vector<size_t>& group = s->group;
+  group.assign(num_keys + 1, 0);
+  for (size_t k = 0; k < n; ++k) {
+    if (key(k) >= 0) ++group[key(k) + 1];
+  }
+  for (int g = 0; g < num_keys; ++g) {
+    group[g + 1] = group[g] + (group[g + 1] + Blocks::kLanes - 1) / Blocks::kLanes * Blocks::kLanes;
+  }
+  const size_t padded = group[num_keys];
+  for (std::vector<double>* v : {&s->px, &s->py, &s->pz}) v->resize(padded);
+  s->slot.resize(n);
+  std::vector<size_t>& next = s->next;
+  next.assign(group.begin(), group.end() - 1);
+  for (size_t k = 0; k < n; ++k) {
+    const int g = key(k);
+    if (g < 0) continue;
+    const size_t slot = next[g]++;
+    s->slot[k] = slot;
+    const Eigen::Vector3d p = position(k);
+    s->px[slot] = p.x();
+    s->py[slot] = p.y();
+    s->pz[slot] = p.z();
+  }
+  for (int g = 0; g < num_keys; ++g) {  // the padding
+    for (size_t slot = next[g]; slot < group[g + 1]; ++slot) {
+      s->px[slot] = s->px[slot - 1];
+      s->py[slot] = s->py[slot - 1];
+      s->pz[slot] = s->pz[slot - 1];
+    }
+  }
+}
+
+}  // namespace
+
 void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
   const EstimatorOptions& o = options_.start;
   const Eigen::Vector3f lo = o.crop_min_m.cast<float>(), hi = o.crop_max_m.cast<float>();
@@ -185,37 +227,19 @@ void FitGeometry::Pair(const std::vector<FitPoint>& points, const Eigen::VectorX
   // to whole lanes: every candidate of a paint is then one pass over its group, visuals in the
   // candidates' order, so each point's nearest is Nearest's (the earlier of a tie).
   PairScratch& s = w->pair;
-  std::array<size_t, 5> group{};  // the groups' starts, padded
-  std::array<size_t, 4> count{};
-  for (size_t i = 0; i < points.size(); i += stride) ++count[points[i].paint];
-  for (int paint = 0; paint < 4; ++paint) {
-    group[paint + 1] =
-        group[paint] + (count[paint] + Blocks::kLanes - 1) / Blocks::kLanes * Blocks::kLanes;
-  }
+  GroupByKey((points.size() + stride - 1) / stride, 4,
+             [&](size_t k) { return points[k * stride].paint; },
+             [&](size_t k) {
+               const FitPoint& p = points[k * stride];
+               return corrected(p) ? Eigen::Vector3d(w->cameras[p.camera].T * p.p_B) : p.p_B;
+             },
+             &s);
+  const std::vector<size_t>& group = s.group;  // the paints' groups
   const size_t padded = group[4];
-  for (std::vector<double>* v : {&s.px, &s.py, &s.pz, &s.best, &s.best_static}) v->resize(padded);
+  s.best.assign(padded, gate_m);
+  s.best_static.assign(padded, std::numeric_limits<double>::infinity());
   s.visual.assign(padded, -1);
   s.sample.resize(padded);
-  s.slot.resize(points.size() / stride + 1);
-  std::array<size_t, 4> next{group[0], group[1], group[2], group[3]};
-  for (size_t i = 0, k = 0; i < points.size(); i += stride, ++k) {
-    const FitPoint& p = points[i];
-    const Eigen::Vector3d p_B = corrected(p) ? w->cameras[p.camera].T * p.p_B : p.p_B;
-    const size_t slot = next[p.paint]++;
-    s.slot[k] = slot;
-    s.px[slot] = p_B.x();
-    s.py[slot] = p_B.y();
-    s.pz[slot] = p_B.z();
-  }
-  for (int paint = 0; paint < 4; ++paint) {  // the padding: copies of the group's last point
-    for (size_t slot = next[paint]; slot < group[paint + 1]; ++slot) {
-      s.px[slot] = s.px[slot - 1];
-      s.py[slot] = s.py[slot - 1];
-      s.pz[slot] = s.pz[slot - 1];
-    }
-  }
-  std::fill(s.best.begin(), s.best.end(), gate_m);
-  std::fill(s.best_static.begin(), s.best_static.end(), std::numeric_limits<double>::infinity());
   // Each candidate over its group, four points at a time (a mesh's field sampled only where its
   // box is nearer than the best so far, as Nearer does).
   auto pass = [&](int v, size_t begin, size_t end, std::vector<double>& best, bool keep_sample) {
@@ -262,37 +286,14 @@ void FitGeometry::Unrefine(const std::vector<FitPoint>& points, const Eigen::Vec
   // each surface's distances four at a time (NearestPass from best = the gate, so that best stays
   // the gate exactly where !(|d| < gate), the test below; AddPair keeps no primitive's sample).
   PairScratch& s = w->pair;
-  std::vector<int>& group = s.group;
-  group.assign(num_visuals() + 1, 0);
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (surface[i] >= 0 && !mesh(surface[i])) ++group[surface[i] + 1];
-  }
-  constexpr int kLanes = static_cast<int>(Blocks::kLanes);
+  GroupByKey(
+      points.size(), num_visuals(),
+      [&](size_t i) { return surface[i] >= 0 && !mesh(surface[i]) ? surface[i] : -1; },
+      [&](size_t i) { return points[i].p_B; }, &s);
+  const std::vector<size_t>& group = s.group;  // the surfaces' groups
+  s.best.assign(group[num_visuals()], gate_m);
   for (int v = 0; v < num_visuals(); ++v) {
-    group[v + 1] = group[v] + (group[v + 1] + kLanes - 1) / kLanes * kLanes;
-  }
-  const auto padded = static_cast<size_t>(group[num_visuals()]);
-  for (std::vector<double>* v : {&s.px, &s.py, &s.pz}) v->resize(padded);
-  s.best.assign(padded, gate_m);
-  s.slot.resize(points.size());
-  std::vector<int>& next = s.next;
-  next.assign(group.begin(), group.end() - 1);
-  for (size_t i = 0; i < points.size(); ++i) {
-    const int v = surface[i];
-    if (v < 0 || mesh(v)) continue;
-    const size_t slot = static_cast<size_t>(next[v]++);
-    s.slot[i] = slot;
-    s.px[slot] = points[i].p_B.x();
-    s.py[slot] = points[i].p_B.y();
-    s.pz[slot] = points[i].p_B.z();
-  }
-  for (int v = 0; v < num_visuals(); ++v) {
-    if (next[v] == group[v]) continue;
-    for (int slot = next[v]; slot < group[v + 1]; ++slot) {  // the group's last point
-      s.px[slot] = s.px[slot - 1];
-      s.py[slot] = s.py[slot - 1];
-      s.pz[slot] = s.pz[slot - 1];
-    }
+    if (group[v] == group[v + 1]) continue;
     NearestPass(SurfaceAt(v, X_GB[v]), s.px.data(), s.py.data(), s.pz.data(), group[v],
                 group[v + 1], v, s.best.data(), nullptr);
   }

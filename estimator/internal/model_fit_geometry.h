@@ -119,8 +119,8 @@ struct PairScratch {
   std::vector<double> px, py, pz, best, best_static;
   std::vector<int> visual;
   std::vector<PairSample> sample;
-  std::vector<size_t> slot;      // each point's place in the groups
-  std::vector<int> group, next;  // Unrefine's: each surface's group start (padded), next slot
+  std::vector<size_t> slot;         // each point's place in the groups
+  std::vector<size_t> group, next;  // each group's start (padded), and its next slot
 };
 
 // A frame's buffers, kept per thread across frames: allocating and freeing them (megabytes per
