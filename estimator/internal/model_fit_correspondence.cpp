@@ -93,7 +93,7 @@ void FitGeometry::Collect(const Observation& observation, Workspace* w) const {
     if (!view.cloud) continue;
     const Eigen::Matrix3f R = view.X_BC.linear().cast<float>();
     const Eigen::Vector3f t = view.X_BC.translation().cast<float>();
-    const Eigen::Vector3d eye = view.X_BC.translation();
+    const Eigen::Vector3d& eye = w->eyes[camera];  // a FitPoint's eye_B, as Unpainted() gives it
     const std::vector<pcl::PointXYZRGB, Eigen::aligned_allocator<pcl::PointXYZRGB>>& cloud =
         view.cloud->points;
     const auto visit = [&](size_t i) {
