@@ -24,7 +24,8 @@ cylpose_test_folder(estimator LIBS cylpose::estimator cylpose::simulator)
 cylpose_test_folder(scenarios LIBS cylpose::scenarios)
 cylpose_test_folder(reports LIBS cylpose::reports nlohmann_json::nlohmann_json)
 cylpose_test_folder(harness LIBS cylpose::harness nlohmann_json::nlohmann_json)
-cylpose_test_folder(cli LIBS cylpose::estimator cylpose::simulator nlohmann_json::nlohmann_json)
+cylpose_test_folder(cli LIBS cylpose::estimator cylpose::simulator cylpose::reports
+                    nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_test PRIVATE CYLPOSE_BINARY="$<TARGET_FILE:cylpose>")
 add_dependencies(cli_test cylpose)
 

@@ -16,6 +16,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "reports/csv.h"
+#include "reports/evaluation.h"
 #include "tests/support/bad_scenarios.h"
 #include "tests/support/command.h"
 #include "tests/support/temp_dir.h"
@@ -355,20 +357,10 @@ TEST(CliEvaluate, ResumedWithTheOverlaysFrameFinishedDrawsTheSameOverlay) {
   const CommandResult one = Cylpose(
       "evaluate " + kSmoke + " --frames " + frames + " --out " + (dir / "one").string(), dir);
   ASSERT_EQ(one.exit_code, 0) << one.err;
-  // The overlay's frame: the fewest link 2 points, ties to the lower frame.
-  const auto rows = ReadCsv(dir / "one/errors.csv");
-  const auto column = std::find(rows[0].begin(), rows[0].end(), "link2_visible_points");
-  ASSERT_NE(column, rows[0].end());
-  const size_t points = column - rows[0].begin();
-  const auto key = [&](size_t i) {
-    return std::pair(std::stoi(rows[i][points]), std::stoi(rows[i][0]));
-  };
-  ASSERT_GT(rows.size(), 1u);
-  size_t best = 1;
-  for (size_t i = 2; i < rows.size(); ++i) {
-    if (key(i) < key(best)) best = i;
-  }
-  const std::string overlay_frame = rows[best][0];
+  // The overlay's frame, as evaluate chooses it (the fewest link 2 points).
+  const int overlay = reports::OverlayFrame(reports::ReadErrors(dir / "one/errors.csv"));
+  ASSERT_GE(overlay, 0);
+  const std::string overlay_frame = std::to_string(overlay);
 
   const fs::path part = dir / "part";
   const fs::path journal = part / ".resume/errors.csv";
