@@ -130,14 +130,24 @@ Dataset OpenDataset(const fs::path& dir, const fs::path& cameras_json) {
   return dataset;
 }
 
-Observation ReadFrame(const Dataset& dataset, int frame) {
+struct FrameReader::Buffers {
+  PcdBuffers pcd;
+};
+
+FrameReader::FrameReader(const Dataset& dataset)
+    : dataset_(dataset), buffers_(std::make_unique<Buffers>()) {}
+FrameReader::~FrameReader() = default;
+
+void FrameReader::Read(int frame, Observation* observation) {
+  const Dataset& dataset = dataset_;
   const DatasetPaths paths(dataset.dir);
-  Observation observation;
-  for (const DatasetCamera& camera : dataset.cameras) {
+  std::vector<View>& views = observation->views;
+  views.resize(dataset.cameras.size());
+  for (size_t c = 0; c < dataset.cameras.size(); ++c) {
+    const DatasetCamera& camera = dataset.cameras[c];
     const fs::path path = paths.cloud(frame, camera.name);
     std::error_code error;
     if (!fs::is_regular_file(path, error)) throw InputError(path.string(), "", "file not found");
-    auto cloud = std::make_shared<CloudXYZRGB>();
     // The header first, checked against the camera before any point is read
     // (estimator/internal/pcd.h: PCL's reader allocates whatever a header claims, and crashes on
     // some malformed ones).
@@ -157,14 +167,22 @@ Observation ReadFrame(const Dataset& dataset, int frame) {
                            std::to_string(camera.intrinsics.height_px) + " (" +
                            std::to_string(claimed) + " points claimed)");
     }
-    ReadPcdPoints(path, header, cloud.get());
-    View view;
+    // Every field as a fresh View has it (a tracker may have set the covariance), but the
+    // cloud's memory when nobody else holds it.
+    std::shared_ptr<CloudXYZRGB> cloud = std::move(views[c].cloud);
+    if (!cloud || cloud.use_count() > 1) cloud = std::make_shared<CloudXYZRGB>();
+    View& view = views[c] = View{};
+    ReadPcdPoints(path, header, cloud.get(), &buffers_->pcd);
     view.camera_name = camera.name;
     view.intrinsics = camera.intrinsics;
     view.X_BC = camera.X_BC;
-    view.cloud = cloud;
-    observation.views.push_back(std::move(view));
+    view.cloud = std::move(cloud);
   }
+}
+
+Observation ReadFrame(const Dataset& dataset, int frame) {
+  Observation observation;
+  FrameReader(dataset).Read(frame, &observation);
   return observation;
 }
 

@@ -4,6 +4,7 @@
 // Only the clouds are needed to estimate; depth and colour PNGs are for people and other tools.
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -33,5 +34,24 @@ Dataset OpenDataset(const std::filesystem::path& dir,
 // One frame's observation: every camera's cloud, with the dataset's intrinsics and poses.
 // InputError naming the file when a cloud is missing, unreadable or not the camera's size.
 Observation ReadFrame(const Dataset& dataset, int frame);
+
+// ReadFrame for frame after frame: into the same observation, whose clouds (7 MB a Kinect v2
+// view) are overwritten where nobody else holds them, and the files' bytes read through buffers
+// it keeps, so a long dataset is read without allocating (and faulting in) them every frame.
+class FrameReader {
+ public:
+  explicit FrameReader(const Dataset& dataset);  // kept by reference
+  ~FrameReader();
+  FrameReader(const FrameReader&) = delete;
+  FrameReader& operator=(const FrameReader&) = delete;
+
+  // ReadFrame(dataset, frame), into *observation; on InputError *observation is unspecified.
+  void Read(int frame, Observation* observation);
+
+ private:
+  struct Buffers;
+  const Dataset& dataset_;
+  std::unique_ptr<Buffers> buffers_;
+};
 
 }  // namespace cylpose::estimator

@@ -46,11 +46,12 @@ EstimateOutcome EstimateDataset(const std::filesystem::path& dataset_dir,
   out.frames = static_cast<int>(dataset.frames.size());
   int done = 0;
   const Progress progress(out.frames);
+  estimator::FrameReader reader(dataset);
+  Observation observation;  // its clouds read into again, frame after frame
   for (int frame : dataset.frames) {
     progress.Update(done++);
-    Observation observation;
     try {
-      observation = estimator::ReadFrame(dataset, frame);
+      reader.Read(frame, &observation);
     } catch (const InputError& error) {
       if (!options.skip_bad_frames) throw;
       std::cerr << error.what() << " (frame " << frame << " skipped)\n";

@@ -148,7 +148,8 @@ PcdHeader ReadPcdHeader(const fs::path& path) {
   throw InputError(source, "header", "not a PCD header (no DATA line)");
 }
 
-void ReadPcdPoints(const fs::path& path, const PcdHeader& h, CloudXYZRGB* cloud) {
+void ReadPcdPoints(const fs::path& path, const PcdHeader& h, CloudXYZRGB* cloud,
+                   PcdBuffers* buffers) {
   const std::string source = path.string();
   const Layout l = MakeLayout(h, source);
   std::ifstream file(path, std::ios::binary);
@@ -159,8 +160,8 @@ void ReadPcdPoints(const fs::path& path, const PcdHeader& h, CloudXYZRGB* cloud)
   const std::uint64_t available = file_size - h.data_offset;
   file.seekg(static_cast<std::streamoff>(h.data_offset));
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  cloud->clear();
-  cloud->resize(h.points);
+  if (h.data == "ascii") cloud->clear();  // it sets only the fields it has
+  cloud->resize(h.points);                // a cloud of this size keeps its points' memory
   cloud->width = static_cast<std::uint32_t>(h.width);
   cloud->height = static_cast<std::uint32_t>(h.height);
   cloud->is_dense = false;
@@ -216,7 +217,9 @@ void ReadPcdPoints(const fs::path& path, const PcdHeader& h, CloudXYZRGB* cloud)
   }
 
   const std::uint64_t bytes = h.points * l.point_step;
-  std::vector<char> raw;
+  PcdBuffers own;
+  if (buffers == nullptr) buffers = &own;
+  std::vector<char>& raw = buffers->raw;
   bool soa = false;  // binary_compressed stores each field's values together
   if (h.data == "binary") {
     if (available < bytes) {
@@ -239,7 +242,8 @@ void ReadPcdPoints(const fs::path& path, const PcdHeader& h, CloudXYZRGB* cloud)
     if (sizes[0] > available - 8) {
       throw InputError(source, "DATA", "compressed size beyond the end of the file");
     }
-    std::vector<char> packed(sizes[0]);
+    std::vector<char>& packed = buffers->packed;
+    packed.resize(sizes[0]);
     file.read(packed.data(), static_cast<std::streamsize>(packed.size()));
     raw.resize(bytes);
     if (bytes > 0 &&
@@ -249,26 +253,35 @@ void ReadPcdPoints(const fs::path& path, const PcdHeader& h, CloudXYZRGB* cloud)
     soa = true;
   }
   if (!file) throw InputError(source, "DATA", "cannot read the points");
-  // Byte position of field f's value for point i.
-  std::vector<std::uint64_t> soa_start(h.fields.size(), 0);
-  for (size_t f = 1; f < h.fields.size(); ++f) {
-    soa_start[f] = soa_start[f - 1] + h.points * h.fields[f - 1].size * h.fields[f - 1].count;
+  // Where field f's value of point 0 is and how far apart the points' values are: within a
+  // point (binary), or in the field's own plane (binary_compressed). x, y, z and the colour are
+  // each one 4-byte value (MakeLayout).
+  std::uint64_t plane = 0;
+  std::vector<const char*> first(h.fields.size());
+  std::vector<std::uint64_t> stride(h.fields.size());
+  for (size_t f = 0; f < h.fields.size(); ++f) {
+    const std::uint64_t value_bytes =
+        static_cast<std::uint64_t>(h.fields[f].size) * h.fields[f].count;
+    first[f] = raw.data() + (soa ? plane : l.offset[f]);
+    stride[f] = soa ? value_bytes : l.point_step;
+    plane += h.points * value_bytes;
   }
-  auto at = [&](std::uint64_t i, int f) -> const char* {
-    return raw.data() + (soa ? soa_start[f] + i * h.fields[f].size * h.fields[f].count
-                             : i * l.point_step + l.offset[f]);
-  };
+  const char *x = first[l.x], *y = first[l.y], *z = first[l.z];
+  const std::uint64_t sx = stride[l.x], sy = stride[l.y], sz = stride[l.z];
+  // Every field a fresh point has, written: a reused cloud's points keep nothing of before.
+  pcl::PointXYZRGB* points = cloud->points.data();
   for (std::uint64_t i = 0; i < h.points; ++i) {
-    pcl::PointXYZRGB& p = (*cloud)[i];
-    std::memcpy(&p.x, at(i, l.x), 4);
-    std::memcpy(&p.y, at(i, l.y), 4);
-    std::memcpy(&p.z, at(i, l.z), 4);
-    p.r = p.g = p.b = 0;
-    if (l.colour >= 0) {
-      std::uint32_t bits = 0;
-      std::memcpy(&bits, at(i, l.colour), 4);
-      SetColour(bits, &p);
-    }
+    std::memcpy(&points[i].x, x + i * sx, 4);
+    std::memcpy(&points[i].y, y + i * sy, 4);
+    std::memcpy(&points[i].z, z + i * sz, 4);
+    points[i].data[3] = 1.0f;
+  }
+  const char* colour = l.colour >= 0 ? first[l.colour] : nullptr;
+  const std::uint64_t sc = l.colour >= 0 ? stride[l.colour] : 0;
+  for (std::uint64_t i = 0; i < h.points; ++i) {
+    std::uint32_t bits = 0;  // black without a colour field
+    if (colour != nullptr) std::memcpy(&bits, colour + i * sc, 4);
+    points[i].rgba = 0xff000000u | (bits & 0xffffffu);
   }
 }
 

@@ -32,8 +32,17 @@ struct PcdHeader {
 // (POINTS != WIDTH x HEIGHT, no x, y or z float field, a size that is not 1, 2, 4 or 8, ...).
 PcdHeader ReadPcdHeader(const std::filesystem::path& path);
 
-// The points the header describes, organized as WIDTH x HEIGHT; colour from an rgb or rgba
-// field (black without one). InputError when the data is cut short or does not decode.
-void ReadPcdPoints(const std::filesystem::path& path, const PcdHeader& header, CloudXYZRGB* cloud);
+// The file's bytes, kept by a reader from file to file (binary: the points; binary_compressed:
+// the stream, then the planes it decompresses to).
+struct PcdBuffers {
+  std::vector<char> raw, packed;
+};
+
+// The points the header describes, organized as WIDTH x HEIGHT, into *cloud (a cloud of that
+// many points is overwritten, not reallocated); colour from an rgb or rgba field (black without
+// one), alpha 255. InputError when the data is cut short or does not decode. `buffers`: reused
+// when given.
+void ReadPcdPoints(const std::filesystem::path& path, const PcdHeader& header, CloudXYZRGB* cloud,
+                   PcdBuffers* buffers = nullptr);
 
 }  // namespace cylpose::estimator

@@ -1,13 +1,17 @@
 // The dataset reader on good and bad directories.
 #include "estimator/dataset.h"
 
+#include <cstring>
 #include <fstream>
+#include <limits>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+
+#include <pcl/common/io.h>
 
 #include "core/error.h"
 #include "tests/support/temp_dir.h"
@@ -116,6 +120,76 @@ TEST(ReadFrame, ChecksTheCloudsAgainstTheCameras) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("2000000000 points claimed"));
+  }
+}
+
+// Point i's x, y, z, w and rgba, as bits (NaN equal to itself).
+std::vector<std::uint32_t> Bits(const CloudXYZRGB& cloud) {
+  std::vector<std::uint32_t> bits;
+  for (const pcl::PointXYZRGB& p : cloud) {
+    std::uint32_t b[5];
+    std::memcpy(b, p.data, 16);
+    b[4] = p.rgba;
+    bits.insert(bits.end(), b, b + 5);
+  }
+  return bits;
+}
+
+// Frame after frame into one observation, in every encoding, with and without colour: each
+// read is what a fresh ReadFrame gives, bit for bit (a reused cloud keeps nothing of the frame
+// before it: NaN where that one had a point, black where it had colour); a cloud someone still
+// holds is left as it was, and a covariance a tracker set is gone.
+TEST(FrameReader, ReadsEachFrameIntoTheSameObservationAsAFreshRead) {
+  const fs::path dir = TestDir();
+  std::ofstream(dir / "cameras.json") << "[" << kCamera << "]";
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int f = 0; f < 4; ++f) {
+    pcl::PointCloud<pcl::PointXYZRGB> cloud(4, 3);
+    for (int i = 0; i < 12; ++i) {
+      pcl::PointXYZRGB& p = cloud[i];
+      const bool hole = (i + f) % 3 == 0;
+      p.x = hole ? nan : 0.25f * i + f;
+      p.y = hole ? nan : -0.5f * i;
+      p.z = hole ? nan : 1.0f + f;
+      p.r = static_cast<std::uint8_t>(20 * i + f);
+      p.g = static_cast<std::uint8_t>(7 * i);
+      p.b = static_cast<std::uint8_t>(255 - i);
+    }
+    const std::string path = (dir / "frames" / ("00000" + std::to_string(f)) / "c1.pcd").string();
+    fs::create_directories(fs::path(path).parent_path());
+    if (f == 0) pcl::io::savePCDFileBinaryCompressed(path, cloud);
+    if (f == 1) pcl::io::savePCDFileBinary(path, cloud);
+    if (f == 2) pcl::io::savePCDFileASCII(path, cloud);
+    if (f == 3) {  // no colour field: black
+      pcl::PointCloud<pcl::PointXYZ> xyz;
+      pcl::copyPointCloud(cloud, xyz);
+      pcl::io::savePCDFileBinary(path, xyz);
+    }
+  }
+  const Dataset d = OpenDataset(dir);
+  FrameReader reader(d);
+  Observation observation;
+  std::shared_ptr<CloudXYZRGB> held;
+  std::vector<std::uint32_t> held_bits;
+  for (int f : {0, 1, 2, 3, 0, 3, 1}) {
+    reader.Read(f, &observation);
+    ASSERT_EQ(observation.views.size(), 1u);
+    const View& view = observation.views[0];
+    const Observation fresh = ReadFrame(d, f);
+    EXPECT_EQ(view.camera_name, "c1");
+    EXPECT_TRUE(view.X_BC.isApprox(fresh.views[0].X_BC));
+    EXPECT_TRUE(view.X_BC_covariance.isZero()) << "frame " << f;
+    EXPECT_EQ(view.cloud->width, 4u);
+    EXPECT_EQ(view.cloud->height, 3u);
+    EXPECT_EQ(Bits(*view.cloud), Bits(*fresh.views[0].cloud)) << "frame " << f;
+    if (held) {
+      EXPECT_EQ(Bits(*held), held_bits) << "a held cloud was overwritten";
+    }
+    if (f == 1) {  // hold this one; the next reads must not write into it
+      held = view.cloud;
+      held_bits = Bits(*held);
+    }
+    observation.views[0].X_BC_covariance.setIdentity();  // as a tracker would
   }
 }
 
