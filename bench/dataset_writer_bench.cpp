@@ -41,24 +41,45 @@ std::filesystem::path Scratch(const std::string& name) {
   return std::filesystem::temp_directory_path() / ("cylpose_bench_" + name);
 }
 
+// arg binary 0: PCL's savePCDFileBinaryCompressed; 1: its savePCDFileBinary.
 void BM_WritePcdPcl(benchmark::State& state) {
   const CloudXYZRGB& cloud = *PaperFrame().observation.views[0].cloud;
   const std::string path = Scratch("pcl.pcd").string();
-  for (auto _ : state) pcl::io::savePCDFileBinaryCompressed(path, cloud);
+  const bool binary = state.range(0) != 0;
+  for (auto _ : state) {
+    if (binary) {
+      pcl::io::savePCDFileBinary(path, cloud);
+    } else {
+      pcl::io::savePCDFileBinaryCompressed(path, cloud);
+    }
+  }
   state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(path));
   std::filesystem::remove(path);
 }
-BENCHMARK(BM_WritePcdPcl)->Name("BM_Write/pcd/pcl")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WritePcdPcl)
+    ->Name("BM_Write/pcd/pcl")
+    ->ArgName("binary")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond);
 
+// arg binary 0: DATA binary_compressed, as PCL's savePCDFileBinaryCompressed; 1: DATA binary.
 void BM_WritePcdOurs(benchmark::State& state) {
   const CloudXYZRGB& cloud = *PaperFrame().observation.views[0].cloud;
   const std::filesystem::path path = Scratch("ours.pcd");
+  const PcdEncoding encoding =
+      state.range(0) != 0 ? PcdEncoding::kBinary : PcdEncoding::kBinaryCompressed;
   PcdScratch scratch;
-  for (auto _ : state) WritePcdBinaryCompressed(path, cloud, &scratch);
+  for (auto _ : state) WritePcd(path, cloud, encoding, &scratch);
   state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(path));
   std::filesystem::remove(path);
 }
-BENCHMARK(BM_WritePcdOurs)->Name("BM_Write/pcd/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WritePcdOurs)
+    ->Name("BM_Write/pcd/ours")
+    ->ArgName("binary")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond);
 
 // args: image (0 depth, 1 rgb, 2 label), zlib level (-1: OpenCV's default, which is level 1,
 // the SUB filter and the RLE strategy), strategy (IMWRITE_PNG_STRATEGY_*; with a level, OpenCV
@@ -103,7 +124,8 @@ BENCHMARK(BM_WritePng)
 // dataset's own encoders), written into a frame folder of their own each iteration (eight
 // folders in turn, so a run of seconds holds about 19 MB). arg sync 0: the way `render` writes
 // (WriteFileBytes, into the page cache); 1: each file on the device before the next
-// (fdatasync), the disk's own bandwidth. Counters: bytes_per_second, frames_per_s.
+// (fdatasync), the disk's own bandwidth. arg binary: the clouds as DATA binary (1) or
+// binary_compressed (0). Counters: bytes_per_second, frames_per_s.
 void BM_DiskWrite(benchmark::State& state) {
   const RenderedFrame& frame = PaperFrame();
   std::vector<std::pair<std::string, std::vector<char>>> files;
@@ -112,7 +134,9 @@ void BM_DiskWrite(benchmark::State& state) {
     const View& view = frame.observation.views[v];
     const int W = view.intrinsics.width_px, H = view.intrinsics.height_px;
     const std::string camera = "camera" + std::to_string(v + 1);
-    EncodePcdBinaryCompressed(*view.cloud, &scratch);
+    EncodePcd(*view.cloud,
+              state.range(1) != 0 ? PcdEncoding::kBinary : PcdEncoding::kBinaryCompressed,
+              &scratch);
     files.push_back({camera + ".pcd", std::vector<char>(scratch.file.begin(), scratch.file.end())});
     auto png = [&](const std::string& name, const void* pixels, int channels, int bit_depth) {
       const std::vector<std::uint8_t> bytes = EncodePng({pixels, W, H, channels, bit_depth});
@@ -153,9 +177,8 @@ void BM_DiskWrite(benchmark::State& state) {
 }
 BENCHMARK(BM_DiskWrite)
     ->Name("BM_Disk/write")
-    ->ArgName("sync")
-    ->Arg(0)
-    ->Arg(1)
+    ->ArgNames({"sync", "binary"})
+    ->ArgsProduct({{0, 1}, {0, 1}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

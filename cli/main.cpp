@@ -117,6 +117,7 @@ struct Arguments {
   bool no_camera_refinement{false}, track_cameras{false};
   std::string estimate_out{"estimates.csv"}, score_method{"candidate"};
   std::string write{"pcd,depth,rgb,label"};
+  std::string pcd_encoding{"binary_compressed"};
   std::vector<std::string> dirs;
   int frames{0}, threads{2};
   bool resume{false}, skip_bad_frames{false};
@@ -171,6 +172,7 @@ int Run(const std::string& command, const Arguments& a) {
     o.threads = a.threads;
     o.resume = a.resume;
     o.write = a.write;
+    o.pcd_encoding = a.pcd_encoding;
     return Finish(harness::RenderDataset(scenarios::LoadScenario(a.path), o));
   }
   if (command == "evaluate") {
@@ -285,6 +287,11 @@ int main(int argc, char** argv) {
   render
       ->add_option("--write", a.write,
                    "The files each camera's view gets, a comma list of pcd, depth, rgb, label")
+      ->capture_default_str();
+  render
+      ->add_option("--pcd-encoding", a.pcd_encoding,
+                   "The clouds' PCD DATA: binary_compressed (a third of the bytes) or binary (no "
+                   "compression: faster to write and to read)")
       ->capture_default_str();
 
   CLI::App* evaluate = app.add_subcommand(

@@ -106,15 +106,17 @@ class OverlappedWriter {
 RenderStatus RenderDataset(const scenarios::Scenario& scenario, const RenderOptions& options) {
   const robots::RobotDescription robot = robots::ParseUrdfFile(scenario.robot_urdf);
   const robots::KinematicModel model(robot);
-  const simulator::DatasetFiles files = simulator::ParseDatasetFiles(options.write, "--write");
+  simulator::DatasetFiles files = simulator::ParseDatasetFiles(options.write, "--write");
+  files.pcd_encoding = simulator::ParsePcdEncoding(options.pcd_encoding, "--pcd-encoding");
   // A dataset that is not yet every frame of its scenario keeps what rendered it in
   // .resume/run.json (the description of all the scenario's frames, without methods, and the
   // files each frame holds): a resume refuses another seed, posture, sensor, scene, robot, build
-  // or --write, whose frames would otherwise join the finished ones unseen (cameras.json alone
-  // tells only the rig).
+  // --write or --pcd-encoding, whose frames would otherwise join the finished ones unseen
+  // (cameras.json alone tells only the rig).
   nlohmann::json description =
       nlohmann::json::parse(RunDescription(scenario, robot, scenario.num_frames(), {}, "render"));
   description["write"] = simulator::ToString(files);
+  description["pcd_encoding"] = simulator::ToString(files.pcd_encoding);
   const std::string run = RunFingerprint(description.dump(), {});
   const std::filesystem::path run_json = options.out_dir / ".resume" / "run.json";
   if (options.resume) {

@@ -18,6 +18,9 @@ struct RenderOptions {
   // The files of each view a frame holds: a comma list of pcd, depth, rgb, label
   // (simulator::ParseDatasetFiles; InputError naming --write otherwise).
   std::string write{"pcd,depth,rgb,label"};
+  // The clouds' PCD encoding: binary_compressed or binary (simulator::ParsePcdEncoding;
+  // InputError naming --pcd-encoding otherwise).
+  std::string pcd_encoding{"binary_compressed"};
 };
 
 // What a render wrote in this run (frames a resume kept not counted): the frame folders' bytes

@@ -49,6 +49,16 @@ DatasetFiles ParseDatasetFiles(const std::string& list, const std::string& optio
   return files;
 }
 
+PcdEncoding ParsePcdEncoding(const std::string& name, const std::string& option) {
+  if (name == "binary_compressed") return PcdEncoding::kBinaryCompressed;
+  if (name == "binary") return PcdEncoding::kBinary;
+  throw InputError(option, "", "'" + name + "' is not binary_compressed or binary");
+}
+
+std::string ToString(PcdEncoding encoding) {
+  return encoding == PcdEncoding::kBinary ? "binary" : "binary_compressed";
+}
+
 std::string ToString(const DatasetFiles& files) {
   const bool flags[] = {files.pcd, files.depth, files.rgb, files.label};
   std::string list;
@@ -240,8 +250,8 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
     const int W = view.intrinsics.width_px, H = view.intrinsics.height_px;
     const std::string& camera = view.camera_name;
     if (files_.pcd) {
-      WritePcdBinaryCompressed(temp_dir / DatasetPaths::CloudFile(camera), *view.cloud,
-                               &scratch.pcd);
+      WritePcd(temp_dir / DatasetPaths::CloudFile(camera), *view.cloud, files_.pcd_encoding,
+               &scratch.pcd);
     }
     const auto write_png = [&](const std::string& name, const void* pixels, int channels,
                                int bit_depth) {

@@ -4,6 +4,7 @@
 //   cameras_true.json                  the rig that rendered, when it is not the nominal one
 //   frames.csv                         truth per frame, sorted by frame
 //   frames/NNNNNN/<camera>.pcd         organized XYZRGB, camera frame, binary_compressed
+//                                      (or binary: DatasetFiles::pcd_encoding)
 //   frames/NNNNNN/<camera>_depth.png   uint16 millimetres
 //   frames/NNNNNN/<camera>_rgb.png     8-bit colour
 //   frames/NNNNNN/<camera>_label.png   8-bit: what each pixel's ray hit (simulator/scene.h Label)
@@ -28,14 +29,26 @@
 
 namespace cylpose::simulator {
 
-// Which of a view's files a dataset holds (`--write pcd,depth,rgb,label`; all by default).
+// How a view's cloud is stored: PCD's DATA binary_compressed (PCL's LZF over the fields' planes;
+// about 0.7 MB a paper-rig view, 4.5 ms of a core to compress) or binary (the points' 16 bytes
+// each as they are: 3.5 MB a Kinect v2 view, no compression). Either is what PCL writes.
+enum class PcdEncoding { kBinaryCompressed, kBinary };
+// "binary_compressed" or "binary"; InputError naming `option` for another.
+PcdEncoding ParsePcdEncoding(const std::string& name, const std::string& option);
+// The name ParsePcdEncoding reads back, as the PCD's DATA line spells it.
+std::string ToString(PcdEncoding encoding);
+
+// Which of a view's files a dataset holds (`--write pcd,depth,rgb,label`; all by default), and
+// how its cloud is encoded (`--pcd-encoding`).
 struct DatasetFiles {
   bool pcd{true}, depth{true}, rgb{true}, label{true};
+  PcdEncoding pcd_encoding{PcdEncoding::kBinaryCompressed};
   bool operator==(const DatasetFiles&) const = default;
 };
-// "pcd,depth" -> those two; InputError naming `option` for an unknown, repeated or no name.
+// "pcd,depth" -> those two (binary_compressed); InputError naming `option` for an unknown,
+// repeated or no name.
 DatasetFiles ParseDatasetFiles(const std::string& list, const std::string& option);
-// The comma list ParseDatasetFiles reads back.
+// The comma list ParseDatasetFiles reads back (the files, not the encoding).
 std::string ToString(const DatasetFiles& files);
 
 class DatasetWriter {

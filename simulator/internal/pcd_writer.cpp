@@ -16,9 +16,11 @@
 namespace cylpose::simulator {
 namespace {
 
+constexpr size_t kPointBytes = 16;  // x, y, z, rgb: 4 bytes each
+
 // PCDWriter::generateHeader for pcl::PointXYZRGB, then the DATA line: the same stream
 // formatting (classic locale, default precision) gives the same text for any viewpoint.
-std::string Header(const CloudXYZRGB& cloud) {
+std::string Header(const CloudXYZRGB& cloud, PcdEncoding encoding) {
   std::ostringstream oss;
   oss.imbue(std::locale::classic());
   oss << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z rgb"
@@ -29,16 +31,29 @@ std::string Header(const CloudXYZRGB& cloud) {
       << cloud.sensor_orientation_.x() << " " << cloud.sensor_orientation_.y() << " "
       << cloud.sensor_orientation_.z() << "\n";
   oss << "POINTS " << cloud.size() << "\n";
-  oss << "DATA binary_compressed\n";
+  oss << "DATA " << ToString(encoding) << "\n";
   return oss.str();
 }
 
-}  // namespace
-
-void EncodePcdBinaryCompressed(const CloudXYZRGB& cloud, PcdScratch* scratch) {
-  const std::string header = Header(cloud);
+// writeBinary's data: each point's fields, padding left out.
+void EncodeBinary(const CloudXYZRGB& cloud, PcdScratch* scratch) {
+  const std::string header = Header(cloud, PcdEncoding::kBinary);
   const size_t n = cloud.size();
-  constexpr size_t kPointBytes = 16;  // x, y, z, rgb: 4 bytes each
+  scratch->file.resize(header.size() + n * kPointBytes);
+  char* out = scratch->file.data();
+  std::memcpy(out, header.data(), header.size());
+  out += header.size();
+  for (size_t i = 0; i < n; ++i) {
+    const pcl::PointXYZRGB& p = cloud.points[i];
+    const float xyz[3] = {p.x, p.y, p.z};
+    std::memcpy(out + i * kPointBytes, xyz, 12);
+    std::memcpy(out + i * kPointBytes + 12, &p.rgba, 4);
+  }
+}
+
+void EncodeBinaryCompressed(const CloudXYZRGB& cloud, PcdScratch* scratch) {
+  const std::string header = Header(cloud, PcdEncoding::kBinaryCompressed);
+  const size_t n = cloud.size();
   const size_t data_size = n * kPointBytes;
   if (data_size * 3 / 2 > std::numeric_limits<std::uint32_t>::max()) {
     throw std::runtime_error("a cloud of " + std::to_string(n) +
@@ -72,10 +87,20 @@ void EncodePcdBinaryCompressed(const CloudXYZRGB& cloud, PcdScratch* scratch) {
   scratch->file.resize(header.size() + 8 + sizes[0]);
 }
 
-void WritePcdBinaryCompressed(const std::filesystem::path& path, const CloudXYZRGB& cloud,
-                              PcdScratch* scratch) {
+}  // namespace
+
+void EncodePcd(const CloudXYZRGB& cloud, PcdEncoding encoding, PcdScratch* scratch) {
+  if (encoding == PcdEncoding::kBinary) {
+    EncodeBinary(cloud, scratch);
+  } else {
+    EncodeBinaryCompressed(cloud, scratch);
+  }
+}
+
+void WritePcd(const std::filesystem::path& path, const CloudXYZRGB& cloud, PcdEncoding encoding,
+              PcdScratch* scratch) {
   try {
-    EncodePcdBinaryCompressed(cloud, scratch);
+    EncodePcd(cloud, encoding, scratch);
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(path.string() + ": " + e.what());
   }

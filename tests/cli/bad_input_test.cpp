@@ -244,6 +244,9 @@ std::vector<BadInput> Cases() {
        "--threads: must be >= 1"},
       {"render_write_unknown_file", "", "", "render {dir}/s.yaml --write pcd,png --out {out}",
        "--write: 'png' is not one of pcd, depth, rgb, label"},
+      {"render_pcd_encoding_unknown", "", "",
+       "render {dir}/s.yaml --pcd-encoding ascii --out {out}",
+       "--pcd-encoding: 'ascii' is not binary_compressed or binary"},
   };
 }
 

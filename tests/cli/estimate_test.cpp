@@ -319,6 +319,33 @@ TEST(CliRender, WritesTheScenariosFramesAndRejectsABadScenario) {
   EXPECT_FALSE(fs::exists(dir / "x"));
 }
 
+// --pcd-encoding binary: the clouds' DATA binary, every other file the same bytes, and the
+// estimates from its clouds the same as from the compressed ones (both hold the same floats).
+TEST(CliRender, BinaryCloudsEstimateAsTheCompressedOnesDo) {
+  const fs::path dir = TestDir();
+  const std::string smoke = std::string(CYLPOSE_SOURCE_DIR) + "/scenarios/smoke.yaml";
+  std::map<std::string, std::vector<std::vector<std::string>>> estimates;
+  for (const std::string encoding : {"binary_compressed", "binary"}) {
+    const fs::path data = dir / encoding;
+    CommandResult run = Cylpose(
+        "render " + smoke + " --out " + data.string() + " --frames 2 --pcd-encoding " + encoding,
+        dir);
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    const std::string pcd = ReadFileBytes(data / "frames/000001/camera1.pcd");
+    EXPECT_THAT(pcd, HasSubstr("\nDATA " + encoding + "\n"));
+    const fs::path csv = dir / (encoding + ".csv");
+    run = Cylpose("estimate " + data.string() + " --method proposed --out " + csv.string(), dir);
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    estimates[encoding] = testing::WithoutMs(ReadCsv(csv));
+  }
+  EXPECT_EQ(estimates["binary"], estimates["binary_compressed"]);
+  for (const char* file : {"frames.csv", "cameras.json", "frames/000001/camera2_depth.png",
+                           "frames/000001/camera2_rgb.png", "frames/000001/camera2_label.png"}) {
+    EXPECT_EQ(ReadFileBytes(dir / "binary" / file), ReadFileBytes(dir / "binary_compressed" / file))
+        << file;
+  }
+}
+
 TEST(CliEvaluate, WritesASummaryWithFiniteNumbersAndExitsOneWhenAGateFails) {
   const fs::path dir = TestDir();
   std::ofstream(dir / "s.yaml") << "include: " << CYLPOSE_SOURCE_DIR << "/scenarios/smoke.yaml\n"

@@ -113,6 +113,16 @@ TEST(RenderDataset, ResumesOnlyTheRunThatStartedTheDataset) {
     EXPECT_NE(std::string(e.what()).find(run_json.string()), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("write"), std::string::npos) << e.what();
   }
+  // The clouds in another encoding: the dataset would hold both.
+  RenderOptions other_encoding = o;
+  other_encoding.pcd_encoding = "binary";
+  try {
+    RenderDataset(s, other_encoding);
+    ADD_FAILURE() << "another --pcd-encoding resumed";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(run_json.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("pcd_encoding"), std::string::npos) << e.what();
+  }
   EXPECT_FALSE(fs::exists(paths.frame_dir(2)));
   EXPECT_EQ(ReadFileBytes(paths.frames_csv()), frames_csv);
   EXPECT_EQ(RenderDataset(s, o).done, 3);

@@ -1,4 +1,5 @@
-// Our binary_compressed PCD writer against PCL's, the reference: the same bytes, file for file,
+// Our PCD writer against PCL's, the reference, in both encodings (binary_compressed against
+// savePCDFileBinaryCompressed, binary against savePCDFileBinary): the same bytes, file for file,
 // for clouds with holes, an odd size, a viewpoint, no points, and a rendered Kinect v2 view.
 #include "simulator/internal/pcd_writer.h"
 
@@ -35,16 +36,29 @@ CloudXYZRGB RandomCloud(std::uint32_t width, std::uint32_t height, std::uint32_t
   return cloud;
 }
 
-// PCL's file and ours for the same cloud, as bytes.
+// PCL's file of `cloud` in `encoding` (its writer for that DATA), into `path`.
+void SavePcl(const fs::path& path, const CloudXYZRGB& cloud, PcdEncoding encoding) {
+  const int result = encoding == PcdEncoding::kBinary
+                         ? pcl::io::savePCDFileBinary(path.string(), cloud)
+                         : pcl::io::savePCDFileBinaryCompressed(path.string(), cloud);
+  ASSERT_EQ(result, 0) << path;
+}
+
+constexpr PcdEncoding kEncodings[] = {PcdEncoding::kBinaryCompressed, PcdEncoding::kBinary};
+
+// PCL's file and ours for the same cloud, as bytes, in both encodings.
 void ExpectSameBytesAsPcl(const CloudXYZRGB& cloud, const std::string& name) {
   const fs::path dir = cylpose::testing::TestDir();
-  const fs::path pcl_file = dir / (name + "_pcl.pcd"), ours = dir / (name + "_ours.pcd");
-  ASSERT_EQ(pcl::io::savePCDFileBinaryCompressed(pcl_file.string(), cloud), 0) << name;
-  PcdScratch scratch;
-  WritePcdBinaryCompressed(ours, cloud, &scratch);
-  const std::string expected = ReadFileBytes(pcl_file), got = ReadFileBytes(ours);
-  EXPECT_EQ(got.size(), expected.size()) << name;
-  EXPECT_TRUE(got == expected) << name;
+  for (const PcdEncoding encoding : kEncodings) {
+    const std::string tag = name + "_" + ToString(encoding);
+    const fs::path pcl_file = dir / (tag + "_pcl.pcd"), ours = dir / (tag + "_ours.pcd");
+    SavePcl(pcl_file, cloud, encoding);
+    PcdScratch scratch;
+    WritePcd(ours, cloud, encoding, &scratch);
+    const std::string expected = ReadFileBytes(pcl_file), got = ReadFileBytes(ours);
+    EXPECT_EQ(got.size(), expected.size()) << tag;
+    EXPECT_TRUE(got == expected) << tag;
+  }
 }
 
 TEST(PcdWriter, WritesTheBytesPclWrites) {
@@ -58,17 +72,21 @@ TEST(PcdWriter, WritesTheBytesPclWrites) {
 }
 
 // What the datasets hold: a rendered view (floor, robot, NaN background), twice through the same
-// scratch buffers (the second cloud smaller, so a stale tail would show).
+// scratch buffers (the second cloud smaller, so a stale tail would show), in each encoding, the
+// encodings taking turns in one scratch.
 TEST(PcdWriter, WritesARenderedViewAsPclDoesWithReusedBuffers) {
   Simulator sim(cylpose::testing::Ur5(), PaperRig(), SimulatorOptions{});
   const RenderedFrame frame = sim.Render(0, cylpose::testing::Posture(30, -90, 0), {});
   const fs::path dir = cylpose::testing::TestDir();
   PcdScratch scratch;
   for (const CloudXYZRGB& cloud : {*frame.observation.views[0].cloud, RandomCloud(5, 7, 4)}) {
-    const fs::path pcl_file = dir / "pcl.pcd", ours = dir / "ours.pcd";
-    ASSERT_EQ(pcl::io::savePCDFileBinaryCompressed(pcl_file.string(), cloud), 0);
-    WritePcdBinaryCompressed(ours, cloud, &scratch);
-    EXPECT_TRUE(ReadFileBytes(ours) == ReadFileBytes(pcl_file)) << cloud.size() << " points";
+    for (const PcdEncoding encoding : kEncodings) {
+      const fs::path pcl_file = dir / "pcl.pcd", ours = dir / "ours.pcd";
+      SavePcl(pcl_file, cloud, encoding);
+      WritePcd(ours, cloud, encoding, &scratch);
+      EXPECT_TRUE(ReadFileBytes(ours) == ReadFileBytes(pcl_file))
+          << cloud.size() << " points, " << ToString(encoding);
+    }
   }
 }
 
@@ -76,7 +94,7 @@ TEST(PcdWriter, NamesThePathItCannotWrite) {
   PcdScratch scratch;
   const fs::path missing = cylpose::testing::TestDir() / "no_such_folder" / "c.pcd";
   try {
-    WritePcdBinaryCompressed(missing, RandomCloud(2, 2, 5), &scratch);
+    WritePcd(missing, RandomCloud(2, 2, 5), PcdEncoding::kBinaryCompressed, &scratch);
     FAIL() << "wrote into a folder that does not exist";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), missing.string() + ": cannot write");
