@@ -290,7 +290,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   render
       ->add_option("--pcd-encoding", a.pcd_encoding,
-                   "The clouds' PCD DATA: binary_compressed (a third of the bytes) or binary (no "
+                   "The clouds' PCD DATA: binary_compressed (a fifth of the bytes) or binary (no "
                    "compression: faster to write and to read)")
       ->capture_default_str();
 
