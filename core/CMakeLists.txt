@@ -7,7 +7,7 @@ add_custom_target(cylpose_version_source
   BYPRODUCTS ${version_cpp}
   COMMENT "" VERBATIM)
 cylpose_library(core SOURCES error.cpp camera.cpp joint_estimate.cpp dataset_paths.cpp files.cpp
-                             internal/png.cpp ${version_cpp}
+                             internal/png.cpp internal/lzf.cpp ${version_cpp}
   PUBLIC Eigen3::Eigen
   PRIVATE PNG::PNG)
 add_dependencies(cylpose_core cylpose_version_source)

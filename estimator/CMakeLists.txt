@@ -6,7 +6,12 @@ cylpose_library(estimator
           internal/wall_fit.cpp internal/camera_fit.cpp rig_tracker.cpp
           internal/pcd.cpp
   PUBLIC cylpose::core
-  PRIVATE cylpose::robots ${PCL_LIBRARIES} nlohmann_json::nlohmann_json)
+  # The PCL components pcl_reference's stages use, not ${PCL_LIBRARIES}: that list also holds
+  # pcl_io and VTK, which no cylpose library calls (core/internal/lzf.h) and whose 55 shared
+  # libraries cost every process about 36 ms to load.
+  PRIVATE cylpose::robots ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
+          ${PCL_FEATURES_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_SAMPLE_CONSENSUS_LIBRARIES}
+          ${PCL_SEGMENTATION_LIBRARIES} nlohmann_json::nlohmann_json)
 # PCL's headers for the sources and for the stage tests that include estimator/internal/pcl_stages.h.
 target_include_directories(cylpose_estimator SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 # Without errno the library's sqrt is one instruction, inline and, on four lanes, one vector

@@ -26,7 +26,7 @@ pybind11_add_module(cylpose_python NO_EXTRAS module.cpp)
 set_target_properties(cylpose_python PROPERTIES OUTPUT_NAME _cylpose
                       LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 target_link_libraries(cylpose_python PRIVATE cylpose::harness cylpose::estimator cylpose::reports
-                      cylpose::simulator ${PCL_LIBRARIES} cylpose_warnings)
+                      cylpose::simulator ${PCL_COMMON_LIBRARIES} cylpose_warnings)
 target_include_directories(cylpose_python SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 configure_file(cylpose/__init__.py.in ${package_dir}/__init__.py @ONLY)
 

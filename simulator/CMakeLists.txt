@@ -4,7 +4,7 @@ cylpose_library(simulator
           internal/multipath.cpp internal/pcd_writer.cpp internal/lab_colour.cpp internal/paint_field.cpp
           internal/view_setup.cpp
   PUBLIC cylpose::core cylpose::robots
-  PRIVATE embree TBB::tbb ${PCL_LIBRARIES} nlohmann_json::nlohmann_json)
+  PRIVATE embree TBB::tbb ${PCL_COMMON_LIBRARIES} nlohmann_json::nlohmann_json)
 target_include_directories(cylpose_simulator SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 # The renderer's per-pixel loops vectorize only when sqrt need not set errno and the compiler may
 # evaluate both sides of a select; neither changes a result.

@@ -16,11 +16,16 @@ cylpose_test_folder(core LIBS cylpose::core)
 # OpenCV's PNG codec: the reference for core/internal/png.h.
 target_include_directories(core_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(core_test PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+# PCL's LZF: the reference for core/internal/lzf.h.
+target_include_directories(core_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(core_test PRIVATE ${PCL_IO_LIBRARIES})
 cylpose_test_folder(robots LIBS cylpose::robots)
 cylpose_test_folder(simulator LIBS cylpose::simulator)
 target_include_directories(simulator_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(simulator_test PRIVATE ${PCL_LIBRARIES} opencv_core opencv_imgcodecs)
 cylpose_test_folder(estimator LIBS cylpose::estimator cylpose::simulator)
+# PCL's PCD reader and writers: the references for estimator/internal/pcd.h.
+target_link_libraries(estimator_test PRIVATE ${PCL_IO_LIBRARIES})
 cylpose_test_folder(scenarios LIBS cylpose::scenarios)
 cylpose_test_folder(reports LIBS cylpose::reports nlohmann_json::nlohmann_json)
 cylpose_test_folder(harness LIBS cylpose::harness nlohmann_json::nlohmann_json)

@@ -5,11 +5,11 @@
 #include <limits>
 #include <sstream>
 
-#include <pcl/io/lzf.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
 #include "core/error.h"
+#include "core/internal/lzf.h"
 
 namespace cylpose::estimator {
 namespace fs = std::filesystem;
@@ -246,8 +246,8 @@ void ReadPcdPoints(const fs::path& path, const PcdHeader& h, CloudXYZRGB* cloud,
     packed.resize(sizes[0]);
     file.read(packed.data(), static_cast<std::streamsize>(packed.size()));
     raw.resize(bytes);
-    if (bytes > 0 &&
-        pcl::lzfDecompress(packed.data(), sizes[0], raw.data(), sizes[1]) != sizes[1]) {
+    if (bytes > 0 && cylpose::internal::LzfDecompress(packed.data(), sizes[0], raw.data(),
+                                                      sizes[1]) != sizes[1]) {
       throw InputError(source, "DATA", "does not decompress");
     }
     soa = true;

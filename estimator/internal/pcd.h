@@ -2,8 +2,8 @@
 // Our own PCD reader (x y z and colour, the fields the estimator uses) for the dataset's clouds:
 // PCL's PCDReader crashes on some malformed headers (found by fuzz/fuzz_dataset) and allocates
 // whatever a header claims. This one checks every header field and every size against the file
-// before it reads, and reads DATA ascii, binary and binary_compressed (PCL's LZF) as PCL writes
-// them; PCL's reader stays the reference in the tests. Internal to estimator/.
+// before it reads, and reads DATA ascii, binary and binary_compressed (LZF: core/internal/lzf.h) as
+// PCL writes them; PCL's reader stays the reference in the tests. Internal to estimator/.
 
 #include <cstdint>
 #include <filesystem>

@@ -7,11 +7,11 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <pcl/io/lzf.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
 #include "core/files.h"
+#include "core/internal/lzf.h"
 
 namespace cylpose::simulator {
 namespace {
@@ -78,8 +78,8 @@ void EncodeBinaryCompressed(const CloudXYZRGB& cloud, PcdScratch* scratch) {
   std::memcpy(out, header.data(), header.size());
   std::uint32_t sizes[2] = {0, 0};
   if (data_size != 0) {
-    sizes[0] = pcl::lzfCompress(scratch->planes.data(), static_cast<std::uint32_t>(data_size),
-                                out + header.size() + 8, static_cast<std::uint32_t>(bound));
+    sizes[0] = static_cast<std::uint32_t>(cylpose::internal::LzfCompress(
+        scratch->planes.data(), data_size, out + header.size() + 8, bound));
     if (sizes[0] == 0) throw std::runtime_error("the cloud's data does not compress");
     sizes[1] = static_cast<std::uint32_t>(data_size);
   }

@@ -1,10 +1,10 @@
 #pragma once
 // The dataset's clouds written as PCL's PCDWriter::writeBinaryCompressed (the header, the
-// fields transposed into planes x, y, z, rgb, PCL's LZF) or writeBinary (the header, each point's
-// x, y, z, rgb) writes them, byte for byte, in a fraction of its time: PCL copies field by field
-// through memcpy calls of 4 bytes, allocates its buffers per call and takes a file lock; this
-// copies with plain loads, reuses its buffers and writes the file in one call. PCL's writers stay
-// the reference in the tests. Internal to simulator/.
+// fields transposed into planes x, y, z, rgb, LZF as PCL's: core/internal/lzf.h) or writeBinary
+// (the header, each point's x, y, z, rgb) writes them, byte for byte, in a fraction of its time:
+// PCL copies field by field through memcpy calls of 4 bytes, allocates its buffers per call and
+// takes a file lock; this copies with plain loads, reuses its buffers and writes the file in one
+// call. PCL's writers stay the reference in the tests. Internal to simulator/.
 
 #include <filesystem>
 #include <string>
