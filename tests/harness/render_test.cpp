@@ -91,38 +91,31 @@ TEST(RenderDataset, ResumesOnlyTheRunThatStartedTheDataset) {
   const std::string frames_csv = ReadFileBytes(paths.frames_csv());
   o.resume = true;
   o.max_frames = 3;
+  // Refused by the run's description, naming it and `key`, before any folder is read.
+  const auto expect_refused = [&](const scenarios::Scenario& scenario, const RenderOptions& options,
+                                  const std::string& key) {
+    try {
+      RenderDataset(scenario, options);
+      ADD_FAILURE() << "another " << key << " resumed";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(run_json.string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
   scenarios::Scenario other_seed = s;
   other_seed.seed += 1;
-  try {
-    RenderDataset(other_seed, o);
-    ADD_FAILURE() << "another seed resumed";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(run_json.string()), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("seed"), std::string::npos) << e.what();
-  }
+  expect_refused(other_seed, o, "seed");
   scenarios::Scenario other_posture = s;
   other_posture.postures_rad[s.num_frames() - 1][0] += 0.01;  // a frame not rendered yet
   EXPECT_THROW(RenderDataset(other_posture, o), InputError);
   // Other files than the finished frames hold (one frame would check only the first folder).
   RenderOptions other_files = o;
   other_files.write = "pcd,label";
-  try {
-    RenderDataset(s, other_files);
-    ADD_FAILURE() << "another --write resumed";
-  } catch (const InputError& e) {  // the run's description refuses it, before any folder is read
-    EXPECT_NE(std::string(e.what()).find(run_json.string()), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("write"), std::string::npos) << e.what();
-  }
+  expect_refused(s, other_files, "write");
   // The clouds in another encoding: the dataset would hold both.
   RenderOptions other_encoding = o;
   other_encoding.pcd_encoding = "binary";
-  try {
-    RenderDataset(s, other_encoding);
-    ADD_FAILURE() << "another --pcd-encoding resumed";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(run_json.string()), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("pcd_encoding"), std::string::npos) << e.what();
-  }
+  expect_refused(s, other_encoding, "pcd_encoding");
   EXPECT_FALSE(fs::exists(paths.frame_dir(2)));
   EXPECT_EQ(ReadFileBytes(paths.frames_csv()), frames_csv);
   EXPECT_EQ(RenderDataset(s, o).done, 3);
