@@ -13,8 +13,8 @@ constexpr std::uint32_t kMaxLiterals = 32;                 // a literal run's mo
 constexpr std::size_t kMaxBack = std::size_t{1} << 13;     // a copy reaches 8192 bytes back
 constexpr std::uint32_t kMaxCopy = (1u << 8) + (1u << 3);  // and copies at most 264
 
-// The table slot of the three bytes in h's low 24 bits (and the byte above them, as PCL's IDX
-// takes it): close to a multiplicative hash.
+// The table slot of the three bytes in h's low 24 bits (the bits above do not reach it), as
+// PCL's IDX computes it: close to a multiplicative hash.
 std::uint32_t Slot(std::uint32_t h) {
   return ((h >> (24 - kHashLog)) - h) & ((1u << kHashLog) - 1);
 }
