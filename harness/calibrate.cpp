@@ -61,6 +61,7 @@ std::vector<estimator::CameraCalibration> CalibrateDataset(const fs::path& datas
   const std::set<int> present(dataset.frames.begin(), dataset.frames.end());
   std::vector<Observation> observations;
   std::vector<Eigen::VectorXd> q;
+  estimator::FrameReader reader(dataset);  // its file buffers kept; each frame its own clouds
   const Progress progress(static_cast<int>(frames.size()));
   for (size_t k = 0; k < frames.size(); ++k) {
     progress.Update(static_cast<int>(k));
@@ -86,7 +87,7 @@ std::vector<estimator::CameraCalibration> CalibrateDataset(const fs::path& datas
       qf[j] = DegToRad(deg);
     }
     q.push_back(qf);
-    observations.push_back(estimator::ReadFrame(dataset, f));
+    reader.Read(f, &observations.emplace_back());
   }
   progress.Update(static_cast<int>(frames.size()));
   std::vector<estimator::CameraCalibration> result;
