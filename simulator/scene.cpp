@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/units.h"
 #include "robots/mesh.h"
+#include "simulator/internal/occluder_hits.h"
 
 namespace cylpose::simulator {
 namespace {
@@ -53,11 +54,10 @@ Mesh CylinderMesh(double radius, double length, int segments) {
   return m;
 }
 
-// A UV sphere; with `upper_half_only`, the hemisphere z >= 0 (open at its rim).
-Mesh SphereMesh(double radius, int around = 64, int up = 32, bool upper_half_only = false) {
+// A UV sphere.
+Mesh SphereMesh(double radius, int around = 64, int up = 32) {
   Mesh m;
-  const int rows = upper_half_only ? up / 2 : up;  // latitude bands from the north pole
-  for (int j = 0; j <= rows; ++j) {
+  for (int j = 0; j <= up; ++j) {  // latitude bands from the north pole
     const double polar = kPi * j / up;
     for (int i = 0; i < around; ++i) {
       const double a = 2 * kPi * i / around;
@@ -66,7 +66,7 @@ Mesh SphereMesh(double radius, int around = 64, int up = 32, bool upper_half_onl
                               static_cast<float>(radius * std::cos(polar)));
     }
   }
-  for (int j = 0; j < rows; ++j) {
+  for (int j = 0; j < up; ++j) {
     for (int i = 0; i < around; ++i) {
       const int i1 = (i + 1) % around;
       const int a = j * around + i, b = j * around + i1;
@@ -81,32 +81,6 @@ Mesh SphereMesh(double radius, int around = 64, int up = 32, bool upper_half_onl
 Mesh BoxMesh(const Eigen::Vector3d& size) {
   robots::TriangleMesh box = robots::BoxTriangles((size / 2).cast<float>());
   return {std::move(box.vertices_G_m), std::move(box.triangles)};
-}
-
-// A tube closed by two hemispheres: no faces inside the solid, which would only slow the
-// traversal of every ray that meets it.
-// `rings`: latitude bands of each hemisphere.
-Mesh CapsuleMesh(double radius, double length, int segments, int rings) {
-  Mesh m;
-  const float r = static_cast<float>(radius), h = static_cast<float>(std::max(length, 1e-6) / 2);
-  for (int i = 0; i < segments; ++i) {
-    const double a = 2 * kPi * i / segments;
-    const float x = r * static_cast<float>(std::cos(a)), y = r * static_cast<float>(std::sin(a));
-    m.vertices.emplace_back(x, y, -h);
-    m.vertices.emplace_back(x, y, h);
-  }
-  for (int i = 0; i < segments; ++i) {
-    const int j = (i + 1) % segments;
-    m.triangles.emplace_back(2 * i, 2 * j, 2 * j + 1);
-    m.triangles.emplace_back(2 * i, 2 * j + 1, 2 * i + 1);
-  }
-  // The hemispheres' rims have the tube's vertices, so the seams have no cracks.
-  Mesh top = SphereMesh(radius, segments, 2 * rings, true);
-  m.Append(top, Eigen::Vector3f(0, 0, h));
-  for (auto& v : top.vertices) v.z() = -v.z();  // the lower half: mirrored, winding reversed
-  for (auto& t : top.triangles) std::swap(t.y(), t.z());
-  m.Append(top, Eigen::Vector3f(0, 0, -h));
-  return m;
 }
 
 Mesh VisualMesh(const robots::Visual& visual, int segments) {
@@ -149,26 +123,6 @@ Mesh Subset(const Mesh& mesh, const std::vector<int>& triangles) {
   return out;
 }
 
-// At one angular step both ways: `segments` around, segments / 4 bands over a quarter turn.
-Mesh OccluderMesh(const Occluder& o, int segments) {
-  switch (o.shape) {
-    case OccluderShape::kBox:
-      return BoxMesh(o.box_size_m);
-    case OccluderShape::kCylinder:
-      return CylinderMesh(o.radius_m, o.length_m, segments);
-    case OccluderShape::kCapsule:
-      return CapsuleMesh(o.radius_m, o.length_m, segments, segments / 4);
-    case OccluderShape::kSphere:
-      return SphereMesh(o.radius_m, segments, segments / 2);
-  }
-  return {};
-}
-
-bool SameShape(const Occluder& a, const Occluder& b) {
-  return a.shape == b.shape && a.box_size_m == b.box_size_m && a.radius_m == b.radius_m &&
-         a.length_m == b.length_m;
-}
-
 Eigen::Vector3f Albedo(const Eigen::Vector4d& rgba) { return rgba.head<3>().cast<float>(); }
 
 }  // namespace
@@ -180,9 +134,6 @@ void SceneOptions::Validate(const std::string& source) const {
   }
   if (cylinder_segments < 8 || cylinder_segments > 4096) {
     throw InputError(source, "cylinder_segments", "must be 8 to 4096");
-  }
-  if (occluder_segments < 8 || occluder_segments > 4096 || occluder_segments % 4 != 0) {
-    throw InputError(source, "occluder_segments", "must be a multiple of 4 from 8 to 4096");
   }
 }
 
@@ -205,10 +156,10 @@ struct Scene::Impl {
   RTCScene world{nullptr};
   RTCScene label_alone[kNumLabels] = {};
   std::vector<Object> objects;
-  std::vector<Instance> robot;      // one per part of each model visual
-  std::vector<int> robot_visual;    // the model visual of each robot instance
-  std::vector<Instance> occluders;  // one per occluder
-  std::vector<Occluder> occluder_shapes;
+  std::vector<Instance> robot;                  // one per part of each model visual
+  std::vector<int> robot_visual;                // the model visual of each robot instance
+  std::vector<internal::PosedShape> occluders;  // exact shapes, intersected analytically
+  std::vector<int> occluder_object;
   std::vector<int> object_of_world_id;          // world geometry id -> object
   std::vector<Eigen::Matrix3f> R_BG_of_object;  // to bring instanced normals into B
   FloorPlane floor;
@@ -231,8 +182,8 @@ struct Scene::Impl {
         if (label == 0) label = visual.name == "pedestal" ? kLabelPedestal : kLabelRobotOther;
         // A primitive, or a mesh of one part, is the whole mesh: no copy.
         const bool all = part.triangles.empty() || part.triangles.size() == whole.triangles.size();
-        robot.push_back(MakeInstance(all ? whole : Subset(whole, part.triangles),
-                                     {label, Albedo(part.rgba)}, true));
+        robot.push_back(
+            MakeInstance(all ? whole : Subset(whole, part.triangles), {label, Albedo(part.rgba)}));
         robot_visual.push_back(static_cast<int>(v));
       }
     }
@@ -241,7 +192,6 @@ struct Scene::Impl {
 
   ~Impl() {
     for (Instance& i : robot) Release(&i);
-    for (Instance& i : occluders) Release(&i);
     for (RTCScene s : label_alone) {
       if (s) rtcReleaseScene(s);
     }
@@ -287,18 +237,14 @@ struct Scene::Impl {
     object_of_world_id[id] = object;
   }
 
-  Instance MakeInstance(const Mesh& mesh, const Object& object, bool with_label_scene) {
+  // A robot visual's part: built once, at Embree's best.
+  Instance MakeInstance(const Mesh& mesh, const Object& object) {
     Instance inst;
     inst.object = static_cast<int>(objects.size());
     objects.push_back(object);
     R_BG_of_object.push_back(Eigen::Matrix3f::Identity());
     for (const auto& v : mesh.vertices) inst.bounds_G.extend(v);
-    // Robot visuals are built once, at their best; occluders change shape with every draw of an
-    // occlusion target (simulator/occlusion_sampler.h): planning 100 frames of
-    // occlusion_sweep.yaml took 8.6 s on 2 threads with the high-quality build (a person is 64 k
-    // triangles), 1.7 s with the low one (Morton codes). The BVH changes the time of a cast, not
-    // its hit: occlusion_heavy.yaml's 200 frames rendered byte for byte the same with either.
-    inst.shape = NewScene(with_label_scene ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_LOW);
+    inst.shape = NewScene();
     RTCGeometry g = NewTriangles(mesh);
     rtcAttachGeometry(inst.shape, g);
     rtcReleaseGeometry(g);
@@ -307,13 +253,11 @@ struct Scene::Impl {
     rtcSetGeometryInstancedScene(inst.world_instance, inst.shape);
     inst.world_id = rtcAttachGeometry(world, inst.world_instance);
     MapWorldId(inst.world_id, inst.object);
-    if (with_label_scene) {
-      RTCScene& alone = label_alone[object.label];
-      if (alone == nullptr) alone = NewScene();
-      inst.label_instance = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
-      rtcSetGeometryInstancedScene(inst.label_instance, inst.shape);
-      rtcAttachGeometry(alone, inst.label_instance);
-    }
+    RTCScene& alone = label_alone[object.label];
+    if (alone == nullptr) alone = NewScene();
+    inst.label_instance = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(inst.label_instance, inst.shape);
+    rtcAttachGeometry(alone, inst.label_instance);
     return inst;
   }
 
@@ -363,25 +307,17 @@ struct Scene::Impl {
   }
 
   void SetOccluders(const std::vector<Occluder>& next) {
-    bool same = next.size() == occluder_shapes.size();
-    for (size_t i = 0; same && i < next.size(); ++i) same = SameShape(next[i], occluder_shapes[i]);
-    if (!same) {
-      for (Instance& inst : occluders) Release(&inst);
-      occluders.clear();
-      // Occluder objects are appended after the robot's; drop the old ones.
-      objects.resize(objects.size() - occluder_shapes.size());
-      R_BG_of_object.resize(objects.size());
-      for (const Occluder& o : next) {
-        occluders.push_back(MakeInstance(OccluderMesh(o, options.occluder_segments),
-                                         {kLabelOccluder, o.rgb.cast<float>()}, false));
-      }
-      occluder_shapes = next;
+    // Occluder objects are appended after the robot's; drop the old ones.
+    objects.resize(objects.size() - occluders.size());
+    R_BG_of_object.resize(objects.size());
+    occluders.clear();
+    occluder_object.clear();
+    for (const Occluder& o : next) {
+      occluder_object.push_back(static_cast<int>(objects.size()));
+      objects.push_back({kLabelOccluder, o.rgb.cast<float>()});
+      R_BG_of_object.push_back(o.X_BO.linear().cast<float>());
+      occluders.push_back(internal::PoseShape(o));
     }
-    for (size_t i = 0; i < next.size(); ++i) {
-      objects[occluders[i].object].rgb = next[i].rgb.cast<float>();
-      Place(&occluders[i], next[i].X_BO);
-    }
-    CommitAll();
   }
 };
 
@@ -463,34 +399,86 @@ void CastPackets(RTCScene scene, const Eigen::Vector3f& origin_B, const Eigen::V
 
 const FloorPlane& Scene::floor() const { return impl_->floor; }
 
+void Scene::IntersectRobot(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B,
+                           const float* tfar, int n, RayHit* hits) const {
+  const Impl& impl = *impl_;
+  CastPackets(
+      impl.world, origin_B, dirs_B, n, [&](int i) { return tfar[i]; },
+      [&](int first, int count, const RTCRayHit16& rh) {
+        for (int k = 0; k < count; ++k) {
+          RayHit& out = hits[first + k];
+          const Eigen::Vector3f& dir = dirs_B[first + k];
+          if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
+            out = RayHit{};
+            continue;
+          }
+          const unsigned inst = rh.hit.instID[0][k];
+          const unsigned id = inst != RTC_INVALID_GEOMETRY_ID ? inst : rh.hit.geomID[k];
+          out.object = impl.object_of_world_id[id];
+          out.t = rh.ray.tfar[k];
+          Eigen::Vector3f n_B(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
+          if (inst != RTC_INVALID_GEOMETRY_ID) {
+            // Ng comes back in the instanced shape's frame; the transform is rigid, so
+            // rotate it.
+            n_B = impl.R_BG_of_object[out.object] * n_B;
+          }
+          n_B.normalize();
+          if (n_B.dot(dir) > 0) n_B = -n_B;
+          out.normal_B = n_B;
+        }
+      });
+}
+
+int Scene::num_occluders() const { return static_cast<int>(impl_->occluders.size()); }
+int Scene::occluder_object(int i) const { return impl_->occluder_object.at(i); }
+
+void Scene::IntersectOccluder(int i, const Eigen::Vector3f& origin_B, int n, const float* dx,
+                              const float* dy, const float* dz, float* t, float* nx, float* ny,
+                              float* nz, std::uint8_t* hit) const {
+  internal::IntersectShape(impl_->occluders.at(i), origin_B, n, dx, dy, dz, t, nx, ny, nz, hit);
+}
+
 void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
                       RayHit* hits) const {
   const Impl& impl = *impl_;
-  auto floor_t = [&](int i) { return impl.floor.T(origin_B, dirs_B[i]); };
-  CastPackets(impl.world, origin_B, dirs_B, n, floor_t,
-              [&](int first, int count, const RTCRayHit16& rh) {
-                for (int k = 0; k < count; ++k) {
-                  RayHit& out = hits[first + k];
-                  const Eigen::Vector3f& dir = dirs_B[first + k];
-                  if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {  // the floor, if anything
-                    out = impl.floor.HitAt(rh.ray.tfar[k], dir);
-                    continue;
-                  }
-                  const unsigned inst = rh.hit.instID[0][k];
-                  const unsigned id = inst != RTC_INVALID_GEOMETRY_ID ? inst : rh.hit.geomID[k];
-                  out.object = impl.object_of_world_id[id];
-                  out.t = rh.ray.tfar[k];
-                  Eigen::Vector3f n_B(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
-                  if (inst != RTC_INVALID_GEOMETRY_ID) {
-                    // Ng comes back in the instanced shape's frame; the transform is rigid, so
-                    // rotate it.
-                    n_B = impl.R_BG_of_object[out.object] * n_B;
-                  }
-                  n_B.normalize();
-                  if (n_B.dot(dir) > 0) n_B = -n_B;
-                  out.normal_B = n_B;
-                }
-              });
+  // The floor, then each occluder, then the robot nearer than both; a few hundred rays at a time.
+  constexpr int kBatch = 256;
+  std::vector<float> buffer(8 * kBatch);
+  float *dx = buffer.data(), *dy = dx + kBatch, *dz = dy + kBatch, *t = dz + kBatch;
+  float *nx = t + kBatch, *ny = nx + kBatch, *nz = ny + kBatch;
+  std::vector<int> object(kBatch);
+  std::vector<std::uint8_t> hit(kBatch);
+  std::vector<RayHit> robot(kBatch);
+  for (int first = 0; first < n; first += kBatch) {
+    const int m = std::min(kBatch, n - first);
+    for (int k = 0; k < m; ++k) {
+      const Eigen::Vector3f& d = dirs_B[first + k];
+      dx[k] = d.x();
+      dy[k] = d.y();
+      dz[k] = d.z();
+      t[k] = impl.floor.T(origin_B, d);
+      object[k] = t[k] < std::numeric_limits<float>::infinity() ? impl.floor.object : -1;
+      nx[k] = ny[k] = 0;
+      nz[k] = d.z() > 0 ? -1.0f : 1.0f;
+    }
+    for (int i = 0; i < num_occluders(); ++i) {
+      IntersectOccluder(i, origin_B, m, dx, dy, dz, t, nx, ny, nz, hit.data());
+      for (int k = 0; k < m; ++k) object[k] = hit[k] ? impl.occluder_object[i] : object[k];
+    }
+    IntersectRobot(origin_B, dirs_B + first, t, m, robot.data());
+    for (int k = 0; k < m; ++k) {
+      RayHit& out = hits[first + k];
+      if (robot[k].object >= 0) {
+        out = robot[k];
+      } else if (object[k] >= 0) {
+        out.object = object[k];
+        out.t = t[k];
+        out.normal_B = Eigen::Vector3f(nx[k], ny[k], nz[k]);
+      } else {
+        out = RayHit{};
+      }
+    }
+  }
 }
 
 void Scene::Blocked(const Eigen::Vector3f* points_B, const Eigen::Vector3f& dir_B, int n,
@@ -519,6 +507,9 @@ void Scene::Blocked(const Eigen::Vector3f* points_B, const Eigen::Vector3f& dir_
     for (int k = 0; k < count; ++k) {
       blocked[first + k] = rh.ray.tfar[k] < 0;
     }
+  }
+  for (const internal::PosedShape& shape : impl_->occluders) {
+    internal::BlockedByShape(shape, n, points_B, dir_B, blocked);
   }
 }
 
@@ -559,10 +550,20 @@ std::vector<Eigen::Vector3d> Scene::LabelBoundsCorners(std::uint8_t label) const
 
 std::vector<Eigen::Vector3d> Scene::ObjectBoundsCorners() const {
   std::vector<Eigen::Vector3d> corners;
-  for (const auto* list : {&impl_->robot, &impl_->occluders}) {
-    for (const Impl::Instance& inst : *list) AppendCorners(inst.bounds_G, inst.X_BG, &corners);
+  for (const Impl::Instance& inst : impl_->robot) AppendCorners(inst.bounds_G, inst.X_BG, &corners);
+  for (const internal::PosedShape& s : impl_->occluders) {
+    Eigen::Isometry3d X_BO = Eigen::Isometry3d::Identity();
+    X_BO.linear() = s.R_BO.cast<double>();
+    X_BO.translation() = s.p_BO.cast<double>();
+    AppendCorners(s.BoundsO(), X_BO, &corners);
   }
   return corners;
+}
+
+std::vector<std::uint32_t> Scene::ObjectBoundsBits() const {
+  std::vector<std::uint32_t> bits(impl_->robot.size(), kRobotBit);
+  for (int i = 0; i < num_occluders(); ++i) bits.push_back(OccluderBit(i));
+  return bits;
 }
 
 }  // namespace cylpose::simulator

@@ -1,15 +1,14 @@
 #pragma once
 // The ray-cast world: the robot's visuals (re-posed per frame without rebuilding their meshes),
-// the floor and occluders, as Embree geometry behind a pImpl (Embree stays out of this header).
+// the floor and occluders; the robot as Embree geometry behind a pImpl (Embree stays out of this
+// header).
 //
-// Geometry is tessellated: cylinders with `cylinder_segments` facets around (128 by default: the
+// The robot is tessellated: cylinders with `cylinder_segments` facets around (128 by default: the
 // chord error r (1 - cos(pi / 128)) is 0.022 mm at the UR5's largest radius, 0.074 m, well under
-// the 0.1 mm asked for), spheres as 64 x 32 UV spheres. Occluders are tessellated at one angular
-// step both ways, `occluder_segments` around (48: 7.5 degrees; the middle of a cap's facet lies
-// r (1 - cos^2(3.75 deg)) inside the surface, 0.64 mm at a torso's 0.15 m, under the Kinect's
-// 1 mm depth step; an estimator fits the robot, not them): a person was 64 k triangles at the
-// robot's 128 segments (with 5.6-degree bands on its caps), and building their BVHs was half of
-// planning an occlusion sweep.
+// the 0.1 mm asked for), spheres as 64 x 32 UV spheres, meshes as given. Occluders (boxes,
+// cylinders, capsules, spheres) are exact shapes intersected analytically beside Embree, as the
+// floor is: until session 31 they were tessellated at 7.5 degrees, and their triangles cost
+// Embree about 50 ns a ray (reports/performance.md).
 
 #include <cmath>
 #include <cstdint>
@@ -39,7 +38,6 @@ struct SceneOptions {
   double floor_z_m{-0.7};  // the UR5's base stands 0.7 m above the floor on its pedestal
   Eigen::Vector3d floor_rgb{0.55, 0.55, 0.52};
   int cylinder_segments{128};
-  int occluder_segments{48};  // a multiple of 4
 
   void Validate(const std::string& source) const;
 };
@@ -96,7 +94,7 @@ class Scene {
 
   // Re-poses the robot: instance transforms only.
   void SetPosture(const Eigen::VectorXd& q_rad);
-  // Replaces the occluders; meshes are rebuilt only when the shapes change, not when they move.
+  // Replaces the occluders.
   void SetOccluders(const std::vector<Occluder>& occluders);
 
   int num_objects() const;
@@ -106,6 +104,18 @@ class Scene {
   // threads at once between Set* calls.
   void Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
                  RayHit* hits) const;
+  // Intersect's parts, for a caller that knows which objects a ray may meet (the renderer's
+  // frustum grid). The robot alone (Embree): hits[i].object is -1 where it has no point nearer
+  // than tfar[i] (infinity: no limit).
+  void IntersectRobot(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B,
+                      const float* tfar, int n, RayHit* hits) const;
+  int num_occluders() const;
+  int occluder_object(int i) const;  // its Scene::object() index
+  // Occluder i against n rays (x, y, z components apart): where it is nearer than t[j], t[j] and
+  // the unit normal (facing the ray) become its, and hit[j] is 1; elsewhere hit[j] is 0.
+  void IntersectOccluder(int i, const Eigen::Vector3f& origin_B, int n, const float* dx,
+                         const float* dy, const float* dz, float* t, float* nx, float* ny,
+                         float* nz, std::uint8_t* hit) const;
   // The same rays against the objects of one label alone (everything else removed): hit[i] is
   // whether ray i meets any of them. For BOP-style visible fractions.
   void IntersectLabelAlone(std::uint8_t label, const Eigen::Vector3f& origin_B,
@@ -119,6 +129,11 @@ class Scene {
   std::vector<Eigen::Vector3d> LabelBoundsCorners(std::uint8_t label) const;
   // The same for every object but the floor (robot and occluders), eight corners each.
   std::vector<Eigen::Vector3d> ObjectBoundsCorners() const;
+  // Whose each box of ObjectBoundsCorners() is, as a bit: kRobotBit for the robot's,
+  // OccluderBit(i) for occluder i's.
+  std::vector<std::uint32_t> ObjectBoundsBits() const;
+  static constexpr std::uint32_t kRobotBit = 1;
+  static constexpr std::uint32_t OccluderBit(int i) { return 2u << (i < 30 ? i : 30); }
   // What Intersect returns for a ray that meets no object of ObjectBoundsCorners() is
   // floor().Intersect(origin, dir): the floor or nothing.
   const FloorPlane& floor() const;

@@ -51,11 +51,80 @@ void FillSky(const ViewSetup& s, const ViewTarget& t, int i0, int i1) {
     std::fill(t.multipath->object.begin() + i0, t.multipath->object.begin() + i1, -1);
 }
 
+// The cast pixels' rays (c.cast[k] for k < num_cast, holding the floor's hit or none) against
+// the occluders and the robot their grid cells mark: each occluder against its rays (exact
+// shapes: Scene::IntersectOccluder), then Embree against the robot's, each limited by what its
+// ray has met so far.
+void CastObjects(const ViewSetup& s, Chunk& c, int num_cast) {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  // Through locals: the stores below could otherwise alias the chunk's and the grid's arrays.
+  const int* cast = c.cast.data();
+  const int* cell = c.cell.data();
+  std::uint32_t* bits = c.cast_bits.data();
+  std::uint32_t any = 0;
+  for (int k = 0; k < num_cast; ++k) {
+    bits[k] = s.grid->Bits(cell[cast[k]]);
+    any |= bits[k];
+  }
+  int* ray = c.shape_ray.data();
+  float *dx = c.shape_dx.data(), *dy = c.shape_dy.data(), *dz = c.shape_dz.data();
+  float *t = c.shape_t.data(), *nx = c.shape_nx.data(), *ny = c.shape_ny.data();
+  float* nz = c.shape_nz.data();
+  std::uint8_t* hit = c.shape_hit.data();
+  for (int i = 0; i < s.scene.num_occluders(); ++i) {
+    const std::uint32_t bit = Scene::OccluderBit(i);
+    if ((any & bit) == 0) continue;
+    int m = 0;
+    for (int k = 0; k < num_cast; ++k) {
+      ray[m] = cast[k];  // kept when the cell is marked for this occluder
+      m += (bits[k] & bit) != 0;
+    }
+    for (int q = 0; q < m; ++q) {
+      const int j = ray[q];
+      dx[q] = c.dx[j];
+      dy[q] = c.dy[j];
+      dz[q] = c.dz[j];
+      t[q] = c.object[j] >= 0 ? c.t[j] : kInf;
+    }
+    s.scene.IntersectOccluder(i, s.origin_B, m, dx, dy, dz, t, nx, ny, nz, hit);
+    const int object = s.scene.occluder_object(i);
+    for (int q = 0; q < m; ++q) {
+      if (!hit[q]) continue;
+      const int j = ray[q];
+      c.object[j] = object;
+      c.t[j] = t[q];
+      c.nx[j] = nx[q];
+      c.ny[j] = ny[q];
+      c.nz[j] = nz[q];
+    }
+  }
+  if ((any & Scene::kRobotBit) == 0) return;
+  int m = 0;
+  for (int k = 0; k < num_cast; ++k) {
+    if ((bits[k] & Scene::kRobotBit) == 0) continue;
+    const int j = cast[k];
+    ray[m] = j;
+    c.cast_dirs[m] = Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]);
+    c.cast_tfar[m++] = c.object[j] >= 0 ? c.t[j] : kInf;
+  }
+  s.scene.IntersectRobot(s.origin_B, c.cast_dirs.data(), c.cast_tfar.data(), m, c.cast_hits.data());
+  for (int q = 0; q < m; ++q) {
+    const RayHit& h = c.cast_hits[q];
+    if (h.object < 0) continue;
+    const int j = ray[q];
+    c.object[j] = h.object;
+    c.t[j] = h.t;
+    c.nx[j] = h.normal_B.x();
+    c.ny[j] = h.normal_B.y();
+    c.nz[j] = h.normal_B.z();
+  }
+}
+
 // The rays (x/z, y/z, 1) through pixels [base, base + n) displaced by sigma (nu, nv) pixels: not
 // unit length, so a hit's t is its z-depth. Without distortion the displacement is exact in
 // normalized coordinates; with it, the full undistortion runs. Then the floor, for the pixels of
-// the pass (all when `first`, else the num_recast of c.recast); the grid sends those it does not
-// clear to Embree. Last, each hit's incidence.
+// the pass (all when `first`, else the num_recast of c.recast); those the grid does not clear go
+// on to CastObjects. Last, each hit's incidence.
 void CastRays(const ViewSetup& s, Chunk& c, int base, int n, bool first, int num_recast) {
   const float* xc = s.centre->x.data() + base;
   const float* yc = s.centre->y.data() + base;
@@ -92,30 +161,15 @@ void CastRays(const ViewSetup& s, Chunk& c, int base, int n, bool first, int num
     s.grid->Cells(n, c.x.data(), c.y.data(), c.cell.data());
     for (int k = 0; k < num_recast; ++k) {
       const int j = c.recast[k];
-      if (s.grid->MayHitObject(c.cell[j])) {
-        c.cast[num_cast++] = j;
-      } else {
-        c.object[j] = c.floor_object[j];
-        c.t[j] = c.floor_t[j];
-        c.nx[j] = c.ny[j] = 0;
-        c.nz[j] = c.floor_nz[j];
-      }
+      c.object[j] = c.floor_object[j];
+      c.t[j] = c.floor_t[j];
+      c.nx[j] = c.ny[j] = 0;
+      c.nz[j] = c.floor_nz[j];
+      c.cast[num_cast] = j;  // kept when the cell is marked
+      num_cast += s.grid->MayHitObject(c.cell[j]);
     }
   }
-  for (int k = 0; k < num_cast; ++k) {
-    const int j = c.cast[k];
-    c.cast_dirs[k] = Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]);
-  }
-  s.scene.Intersect(s.origin_B, c.cast_dirs.data(), num_cast, c.cast_hits.data());
-  for (int k = 0; k < num_cast; ++k) {
-    const int j = c.cast[k];
-    const RayHit& hit = c.cast_hits[k];
-    c.object[j] = hit.object;
-    c.t[j] = hit.t;
-    c.nx[j] = hit.normal_B.x();
-    c.ny[j] = hit.normal_B.y();
-    c.nz[j] = hit.normal_B.z();
-  }
+  CastObjects(s, c, num_cast);
   Incidence(n, c.object.data(), c.nx.data(), c.ny.data(), c.nz.data(), c.dx.data(), c.dy.data(),
             c.dz.data(), c.cos_theta.data());
 }

@@ -8,24 +8,29 @@
 namespace cylpose::simulator::internal {
 
 void FrustumGrid::Reset(const std::vector<Eigen::Vector3d>& corners_B,
-                        const Eigen::Isometry3d& X_BC, const Eigen::AlignedBox2f& extent) {
-  clear_ = false;
+                        const std::vector<std::uint32_t>& bits, const Eigen::Isometry3d& X_BC,
+                        const Eigen::AlignedBox2f& extent) {
+  bool behind = false;
   lo_ = extent.min();
   const Eigen::Vector2f size = extent.sizes();
   inv_cell_ = Eigen::Vector2f(kCells / size.x(), kCells / size.y());
   marked_.assign(kCells * kCells + 1, 0);
-  marked_.back() = 1;  // outside the grid
+  marked_.back() = ~0u;  // outside the grid
   const Eigen::Isometry3d X_CB = X_BC.inverse();
   for (size_t box = 0; box + 8 <= corners_B.size(); box += 8) {
+    const std::uint32_t bit = bits.at(box / 8);
     Eigen::AlignedBox2f rect;
-    for (size_t c = box; c < box + 8; ++c) {
+    bool in_front = true;
+    for (size_t c = box; c < box + 8 && in_front; ++c) {
       const Eigen::Vector3d p_C = X_CB * corners_B[c];
-      if (p_C.z() < 1e-3) {
-        std::fill(marked_.begin(), marked_.end(), 1);
-        return;
-      }
+      in_front = p_C.z() >= 1e-3;
       rect.extend(Eigen::Vector2f(static_cast<float>(p_C.x() / p_C.z()),
                                   static_cast<float>(p_C.y() / p_C.z())));
+    }
+    if (!in_front) {
+      for (std::uint32_t& m : marked_) m |= bit;
+      behind = true;
+      continue;
     }
     const Eigen::Vector2f a = (rect.min() - lo_).cwiseProduct(inv_cell_);
     const Eigen::Vector2f b = (rect.max() - lo_).cwiseProduct(inv_cell_);
@@ -34,15 +39,17 @@ void FrustumGrid::Reset(const std::vector<Eigen::Vector3d>& corners_B,
     const int x1 = std::min(kCells - 1, static_cast<int>(std::floor(b.x())));
     const int y1 = std::min(kCells - 1, static_cast<int>(std::floor(b.y())));
     for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x) marked_[y * kCells + x] = 1;
+      for (int x = x0; x <= x1; ++x) marked_[y * kCells + x] |= bit;
     }
   }
+  clear_ = false;
+  if (behind) return;
   // Summed-area table of the marks, for ClearOver.
   sums_.assign((kCells + 1) * (kCells + 1), 0);
   for (int y = 0; y < kCells; ++y) {
     for (int x = 0; x < kCells; ++x) {
       sums_[(y + 1) * (kCells + 1) + x + 1] =
-          marked_[y * kCells + x] + sums_[y * (kCells + 1) + x + 1] +
+          (marked_[y * kCells + x] != 0) + sums_[y * (kCells + 1) + x + 1] +
           sums_[(y + 1) * (kCells + 1) + x] - sums_[y * (kCells + 1) + x];
     }
   }

@@ -68,11 +68,16 @@ struct Chunk {
   std::vector<int> floor_object;            // a second pass's floor hits
   std::vector<float> floor_t, floor_nz;
   std::vector<float> g_axial, g_amplitude, g_r, g_g, g_b;  // normal draws
-  std::vector<int> cast, recast;                           // pixels queued for Embree
+  std::vector<int> cast, recast;                           // pixels queued for casting
   std::vector<int> cell;                                   // of the frustum grid
   std::vector<std::uint8_t> grazing;
-  std::vector<Eigen::Vector3f> cast_dirs;
+  std::vector<Eigen::Vector3f> cast_dirs;  // the robot's rays, their limits and hits
+  std::vector<float> cast_tfar;
   std::vector<RayHit> cast_hits;
+  std::vector<std::uint32_t> cast_bits;  // the objects each cast ray may meet (FrustumGrid)
+  std::vector<int> shape_ray;            // one occluder's rays: their pixels, directions, hits
+  std::vector<float> shape_dx, shape_dy, shape_dz, shape_t, shape_nx, shape_ny, shape_nz;
+  std::vector<std::uint8_t> shape_hit;
   // The lab's shading (ColourOptions), by shaded pixel: its pixel, whether it is lit, its
   // paint field, the field's terms, its planes (LabPlane), its colour; the shadow rays' shaded
   // pixels, origins and results.
@@ -97,7 +102,14 @@ struct Chunk {
     for (auto* v : {&object, &floor_object, &cast, &recast, &cell}) v->resize(n);
     grazing.resize(n);
     cast_dirs.resize(n);
+    cast_tfar.resize(n);
     cast_hits.resize(n);
+    cast_bits.resize(n);
+    shape_ray.resize(n);
+    for (auto* v : {&shape_dx, &shape_dy, &shape_dz, &shape_t, &shape_nx, &shape_ny, &shape_nz}) {
+      v->resize(n);
+    }
+    shape_hit.resize(n);
     shaded_pixel.resize(n);
     for (auto* v : {&lit, &blocked}) v->resize(n);
     lab_rgb.resize(3 * static_cast<size_t>(n));

@@ -104,7 +104,7 @@ ViewSetup PrepareView(const Scene& scene, const SensorModel& sensor, const Eigen
   s.inv_fx = static_cast<float>(1 / K.fx_px);
   s.inv_fy = static_cast<float>(1 / K.fy_px);
   s.recast_cos = static_cast<float>(std::cos(0.05 / (0.035 + 0.05) * (kPi / 2)));
-  w->grid.Reset(scene.ObjectBoundsCorners(), X_BC, s.centre->extent);
+  w->grid.Reset(scene.ObjectBoundsCorners(), scene.ObjectBoundsBits(), X_BC, s.centre->extent);
   s.grid = &w->grid;
   s.floor = scene.floor();
   s.light_B = sensor.light_direction_B.normalized().cast<float>();

@@ -172,9 +172,10 @@ TEST(RenderView, CapsulePointsLieOnItsSurface) {
   EXPECT_GT(points, 5000);
   EXPECT_GT(on_end, 500);
   EXPECT_EQ(facing_away, 0);
-  // Occluders are tessellated at 7.5 degrees both ways (SceneOptions::occluder_segments 48): the
-  // middle of a cap's facet lies r (1 - cos^2(3.75 deg)) = 0.342 mm inside the surface.
-  EXPECT_LT(worst, 0.343e-3);
+  // Occluders are exact shapes (SceneOptions' tessellation is the robot's): what is left is float
+  // arithmetic, whose quadratic cancels near the silhouette (3.3 um seen here, the worst grazing
+  // ray); the old tessellation at 7.5 degrees left 0.342 mm, which this bound would catch.
+  EXPECT_LT(worst, 10e-6);
 }
 
 // Noise-free, two cameras see the same surfaces: each point of camera 1 on the arm,
