@@ -315,7 +315,7 @@ struct Scene::Impl {
     for (const Occluder& o : next) {
       occluder_object.push_back(static_cast<int>(objects.size()));
       objects.push_back({kLabelOccluder, o.rgb.cast<float>()});
-      R_BG_of_object.push_back(o.X_BO.linear().cast<float>());
+      R_BG_of_object.push_back(Eigen::Matrix3f::Identity());  // unread: their normals are in B
       occluders.push_back(internal::PoseShape(o));
     }
   }
@@ -456,10 +456,12 @@ void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* di
       dx[k] = d.x();
       dy[k] = d.y();
       dz[k] = d.z();
-      t[k] = impl.floor.T(origin_B, d);
-      object[k] = t[k] < std::numeric_limits<float>::infinity() ? impl.floor.object : -1;
-      nx[k] = ny[k] = 0;
-      nz[k] = d.z() > 0 ? -1.0f : 1.0f;
+      const RayHit floor = impl.floor.Intersect(origin_B, d);
+      object[k] = floor.object;
+      t[k] = floor.object >= 0 ? floor.t : std::numeric_limits<float>::infinity();
+      nx[k] = floor.normal_B.x();
+      ny[k] = floor.normal_B.y();
+      nz[k] = floor.normal_B.z();
     }
     for (int i = 0; i < num_occluders(); ++i) {
       IntersectOccluder(i, origin_B, m, dx, dy, dz, t, nx, ny, nz, hit.data());

@@ -33,7 +33,6 @@ PosedShape PoseShape(const Occluder& o) {
       break;
   }
   s.R_BO = o.X_BO.linear().cast<float>();
-  s.R_OB = s.R_BO.transpose();
   s.p_BO = o.X_BO.translation().cast<float>();
   return s;
 }
@@ -41,7 +40,7 @@ PosedShape PoseShape(const Occluder& o) {
 namespace {
 
 // The entry t (infinity where none) of a ray o + t d, d = (x, y, z), into the shape in O, and the
-// unnormalized outward normal there. ox2y2 = ox^2 + oy^2 (the ray's origin is the same for all).
+// unnormalized outward normal there.
 struct Entry {
   float t, nx, ny, nz;
 };
@@ -116,7 +115,7 @@ template <OccluderShape kShape>
                                                     float* __restrict nx, float* __restrict ny,
                                                     float* __restrict nz,
                                                     std::uint8_t* __restrict hit) {
-  const Eigen::Matrix3f& A = s.R_OB;
+  const Eigen::Matrix3f A = s.R_BO.transpose();  // B to O
   const Eigen::Matrix3f& B = s.R_BO;
   const Eigen::Vector3f e = s.half;
   const float r = s.radius;
@@ -143,9 +142,10 @@ template <OccluderShape kShape>
                                                     const Eigen::Vector3f* __restrict points_B,
                                                     const Eigen::Vector3f& dir_B,
                                                     std::uint8_t* __restrict blocked) {
-  const Eigen::Vector3f d = s.R_OB * dir_B;
+  const Eigen::Matrix3f R_OB = s.R_BO.transpose();
+  const Eigen::Vector3f d = R_OB * dir_B;
   for (int j = 0; j < n; ++j) {
-    const Eigen::Vector3f o = s.R_OB * (points_B[j] - s.p_BO);
+    const Eigen::Vector3f o = R_OB * (points_B[j] - s.p_BO);
     const Entry in = EntryOf<kShape>(o, s.half, s.radius, d.x(), d.y(), d.z());
     blocked[j] = in.t < kInf ? 1 : blocked[j];
   }
@@ -174,7 +174,7 @@ CYLPOSE_AVX2_CLONES void IntersectShape(const PosedShape& s, const Eigen::Vector
                                         const float* __restrict dz, float* __restrict t,
                                         float* __restrict nx, float* __restrict ny,
                                         float* __restrict nz, std::uint8_t* __restrict hit) {
-  const Eigen::Vector3f o = s.R_OB * (origin_B - s.p_BO);
+  const Eigen::Vector3f o = s.R_BO.transpose() * (origin_B - s.p_BO);
   switch (s.shape) {
     case OccluderShape::kBox:
       return IntersectShapeOf<OccluderShape::kBox>(s, o, n, dx, dy, dz, t, nx, ny, nz, hit);

@@ -12,13 +12,11 @@
 
 namespace cylpose::simulator::internal {
 
-// One occluder as posed: its shape in its own frame O (centred, axis z) and the rotation and
-// origin that bring rays into it.
+// One occluder as posed: its shape in its own frame O (centred, axis z) and O's pose in B.
 struct PosedShape {
   OccluderShape shape{OccluderShape::kBox};
   Eigen::Vector3f half{Eigen::Vector3f::Zero()};  // box: half edges; else (r, r, half length)
   float radius{0};
-  Eigen::Matrix3f R_OB{Eigen::Matrix3f::Identity()};
   Eigen::Matrix3f R_BO{Eigen::Matrix3f::Identity()};
   Eigen::Vector3f p_BO{Eigen::Vector3f::Zero()};
 

@@ -75,8 +75,7 @@ double Distance(const Occluder& o, const Eigen::Vector3d& p_B) {
 // sphere tracing of the distance above (to 1 nm) meets it, the intersection does at the same t
 // (to float rounding: 10 um, more at grazing incidence), with the distance's gradient as its normal
 // (to 0.1 degree); where the tracing misses, so does it. Rays within 0.5 mm of the silhouette
-// (where tracing creeps and either may be right) are not compared. The shapes are also each others'
-// occluders: the nearest of two is the one returned.
+// (where tracing creeps and either may be right) are not compared.
 TEST(Scene, ExactOccludersMeetRaysWhereTheirDistanceFunctionsSay) {
   std::vector<Occluder> shapes(4);
   shapes[0].shape = OccluderShape::kBox;
@@ -153,6 +152,35 @@ TEST(Scene, ExactOccludersMeetRaysWhereTheirDistanceFunctionsSay) {
   }
   EXPECT_GT(compared, 4 * 6000);  // most of each fan of 6,561
   EXPECT_GT(hits, 4 * 1000);
+}
+
+// Two spheres on one ray from x = 2, given in either order: r = 0.1 at x = 1 and r = 0.3 at
+// x = 0.5 behind it. Along the axis the nearer is the hit, at its closed-form t (float rounding at
+// 2 m: 1 um); a ray 0.25 m off the axis at x = 0.5 (0.167 at x = 1, past the small one's radius)
+// meets the far one alone.
+TEST(Scene, OfTwoOccludersOnARayTheNearerIsHit) {
+  Occluder near_sphere, far_sphere;
+  near_sphere.shape = far_sphere.shape = OccluderShape::kSphere;
+  near_sphere.radius_m = 0.1;
+  far_sphere.radius_m = 0.3;
+  near_sphere.X_BO.translation() = Eigen::Vector3d(1.0, -0.6, 0.1);
+  far_sphere.X_BO.translation() = Eigen::Vector3d(0.5, -0.6, 0.1);
+  SceneOptions options;
+  options.floor = false;
+  const robots::KinematicModel model = OneCylinder();
+  Scene scene(model, options);
+  const Eigen::Vector3f origin(2.0f, -0.6f, 0.1f);
+  const Eigen::Vector3f dirs[2] = {{-1, 0, 0}, {-1, 0.25f / 1.5f, 0}};
+  for (const bool near_first : {true, false}) {
+    scene.SetOccluders(near_first ? std::vector<Occluder>{near_sphere, far_sphere}
+                                  : std::vector<Occluder>{far_sphere, near_sphere});
+    RayHit hits[2];
+    scene.Intersect(origin, dirs, 2, hits);
+    EXPECT_EQ(hits[0].object, scene.occluder_object(near_first ? 0 : 1));
+    EXPECT_NEAR(hits[0].t, 0.9, 1e-6);  // the small sphere's face at x = 1.1
+    EXPECT_NEAR(hits[0].normal_B.x(), 1, 1e-6);
+    EXPECT_EQ(hits[1].object, scene.occluder_object(near_first ? 1 : 0));
+  }
 }
 
 TEST(Scene, ShadowRaysAreBlockedWhereAnIntersectionMeetsAnObject) {
