@@ -55,7 +55,7 @@ find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io search kdtree features filters sample_consensus segmentation)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc)  # imgcodecs: the tests' reference
-find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)  # the PNG writer's checksums (core/internal/png.cpp)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 

@@ -1,8 +1,8 @@
 // What writing a dataset costs, file by file, on one rendered paper-rig view (camera 1): the
 // cloud as PCL writes it and as simulator/internal/pcd_writer.h does (the same bytes), and each
-// PNG under the zlib levels and strategies OpenCV 4.6 offers, encoded in memory (bytes counter:
-// the file's size). The dataset's PNG settings were chosen from this table. Beside it, the
-// disk's own write bandwidth for one frame's files (BM_Disk/write).
+// PNG under the zlib levels and strategies OpenCV 4.6 offers and by our encoder, in memory
+// (bytes counter: the file's size). The dataset's PNG settings were chosen from this table. Beside
+// it, the disk's own write bandwidth for one frame's files (BM_Disk/write).
 //   build/cylpose_bench --benchmark_filter='BM_Write|BM_Disk'
 #include <benchmark/benchmark.h>
 #include <pcl/io/pcd_io.h>
@@ -118,6 +118,25 @@ BENCHMARK(BM_WritePng)
                    {0, 1, 3},
                    {cv::IMWRITE_PNG_STRATEGY_DEFAULT, cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY,
                     cv::IMWRITE_PNG_STRATEGY_RLE}})
+    ->Unit(benchmark::kMillisecond);
+
+// arg image (0 depth, 1 rgb, 2 label): core/internal/png.h, the dataset's encoder (bytes counter:
+// the file's size), beside OpenCV's default above (level -1), whose parse it shares.
+void BM_WritePngOurs(benchmark::State& state) {
+  const RenderedFrame& frame = PaperFrame();
+  const View& view = frame.observation.views[0];
+  const int W = view.intrinsics.width_px, H = view.intrinsics.height_px;
+  PngImage image{view.depth_mm.data(), W, H, 1, 16};
+  if (state.range(0) == 1) image = {view.rgb.data(), W, H, 3, 8};
+  if (state.range(0) == 2) image = {frame.labels[0].data(), W, H, 1, 8};
+  PngScratch scratch;
+  for (auto _ : state) EncodePng(image, &scratch);
+  state.counters["bytes"] = static_cast<double>(scratch.file.size());
+}
+BENCHMARK(BM_WritePngOurs)
+    ->Name("BM_Write/png/ours")
+    ->ArgName("image")
+    ->DenseRange(0, 2)
     ->Unit(benchmark::kMillisecond);
 
 // One paper-rig frame's files as the dataset holds them (both views' PCD and three PNGs, the

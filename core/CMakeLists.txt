@@ -9,5 +9,5 @@ add_custom_target(cylpose_version_source
 cylpose_library(core SOURCES error.cpp camera.cpp joint_estimate.cpp dataset_paths.cpp files.cpp
                              internal/png.cpp internal/lzf.cpp ${version_cpp}
   PUBLIC Eigen3::Eigen
-  PRIVATE PNG::PNG)
+  PRIVATE ZLIB::ZLIB)
 add_dependencies(cylpose_core cylpose_version_source)

@@ -70,6 +70,7 @@ std::string ToString(const DatasetFiles& files) {
 
 struct DatasetWriter::ViewScratch {
   PcdScratch pcd;
+  PngScratch png;
 };
 
 std::string CamerasJson(const Rig& rig) {
@@ -241,9 +242,9 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
   fs::create_directories(temp_dir);
   // One view's files. The views are encoded at once, each on a thread (PCD compression and PNG
   // deflate run on one core each); every file's bytes are the same whatever the order. PNGs are
-  // OpenCV's default (SUB filter, zlib level 1, RLE; core/internal/png.h writes them as it does):
-  // of the levels and strategies measured (bench/dataset_writer_bench.cpp) the fastest for each
-  // image, and the smallest but by 1 %.
+  // SUB-filtered and deflated with zlib's run-length parse (core/internal/png.h), as OpenCV's
+  // default: of the zlib levels and strategies measured (bench/dataset_writer_bench.cpp) the
+  // fastest for each image, and the smallest but by 1 %; our encoder of that parse is faster.
   const auto write_view = [&](size_t v) {
     const View& view = frame.observation.views[v];
     ViewScratch& scratch = *scratch_[v];
@@ -255,7 +256,7 @@ void DatasetWriter::Write(const RenderedFrame& frame) {
     }
     const auto write_png = [&](const std::string& name, const void* pixels, int channels,
                                int bit_depth) {
-      WritePng(temp_dir / name, {pixels, W, H, channels, bit_depth});
+      WritePng(temp_dir / name, {pixels, W, H, channels, bit_depth}, &scratch.png);
     };
     if (files_.depth) write_png(DatasetPaths::DepthFile(camera), view.depth_mm.data(), 1, 16);
     if (files_.rgb) write_png(DatasetPaths::RgbFile(camera), view.rgb.data(), 3, 8);

@@ -13,9 +13,9 @@ function(cylpose_test_folder folder)
 endfunction()
 
 cylpose_test_folder(core LIBS cylpose::core)
-# OpenCV's PNG codec: the reference for core/internal/png.h.
+# OpenCV's PNG codec and zlib's adler32: the references for core/internal/png.h.
 target_include_directories(core_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(core_test PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+target_link_libraries(core_test PRIVATE opencv_core opencv_imgproc opencv_imgcodecs ZLIB::ZLIB)
 # PCL's LZF: the reference for core/internal/lzf.h.
 target_include_directories(core_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(core_test PRIVATE ${PCL_IO_LIBRARIES})

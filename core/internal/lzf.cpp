@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <cstring>
 
@@ -17,6 +18,20 @@ constexpr std::uint32_t kMaxCopy = (1u << 8) + (1u << 3);  // and copies at most
 // PCL's IDX computes it: close to a multiplicative hash.
 std::uint32_t Slot(std::uint32_t h) {
   return ((h >> (24 - kHashLog)) - h) & ((1u << kHashLog) - 1);
+}
+
+// The first j in [from, to) where a[j] != b[j], or `to`; reads a and b in [from, to) only.
+std::uint32_t FirstDifference(const std::uint8_t* a, const std::uint8_t* b, std::uint32_t from,
+                              std::uint32_t to) {
+  std::uint32_t j = from;
+  for (; j + 8 <= to; j += 8) {
+    std::uint64_t x, y;
+    std::memcpy(&x, a + j, 8);
+    std::memcpy(&y, b + j, 8);
+    if (x != y) return j + static_cast<std::uint32_t>(std::countr_zero(x ^ y)) / 8;
+  }
+  while (j < to && a[j] == b[j]) ++j;
+  return j;
 }
 
 }  // namespace
@@ -65,20 +80,15 @@ std::size_t LzfCompress(const void* in_data, std::size_t in_size, void* out_data
       // run is empty and gives its byte back).
       if (room() + (lit == 0 ? 1 : 0) <= 4) return 0;
       close_run();
-      // The match's length: PCL first tests sixteen bytes one by one whenever `limit` exceeds
-      // 16 (so a match may end up to two bytes past it), then goes on to `limit`.
-      std::uint32_t len = 2;
-      bool ended = false;
-      if (limit > 16) {
-        for (int k = 0; k < 16 && !ended; ++k) {
-          ++len;
-          ended = ref[len] != ip[len];
-        }
-      }
-      if (!ended) {
-        do {
-          ++len;
-        } while (len < limit && ref[len] == ip[len]);
+      // The match's length: PCL first tests bytes 3 to 18 whenever `limit` exceeds 16 (so a
+      // match may end up to two bytes past it, at 19), then goes on to `limit`. The same
+      // length, found eight bytes at a time.
+      std::uint32_t len;
+      if (limit <= 16) {
+        len = FirstDifference(ref, ip, 3, limit);
+      } else {
+        len = FirstDifference(ref, ip, 3, 19);
+        if (len == 19 && limit > 19) len = FirstDifference(ref, ip, 19, limit);
       }
       len -= 2;  // the stream's length field
       ++ip;

@@ -1,14 +1,20 @@
 #pragma once
-// PNG files as OpenCV 4.6's cv::imwrite / cv::imencode write them with no parameters, byte for
-// byte (libpng: the SUB filter, zlib level 1, the RLE strategy, 16-bit samples swapped from this
-// machine's little-endian order), through libpng itself: OpenCV's imgcodecs brings 139 shared
-// libraries (GDAL, DICOM, video codecs), and loading them doubled every cylpose process's
-// start-up (0.32 s against 0.16 s with libpng alone, farm-bench). OpenCV stays the reference in
-// the tests (tests/core/png_test.cpp). Internal to cylpose's libraries.
+// PNG files of 8- or 16-bit grey or colour images, encoded here: the SUB filter (as OpenCV 4.6's
+// cv::imwrite without parameters), then deflate with zlib's run-length parse (Z_RLE: a copy only
+// of the byte before, 3 to 258 long) and a dynamic Huffman code per block of 16,384 symbols, as
+// zlib's level 1 blocks. The same parse as the OpenCV/libpng file, so about its size (the tests
+// hold it within 1 %), in a third of the time: zlib's general matcher, its per-byte bookkeeping
+// and libpng's row calls were 23 % of `cylpose render`'s cycles (reports/performance.md,
+// session 32). zlib gives the chunks' crc32; adler32 is ours (zlib's, 16 bytes a step). OpenCV's
+// decoder is the reference in the tests (tests/core/png_test.cpp: every image decoded by it to the
+// same pixels). Internal to cylpose's libraries.
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <vector>
+
+#include "core/internal/byte_buffer.h"
 
 namespace cylpose {
 
@@ -20,10 +26,33 @@ struct PngImage {
   bool bgr{false};   // colour samples in B, G, R order (OpenCV's), written as RGB
 };
 
-// The file's bytes; std::runtime_error when libpng fails.
+// Buffers an encoder reuses from image to image (a caller encoding many images keeps one per
+// thread; their sizes settle at the largest image's).
+struct PngScratch {
+  UninitializedVector<std::uint8_t>
+      filtered;  // the zlib stream's input: rows, each a filter byte first
+  UninitializedVector<std::uint16_t>
+      symbols;                             // a block's parse: literal bytes, or 256 + length - 3
+  UninitializedVector<std::uint8_t> file;  // the file's bytes
+};
+
+// The file's bytes; std::invalid_argument when the image is not one of the kinds above.
 std::vector<std::uint8_t> EncodePng(const PngImage& image);
+// The same bytes into scratch->file.
+void EncodePng(const PngImage& image, PngScratch* scratch);
 
 // Writes the file; std::runtime_error naming the path when it cannot.
-void WritePng(const std::filesystem::path& path, const PngImage& image);
+void WritePng(const std::filesystem::path& path, const PngImage& image,
+              PngScratch* scratch = nullptr);
+
+namespace internal {
+// Huffman code lengths of at most max_bits (<= 15) for the n (<= 286) frequencies: a complete
+// code (Kraft's sum exactly 1) over the symbols used, at least two (one unused added if need
+// be), of minimum redundancy when no length needs limiting. The encoder's; declared for its
+// tests.
+void HuffmanCodeLengths(const std::uint32_t* freq, int n, int max_bits, std::uint8_t* lengths);
+// zlib's adler32 of p[0, n), as zlib computes it (the tests' reference).
+std::uint32_t Adler32(const std::uint8_t* p, std::size_t n);
+}  // namespace internal
 
 }  // namespace cylpose

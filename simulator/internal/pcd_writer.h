@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/internal/byte_buffer.h"
 #include "core/observation.h"
 #include "simulator/dataset_writer.h"
 
@@ -17,8 +18,8 @@ namespace cylpose::simulator {
 
 // Buffers one writer reuses from cloud to cloud (one per thread that writes).
 struct PcdScratch {
-  std::vector<char> planes;  // the cloud's fields, plane after plane
-  std::vector<char> file;    // header, sizes and compressed data
+  UninitializedVector<char> planes;  // the cloud's fields, plane after plane
+  UninitializedVector<char> file;    // header, sizes and compressed data
 };
 
 // Writes `cloud` to `path` as DATA binary_compressed or binary; std::runtime_error naming the
