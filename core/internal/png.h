@@ -2,12 +2,12 @@
 // PNG files of 8- or 16-bit grey or colour images, encoded here: the SUB filter (as OpenCV 4.6's
 // cv::imwrite without parameters), then deflate with zlib's run-length parse (Z_RLE: a copy only
 // of the byte before, 3 to 258 long) and a dynamic Huffman code per block of 16,384 symbols, as
-// zlib's level 1 blocks. The same parse as the OpenCV/libpng file, so about its size (the tests
-// hold it within 1 %), in a third of the time: zlib's general matcher, its per-byte bookkeeping
-// and libpng's row calls were 23 % of `cylpose render`'s cycles (reports/performance.md,
-// session 32). zlib gives the chunks' crc32; adler32 is ours (zlib's, 16 bytes a step). OpenCV's
-// decoder is the reference in the tests (tests/core/png_test.cpp: every image decoded by it to the
-// same pixels). Internal to cylpose's libraries.
+// zlib's level 1 blocks. The same parse as the OpenCV/libpng file, so no larger (the tests hold it
+// to 1 % over), in a fifth of the time (BM_Write/png/ours: a paper-rig view's three images 0.88
+// against 4.91 ms): zlib's general deflate and libpng were 25 % of `cylpose render`'s cycles
+// (reports/performance.md, session 32). zlib gives the chunks' crc32; adler32 is ours (zlib's,
+// 16 bytes a step). OpenCV's decoder is the reference in the tests (tests/core/png_test.cpp:
+// every image decoded by it to the same pixels). Internal to cylpose's libraries.
 
 #include <cstddef>
 #include <cstdint>
