@@ -67,7 +67,6 @@ class BitWriter {
     std::memcpy(out_, &acc_, 8);
     return out_ + (filled_ + 7) / 8;
   }
-  std::uint8_t* position() const { return out_; }
 
  private:
   std::uint8_t* out_;
@@ -435,13 +434,22 @@ void EncodePng(const PngImage& image, PngScratch* scratch) {
   const auto* pixels = static_cast<const std::uint8_t*>(image.pixels);
   for (int y = 0; y < image.height; ++y) {
     const std::uint8_t* src = pixels + static_cast<size_t>(y) * row_bytes;
-    if (image.bit_depth == 16) {  // PNG's samples are big-endian
+    // PNG's samples are big-endian and its colour RGB: this machine's order, and B, G, R when
+    // `bgr`, swapped into them.
+    const bool swap_colour = image.bgr && image.channels == 3;
+    if (image.bit_depth == 16) {
       for (int k = 0; k < row_bytes; k += 2) {
         row[k] = src[k + 1];
         row[k + 1] = src[k];
       }
+      if (swap_colour) {
+        for (int k = 0; k < row_bytes; k += 6) {
+          std::swap(row[k], row[k + 4]);
+          std::swap(row[k + 1], row[k + 5]);
+        }
+      }
       src = row.data();
-    } else if (image.bgr) {
+    } else if (swap_colour) {
       for (int k = 0; k < row_bytes; k += 3) {
         row[k] = src[k + 2];
         row[k + 1] = src[k + 1];

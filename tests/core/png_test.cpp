@@ -116,10 +116,12 @@ TEST(Png, OpenCvDecodesEveryKindOfImageToItsPixels) {
   // The smallest images, below the 32 bytes of the 16-byte path.
   for (int w = 1; w <= 12; ++w) {
     for (int h = 1; h <= 3; ++h) {
-      for (int type : {CV_8UC1, CV_8UC3, CV_16UC1}) {
+      for (int type : {CV_8UC1, CV_8UC3, CV_16UC1, CV_16UC3}) {
         const cv::Mat tiny = Drawn(type, w, h, noise);
-        ExpectSamePixels(tiny, RoundTrip(tiny),
-                         "tiny " + std::to_string(w) + "x" + std::to_string(h));
+        const std::string what = "tiny " + std::to_string(w) + "x" + std::to_string(h);
+        ExpectSamePixels(tiny, RoundTrip(tiny), what);
+        // B, G, R order (grey images have none to swap: the flag leaves them as they are).
+        ExpectSamePixels(tiny, RoundTrip(tiny, /*bgr=*/true), what + ", bgr");
       }
     }
   }
@@ -131,7 +133,7 @@ TEST(Png, OpenCvDecodesRandomImagesToTheirPixels) {
   std::mt19937 rng(11);
   for (int k = 0; k < 300; ++k) {
     const int w = 1 + static_cast<int>(rng() % 300), h = 1 + static_cast<int>(rng() % 60);
-    const int type = std::array<int, 3>{CV_8UC1, CV_8UC3, CV_16UC1}[rng() % 3];
+    const int type = std::array<int, 4>{CV_8UC1, CV_8UC3, CV_16UC1, CV_16UC3}[rng() % 4];
     const int amplitude = 1 + static_cast<int>(rng() % 64);
     const int hole_every = 2 + static_cast<int>(rng() % 50);
     const cv::Mat m = Drawn(type, w, h, [&](int x, int y, int c) {
