@@ -443,7 +443,7 @@ void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* di
   const Impl& impl = *impl_;
   // The floor, then each occluder, then the robot nearer than both; a few hundred rays at a time.
   constexpr int kBatch = 256;
-  std::vector<float> buffer(8 * kBatch);
+  std::vector<float> buffer(7 * kBatch);
   float *dx = buffer.data(), *dy = dx + kBatch, *dz = dy + kBatch, *t = dz + kBatch;
   float *nx = t + kBatch, *ny = nx + kBatch, *nz = ny + kBatch;
   std::vector<int> object(kBatch);

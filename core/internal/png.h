@@ -6,8 +6,9 @@
 // to 1 % over), in a fifth of the time (BM_Write/png/ours: a paper-rig view's three images 0.88
 // against 4.91 ms): zlib's general deflate and libpng were 25 % of `cylpose render`'s cycles
 // (reports/performance.md, session 32). zlib gives the chunks' crc32; adler32 is ours (zlib's,
-// 16 bytes a step). OpenCV's decoder is the reference in the tests (tests/core/png_test.cpp:
-// every image decoded by it to the same pixels). Internal to cylpose's libraries.
+// 16 bytes a step: 0.064 against zlib 1.2.13's 0.353 ms over a view's 1.3 MB, session 32). OpenCV's
+// decoder is the reference in the tests (tests/core/png_test.cpp: every image decoded by it to the
+// same pixels). Internal to cylpose's libraries.
 
 #include <cstddef>
 #include <cstdint>
