@@ -125,6 +125,28 @@ Mesh Subset(const Mesh& mesh, const std::vector<int>& triangles) {
 
 Eigen::Vector3f Albedo(const Eigen::Vector4d& rgba) { return rgba.head<3>().cast<float>(); }
 
+// A primitive visual as an occluder of the same shape, in its own frame (posed by SetPosture).
+Occluder ShapeOf(const robots::Visual& visual) {
+  Occluder o;
+  o.box_size_m = visual.box_size_m;
+  o.radius_m = visual.radius_m;
+  o.length_m = visual.length_m;
+  switch (visual.type) {
+    case robots::ShapeType::kBox:
+      o.shape = OccluderShape::kBox;
+      break;
+    case robots::ShapeType::kCylinder:
+      o.shape = OccluderShape::kCylinder;
+      break;
+    case robots::ShapeType::kSphere:
+      o.shape = OccluderShape::kSphere;
+      break;
+    case robots::ShapeType::kMesh:
+      throw std::logic_error("ShapeOf: a mesh is no primitive");
+  }
+  return o;
+}
+
 }  // namespace
 
 void SceneOptions::Validate(const std::string& source) const {
@@ -156,10 +178,14 @@ struct Scene::Impl {
   RTCScene world{nullptr};
   RTCScene label_alone[kNumLabels] = {};
   std::vector<Object> objects;
-  std::vector<Instance> robot;                  // one per part of each model visual
-  std::vector<int> robot_visual;                // the model visual of each robot instance
-  std::vector<internal::PosedShape> occluders;  // exact shapes, intersected analytically
-  std::vector<int> occluder_object;
+  std::vector<Instance> robot;    // Embree's: one per part of each meshed model visual
+  std::vector<int> robot_visual;  // the model visual of each robot instance
+  // Exact shapes, intersected analytically: the robot's primitives (robot_shapes of them, of
+  // model visuals shape_visual), then the occluders.
+  std::vector<internal::PosedShape> shapes;
+  std::vector<int> shape_object;
+  std::vector<int> shape_visual;
+  int robot_shapes{0};
   std::vector<int> object_of_world_id;          // world geometry id -> object
   std::vector<Eigen::Matrix3f> R_BG_of_object;  // to bring instanced normals into B
   FloorPlane floor;
@@ -176,10 +202,24 @@ struct Scene::Impl {
     const std::vector<robots::ModelVisual>& visuals = model->visuals();
     for (size_t v = 0; v < visuals.size(); ++v) {
       const robots::Visual& visual = visuals[v].visual;
+      auto label_of = [&](const robots::VisualPart& part) -> std::uint8_t {
+        const auto label = static_cast<std::uint8_t>(part.paper_link);
+        if (label != 0) return label;
+        return visual.name == "pedestal" ? kLabelPedestal : kLabelRobotOther;
+      };
+      if (visual.type != robots::ShapeType::kMesh && options.exact_primitives) {
+        const robots::VisualPart part = robots::PartsOf(visual).at(0);  // a primitive's one
+        shape_object.push_back(static_cast<int>(objects.size()));
+        objects.push_back({label_of(part), Albedo(part.rgba)});
+        R_BG_of_object.push_back(Eigen::Matrix3f::Identity());  // unread: their normals are in B
+        shapes.push_back(internal::PoseShape(ShapeOf(visual)));
+        shape_visual.push_back(static_cast<int>(v));
+        ++robot_shapes;
+        continue;
+      }
       const Mesh whole = VisualMesh(visual, options.cylinder_segments);
       for (const robots::VisualPart& part : robots::PartsOf(visual)) {
-        std::uint8_t label = static_cast<std::uint8_t>(part.paper_link);
-        if (label == 0) label = visual.name == "pedestal" ? kLabelPedestal : kLabelRobotOther;
+        const std::uint8_t label = label_of(part);
         // A primitive, or a mesh of one part, is the whole mesh: no copy.
         const bool all = part.triangles.empty() || part.triangles.size() == whole.triangles.size();
         robot.push_back(
@@ -303,20 +343,25 @@ struct Scene::Impl {
   void SetPosture(const Eigen::VectorXd& q) {
     const std::vector<robots::PosedVisual> posed = model->PosedVisuals(q);
     for (size_t i = 0; i < robot.size(); ++i) Place(&robot[i], posed[robot_visual[i]].X_BG);
-    CommitAll();
+    for (int i = 0; i < robot_shapes; ++i) {
+      const Eigen::Isometry3d& X_BG = posed[shape_visual[i]].X_BG;
+      shapes[i].R_BO = X_BG.linear().cast<float>();
+      shapes[i].p_BO = X_BG.translation().cast<float>();
+    }
+    if (!robot.empty()) CommitAll();
   }
 
   void SetOccluders(const std::vector<Occluder>& next) {
     // Occluder objects are appended after the robot's; drop the old ones.
-    objects.resize(objects.size() - occluders.size());
+    objects.resize(objects.size() - (shapes.size() - robot_shapes));
     R_BG_of_object.resize(objects.size());
-    occluders.clear();
-    occluder_object.clear();
+    shapes.resize(robot_shapes);
+    shape_object.resize(robot_shapes);
     for (const Occluder& o : next) {
-      occluder_object.push_back(static_cast<int>(objects.size()));
+      shape_object.push_back(static_cast<int>(objects.size()));
       objects.push_back({kLabelOccluder, o.rgb.cast<float>()});
       R_BG_of_object.push_back(Eigen::Matrix3f::Identity());  // unread: their normals are in B
-      occluders.push_back(internal::PoseShape(o));
+      shapes.push_back(internal::PoseShape(o));
     }
   }
 };
@@ -399,9 +444,13 @@ void CastPackets(RTCScene scene, const Eigen::Vector3f& origin_B, const Eigen::V
 
 const FloorPlane& Scene::floor() const { return impl_->floor; }
 
-void Scene::IntersectRobot(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B,
-                           const float* tfar, int n, RayHit* hits) const {
+void Scene::IntersectMeshes(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B,
+                            const float* tfar, int n, RayHit* hits) const {
   const Impl& impl = *impl_;
+  if (impl.robot.empty()) {
+    std::fill(hits, hits + n, RayHit{});
+    return;
+  }
   CastPackets(
       impl.world, origin_B, dirs_B, n, [&](int i) { return tfar[i]; },
       [&](int first, int count, const RTCRayHit16& rh) {
@@ -429,19 +478,21 @@ void Scene::IntersectRobot(const Eigen::Vector3f& origin_B, const Eigen::Vector3
       });
 }
 
-int Scene::num_occluders() const { return static_cast<int>(impl_->occluders.size()); }
-int Scene::occluder_object(int i) const { return impl_->occluder_object.at(i); }
+int Scene::num_shapes() const { return static_cast<int>(impl_->shapes.size()); }
+int Scene::shape_object(int i) const { return impl_->shape_object.at(i); }
+int Scene::occluder_object(int i) const { return shape_object(impl_->robot_shapes + i); }
 
-void Scene::IntersectOccluder(int i, const Eigen::Vector3f& origin_B, int n, const float* dx,
-                              const float* dy, const float* dz, float* t, float* nx, float* ny,
-                              float* nz, std::uint8_t* hit) const {
-  internal::IntersectShape(impl_->occluders.at(i), origin_B, n, dx, dy, dz, t, nx, ny, nz, hit);
+void Scene::IntersectShape(int i, const Eigen::Vector3f& origin_B, int n, const float* dx,
+                           const float* dy, const float* dz, float* t, float* nx, float* ny,
+                           float* nz, std::uint8_t* hit) const {
+  internal::IntersectShape(impl_->shapes.at(i), origin_B, n, dx, dy, dz, t, nx, ny, nz, hit);
 }
 
 void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
                       RayHit* hits) const {
   const Impl& impl = *impl_;
-  // The floor, then each occluder, then the robot nearer than both; a few hundred rays at a time.
+  // The floor, then each exact shape, then the meshes nearer than all; a few hundred rays at a
+  // time.
   constexpr int kBatch = 256;
   std::vector<float> buffer(7 * kBatch);
   float *dx = buffer.data(), *dy = dx + kBatch, *dz = dy + kBatch, *t = dz + kBatch;
@@ -463,11 +514,11 @@ void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* di
       ny[k] = floor.normal_B.y();
       nz[k] = floor.normal_B.z();
     }
-    for (int i = 0; i < num_occluders(); ++i) {
-      IntersectOccluder(i, origin_B, m, dx, dy, dz, t, nx, ny, nz, hit.data());
-      for (int k = 0; k < m; ++k) object[k] = hit[k] ? impl.occluder_object[i] : object[k];
+    for (int i = 0; i < num_shapes(); ++i) {
+      IntersectShape(i, origin_B, m, dx, dy, dz, t, nx, ny, nz, hit.data());
+      for (int k = 0; k < m; ++k) object[k] = hit[k] ? impl.shape_object[i] : object[k];
     }
-    IntersectRobot(origin_B, dirs_B + first, t, m, robot.data());
+    IntersectMeshes(origin_B, dirs_B + first, t, m, robot.data());
     for (int k = 0; k < m; ++k) {
       RayHit& out = hits[first + k];
       if (robot[k].object >= 0) {
@@ -485,6 +536,11 @@ void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* di
 
 void Scene::Blocked(const Eigen::Vector3f* points_B, const Eigen::Vector3f& dir_B, int n,
                     std::uint8_t* blocked) const {
+  std::fill(blocked, blocked + n, std::uint8_t{0});
+  for (const internal::PosedShape& shape : impl_->shapes) {
+    internal::BlockedByShape(shape, n, points_B, dir_B, blocked);
+  }
+  if (impl_->robot.empty()) return;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   alignas(64) RTCRayHit16 rh;
@@ -507,25 +563,42 @@ void Scene::Blocked(const Eigen::Vector3f* points_B, const Eigen::Vector3f& dir_
     // instanced scenes (every robot scene; checked with an operator too, 200 frames).
     rtcOccluded16(valid, impl_->world, &context, &rh.ray);
     for (int k = 0; k < count; ++k) {
-      blocked[first + k] = rh.ray.tfar[k] < 0;
+      if (rh.ray.tfar[k] < 0) blocked[first + k] = 1;
     }
-  }
-  for (const internal::PosedShape& shape : impl_->occluders) {
-    internal::BlockedByShape(shape, n, points_B, dir_B, blocked);
   }
 }
 
 void Scene::IntersectLabelAlone(std::uint8_t label, const Eigen::Vector3f& origin_B,
                                 const Eigen::Vector3f* dirs_B, int n, bool* hit) const {
-  RTCScene alone = label < kNumLabels ? impl_->label_alone[label] : nullptr;
-  if (alone == nullptr) {
-    std::fill(hit, hit + n, false);
-    return;
+  const Impl& impl = *impl_;
+  std::fill(hit, hit + n, false);
+  // The robot's primitives of the label, a few hundred rays at a time.
+  constexpr int kBatch = 256;
+  std::vector<float> buffer(7 * kBatch);
+  float *dx = buffer.data(), *dy = dx + kBatch, *dz = dy + kBatch, *t = dz + kBatch;
+  float *nx = t + kBatch, *ny = nx + kBatch, *nz = ny + kBatch;
+  std::vector<std::uint8_t> met(kBatch);
+  for (int i = 0; i < impl.robot_shapes; ++i) {
+    if (impl.objects[impl.shape_object[i]].label != label) continue;
+    for (int first = 0; first < n; first += kBatch) {
+      const int m = std::min(kBatch, n - first);
+      for (int k = 0; k < m; ++k) {
+        dx[k] = dirs_B[first + k].x();
+        dy[k] = dirs_B[first + k].y();
+        dz[k] = dirs_B[first + k].z();
+        t[k] = std::numeric_limits<float>::infinity();
+      }
+      IntersectShape(i, origin_B, m, dx, dy, dz, t, nx, ny, nz, met.data());
+      for (int k = 0; k < m; ++k) hit[first + k] = hit[first + k] || met[k] != 0;
+    }
   }
+  RTCScene alone = label < kNumLabels ? impl.label_alone[label] : nullptr;
+  if (alone == nullptr) return;
   CastPackets(alone, origin_B, dirs_B, n, nullptr,
               [&](int first, int count, const RTCRayHit16& rh) {
-                for (int k = 0; k < count; ++k)
-                  hit[first + k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+                for (int k = 0; k < count; ++k) {
+                  if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) hit[first + k] = true;
+                }
               });
 }
 
@@ -539,6 +612,13 @@ void AppendCorners(const Eigen::AlignedBox3f& bounds_G, const Eigen::Isometry3d&
   }
 }
 
+void AppendCorners(const internal::PosedShape& s, std::vector<Eigen::Vector3d>* corners) {
+  Eigen::Isometry3d X_BO = Eigen::Isometry3d::Identity();
+  X_BO.linear() = s.R_BO.cast<double>();
+  X_BO.translation() = s.p_BO.cast<double>();
+  AppendCorners(s.BoundsO(), X_BO, corners);
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3d> Scene::LabelBoundsCorners(std::uint8_t label) const {
@@ -547,24 +627,23 @@ std::vector<Eigen::Vector3d> Scene::LabelBoundsCorners(std::uint8_t label) const
     if (impl_->objects[inst.object].label == label)
       AppendCorners(inst.bounds_G, inst.X_BG, &corners);
   }
+  for (int i = 0; i < impl_->robot_shapes; ++i) {
+    if (impl_->objects[impl_->shape_object[i]].label == label)
+      AppendCorners(impl_->shapes[i], &corners);
+  }
   return corners;
 }
 
 std::vector<Eigen::Vector3d> Scene::ObjectBoundsCorners() const {
   std::vector<Eigen::Vector3d> corners;
   for (const Impl::Instance& inst : impl_->robot) AppendCorners(inst.bounds_G, inst.X_BG, &corners);
-  for (const internal::PosedShape& s : impl_->occluders) {
-    Eigen::Isometry3d X_BO = Eigen::Isometry3d::Identity();
-    X_BO.linear() = s.R_BO.cast<double>();
-    X_BO.translation() = s.p_BO.cast<double>();
-    AppendCorners(s.BoundsO(), X_BO, &corners);
-  }
+  for (const internal::PosedShape& s : impl_->shapes) AppendCorners(s, &corners);
   return corners;
 }
 
 std::vector<std::uint32_t> Scene::ObjectBoundsBits() const {
-  std::vector<std::uint32_t> bits(impl_->robot.size(), kRobotBit);
-  for (int i = 0; i < num_occluders(); ++i) bits.push_back(OccluderBit(i));
+  std::vector<std::uint32_t> bits(impl_->robot.size(), kMeshBit);
+  for (int i = 0; i < num_shapes(); ++i) bits.push_back(ShapeBit(i));
   return bits;
 }
 

@@ -1,14 +1,13 @@
 #pragma once
-// The ray-cast world: the robot's visuals (re-posed per frame without rebuilding their meshes),
-// the floor and occluders; the robot as Embree geometry behind a pImpl (Embree stays out of this
-// header).
-//
-// The robot is tessellated: cylinders with `cylinder_segments` facets around (128 by default: the
-// chord error r (1 - cos(pi / 128)) is 0.022 mm at the UR5's largest radius, 0.074 m, well under
-// the 0.1 mm asked for), spheres as 64 x 32 UV spheres, meshes as given. Occluders (boxes,
-// cylinders, capsules, spheres) are exact shapes intersected analytically beside Embree, as the
-// floor is: until session 31 they were tessellated at 7.5 degrees, and their triangles cost
-// Embree about 50 ns a ray (reports/performance.md).
+// The ray-cast world: the robot's visuals (re-posed per frame without rebuilding anything), the
+// floor and occluders. Boxes, cylinders and spheres, the robot's primitives as the occluders'
+// (with capsules), are exact shapes intersected in closed form (simulator/internal/
+// occluder_hits.h), as the floor is; meshes are Embree geometry behind a pImpl (Embree stays out
+// of this header). Until session 31 the occluders, until session 33 the robot's primitives too,
+// were tessellated for Embree: `exact_primitives: false` still does so for the robot (cylinders
+// with `cylinder_segments` facets around, spheres as 64 x 32 UV spheres), the tests' oracle.
+// Through Embree's two-level BVH a ray near the robot cost about 85 ns; in closed form a few
+// dozen flops per shape its cell may hold, on eight lanes (reports/performance.md).
 
 #include <cmath>
 #include <cstdint>
@@ -37,6 +36,10 @@ struct SceneOptions {
   bool floor{true};
   double floor_z_m{-0.7};  // the UR5's base stands 0.7 m above the floor on its pedestal
   Eigen::Vector3d floor_rgb{0.55, 0.55, 0.52};
+  // false: the robot's boxes, cylinders and spheres as Embree triangles (cylinder_segments
+  // facets around; 128: a chord error r (1 - cos(pi / 128)) of 0.022 mm at the UR5's largest
+  // radius, 0.074 m), as before session 33; the exact shapes' test oracle.
+  bool exact_primitives{true};
   int cylinder_segments{128};
 
   void Validate(const std::string& source) const;
@@ -105,17 +108,19 @@ class Scene {
   void Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
                  RayHit* hits) const;
   // Intersect's parts, for a caller that knows which objects a ray may meet (the renderer's
-  // frustum grid). The robot alone (Embree): hits[i].object is -1 where it has no point nearer
-  // than tfar[i] (infinity: no limit).
-  void IntersectRobot(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B,
-                      const float* tfar, int n, RayHit* hits) const;
-  int num_occluders() const;
-  int occluder_object(int i) const;  // its Scene::object() index
-  // Occluder i against n rays (x, y, z components apart): where it is nearer than t[j], t[j] and
+  // frustum grid). The robot's meshes (Embree): hits[i].object is -1 where they have no point
+  // nearer than tfar[i] (infinity: no limit).
+  void IntersectMeshes(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B,
+                       const float* tfar, int n, RayHit* hits) const;
+  // The exact shapes: the robot's primitives (as posed), then the occluders.
+  int num_shapes() const;
+  int shape_object(int i) const;     // its Scene::object() index
+  int occluder_object(int i) const;  // occluder i's Scene::object() index
+  // Shape i against n rays (x, y, z components apart): where it is nearer than t[j], t[j] and
   // the unit normal (facing the ray) become its, and hit[j] is 1; elsewhere hit[j] is 0.
-  void IntersectOccluder(int i, const Eigen::Vector3f& origin_B, int n, const float* dx,
-                         const float* dy, const float* dz, float* t, float* nx, float* ny,
-                         float* nz, std::uint8_t* hit) const;
+  void IntersectShape(int i, const Eigen::Vector3f& origin_B, int n, const float* dx,
+                      const float* dy, const float* dz, float* t, float* nx, float* ny, float* nz,
+                      std::uint8_t* hit) const;
   // The same rays against the objects of one label alone (everything else removed): hit[i] is
   // whether ray i meets any of them. For BOP-style visible fractions.
   void IntersectLabelAlone(std::uint8_t label, const Eigen::Vector3f& origin_B,
@@ -129,11 +134,11 @@ class Scene {
   std::vector<Eigen::Vector3d> LabelBoundsCorners(std::uint8_t label) const;
   // The same for every object but the floor (robot and occluders), eight corners each.
   std::vector<Eigen::Vector3d> ObjectBoundsCorners() const;
-  // Whose each box of ObjectBoundsCorners() is, as a bit: kRobotBit for the robot's,
-  // OccluderBit(i) for occluder i's.
+  // Whose each box of ObjectBoundsCorners() is, as a bit: kMeshBit for the robot's meshes,
+  // ShapeBit(i) for shape i's (shapes past the 30th share one).
   std::vector<std::uint32_t> ObjectBoundsBits() const;
-  static constexpr std::uint32_t kRobotBit = 1;
-  static constexpr std::uint32_t OccluderBit(int i) { return 2u << (i < 30 ? i : 30); }
+  static constexpr std::uint32_t kMeshBit = 1;
+  static constexpr std::uint32_t ShapeBit(int i) { return 2u << (i < 30 ? i : 30); }
   // What Intersect returns for a ray that meets no object of ObjectBoundsCorners() is
   // floor().Intersect(origin, dir): the floor or nothing.
   const FloorPlane& floor() const;

@@ -52,9 +52,9 @@ void FillSky(const ViewSetup& s, const ViewTarget& t, int i0, int i1) {
 }
 
 // The cast pixels' rays (c.cast[k] for k < num_cast, holding the floor's hit or none) against
-// the occluders and the robot their grid cells mark: each occluder against its rays (exact
-// shapes: Scene::IntersectOccluder), then Embree against the robot's, each limited by what its
-// ray has met so far.
+// the objects their grid cells mark: each exact shape (the robot's primitives, the occluders:
+// Scene::IntersectShape) against its rays, then Embree against the meshes', each limited by
+// what its ray has met so far.
 void CastObjects(const ViewSetup& s, Chunk& c, int num_cast) {
   constexpr float kInf = std::numeric_limits<float>::infinity();
   // Through locals: the stores below could otherwise alias the chunk's and the grid's arrays.
@@ -71,8 +71,8 @@ void CastObjects(const ViewSetup& s, Chunk& c, int num_cast) {
   float *t = c.shape_t.data(), *nx = c.shape_nx.data(), *ny = c.shape_ny.data();
   float* nz = c.shape_nz.data();
   std::uint8_t* hit = c.shape_hit.data();
-  for (int i = 0; i < s.scene.num_occluders(); ++i) {
-    const std::uint32_t bit = Scene::OccluderBit(i);
+  for (int i = 0; i < s.scene.num_shapes(); ++i) {
+    const std::uint32_t bit = Scene::ShapeBit(i);
     if ((any & bit) == 0) continue;
     int m = 0;
     for (int k = 0; k < num_cast; ++k) {
@@ -86,8 +86,8 @@ void CastObjects(const ViewSetup& s, Chunk& c, int num_cast) {
       dz[q] = c.dz[j];
       t[q] = c.object[j] >= 0 ? c.t[j] : kInf;
     }
-    s.scene.IntersectOccluder(i, s.origin_B, m, dx, dy, dz, t, nx, ny, nz, hit);
-    const int object = s.scene.occluder_object(i);
+    s.scene.IntersectShape(i, s.origin_B, m, dx, dy, dz, t, nx, ny, nz, hit);
+    const int object = s.scene.shape_object(i);
     for (int q = 0; q < m; ++q) {
       if (!hit[q]) continue;
       const int j = ray[q];
@@ -98,16 +98,17 @@ void CastObjects(const ViewSetup& s, Chunk& c, int num_cast) {
       c.nz[j] = nz[q];
     }
   }
-  if ((any & Scene::kRobotBit) == 0) return;
+  if ((any & Scene::kMeshBit) == 0) return;
   int m = 0;
   for (int k = 0; k < num_cast; ++k) {
-    if ((bits[k] & Scene::kRobotBit) == 0) continue;
+    if ((bits[k] & Scene::kMeshBit) == 0) continue;
     const int j = cast[k];
     ray[m] = j;
     c.cast_dirs[m] = Eigen::Vector3f(c.dx[j], c.dy[j], c.dz[j]);
     c.cast_tfar[m++] = c.object[j] >= 0 ? c.t[j] : kInf;
   }
-  s.scene.IntersectRobot(s.origin_B, c.cast_dirs.data(), c.cast_tfar.data(), m, c.cast_hits.data());
+  s.scene.IntersectMeshes(s.origin_B, c.cast_dirs.data(), c.cast_tfar.data(), m,
+                          c.cast_hits.data());
   for (int q = 0; q < m; ++q) {
     const RayHit& h = c.cast_hits[q];
     if (h.object < 0) continue;

@@ -47,11 +47,21 @@ struct Entry {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-// The nearer root of A t^2 + 2 B t + C (A > 0) where it is positive and real, else infinity.
-[[gnu::always_inline]] inline float NearRoot(float A, float B, float C) {
-  const float disc = B * B - A * C;
+// The nearer root of A t^2 + 2 B t + C (A > 0) where it is positive and real, else infinity,
+// given its discriminant B^2 - A C. For the ray o + t d against a sphere of radius r about c that
+// is |d|^2 r^2 - |d x (o - c)|^2 (Lagrange's identity), computed so: B^2 and A C are each about
+// the square of the camera's distance and their difference of the shape's size, which in float
+// lost t to cancellation (25 um at 2 m for rays at 20 degrees to a cylinder's axis).
+[[gnu::always_inline]] inline float NearRoot(float A, float B, float disc) {
   const float t = (-B - std::sqrt(std::max(disc, 0.0f))) / A;
   return AllOf(disc >= 0, A > 0, t > 0) ? t : kInf;
+}
+
+// |d x p|^2.
+[[gnu::always_inline]] inline float CrossSquared(float x, float y, float z, float px, float py,
+                                                 float pz) {
+  const float cx = y * pz - z * py, cy = z * px - x * pz, cz = x * py - y * px;
+  return cx * cx + cy * cy + cz * cz;
 }
 
 template <OccluderShape kShape>
@@ -71,14 +81,15 @@ template <OccluderShape kShape>
     return {hit ? enter : kInf, on_x ? (x > 0 ? -1.0f : 1.0f) : 0.0f,
             on_y ? (y > 0 ? -1.0f : 1.0f) : 0.0f, on_z ? (z > 0 ? -1.0f : 1.0f) : 0.0f};
   } else if constexpr (kShape == OccluderShape::kSphere) {
-    const float t =
-        NearRoot(x * x + y * y + z * z, o.x() * x + o.y() * y + o.z() * z, o.squaredNorm() - r * r);
+    const float a = x * x + y * y + z * z;
+    const float t = NearRoot(a, o.x() * x + o.y() * y + o.z() * z,
+                             a * (r * r) - CrossSquared(x, y, z, o.x(), o.y(), o.z()));
     return {t, o.x() + t * x, o.y() + t * y, o.z() + t * z};
   } else {  // the side of the cylinder |z| <= h, then the caps: discs or spheres
     const float h = e.z();
     const float axy = x * x + y * y, bxy = o.x() * x + o.y() * y;
-    const float oxy = o.x() * o.x() + o.y() * o.y();
-    float t = NearRoot(axy, bxy, oxy - r * r);
+    const float cross = x * o.y() - y * o.x();
+    float t = NearRoot(axy, bxy, axy * (r * r) - cross * cross);
     t = std::abs(o.z() + t * z) <= h ? t : kInf;
     float top, bottom;
     if constexpr (kShape == OccluderShape::kCylinder) {
@@ -92,8 +103,8 @@ template <OccluderShape kShape>
     } else {
       const float a = axy + z * z;
       const float ot = o.z() - h, ob = o.z() + h;
-      top = NearRoot(a, bxy + ot * z, oxy + ot * ot - r * r);
-      bottom = NearRoot(a, bxy + ob * z, oxy + ob * ob - r * r);
+      top = NearRoot(a, bxy + ot * z, a * (r * r) - CrossSquared(x, y, z, o.x(), o.y(), ot));
+      bottom = NearRoot(a, bxy + ob * z, a * (r * r) - CrossSquared(x, y, z, o.x(), o.y(), ob));
     }
     const bool side = AllOf(t <= top, t <= bottom);
     const bool up = !side && top <= bottom;

@@ -155,26 +155,38 @@ TEST(ModelFit, FitsAMeshRobotThroughKinectNoise) {
   EXPECT_GT(wrist, 0);  // the wrist is measured at all on meshes
 }
 
-// From 10 degrees off on every joint, the fit alone finds the truth again (noise-free).
+// From 10 degrees off on every joint, the fit alone finds the truth again (noise-free), or says
+// it has not: a start this far off sometimes ends in a minimum that trades the joints for the
+// cameras, which the fit refuses as corrections beyond the calibration's uncertainty (over 60
+// frames each of seeds 5 and 6: 8 of 120 refused with tessellated cylinders, 10 of 120 with the
+// exact ones; here 1 of these 10). Every answer within 0.1 deg; at least 8 of 10 answered (at
+// the refusal rate measured, about 8 %, 3 or more in 10 is a 4 % event). Not held here: past
+// these 10 frames (12 and 13 of seed 5) the wrist can end 46-71 deg off and be called measured,
+// before the exact shapes as after (reports/performance.md, session 33).
 TEST(ModelFit, ConvergesFromTenDegreesOff) {
   const ModelFit fit(Ur5());
   const std::vector<Rendered> frames = RenderRandom(10, 5, false);
+  int answered = 0;
   for (size_t f = 0; f < frames.size(); ++f) {
     const Rendered& r = frames[f];
     Eigen::VectorXd start = r.q;
     for (int j = 0; j < 6; ++j) start[j] += DegToRad((j + f) % 2 ? 10.0 : -10.0);
     const JointEstimate e = fit.FitFrom(r.observation, start);
-    for (int j = 0; j < 3; ++j) {
-      ASSERT_NE(e.status[j], JointStatus::kUnmeasurable) << "frame " << f << ": " << e.note;
+    bool all = true;
+    for (int j = 0; j < 5; ++j) {
+      if (e.status[j] == JointStatus::kUnmeasurable) {
+        if (j < 3) {
+          EXPECT_FALSE(e.note.empty()) << "frame " << f << ": a refusal says why";
+        }
+        all = all && j >= 3;
+        continue;
+      }
       EXPECT_LT(std::abs(WrappedErrorDeg(RadToDeg(r.q[j]), e.q_deg[j])), 0.1)
           << "frame " << f << " q" << j + 1;
     }
-    for (int j = 3; j < 5; ++j) {
-      if (e.status[j] == JointStatus::kUnmeasurable) continue;
-      EXPECT_LT(std::abs(WrappedErrorDeg(RadToDeg(r.q[j]), e.q_deg[j])), 0.1)
-          << "frame " << f << " q" << j + 1;
-    }
+    answered += all;
   }
+  EXPECT_GE(answered, 8);
 }
 
 // A UR5 whose q1 may turn only within [-20, 20] degrees, started at q1 = 60 (outside): with the

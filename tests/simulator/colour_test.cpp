@@ -27,6 +27,7 @@ namespace {
 // The UR5 from camera 1 (tests/support/ur5_view.h) through a Kinect v2 with `colour`, its noise
 // off unless asked for.
 struct World : testing::Ur5View {
+  using Ur5View::Ur5View;
   RenderedView Render(const ColourOptions& colour, bool noise = false, int frame = 7,
                       int camera = 0) const {
     SensorModel s = KinectV2Sensor();
@@ -58,9 +59,12 @@ bool IsRobot(std::uint8_t label) { return label >= 1 && label <= 10; }
 
 TEST(Colour, EveryArtefactOffGivesTheBytesOfTheRendererBeforeThem) {
   // The hash of this view (Kinect v2 noise, seed 3, frame 7) as the renderer of commit 42a52b8
-  // gave it, before ColourOptions existed. A change that moves it changes every dataset.
-  const World world;
-  EXPECT_EQ(Hash(world.Render(ColourOptions{}, true)), 0x9ff4afae702a5372ULL);
+  // gave it, before ColourOptions existed, the robot tessellated as it then was; and with the
+  // robot's exact shapes (session 33). A change that moves either changes every dataset.
+  SceneOptions tessellated;
+  tessellated.exact_primitives = false;
+  EXPECT_EQ(Hash(World(tessellated).Render(ColourOptions{}, true)), 0x9ff4afae702a5372ULL);
+  EXPECT_EQ(Hash(World().Render(ColourOptions{}, true)), 0x2e9c5afb7e4be5d2ULL);
 }
 
 // The largest colour-camera parallax in this view: fx b / z at the nearest return.

@@ -18,8 +18,8 @@ namespace {
 
 using testing::OneCylinder;
 
-// A ray along -x from x = 2 meets the cylinder's side at x = r: t = 2 - r, to the tessellation's
-// sagitta (r (1 - cos(pi / 128)) = 3e-5 m at 128 segments) and float rounding.
+// A ray along -x from x = 2 meets the cylinder's side at x = r: t = 2 - r, to float rounding
+// (the cylinder is exact; 5e-5 also held the 128-facet tessellation it was until session 33).
 TEST(Scene, RaysHitTheCylinderAndTheFloorWhereGeometrySays) {
   const robots::KinematicModel model = OneCylinder();
   Scene scene(model);
@@ -209,6 +209,51 @@ TEST(Scene, ShadowRaysAreBlockedWhereAnIntersectionMeetsAnObject) {
   // origins), and most of it is in the light.
   EXPECT_GT(num_blocked, 100);
   EXPECT_LT(num_blocked, static_cast<int>(origins.size()) / 2);
+}
+
+// The robot's primitives in closed form against Embree's triangles of them, the renderer's way
+// until session 33 (cylinders with 4,096 facets around: a chord error of r (1 - cos(pi / 4096)),
+// 0.02 um at the UR5's largest radius, and facet normals within pi / 4,096 = 0.044 deg of the
+// true ones): a camera's rays over the posed UR5 and its pedestal meet the same object, at points
+// within 20 um (float rounding of t near 2 m is about 0.2 um; 20 um leaves room for grazing
+// incidence), with normals within 0.1 deg. Rays that pass within the chord error of an edge (a
+// cap's rim, a box's edge) may meet another face or object there, or none, or miss the
+// polygon's rim and enter centimetres later: at most 0.1 % of the robot's rays may disagree
+// (measured: 7 of 13,415 and 8 of 14,019). A cylinder's top caps rendered 2 % too wide fail
+// this (checked: 75 and 35 rays disagree).
+TEST(Scene, TheRobotsExactShapesMeetRaysWhereAFineTessellationDoes) {
+  SceneOptions fine;
+  fine.exact_primitives = false;
+  fine.cylinder_segments = 4096;
+  Scene exact(testing::Ur5()), tessellated(testing::Ur5(), fine);
+  for (const Eigen::VectorXd& q :
+       {testing::Posture(30, -60, 45), testing::Posture(-70, -120, 80)}) {
+    exact.SetPosture(q);
+    tessellated.SetPosture(q);
+    const Eigen::Vector3f origin(1.2f, -1.4f, 0.9f);
+    std::vector<Eigen::Vector3f> dirs;
+    for (int a = -150; a <= 150; ++a) {
+      for (int b = -150; b <= 150; ++b) {
+        dirs.push_back((Eigen::Vector3f(-1.2f, 1.4f, -0.7f) +
+                        Eigen::Vector3f(0.004f * a, 0.004f * a, 0.004f * b))
+                           .normalized());
+      }
+    }
+    const int n = static_cast<int>(dirs.size());
+    std::vector<RayHit> e(n), t(n);
+    exact.Intersect(origin, dirs.data(), n, e.data());
+    tessellated.Intersect(origin, dirs.data(), n, t.data());
+    int robot = 0, disagree = 0;
+    for (int k = 0; k < n; ++k) {
+      const bool on_robot = e[k].object >= 0 && exact.object(e[k].object).label <= kLabelPedestal;
+      if (!on_robot) continue;
+      ++robot;
+      disagree += e[k].object != t[k].object || std::abs(e[k].t - t[k].t) > 20e-6f ||
+                  e[k].normal_B.dot(t[k].normal_B) < std::cos(DegToRad(0.1));
+    }
+    EXPECT_GT(robot, 10000);  // the arm fills much of the fan (13,415 and 14,019 rays)
+    EXPECT_LE(disagree, robot / 1000);
+  }
 }
 
 TEST(Scene, BoundsFollowThePosture) {

@@ -16,9 +16,9 @@ namespace cylpose::testing {
 
 struct Ur5View {
   robots::KinematicModel robot{robots::ParseUrdfFile(robots::ShippedUrdfPath("ur5"))};
-  simulator::Scene scene{robot};
+  simulator::Scene scene;
   simulator::Rig rig = simulator::PaperRig();
-  Ur5View() {
+  explicit Ur5View(const simulator::SceneOptions& options = {}) : scene(robot, options) {
     Eigen::VectorXd q(6);
     q << DegToRad(20), DegToRad(-70), DegToRad(50), DegToRad(-90), DegToRad(30), 0;
     scene.SetPosture(q);
