@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <emmintrin.h>
+
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -38,15 +40,13 @@ enum Draw : std::uint32_t {
 };
 
 // Pixels [i0, i1) of the view as sky: no label, black, no return. Every pixel of every buffer is
-// written by this or by the passes, so reused buffers need no clearing. With the colour camera's
-// registration the cloud's colours are all its pass's (TakeReadyRows): not written here.
-void FillSky(const ViewSetup& s, const ViewTarget& t, int i0, int i1) {
+// written by this or by the passes, so reused buffers need no clearing. The cloud's points are
+// all the row pass's (Quantise), their colours too unless the colour camera's registration gives
+// them (TakeReadyRows).
+void FillSky(const ViewTarget& t, int i0, int i1) {
   std::fill(t.out.label.begin() + i0, t.out.label.begin() + i1, kLabelNothing);
   std::fill(t.out.rgb.begin() + 3 * i0, t.out.rgb.begin() + 3 * i1, 0);
   std::fill(t.depth_m.begin() + i0, t.depth_m.begin() + i1, 0.0f);
-  if (!s.sensor.colour.registration) {
-    for (int i = i0; i < i1; ++i) t.cloud.points[i].rgba = 0xff000000u;
-  }
   if (t.multipath)
     std::fill(t.multipath->object.begin() + i0, t.multipath->object.begin() + i1, -1);
 }
@@ -195,7 +195,6 @@ void ShadeAndDepth(const ViewSetup& s, const ViewTarget& t, Chunk& c, int base, 
   const Materials& mat = s.materials;
   std::uint8_t* label = t.out.label.data() + base;
   std::uint8_t* rgb = t.out.rgb.data() + 3 * base;
-  pcl::PointXYZRGB* points = t.cloud.points.data() + base;
   const int m = j1 - j0;
   auto normals = [&](std::uint32_t k, std::vector<float>& g) {
     NormalsOf(c.lo.data() + j0, c.hi.data() + j0, k, m, c.bits.data(), g.data() + j0);
@@ -224,9 +223,6 @@ void ShadeAndDepth(const ViewSetup& s, const ViewTarget& t, Chunk& c, int base, 
     rgb[3 * j + 1] = g8[j];
     rgb[3 * j + 2] = b8[j];
   }
-  if (!s.sensor.colour.registration) {  // else the registration colours every point
-    for (int j = j0; j < j1; ++j) points[j].rgba = PackedRgb(r8[j], g8[j], b8[j]);
-  }
   const double threshold =
       noise.dropouts ? noise.amplitude_threshold : -std::numeric_limits<double>::infinity();
   NoisyDepths(noise.axial, m, c.object.data() + j0, c.t.data() + j0, c.cos_theta.data() + j0,
@@ -253,11 +249,7 @@ void ShadeAndDepth(const ViewSetup& s, const ViewTarget& t, Chunk& c, int base, 
 // The hits of pixels [base, base + n) into the chunk's first n slots: each pixel's keys, its
 // lateral draws, the cast, the grazing recast. RenderSpan and CountLinkInView cast alike.
 void CastSpan(const ViewSetup& s, Chunk& c, int base, int n) {
-  for (int j = 0; j < n; ++j) {
-    const std::uint64_t key = Mix64(s.view_key ^ static_cast<std::uint64_t>(base + j));
-    c.lo[j] = static_cast<std::uint32_t>(key);
-    c.hi[j] = static_cast<std::uint32_t>(key >> 32);
-  }
+  PixelKeys(s.view_key, static_cast<std::uint64_t>(base), n, c.lo.data(), c.hi.data());
   const bool lateral = s.sensor.noise.lateral;
   if (lateral) {
     NormalsOf(c.lo.data(), c.hi.data(), kDrawLateralU, n, c.bits.data(), c.nu.data());
@@ -283,7 +275,7 @@ void RenderSpan(const ViewSetup& s, const ViewTarget& t, Chunk& c, int chunk_bas
     for (int j = b0; j < b1; ++j) hits += c.object[j] >= 0;
     if (hits > 0) continue;
     if (span < b0) ShadeAndDepth(s, t, c, base, span, b0);
-    FillSky(s, t, base + b0, base + b1);
+    FillSky(t, base + b0, base + b1);
     span = b1;
   }
   if (span < n) ShadeAndDepth(s, t, c, base, span, n);
@@ -316,7 +308,7 @@ void RenderChunk(const ViewSetup& s, const ViewTarget& t, Chunk& c, int v0, int 
       }
       if (span >= 0) RenderSpan(s, t, c, chunk_base, span, j0);
       span = -1;
-      FillSky(s, t, chunk_base + j0, chunk_base + j1);
+      FillSky(t, chunk_base + j0, chunk_base + j1);
     }
   }
   if (span >= 0) RenderSpan(s, t, c, chunk_base, span, chunk_n);
@@ -350,8 +342,9 @@ void FlyingPixels(const ViewSetup& s, const float* row, int v, float edge, RowSc
 }
 
 // Row v's depths r.z quantised (disparity steps for Kinect v1; millimetres), into the depth
-// image and the cloud's points (from the pixel-centre rays, as a real driver computes them);
-// r.valid says which have a return.
+// image and the cloud's points (from the pixel-centre rays, as a real driver computes them), with
+// the colour image's colours unless the registration gives them; r.valid says which have a
+// return. Each point is written whole, once: its cache line is not fetched twice.
 void Quantise(const ViewSetup& s, const ViewTarget& t, int v, RowScratch& r) {
   const int W = s.W;
   const SensorModel& sensor = s.sensor;
@@ -366,10 +359,49 @@ void Quantise(const ViewSetup& s, const ViewTarget& t, int v, RowScratch& r) {
                    s.centre->y.data() + v * W, t.out.depth_mm.data() + v * W, r.px.data(),
                    r.py.data(), r.pz.data(), r.valid.data());
   pcl::PointXYZRGB* points = t.cloud.points.data() + v * W;
+  if (sensor.colour.registration) {
+    for (int u = 0; u < W; ++u) {
+      points[u].x = r.px[u];
+      points[u].y = r.py[u];
+      points[u].z = r.pz[u];
+    }
+    return;
+  }
+  const std::uint8_t* rgb = t.out.rgb.data() + 3 * v * W;
   for (int u = 0; u < W; ++u) {
     points[u].x = r.px[u];
     points[u].y = r.py[u];
     points[u].z = r.pz[u];
+    points[u].rgba = PackedRgb(rgb[3 * u], rgb[3 * u + 1], rgb[3 * u + 2]);
+  }
+}
+
+// Row u in [0, w)'s labels counted into four histograms by column (consecutive pixels mostly
+// share a label) and, of them, those with a return (valid[u], 0 or 1). Sixteen pixels of one
+// label, as sky, floor and the links' insides are, count at once.
+void CountLabels(int w, const std::uint8_t* label, const std::uint8_t* valid,
+                 std::array<std::array<int, kNumLabels>, 4>& labelled,
+                 std::array<std::array<int, kNumLabels>, 4>& visible) {
+  int u = 0;
+  for (; u + 16 <= w; u += 16) {
+    const __m128i l = _mm_loadu_si128(reinterpret_cast<const __m128i*>(label + u));
+    const __m128i same = _mm_cmpeq_epi8(l, _mm_set1_epi8(static_cast<char>(label[u])));
+    if (_mm_movemask_epi8(same) == 0xffff) {
+      // The sixteen 0/1 bytes summed (in the two 64-bit halves).
+      const __m128i sums = _mm_sad_epu8(
+          _mm_loadu_si128(reinterpret_cast<const __m128i*>(valid + u)), _mm_setzero_si128());
+      labelled[0][label[u]] += 16;
+      visible[0][label[u]] += _mm_cvtsi128_si32(sums) + _mm_extract_epi16(sums, 4);
+      continue;
+    }
+    for (int k = u; k < u + 16; ++k) {
+      ++labelled[k & 3][label[k]];
+      visible[k & 3][label[k]] += valid[k];
+    }
+  }
+  for (; u < w; ++u) {
+    ++labelled[u & 3][label[u]];
+    visible[u & 3][label[u]] += valid[u];
   }
 }
 
@@ -463,11 +495,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
         BinRow(colour, v, r.pz.data(), r.bin.data());
         TakeReadyRows(colour, r0, v);
       }
-      const std::uint8_t* label = out->label.data() + v * s.W;
-      for (int u = 0; u < s.W; ++u) {
-        ++labelled_here[u & 3][label[u]];
-        visible_here[u & 3][label[u]] += r.valid[u];
-      }
+      CountLabels(s.W, out->label.data() + v * s.W, r.valid.data(), labelled_here, visible_here);
     }
     for (int l = 0; l < kNumLabels; ++l) {  // integer sums: the same in any order
       for (int k = 0; k < 4; ++k) {

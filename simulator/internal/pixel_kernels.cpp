@@ -9,6 +9,17 @@
 namespace cylpose::simulator::internal {
 
 // out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j].
+// Four keys a step in the AVX2 clone (its 64-bit multiplies made of 32-bit ones), where the
+// baseline makes two.
+CYLPOSE_AVX2_CLONES void PixelKeys(std::uint64_t view_key, std::uint64_t first, int n,
+                                   std::uint32_t* __restrict lo, std::uint32_t* __restrict hi) {
+  for (int j = 0; j < n; ++j) {
+    const std::uint64_t key = Mix64(view_key ^ (first + static_cast<std::uint64_t>(j)));
+    lo[j] = static_cast<std::uint32_t>(key);
+    hi[j] = static_cast<std::uint32_t>(key >> 32);
+  }
+}
+
 CYLPOSE_AVX2_CLONES void NormalsOf(const std::uint32_t* __restrict lo,
                                    const std::uint32_t* __restrict hi, std::uint32_t k, int n,
                                    std::uint32_t* __restrict bits, float* __restrict out) {

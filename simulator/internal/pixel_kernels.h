@@ -81,6 +81,10 @@ constexpr bool AllOf(Bools... b) {
   return (static_cast<unsigned>(b) & ...) != 0;
 }
 
+// The halves of pixel keys Mix64(view_key ^ (first + j)), j < n: the PixelRng of each pixel.
+void PixelKeys(std::uint64_t view_key, std::uint64_t first, int n, std::uint32_t* __restrict lo,
+               std::uint32_t* __restrict hi);
+
 // out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j].
 void NormalsOf(const std::uint32_t* __restrict lo, const std::uint32_t* __restrict hi,
                std::uint32_t k, int n, std::uint32_t* __restrict bits, float* __restrict out);

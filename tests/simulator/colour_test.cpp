@@ -67,6 +67,25 @@ TEST(Colour, EveryArtefactOffGivesTheBytesOfTheRendererBeforeThem) {
   EXPECT_EQ(Hash(World().Render(ColourOptions{}, true)), 0x2e9c5afb7e4be5d2ULL);
 }
 
+// Without the colour camera's registration a point's colour is its own pixel's, sky (black)
+// included, and the point is NaN exactly where the depth image has no return: the row pass
+// writes each point whole, colour and all.
+TEST(Colour, WithoutRegistrationEachPointHasItsPixelsColour) {
+  const RenderedView v = World().Render(ColourOptions{}, true);
+  int returns = 0;
+  for (size_t i = 0; i < v.label.size(); ++i) {
+    const pcl::PointXYZRGB& p = v.cloud->points[i];
+    ASSERT_EQ(p.r, v.rgb[3 * i]) << i;
+    ASSERT_EQ(p.g, v.rgb[3 * i + 1]) << i;
+    ASSERT_EQ(p.b, v.rgb[3 * i + 2]) << i;
+    ASSERT_EQ(p.a, 255) << i;
+    ASSERT_EQ(std::isnan(p.z), v.depth_mm[i] == 0) << i;
+    returns += v.depth_mm[i] != 0;
+  }
+  // Both kinds are tested: 39,420 of the 217,088 pixels return (the arm and the nearer floor).
+  EXPECT_GT(returns, 10000);
+}
+
 // The largest colour-camera parallax in this view: fx b / z at the nearest return.
 double MaxParallaxPx(const World& world, const RenderedView& v, double baseline_m) {
   float nearest = 1e9f;
