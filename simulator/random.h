@@ -129,15 +129,20 @@ class NormalTable {
   static constexpr std::uint32_t kFineStart = 1u << 11;    // p = 2^-12
   static constexpr std::uint32_t kCoarseStart = 1u << 16;  // p = 2^-7
 
- private:
-  static constexpr std::uint32_t kCoarseFirst = kCoarseStart >> kCoarseShift;
-  // Coarse bins at their own index (kCoarseFirst..2047), then the fine ones, then the deep.
+  // Coarse bins at their own index (kCoarseFirst..2047), then the fine ones, then the deep; each
+  // two floats, the quantile at the bin's left edge and its rise across the bin, in 8 bytes (a
+  // vector Quantile loads both at once: simulator/internal/pixel_kernels.cpp).
   static constexpr std::uint32_t kFineBase = (kHalf >> kCoarseShift) - (kFineStart >> kFineShift);
   static constexpr std::uint32_t kDeepBase = kFineBase + (kCoarseStart >> kFineShift);
+  const float* bin_floats() const { return &bins_[0].value; }
+
+ private:
+  static constexpr std::uint32_t kCoarseFirst = kCoarseStart >> kCoarseShift;
   static constexpr std::uint32_t kNumBins = kDeepBase + kFineStart;
   struct Bin {
-    float value, delta;  // the quantile at the bin's left edge, and its rise across the bin
+    float value, delta;
   };
+  static_assert(sizeof(Bin) == 2 * sizeof(float));
   Bin bins_[kNumBins] = {};
 };
 inline const NormalTable kNormalTable;

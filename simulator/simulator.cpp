@@ -9,6 +9,11 @@
 
 namespace cylpose::simulator {
 
+struct Simulator::Arena {
+  explicit Arena(int threads) : arena(threads) {}
+  tbb::task_arena arena;
+};
+
 Simulator::Simulator(const robots::KinematicModel& model, Rig nominal_rig,
                      const SimulatorOptions& options)
     : nominal_(std::move(nominal_rig)), options_(options), scene_(model, options.scene) {
@@ -17,7 +22,14 @@ Simulator::Simulator(const robots::KinematicModel& model, Rig nominal_rig,
   if (options_.threads < 1) throw InputError("simulator", "threads", "must be >= 1");
   true_ = PerturbRig(nominal_, options_.calibration_error, options_.seed);
   workspaces_.resize(nominal_.cameras.size());
+  if (options_.threads > 1 && nominal_.cameras.size() > 1) {
+    arena_ = std::make_unique<Arena>(options_.threads);
+  }
 }
+
+Simulator::~Simulator() = default;
+Simulator::Simulator(Simulator&&) noexcept = default;
+Simulator& Simulator::operator=(Simulator&&) noexcept = default;
 
 RenderedFrame Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
                                 const std::vector<Occluder>& occluders) {
@@ -42,7 +54,7 @@ void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
   // view's row passes (ParallelRows runs them in the arena it is called in): a thread whose view
   // is done takes rows of the other's, where views of one thread each waited for the slower view
   // (an operator seen by one camera: 1.13x). Results do not depend on the split.
-  const bool parallel_views = options_.threads > 1 && num_views > 1;
+  const bool parallel_views = arena_ != nullptr;
   auto render = [&](int c) {
     View& view = out->observation.views[c];
     RenderedView& r = rendered[c];
@@ -54,8 +66,7 @@ void Simulator::Render(int frame, const Eigen::VectorXd& q_rad,
                options_.threads, &workspaces_[c], &r);
   };
   if (parallel_views) {
-    tbb::task_arena arena(options_.threads);
-    arena.execute([&] { tbb::parallel_for(0, num_views, render); });
+    arena_->arena.execute([&] { tbb::parallel_for(0, num_views, render); });
   } else {
     for (int c = 0; c < num_views; ++c) render(c);
   }

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -59,6 +60,9 @@ struct SimulatorOptions {
 class Simulator {
  public:
   Simulator(const robots::KinematicModel& model, Rig nominal_rig, const SimulatorOptions& options);
+  ~Simulator();
+  Simulator(Simulator&&) noexcept;
+  Simulator& operator=(Simulator&&) noexcept;
 
   // Not thread-safe (re-poses the scene): use one Simulator per thread. With threads >= 2 the
   // views render concurrently.
@@ -81,11 +85,15 @@ class Simulator {
   const Rig& true_rig() const { return true_; }
 
  private:
+  struct Arena;  // TBB's, behind a pointer: TBB stays out of this header
   Rig nominal_;
   Rig true_;
   SimulatorOptions options_;
   Scene scene_;
   std::vector<ViewWorkspace> workspaces_;  // one per camera: the views may render concurrently
+  // The threads the views render on, kept from frame to frame (one made per frame cost 1-2 % of
+  // a paper-rig frame on 2 threads); null on one thread.
+  std::unique_ptr<Arena> arena_;
 };
 
 }  // namespace cylpose::simulator

@@ -3,6 +3,8 @@
 #include <cstring>
 #include <limits>
 
+#include <immintrin.h>
+
 #include "core/avx2_clones.h"
 #include "simulator/random.h"
 
@@ -20,11 +22,81 @@ CYLPOSE_AVX2_CLONES void PixelKeys(std::uint64_t view_key, std::uint64_t first, 
   }
 }
 
+namespace {
+
+// NormalTable::Quantile, eight inputs a step. GCC vectorizes the scalar loop with two 4-byte
+// loads and two inserts per table entry (and AVX2's gathers are slower still on this CPU:
+// 8.06-8.09 against 7.54-7.55 ms a paper-rig frame on one thread); here each entry is one 8-byte
+// load, its value and rise split by shuffles. No FMA: the multiply and the add round as the
+// scalar code's do, so the bits are the same (tests/simulator/random_test.cpp holds all 2^23).
+__attribute__((target("avx2"))) void QuantilesAvx2(const std::uint32_t* __restrict m, int n,
+                                                   float* __restrict out) {
+  using T = NormalTable;
+  const auto* table = reinterpret_cast<const char*>(kNormalTable.bin_floats());
+  const __m256i zero = _mm256_setzero_si256();
+  const __m256i mirror = _mm256_set1_epi32(static_cast<int>(2 * T::kHalf - 1));
+  const __m256i fine_start = _mm256_set1_epi32(static_cast<int>(T::kFineStart));
+  const __m256i coarse_start = _mm256_set1_epi32(static_cast<int>(T::kCoarseStart));
+  const __m256i fine_base = _mm256_set1_epi32(static_cast<int>(T::kFineBase));
+  const __m256i deep_base = _mm256_set1_epi32(static_cast<int>(T::kDeepBase));
+  const __m256i coarse_low = _mm256_set1_epi32((1 << T::kCoarseShift) - 1);
+  const __m256i fine_low = _mm256_set1_epi32((1 << T::kFineShift) - 1);
+  const __m256 half = _mm256_set1_ps(0.5f);
+  const __m256 coarse_scale = _mm256_set1_ps(1.0f / (1u << T::kCoarseShift));
+  const __m256 fine_scale = _mm256_set1_ps(1.0f / (1u << T::kFineShift));
+  const __m256 sign = _mm256_set1_ps(-0.0f);
+  alignas(32) std::uint32_t at[8];
+  int j = 0;
+  for (; j + 8 <= n; j += 8) {
+    const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(m + j));
+    const __m256i upper = _mm256_cmpgt_epi32(_mm256_srli_epi32(v, 22), zero);
+    const __m256i mf = _mm256_blendv_epi8(v, _mm256_xor_si256(v, mirror), upper);
+    // mf < 2^22: the signed compares are the unsigned ones.
+    const __m256i deep = _mm256_cmpgt_epi32(fine_start, mf);
+    const __m256i fine = _mm256_cmpgt_epi32(coarse_start, mf);
+    const __m256i coarse_index = _mm256_srli_epi32(mf, T::kCoarseShift);
+    const __m256i fine_index = _mm256_add_epi32(fine_base, _mm256_srli_epi32(mf, T::kFineShift));
+    const __m256i deep_index = _mm256_add_epi32(deep_base, mf);
+    const __m256i index =
+        _mm256_blendv_epi8(_mm256_blendv_epi8(coarse_index, fine_index, fine), deep_index, deep);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(at), _mm256_slli_epi32(index, 3));  // bytes
+    const __m256 coarse_f = _mm256_mul_ps(
+        _mm256_add_ps(_mm256_cvtepi32_ps(_mm256_and_si256(mf, coarse_low)), half), coarse_scale);
+    const __m256 fine_f = _mm256_mul_ps(
+        _mm256_add_ps(_mm256_cvtepi32_ps(_mm256_and_si256(mf, fine_low)), half), fine_scale);
+    const __m256 f = _mm256_blendv_ps(coarse_f, fine_f, _mm256_castsi256_ps(fine));
+    // Entries 0, 1, 4, 5 and 2, 3, 6, 7 as (value, rise) pairs in two registers' 128-bit lanes.
+    auto pair = [&](int a, int b) {
+      return _mm_castpd_ps(_mm_loadh_pd(_mm_load_sd(reinterpret_cast<const double*>(table + at[a])),
+                                        reinterpret_cast<const double*>(table + at[b])));
+    };
+    const __m256 e0 = _mm256_insertf128_ps(_mm256_castps128_ps256(pair(0, 1)), pair(4, 5), 1);
+    const __m256 e1 = _mm256_insertf128_ps(_mm256_castps128_ps256(pair(2, 3)), pair(6, 7), 1);
+    const __m256 value = _mm256_shuffle_ps(e0, e1, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m256 delta = _mm256_shuffle_ps(e0, e1, _MM_SHUFFLE(3, 1, 3, 1));
+    const __m256 q = _mm256_add_ps(value, _mm256_mul_ps(f, delta));
+    _mm256_storeu_ps(out + j,
+                     _mm256_blendv_ps(q, _mm256_xor_ps(q, sign), _mm256_castsi256_ps(upper)));
+  }
+  for (; j < n; ++j) out[j] = kNormalTable.Quantile(m[j]);
+}
+
+}  // namespace
+
+void Quantiles(const std::uint32_t* __restrict m, int n, float* __restrict out) {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) {
+    QuantilesAvx2(m, n, out);
+    return;
+  }
+  for (int j = 0; j < n; ++j) out[j] = kNormalTable.Quantile(m[j]);
+}
+
 CYLPOSE_AVX2_CLONES void NormalsOf(const std::uint32_t* __restrict lo,
                                    const std::uint32_t* __restrict hi, std::uint32_t k, int n,
                                    std::uint32_t* __restrict bits, float* __restrict out) {
   for (int j = 0; j < n; ++j) bits[j] = PixelRng::Bits23(lo[j], hi[j], k);
-  for (int j = 0; j < n; ++j) out[j] = kNormalTable.Quantile(bits[j]);
+  Quantiles(bits, n, out);
 }
 
 // The per-pixel kernels of a chunk: plain loops over arrays, written so the compiler vectorizes

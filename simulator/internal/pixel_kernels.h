@@ -85,6 +85,10 @@ constexpr bool AllOf(Bools... b) {
 void PixelKeys(std::uint64_t view_key, std::uint64_t first, int n, std::uint32_t* __restrict lo,
                std::uint32_t* __restrict hi);
 
+// out[j] = kNormalTable.Quantile(m[j]), j < n: eight at a time with AVX2 where the CPU has it
+// (the same operations in the same order: the same bits), else one at a time.
+void Quantiles(const std::uint32_t* __restrict m, int n, float* __restrict out);
+
 // out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j].
 void NormalsOf(const std::uint32_t* __restrict lo, const std::uint32_t* __restrict hi,
                std::uint32_t k, int n, std::uint32_t* __restrict bits, float* __restrict out);

@@ -2,9 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
+#include <vector>
 
 #include <gtest/gtest.h>
+
+#include "simulator/internal/pixel_kernels.h"
 
 namespace cylpose::simulator {
 namespace {
@@ -70,6 +75,30 @@ TEST(PixelRng, NeighbouringDrawsAreUncorrelated) {
   // Correlation estimates have standard error 1 / sqrt(n) = 0.0022: 0.01 is 4.5 of them.
   EXPECT_NEAR(sum_xy / n, 0.0, 0.01);
   EXPECT_NEAR(sum_xz / n, 0.0, 0.01);
+}
+
+// The renderer's vector Quantile (eight a step with AVX2, where this CPU has it) against the
+// scalar one, bit for bit, over every one of the 2^23 inputs, in runs of every length 0-17 (its
+// eight-wide steps and the scalar tail) and shuffled (the entries are loaded in any order).
+TEST(NormalTable, VectorQuantilesAreTheScalarOnesBitForBit) {
+  constexpr std::uint32_t kInputs = 1u << 23;
+  std::vector<std::uint32_t> m(kInputs);
+  for (std::uint32_t i = 0; i < kInputs; ++i)
+    m[i] = (i * 2654435761u) & (kInputs - 1);  // a bijection
+  std::vector<float> out(kInputs);
+  internal::Quantiles(m.data(), static_cast<int>(kInputs), out.data());
+  int differ = 0;
+  for (std::uint32_t i = 0; i < kInputs; ++i) {
+    const float q = kNormalTable.Quantile(m[i]);
+    differ += std::memcmp(&q, &out[i], sizeof q) != 0;
+  }
+  EXPECT_EQ(differ, 0);
+  for (int n = 0; n <= 17; ++n) {
+    std::vector<float> some(n + 1, 7.0f);
+    internal::Quantiles(m.data() + 1000, n, some.data());
+    for (int j = 0; j < n; ++j) ASSERT_EQ(some[j], kNormalTable.Quantile(m[1000 + j])) << n;
+    EXPECT_EQ(some[n], 7.0f) << "wrote past " << n;
+  }
 }
 
 TEST(NormalTable, QuantilesMatchTheExactInverseCdf) {
