@@ -139,7 +139,7 @@ class NormalTable {
  private:
   static constexpr std::uint32_t kCoarseFirst = kCoarseStart >> kCoarseShift;
   static constexpr std::uint32_t kNumBins = kDeepBase + kFineStart;
-  struct Bin {
+  struct alignas(8) Bin {  // 8-aligned: read as one double-sized word
     float value, delta;
   };
   static_assert(sizeof(Bin) == 2 * sizeof(float));

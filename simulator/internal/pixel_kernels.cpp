@@ -10,7 +10,6 @@
 
 namespace cylpose::simulator::internal {
 
-// out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j].
 // Four keys a step in the AVX2 clone (its 64-bit multiplies made of 32-bit ones), where the
 // baseline makes two.
 CYLPOSE_AVX2_CLONES void PixelKeys(std::uint64_t view_key, std::uint64_t first, int n,
@@ -92,6 +91,7 @@ void Quantiles(const std::uint32_t* __restrict m, int n, float* __restrict out) 
   for (int j = 0; j < n; ++j) out[j] = kNormalTable.Quantile(m[j]);
 }
 
+// out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j].
 CYLPOSE_AVX2_CLONES void NormalsOf(const std::uint32_t* __restrict lo,
                                    const std::uint32_t* __restrict hi, std::uint32_t k, int n,
                                    std::uint32_t* __restrict bits, float* __restrict out) {
