@@ -58,7 +58,9 @@ BENCHMARK(BM_RenderView)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
-// Embree alone: the pixel-centre rays of one Kinect v2 view against the posed UR5 and floor.
+// Scene::Intersect alone: the pixel-centre rays of one Kinect v2 view against the posed UR5 and
+// floor, without the renderer's frustum grid (since session 33 the UR5's shapes are closed forms,
+// each against every ray; Embree holds meshes only).
 void BM_RenderRays(benchmark::State& state) {
   Scene scene(Ur5());
   scene.SetPosture(PaperPosture(0));
