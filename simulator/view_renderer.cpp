@@ -359,20 +359,13 @@ void Quantise(const ViewSetup& s, const ViewTarget& t, int v, RowScratch& r) {
                    s.centre->y.data() + v * W, t.out.depth_mm.data() + v * W, r.px.data(),
                    r.py.data(), r.pz.data(), r.valid.data());
   pcl::PointXYZRGB* points = t.cloud.points.data() + v * W;
-  if (sensor.colour.registration) {
-    for (int u = 0; u < W; ++u) {
-      points[u].x = r.px[u];
-      points[u].y = r.py[u];
-      points[u].z = r.pz[u];
-    }
-    return;
-  }
+  const bool colour = !sensor.colour.registration;
   const std::uint8_t* rgb = t.out.rgb.data() + 3 * v * W;
   for (int u = 0; u < W; ++u) {
     points[u].x = r.px[u];
     points[u].y = r.py[u];
     points[u].z = r.pz[u];
-    points[u].rgba = PackedRgb(rgb[3 * u], rgb[3 * u + 1], rgb[3 * u + 2]);
+    if (colour) points[u].rgba = PackedRgb(rgb[3 * u], rgb[3 * u + 1], rgb[3 * u + 2]);
   }
 }
 
@@ -382,6 +375,10 @@ void Quantise(const ViewSetup& s, const ViewTarget& t, int v, RowScratch& r) {
 void CountLabels(int w, const std::uint8_t* label, const std::uint8_t* valid,
                  std::array<std::array<int, kNumLabels>, 4>& labelled,
                  std::array<std::array<int, kNumLabels>, 4>& visible) {
+  auto one = [&](int k) {
+    ++labelled[k & 3][label[k]];
+    visible[k & 3][label[k]] += valid[k];
+  };
   int u = 0;
   for (; u + 16 <= w; u += 16) {
     const __m128i l = _mm_loadu_si128(reinterpret_cast<const __m128i*>(label + u));
@@ -394,15 +391,9 @@ void CountLabels(int w, const std::uint8_t* label, const std::uint8_t* valid,
       visible[0][label[u]] += _mm_cvtsi128_si32(sums) + _mm_extract_epi16(sums, 4);
       continue;
     }
-    for (int k = u; k < u + 16; ++k) {
-      ++labelled[k & 3][label[k]];
-      visible[k & 3][label[k]] += valid[k];
-    }
+    for (int k = u; k < u + 16; ++k) one(k);
   }
-  for (; u < w; ++u) {
-    ++labelled[u & 3][label[u]];
-    visible[u & 3][label[u]] += valid[u];
-  }
+  for (; u < w; ++u) one(u);
 }
 
 // The view's buffers at its size; a cloud nobody else holds is reused (a fresh one costs

@@ -28,8 +28,9 @@ namespace {
 // 8.06-8.09 against 7.54-7.55 ms a paper-rig frame on one thread); here each entry is one 8-byte
 // load, its value and rise split by shuffles. No FMA: the multiply and the add round as the
 // scalar code's do, so the bits are the same (tests/simulator/random_test.cpp holds all 2^23).
-__attribute__((target("avx2"))) void QuantilesAvx2(const std::uint32_t* __restrict m, int n,
-                                                   float* __restrict out) {
+// Returns how many it did: n rounded down to eight.
+__attribute__((target("avx2"))) int QuantilesAvx2(const std::uint32_t* __restrict m, int n,
+                                                  float* __restrict out) {
   using T = NormalTable;
   const auto* table = reinterpret_cast<const char*>(kNormalTable.bin_floats());
   const __m256i zero = _mm256_setzero_si256();
@@ -77,18 +78,16 @@ __attribute__((target("avx2"))) void QuantilesAvx2(const std::uint32_t* __restri
     _mm256_storeu_ps(out + j,
                      _mm256_blendv_ps(q, _mm256_xor_ps(q, sign), _mm256_castsi256_ps(upper)));
   }
-  for (; j < n; ++j) out[j] = kNormalTable.Quantile(m[j]);
+  return j;
 }
 
 }  // namespace
 
 void Quantiles(const std::uint32_t* __restrict m, int n, float* __restrict out) {
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) {
-    QuantilesAvx2(m, n, out);
-    return;
+  for (int j = avx2 ? QuantilesAvx2(m, n, out) : 0; j < n; ++j) {
+    out[j] = kNormalTable.Quantile(m[j]);
   }
-  for (int j = 0; j < n; ++j) out[j] = kNormalTable.Quantile(m[j]);
 }
 
 // out[j] = PixelRng(key j).Normal(k) for n pixels whose keys have halves lo[j], hi[j].
