@@ -13,139 +13,15 @@
 
 #include "core/error.h"
 #include "core/units.h"
-#include "robots/mesh.h"
 #include "simulator/internal/occluder_hits.h"
+#include "simulator/internal/visual_mesh.h"
 
 namespace cylpose::simulator {
 namespace {
 
-struct Mesh {
-  std::vector<Eigen::Vector3f> vertices;
-  std::vector<Eigen::Vector3i> triangles;
-
-  void Append(const Mesh& other, const Eigen::Vector3f& offset) {
-    const int first = static_cast<int>(vertices.size());
-    for (const auto& v : other.vertices) vertices.push_back(v + offset);
-    for (const auto& t : other.triangles) triangles.push_back(t + Eigen::Vector3i::Constant(first));
-  }
-};
-
-// Axis z, centred on the origin, closed by two caps.
-Mesh CylinderMesh(double radius, double length, int segments) {
-  Mesh m;
-  const float r = static_cast<float>(radius), h = static_cast<float>(length / 2);
-  for (int i = 0; i < segments; ++i) {
-    const double a = 2 * kPi * i / segments;
-    const float x = r * static_cast<float>(std::cos(a)), y = r * static_cast<float>(std::sin(a));
-    m.vertices.emplace_back(x, y, -h);
-    m.vertices.emplace_back(x, y, h);
-  }
-  const int bottom = static_cast<int>(m.vertices.size());
-  m.vertices.emplace_back(0, 0, -h);
-  m.vertices.emplace_back(0, 0, h);
-  for (int i = 0; i < segments; ++i) {
-    const int j = (i + 1) % segments;
-    const int b0 = 2 * i, t0 = 2 * i + 1, b1 = 2 * j, t1 = 2 * j + 1;
-    m.triangles.emplace_back(b0, b1, t1);
-    m.triangles.emplace_back(b0, t1, t0);
-    m.triangles.emplace_back(bottom, b1, b0);
-    m.triangles.emplace_back(bottom + 1, t0, t1);
-  }
-  return m;
-}
-
-// A UV sphere.
-Mesh SphereMesh(double radius, int around = 64, int up = 32) {
-  Mesh m;
-  for (int j = 0; j <= up; ++j) {  // latitude bands from the north pole
-    const double polar = kPi * j / up;
-    for (int i = 0; i < around; ++i) {
-      const double a = 2 * kPi * i / around;
-      m.vertices.emplace_back(static_cast<float>(radius * std::sin(polar) * std::cos(a)),
-                              static_cast<float>(radius * std::sin(polar) * std::sin(a)),
-                              static_cast<float>(radius * std::cos(polar)));
-    }
-  }
-  for (int j = 0; j < up; ++j) {
-    for (int i = 0; i < around; ++i) {
-      const int i1 = (i + 1) % around;
-      const int a = j * around + i, b = j * around + i1;
-      const int c = (j + 1) * around + i, d = (j + 1) * around + i1;
-      if (j > 0) m.triangles.emplace_back(a, b, d);
-      if (j + 1 < up) m.triangles.emplace_back(a, d, c);
-    }
-  }
-  return m;
-}
-
-Mesh BoxMesh(const Eigen::Vector3d& size) {
-  robots::TriangleMesh box = robots::BoxTriangles((size / 2).cast<float>());
-  return {std::move(box.vertices_G_m), std::move(box.triangles)};
-}
-
-Mesh VisualMesh(const robots::Visual& visual, int segments) {
-  switch (visual.type) {
-    case robots::ShapeType::kBox:
-      return BoxMesh(visual.box_size_m);
-    case robots::ShapeType::kCylinder:
-      return CylinderMesh(visual.radius_m, visual.length_m, segments);
-    case robots::ShapeType::kSphere:
-      return SphereMesh(visual.radius_m);
-    case robots::ShapeType::kMesh: {
-      if (!visual.mesh)
-        throw std::invalid_argument("Scene: mesh visual '" + visual.name +
-                                    "' was parsed without loading its mesh");
-      Mesh m;
-      m.vertices = visual.mesh->vertices_G_m;
-      m.triangles = visual.mesh->triangles;
-      return m;
-    }
-  }
-  return {};
-}
-
-// The given triangles of `mesh` and only the vertices they use.
-Mesh Subset(const Mesh& mesh, const std::vector<int>& triangles) {
-  Mesh out;
-  std::vector<int> renumbered(mesh.vertices.size(), -1);
-  for (int t : triangles) {
-    Eigen::Vector3i tri;
-    for (int k = 0; k < 3; ++k) {
-      int& at = renumbered[mesh.triangles[t][k]];
-      if (at < 0) {
-        at = static_cast<int>(out.vertices.size());
-        out.vertices.push_back(mesh.vertices[mesh.triangles[t][k]]);
-      }
-      tri[k] = at;
-    }
-    out.triangles.push_back(tri);
-  }
-  return out;
-}
+using internal::Mesh;
 
 Eigen::Vector3f Albedo(const Eigen::Vector4d& rgba) { return rgba.head<3>().cast<float>(); }
-
-// A primitive visual as an occluder of the same shape, in its own frame (posed by SetPosture).
-Occluder ShapeOf(const robots::Visual& visual) {
-  Occluder o;
-  o.box_size_m = visual.box_size_m;
-  o.radius_m = visual.radius_m;
-  o.length_m = visual.length_m;
-  switch (visual.type) {
-    case robots::ShapeType::kBox:
-      o.shape = OccluderShape::kBox;
-      break;
-    case robots::ShapeType::kCylinder:
-      o.shape = OccluderShape::kCylinder;
-      break;
-    case robots::ShapeType::kSphere:
-      o.shape = OccluderShape::kSphere;
-      break;
-    case robots::ShapeType::kMesh:
-      throw std::logic_error("ShapeOf: a mesh is no primitive");
-  }
-  return o;
-}
 
 }  // namespace
 
@@ -212,18 +88,18 @@ struct Scene::Impl {
         shape_object.push_back(static_cast<int>(objects.size()));
         objects.push_back({label_of(part), Albedo(part.rgba)});
         R_BG_of_object.push_back(Eigen::Matrix3f::Identity());  // unread: their normals are in B
-        shapes.push_back(internal::PoseShape(ShapeOf(visual)));
+        shapes.push_back(internal::PoseShape(visual));
         shape_visual.push_back(static_cast<int>(v));
         ++robot_shapes;
         continue;
       }
-      const Mesh whole = VisualMesh(visual, options.cylinder_segments);
+      const Mesh whole = internal::VisualMesh(visual, options.cylinder_segments);
       for (const robots::VisualPart& part : robots::PartsOf(visual)) {
         const std::uint8_t label = label_of(part);
         // A primitive, or a mesh of one part, is the whole mesh: no copy.
         const bool all = part.triangles.empty() || part.triangles.size() == whole.triangles.size();
-        robot.push_back(
-            MakeInstance(all ? whole : Subset(whole, part.triangles), {label, Albedo(part.rgba)}));
+        robot.push_back(MakeInstance(all ? whole : internal::Subset(whole, part.triangles),
+                                     {label, Albedo(part.rgba)}));
         robot_visual.push_back(static_cast<int>(v));
       }
     }
@@ -488,45 +364,64 @@ void Scene::IntersectShape(int i, const Eigen::Vector3f& origin_B, int n, const 
   internal::IntersectShape(impl_->shapes.at(i), origin_B, n, dx, dy, dz, t, nx, ny, nz, hit);
 }
 
+namespace {
+
+// A few hundred rays at a time, their directions' components apart, with room for each one's t,
+// normal and hit: what the exact shapes read and write (Intersect, IntersectLabelAlone).
+struct RayBatch {
+  static constexpr int kSize = 256;
+  std::vector<float> buffer = std::vector<float>(7 * kSize);
+  float *dx = buffer.data(), *dy = dx + kSize, *dz = dy + kSize, *t = dz + kSize;
+  float *nx = t + kSize, *ny = nx + kSize, *nz = ny + kSize;
+  std::vector<std::uint8_t> hit = std::vector<std::uint8_t>(kSize);
+
+  RayBatch() = default;
+  RayBatch(const RayBatch&) = delete;  // the pointers are into its own buffer
+  RayBatch& operator=(const RayBatch&) = delete;
+
+  // dirs[0, m) into dx, dy, dz.
+  void Load(const Eigen::Vector3f* dirs, int m) {
+    for (int k = 0; k < m; ++k) {
+      dx[k] = dirs[k].x();
+      dy[k] = dirs[k].y();
+      dz[k] = dirs[k].z();
+    }
+  }
+};
+
+}  // namespace
+
 void Scene::Intersect(const Eigen::Vector3f& origin_B, const Eigen::Vector3f* dirs_B, int n,
                       RayHit* hits) const {
   const Impl& impl = *impl_;
-  // The floor, then each exact shape, then the meshes nearer than all; a few hundred rays at a
-  // time.
-  constexpr int kBatch = 256;
-  std::vector<float> buffer(7 * kBatch);
-  float *dx = buffer.data(), *dy = dx + kBatch, *dz = dy + kBatch, *t = dz + kBatch;
-  float *nx = t + kBatch, *ny = nx + kBatch, *nz = ny + kBatch;
-  std::vector<int> object(kBatch);
-  std::vector<std::uint8_t> hit(kBatch);
-  std::vector<RayHit> robot(kBatch);
-  for (int first = 0; first < n; first += kBatch) {
-    const int m = std::min(kBatch, n - first);
+  // The floor, then each exact shape, then the meshes nearer than all.
+  RayBatch b;
+  std::vector<int> object(RayBatch::kSize);
+  std::vector<RayHit> robot(RayBatch::kSize);
+  for (int first = 0; first < n; first += RayBatch::kSize) {
+    const int m = std::min(RayBatch::kSize, n - first);
+    b.Load(dirs_B + first, m);
     for (int k = 0; k < m; ++k) {
-      const Eigen::Vector3f& d = dirs_B[first + k];
-      dx[k] = d.x();
-      dy[k] = d.y();
-      dz[k] = d.z();
-      const RayHit floor = impl.floor.Intersect(origin_B, d);
+      const RayHit floor = impl.floor.Intersect(origin_B, dirs_B[first + k]);
       object[k] = floor.object;
-      t[k] = floor.object >= 0 ? floor.t : std::numeric_limits<float>::infinity();
-      nx[k] = floor.normal_B.x();
-      ny[k] = floor.normal_B.y();
-      nz[k] = floor.normal_B.z();
+      b.t[k] = floor.object >= 0 ? floor.t : std::numeric_limits<float>::infinity();
+      b.nx[k] = floor.normal_B.x();
+      b.ny[k] = floor.normal_B.y();
+      b.nz[k] = floor.normal_B.z();
     }
     for (int i = 0; i < num_shapes(); ++i) {
-      IntersectShape(i, origin_B, m, dx, dy, dz, t, nx, ny, nz, hit.data());
-      for (int k = 0; k < m; ++k) object[k] = hit[k] ? impl.shape_object[i] : object[k];
+      IntersectShape(i, origin_B, m, b.dx, b.dy, b.dz, b.t, b.nx, b.ny, b.nz, b.hit.data());
+      for (int k = 0; k < m; ++k) object[k] = b.hit[k] ? impl.shape_object[i] : object[k];
     }
-    IntersectMeshes(origin_B, dirs_B + first, t, m, robot.data());
+    IntersectMeshes(origin_B, dirs_B + first, b.t, m, robot.data());
     for (int k = 0; k < m; ++k) {
       RayHit& out = hits[first + k];
       if (robot[k].object >= 0) {
         out = robot[k];
       } else if (object[k] >= 0) {
         out.object = object[k];
-        out.t = t[k];
-        out.normal_B = Eigen::Vector3f(nx[k], ny[k], nz[k]);
+        out.t = b.t[k];
+        out.normal_B = Eigen::Vector3f(b.nx[k], b.ny[k], b.nz[k]);
       } else {
         out = RayHit{};
       }
@@ -572,24 +467,21 @@ void Scene::IntersectLabelAlone(std::uint8_t label, const Eigen::Vector3f& origi
                                 const Eigen::Vector3f* dirs_B, int n, bool* hit) const {
   const Impl& impl = *impl_;
   std::fill(hit, hit + n, false);
-  // The robot's primitives of the label, a few hundred rays at a time.
-  constexpr int kBatch = 256;
-  std::vector<float> buffer(7 * kBatch);
-  float *dx = buffer.data(), *dy = dx + kBatch, *dz = dy + kBatch, *t = dz + kBatch;
-  float *nx = t + kBatch, *ny = nx + kBatch, *nz = ny + kBatch;
-  std::vector<std::uint8_t> met(kBatch);
+  std::vector<int> of_label;  // the robot's primitives of the label
   for (int i = 0; i < impl.robot_shapes; ++i) {
-    if (impl.objects[impl.shape_object[i]].label != label) continue;
-    for (int first = 0; first < n; first += kBatch) {
-      const int m = std::min(kBatch, n - first);
-      for (int k = 0; k < m; ++k) {
-        dx[k] = dirs_B[first + k].x();
-        dy[k] = dirs_B[first + k].y();
-        dz[k] = dirs_B[first + k].z();
-        t[k] = std::numeric_limits<float>::infinity();
+    if (impl.objects[impl.shape_object[i]].label == label) of_label.push_back(i);
+  }
+  if (!of_label.empty()) {
+    RayBatch b;
+    for (int first = 0; first < n; first += RayBatch::kSize) {
+      const int m = std::min(RayBatch::kSize, n - first);
+      b.Load(dirs_B + first, m);
+      std::fill_n(b.t, m, std::numeric_limits<float>::infinity());
+      // Each shape meets a ray, or a nearer one did: the ray meets the label either way.
+      for (int i : of_label) {
+        IntersectShape(i, origin_B, m, b.dx, b.dy, b.dz, b.t, b.nx, b.ny, b.nz, b.hit.data());
+        for (int k = 0; k < m; ++k) hit[first + k] = hit[first + k] || b.hit[k] != 0;
       }
-      IntersectShape(i, origin_B, m, dx, dy, dz, t, nx, ny, nz, met.data());
-      for (int k = 0; k < m; ++k) hit[first + k] = hit[first + k] || met[k] != 0;
     }
   }
   RTCScene alone = label < kNumLabels ? impl.label_alone[label] : nullptr;

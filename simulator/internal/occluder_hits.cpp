@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "core/avx2_clones.h"
 #include "simulator/internal/pixel_kernels.h"
@@ -35,6 +36,27 @@ PosedShape PoseShape(const Occluder& o) {
   s.R_BO = o.X_BO.linear().cast<float>();
   s.p_BO = o.X_BO.translation().cast<float>();
   return s;
+}
+
+PosedShape PoseShape(const robots::Visual& primitive) {
+  Occluder o;  // the same shape as an occluder, at the origin
+  o.box_size_m = primitive.box_size_m;
+  o.radius_m = primitive.radius_m;
+  o.length_m = primitive.length_m;
+  switch (primitive.type) {
+    case robots::ShapeType::kBox:
+      o.shape = OccluderShape::kBox;
+      break;
+    case robots::ShapeType::kCylinder:
+      o.shape = OccluderShape::kCylinder;
+      break;
+    case robots::ShapeType::kSphere:
+      o.shape = OccluderShape::kSphere;
+      break;
+    case robots::ShapeType::kMesh:
+      throw std::logic_error("PoseShape: a mesh is no primitive");
+  }
+  return PoseShape(o);
 }
 
 namespace {

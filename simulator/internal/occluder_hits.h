@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include "robots/robot_description.h"
 #include "simulator/occluder.h"
 
 namespace cylpose::simulator::internal {
@@ -25,6 +26,9 @@ struct PosedShape {
 };
 
 PosedShape PoseShape(const Occluder& o);
+// A robot's box, cylinder or sphere visual in its own frame (Scene::SetPosture poses it);
+// std::logic_error for a mesh.
+PosedShape PoseShape(const robots::Visual& primitive);
 
 // For rays j < n from origin_B along (dx, dy, dz)[j] (any non-zero length; t in its units): where
 // the shape's first point along the ray (t > 0) is nearer than t[j], t[j] becomes its t and
