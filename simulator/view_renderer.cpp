@@ -231,15 +231,11 @@ void ShadeAndDepth(const ViewSetup& s, const ViewTarget& t, Chunk& c, int base, 
               noise.axial_scale, t.depth_m.data() + base + j0);
   if (t.multipath) {  // the hits in the camera frame
     MultipathPixels& mp = *t.multipath;
-    const Eigen::Matrix3f R_CB = s.R_BC.transpose();
-    for (int j = j0; j < j1; ++j) {
-      const Eigen::Vector3f n_C = R_CB * Eigen::Vector3f(c.nx[j], c.ny[j], c.nz[j]);
-      mp.object[base + j] = c.object[j];
-      mp.t[base + j] = c.t[j];
-      mp.nx[base + j] = n_C.x();
-      mp.ny[base + j] = n_C.y();
-      mp.nz[base + j] = n_C.z();
-    }
+    const int i = base + j0;
+    std::copy_n(c.object.data() + j0, m, mp.object.data() + i);
+    std::copy_n(c.t.data() + j0, m, mp.t.data() + i);
+    RotateVectors(m, s.R_BC.transpose(), c.nx.data() + j0, c.ny.data() + j0, c.nz.data() + j0,
+                  mp.nx.data() + i, mp.ny.data() + i, mp.nz.data() + i);
   }
 }
 

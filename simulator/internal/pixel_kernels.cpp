@@ -127,6 +127,20 @@ CYLPOSE_AVX2_CLONES void RotateRays(int n, const Eigen::Matrix3f& R, const float
   }
 }
 
+CYLPOSE_AVX2_CLONES void RotateVectors(int n, const Eigen::Matrix3f& R, const float* __restrict vx,
+                                       const float* __restrict vy, const float* __restrict vz,
+                                       float* __restrict ox, float* __restrict oy,
+                                       float* __restrict oz) {
+  const float r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2);
+  const float r10 = R(1, 0), r11 = R(1, 1), r12 = R(1, 2);
+  const float r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+  for (int j = 0; j < n; ++j) {
+    ox[j] = r00 * vx[j] + (r01 * vy[j] + r02 * vz[j]);
+    oy[j] = r10 * vx[j] + (r11 * vy[j] + r12 * vz[j]);
+    oz[j] = r20 * vx[j] + (r21 * vy[j] + r22 * vz[j]);
+  }
+}
+
 // FloorPlane::Intersect of each ray: what it hits if the grid clears it. The normal's x and y
 // are 0 (the floor's, or none).
 CYLPOSE_AVX2_CLONES void FloorHits(int n, const FloorPlane& floor, const Eigen::Vector3f& origin,

@@ -107,6 +107,11 @@ void RotateRays(int n, const Eigen::Matrix3f& R, const float* __restrict x,
                 const float* __restrict y, float* __restrict dx, float* __restrict dy,
                 float* __restrict dz);
 
+// o = R v, bit for bit Eigen's Matrix3f * Vector3f (row i: R(i,0) v0 + (R(i,1) v1 + R(i,2) v2)).
+void RotateVectors(int n, const Eigen::Matrix3f& R, const float* __restrict vx,
+                   const float* __restrict vy, const float* __restrict vz, float* __restrict ox,
+                   float* __restrict oy, float* __restrict oz);
+
 // FloorPlane::Intersect of each ray: what it hits if the grid clears it. The normal's x and y
 // are 0 (the floor's, or none).
 void FloorHits(int n, const FloorPlane& floor, const Eigen::Vector3f& origin,

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 namespace cylpose::simulator::internal {
 namespace {
@@ -94,6 +95,32 @@ TEST(PixelKernels, RegistrationBinsAreEachReturnsClampedRounds) {
   EXPECT_EQ(differ, 0);
   EXPECT_EQ(bin[0], -1);
   EXPECT_EQ(bin[11], top);  // fb / z overflows no bin: the last
+}
+
+// The multipath pass's normals in the camera frame: what Eigen's Matrix3f * Vector3f gives, bit
+// for bit (its sums associate as R(i,0) v0 + (R(i,1) v1 + R(i,2) v2), which a different order
+// misses by an ulp in 275 of these 1,003 vectors: the test can tell), a count that leaves
+// a tail after the eight-wide part.
+TEST(PixelKernels, RotateVectorsIsEigensProductBitForBit) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  const Eigen::Matrix3f R =
+      Eigen::AngleAxisf(0.7f, Eigen::Vector3f(unit(rng), unit(rng), unit(rng)).normalized())
+          .toRotationMatrix();
+  constexpr int n = 1003;
+  std::vector<float> vx(n), vy(n), vz(n), ox(n), oy(n), oz(n);
+  for (int j = 0; j < n; ++j) {
+    vx[j] = unit(rng);
+    vy[j] = unit(rng);
+    vz[j] = unit(rng);
+  }
+  RotateVectors(n, R, vx.data(), vy.data(), vz.data(), ox.data(), oy.data(), oz.data());
+  int differ = 0;
+  for (int j = 0; j < n; ++j) {
+    const Eigen::Vector3f expected = R * Eigen::Vector3f(vx[j], vy[j], vz[j]);
+    differ += ox[j] != expected.x() || oy[j] != expected.y() || oz[j] != expected.z();
+  }
+  EXPECT_EQ(differ, 0);
 }
 
 TEST(PixelKernels, AxialAndLateralSigmasAreTheSensorModels) {
