@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "core/avx2_clones.h"
@@ -70,7 +71,9 @@ CYLPOSE_AVX2_CLONES void AddRow(const MultipathView& v, int row, int half, Block
 }  // namespace
 
 void MultipathSources::Build(const MultipathView& v) {
-  for (auto* s : {&qx, &qy, &qz, &wx, &wy, &wz, &range, &soft2}) s->clear();
+  for (auto* s : {&qx, &qy, &qz, &wx, &wy, &wz, &range, &soft2, &w_norm, &w_abs, &q_abs}) {
+    s->clear();
+  }
   const float inv_f = 1.0f / v.focal_px;  // a pixel's width / range
   auto emit = [&](const Sums& c, int block) {
     if (!(c[0] > 0)) return;
@@ -80,6 +83,9 @@ void MultipathSources::Build(const MultipathView& v) {
     wx.push_back(c[4]);
     wy.push_back(c[5]);
     wz.push_back(c[6]);
+    w_norm.push_back(std::sqrt(c[4] * c[4] + c[5] * c[5] + c[6] * c[6]));
+    w_abs.push_back(std::abs(c[4]) + std::abs(c[5]) + std::abs(c[6]));
+    q_abs.push_back(std::abs(qx.back()) + std::abs(qy.back()) + std::abs(qz.back()));
     const float r = c[7] / c[0];
     range.push_back(r);
     const float half = 0.5f * block * inv_f * r;
@@ -99,15 +105,139 @@ void MultipathSources::Build(const MultipathView& v) {
     }
   }
   while (qx.size() % kMultipathLanes != 0) {  // sources that emit nothing
-    for (auto* s : {&qx, &qy, &qz, &wx, &wy, &wz, &range}) s->push_back(0);
+    for (auto* s : {&qx, &qy, &qz, &wx, &wy, &wz, &range, &w_norm, &w_abs, &q_abs}) s->push_back(0);
     soft2.push_back(1);
   }
 }
 
 namespace {
 
-// The range bias of receiver pixel i (a robot or occluder return), along its ray. Inlined into
-// the two passes below, each compiled for AVX2 and for the baseline (as the pixel kernels:
+// The samples' biases eight receivers at a time. Each receiver keeps its own sums per source
+// lane (lane j % kMultipathLanes, in the sources' order), so its bias has the bits of the
+// receiver-at-a-time sum (BiasAt). That sum is bound by the division and the square root each
+// pair takes (llvm-mca: 9 cycles a pass of eight pairs), and most pairs weigh nothing (a source
+// behind the receiver's tangent plane or the receiver behind the source's: 86-93 % in a paper-lab
+// view), so bounds over the group leave out the sources that surely weigh nothing for all eight,
+// and only the others are weighed. A pair left out would add +0 to its lane sums, which start at
+// +0 and so stay as they are.
+constexpr int kGroup = 8;
+static_assert(kGroup == kMultipathLanes, "the lanes' sums by source are kept per receiver");
+
+struct Receivers {
+  float px[kGroup], py[kGroup], pz[kGroup];  // the point, camera frame
+  float nx[kGroup], ny[kGroup], nz[kGroup];  // its unit normal
+  float r[kGroup];                           // its range
+  float cos_theta[kGroup];
+};
+
+// pixel[0, 8)'s biases into bias[0, 8); `live` holds s.size() ints of scratch.
+[[gnu::always_inline]] inline void BiasesAt(const MultipathView& v, const MultipathSources& s,
+                                            float scale, const int* pixel, int* live, float* bias) {
+  const MultipathPixels& px = *v.pixels;
+  Receivers g;
+  for (int l = 0; l < kGroup; ++l) {
+    const int i = pixel[l];
+    const float t = px.t[i];
+    g.px[l] = t * v.x[i];
+    g.py[l] = t * v.y[i];
+    g.pz[l] = t;
+    g.nx[l] = px.nx[i];
+    g.ny[l] = px.ny[i];
+    g.nz[l] = px.nz[i];
+    g.r[l] = t * v.ray[i];
+    g.cos_theta[l] =
+        std::max(1e-3f, -(g.nx[l] * g.px[l] + g.ny[l] * g.py[l] + g.nz[l] * g.pz[l]) / g.r[l]);
+  }
+  const int n = s.size();
+  const float *qx = s.qx.data(), *qy = s.qy.data(), *qz = s.qz.data();
+  const float *wx = s.wx.data(), *wy = s.wy.data(), *wz = s.wz.data();
+  const float *range = s.range.data(), *soft2 = s.soft2.data();
+  // The group's bounds: the points' centroid c and radius rp, their mean normal nm and how far
+  // each normal is from it (dn), and how far in front of c along nm the points reach (a).
+  float cx = 0, cy = 0, cz = 0, mx = 0, my = 0, mz = 0;
+  for (int l = 0; l < kGroup; ++l) {
+    cx += g.px[l], cy += g.py[l], cz += g.pz[l];
+    mx += g.nx[l], my += g.ny[l], mz += g.nz[l];
+  }
+  cx /= kGroup, cy /= kGroup, cz /= kGroup, mx /= kGroup, my /= kGroup, mz /= kGroup;
+  float rp = 0, dn = 0, a = 0;
+  const float mc = mx * cx + my * cy + mz * cz;
+  for (int l = 0; l < kGroup; ++l) {
+    const float ex = g.px[l] - cx, ey = g.py[l] - cy, ez = g.pz[l] - cz;
+    const float fx = g.nx[l] - mx, fy = g.ny[l] - my, fz = g.nz[l] - mz;
+    rp = std::max(rp, std::sqrt(ex * ex + ey * ey + ez * ez));
+    dn = std::max(dn, std::sqrt(fx * fx + fy * fy + fz * fz));
+    a = std::max(a, mc - (mx * g.px[l] + my * g.py[l] + mz * g.pz[l]));
+  }
+  const float c1 = std::abs(cx) + std::abs(cy) + std::abs(cz);
+  // The sources that may reach one of the eight, in order, eight sources at a time. With d the
+  // pair's p - q and dq = c - q, the emission W . d <= W . dq + |W| rp and the take
+  // -n . d <= -nm . dq + a + dn (|dq| + rp), |dq| bounded by |dq|_1 (no square root); a source
+  // is left out when either bound is at most -margin, the margin (1e-4 of the coordinates' and
+  // distances' size in metres, times |W|_1 for the emission) a hundred times the float error of
+  // the pair's own sums (4e-7 |d|) and of the bounds': a source left out has emission or take
+  // <= 0 for each of the eight as the pass below computes them, which weighs +0. A source that
+  // emits nothing (W = 0, the padding) is left out too. In a paper-lab view 31 % of the sources
+  // are kept for a group (groups of receivers of one normal's cell, MultipathReceivers::Collect;
+  // 51 % for runs of neighbouring receivers).
+  const float *wn = s.w_norm.data(), *w1 = s.w_abs.data(), *q1 = s.q_abs.data();
+  int m = 0;
+  for (int j0 = 0; j0 < n; j0 += kMultipathLanes) {
+    Sums q[3], w[3], norm, abs_w, abs_q;
+    std::memcpy(&q[0], qx + j0, sizeof(Sums));
+    std::memcpy(&q[1], qy + j0, sizeof(Sums));
+    std::memcpy(&q[2], qz + j0, sizeof(Sums));
+    std::memcpy(&w[0], wx + j0, sizeof(Sums));
+    std::memcpy(&w[1], wy + j0, sizeof(Sums));
+    std::memcpy(&w[2], wz + j0, sizeof(Sums));
+    std::memcpy(&norm, wn + j0, sizeof(Sums));
+    std::memcpy(&abs_w, w1 + j0, sizeof(Sums));
+    std::memcpy(&abs_q, q1 + j0, sizeof(Sums));
+    const Sums dx = cx - q[0], dy = cy - q[1], dz = cz - q[2];
+    const Sums zero = {};
+    const Sums dist = (dx < zero ? -dx : dx) + (dy < zero ? -dy : dy) + (dz < zero ? -dz : dz) + rp;
+    const Sums emit = w[0] * dx + w[1] * dy + w[2] * dz + norm * rp;
+    const Sums take = a - (mx * dx + my * dy + mz * dz) + dn * dist;
+    const Sums margin = 1e-4f * (1 + abs_q + c1 + dist);
+    const SumsMask out = (emit <= -(margin * abs_w)) | (take <= -margin);
+    for (int k = 0; k < kMultipathLanes; ++k) {  // kept unless left out (no branch)
+      live[m] = j0 + k;
+      m += out[k] == 0;
+    }
+  }
+  // Their weights, each into its lane's sums (a receiver's pair that weighs nothing adds +0).
+  float lane_w[kMultipathLanes][kGroup] = {}, lane_we[kMultipathLanes][kGroup] = {};
+  for (int k = 0; k < m; ++k) {
+    const int j = live[k];
+    float* sw = lane_w[j % kMultipathLanes];
+    float* swe = lane_we[j % kMultipathLanes];
+    for (int l = 0; l < kGroup; ++l) {
+      const float dx = g.px[l] - qx[j], dy = g.py[l] - qy[j], dz = g.pz[l] - qz[j];
+      const float d2 = std::max(dx * dx + dy * dy + dz * dz, 1e-12f);
+      // (W . u)+ (-n . u)+ / (d^2 + soft^2), u = d / |d|: one division, one square root.
+      const float emit = std::max(0.0f, wx[j] * dx + wy[j] * dy + wz[j] * dz);
+      const float take = std::max(0.0f, -(g.nx[l] * dx + g.ny[l] * dy + g.nz[l] * dz));
+      const float w = emit * take / (d2 * (d2 + soft2[j]));
+      sw[l] += w;
+      swe[l] += w * std::max(0.0f, range[j] + std::sqrt(d2) - g.r[l]);
+    }
+  }
+  float sum_w[kGroup] = {}, sum_we[kGroup] = {};
+  for (int lane = 0; lane < kMultipathLanes; ++lane) {
+    for (int l = 0; l < kGroup; ++l) {
+      sum_w[l] += lane_w[lane][l];
+      sum_we[l] += lane_we[lane][l];
+    }
+  }
+  for (int l = 0; l < kGroup; ++l) {
+    const float k = scale * g.r[l] * g.r[l] / (kPiF * g.cos_theta[l]);
+    bias[l] = k * sum_we[l] / (2 * (1 + k * sum_w[l]));
+  }
+}
+
+// The range bias of receiver pixel i (a robot or occluder return), along its ray: the sum over
+// every source, eight lanes at a time, for the few receivers whose cell's sample is elsewhere.
+// Inlined into AddMultipathBias, compiled for AVX2 and for the baseline (as the pixel kernels:
 // target_clones without FMA, so both give the same bytes): eight lanes are one AVX register.
 [[gnu::always_inline]] inline float BiasAt(const MultipathView& v, const MultipathSources& s,
                                            float scale, int i) {
@@ -152,14 +282,48 @@ bool IsReceiver(const MultipathView& v, int i, const float* depth_m) {
 
 }  // namespace
 
-CYLPOSE_AVX2_CLONES void ComputeMultipathSamples(const MultipathView& v, const MultipathSources& s,
-                                                 float scale, int v0, int v1, const float* depth_m,
-                                                 float* sample_bias) {
-  for (int row = v0 + (v0 & 1); row < v1; row += 2) {
+void MultipathReceivers::Collect(const MultipathView& v, const float* depth_m, float* sample_bias) {
+  const MultipathPixels& px = *v.pixels;
+  const int* object = px.object.data();
+  const int floor_object = v.floor_object;
+  // Every sample NaN, then those that are receivers listed (no branch: most rows mix sky,
+  // floor and the robot).
+  found_.resize(static_cast<size_t>((v.W + 1) / 2) * ((v.H + 1) / 2));
+  int n = 0;
+  for (int row = 0; row < v.H; row += 2) {
     for (int u = 0; u < v.W; u += 2) {
-      const int i = row * v.W + u;
-      sample_bias[i] = IsReceiver(v, i, depth_m) ? BiasAt(v, s, scale, i) : NAN;
+      const int i = row * v.W + u, o = object[i];
+      sample_bias[i] = NAN;
+      found_[n] = i;
+      n += (o >= 0) & (o != floor_object) & (depth_m[i] > 0);
     }
+  }
+  // By the normal's cell on a 32 x 32 grid over (nx, ny), in pixel order within a cell (a
+  // counting sort), padded to groups of eight with the last: neighbours in a cell face alike,
+  // which keeps a group's bounds tight; the order changes no receiver's bias.
+  constexpr int kCells = 32;
+  auto cell = [&](int i) {
+    const int cx = std::clamp(static_cast<int>((px.nx[i] + 1) * (kCells / 2)), 0, kCells - 1);
+    const int cy = std::clamp(static_cast<int>((px.ny[i] + 1) * (kCells / 2)), 0, kCells - 1);
+    return cy * kCells + cx;
+  };
+  start_.assign(kCells * kCells + 1, 0);
+  for (int k = 0; k < n; ++k) ++start_[cell(found_[k]) + 1];
+  for (int c = 0; c < kCells * kCells; ++c) start_[c + 1] += start_[c];
+  pixel.resize((n + kMultipathLanes - 1) / kMultipathLanes * kMultipathLanes);
+  for (int k = 0; k < n; ++k) pixel[start_[cell(found_[k])]++] = found_[k];
+  for (size_t k = n; k < pixel.size(); ++k) pixel[k] = pixel[n - 1];  // the last group's padding
+}
+
+CYLPOSE_AVX2_CLONES void ComputeMultipathSamples(const MultipathView& v, const MultipathSources& s,
+                                                 float scale, const MultipathReceivers& r, int g0,
+                                                 int g1, float* sample_bias) {
+  std::vector<int> live(s.size());
+  for (int g = g0; g < g1; ++g) {
+    const int* group = r.pixel.data() + kGroup * g;
+    float out[kGroup];
+    BiasesAt(v, s, scale, group, live.data(), out);
+    for (int l = 0; l < kGroup; ++l) sample_bias[group[l]] = out[l];
   }
 }
 

@@ -65,15 +65,29 @@ struct MultipathSources {
   std::vector<float> wx, wy, wz;  // sum of albedo x pixel solid angle x normal
   std::vector<float> range;       // albedo-weighted mean range
   std::vector<float> soft2;       // softening of d^2: the block's half footprint, squared
+  // For bounds on many pairs at once: |W|, |W|_1, |q|_1.
+  std::vector<float> w_norm, w_abs, q_abs;
   void Build(const MultipathView& v);
   int size() const { return static_cast<int>(qx.size()); }
 };
 
-// The bias is evaluated at one sample pixel per 2 x 2 cell (even row and column): rows
-// [v0, v1)'s samples into sample_bias (NaN where the sample is no receiver), from depth_m
-// (z-depth, 0 for no return) before any bias moves it.
+// The bias is evaluated at one sample pixel per 2 x 2 cell (even row and column), for the
+// samples that are receivers (robot or occluder returns) eight at a time: Collect lists them,
+// ComputeMultipathSamples gives groups of eight their biases.
+struct MultipathReceivers {
+  std::vector<int> pixel;  // ordered by the normal's direction; padded to groups of eight
+  // The view's receiver samples from depth_m (z-depth, 0 for no return) before any bias moves
+  // it; every sample's sample_bias NaN until ComputeMultipathSamples gives a receiver its own.
+  void Collect(const MultipathView& v, const float* depth_m, float* sample_bias);
+  int groups() const { return static_cast<int>(pixel.size()) / kMultipathLanes; }
+
+ private:
+  std::vector<int> found_, start_;
+};
+// Groups [g0, g1)'s biases (the indirect light scaled by `scale`) into sample_bias.
 void ComputeMultipathSamples(const MultipathView& v, const MultipathSources& sources, float scale,
-                             int v0, int v1, const float* depth_m, float* sample_bias);
+                             const MultipathReceivers& receivers, int g0, int g1,
+                             float* sample_bias);
 // Then rows [v0, v1): each robot or occluder return's range moved by its cell's sample's bias
 // (its own where the sample is elsewhere), with the indirect light scaled by `scale`.
 void AddMultipathBias(const MultipathView& v, const MultipathSources& sources, float scale, int v0,

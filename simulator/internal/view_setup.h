@@ -34,6 +34,7 @@ struct ViewWorkspace::Impl {
   // Multipath (NoiseOptions::multipath): each pixel's hit, and the view's lit blocks.
   internal::MultipathPixels multipath;
   internal::MultipathSources multipath_sources;
+  internal::MultipathReceivers multipath_receivers;
   std::vector<float> multipath_bias;  // at each 2 x 2 cell's sample
   tbb::enumerable_thread_specific<internal::Chunk> chunks;
   tbb::enumerable_thread_specific<internal::RowScratch> rows;

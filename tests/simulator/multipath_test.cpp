@@ -178,6 +178,104 @@ TEST(Multipath, SourcesAreEachBlocksSumsInPixelOrder) {
   EXPECT_EQ(sources.soft2, expected.soft2);
 }
 
+// A receiver's bias as it was written first: the receiver against the sources eight lanes at a
+// time, each lane's sums in the sources' order; the oracle of the grouped, culled sums, which
+// must give these bits (a pair the bounds leave out wrongly would change them).
+float ReferenceBias(const internal::MultipathView& v, const internal::MultipathSources& s,
+                    float scale, int i) {
+  const internal::MultipathPixels& px = *v.pixels;
+  const float x = v.x[i], y = v.y[i], t = px.t[i];
+  const float px_ = t * x, py = t * y, pz = t;
+  const float nx = px.nx[i], ny = px.ny[i], nz = px.nz[i];
+  const float r = t * v.ray[i];
+  const float cos_theta = std::max(1e-3f, -(nx * px_ + ny * py + nz * pz) / r);
+  float lane_w[internal::kMultipathLanes] = {}, lane_we[internal::kMultipathLanes] = {};
+  for (int j = 0; j < s.size(); ++j) {
+    const float dx = px_ - s.qx[j], dy = py - s.qy[j], dz = pz - s.qz[j];
+    const float d2 = std::max(dx * dx + dy * dy + dz * dz, 1e-12f);
+    const float emit = std::max(0.0f, s.wx[j] * dx + s.wy[j] * dy + s.wz[j] * dz);
+    const float take = std::max(0.0f, -(nx * dx + ny * dy + nz * dz));
+    const float w = emit * take / (d2 * (d2 + s.soft2[j]));
+    lane_w[j % internal::kMultipathLanes] += w;
+    lane_we[j % internal::kMultipathLanes] += w * std::max(0.0f, s.range[j] + std::sqrt(d2) - r);
+  }
+  float sum_w = 0, sum_we = 0;
+  for (int l = 0; l < internal::kMultipathLanes; ++l) {
+    sum_w += lane_w[l];
+    sum_we += lane_we[l];
+  }
+  const float k = scale * r * r / (3.14159265f * cos_theta);
+  return k * sum_we / (2 * (1 + k * sum_w));
+}
+
+// A view like a camera's over a floor (the lower rows, tilted away) with two objects before it
+// whose normals face the camera within 60 degrees, sky above, some returns dropped: every
+// receiver sample's bias (the groups, ordered by normal, with the sources their bounds keep)
+// bit-identical to the reference's, and every other sample NaN.
+TEST(Multipath, GroupedReceiversGiveEachReceiversOwnBits) {
+  constexpr int W = 320, H = 240;
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  internal::MultipathPixels px;
+  px.Resize(W * H);
+  std::vector<float> x(W * H), y(W * H), ray(W * H), solid(W * H), depth(W * H);
+  for (int i = 0; i < W * H; ++i) {
+    const int u = i % W, v = i / W;
+    x[i] = (u - W / 2) / 240.0f;
+    y[i] = (v - H / 2) / 240.0f;
+    ray[i] = std::sqrt(1 + x[i] * x[i] + y[i] * y[i]);
+    solid[i] = 1.7e-5f;
+    const bool object = std::abs(u - 120) < 50 + 10 * unit(rng) || std::abs(u - 230) < 24;
+    if (object && v > 40) {
+      px.object[i] = u < 180 ? 1 : 2;
+      px.t[i] = 1.8f + 0.3f * std::abs(u - 120) / 50.0f + 0.05f * unit(rng);
+      const float a = 1.0f * (unit(rng) - 0.5f), b = 1.0f * (unit(rng) - 0.5f);
+      const float n = std::sqrt(a * a + b * b + 1);
+      px.nx[i] = a / n;
+      px.ny[i] = b / n;
+      px.nz[i] = -1 / n;
+    } else if (v > 100) {  // the floor, 1 m below the camera, tilted: y t = 1 - 0.2 t
+      px.object[i] = 0;
+      px.t[i] = 1.0f / (y[i] + 0.2f);
+      px.nx[i] = 0;
+      px.ny[i] = -0.98058f;
+      px.nz[i] = -0.19612f;
+    } else {
+      px.object[i] = -1;
+    }
+    depth[i] = px.object[i] >= 0 && unit(rng) > 0.05f ? px.t[i] : 0.0f;
+  }
+  const std::vector<float> albedo = {0.0f, 0.5f, 0.7f, 0.6f};  // by object + 1
+  const internal::MultipathView view{
+      W, H, x.data(), y.data(), ray.data(), solid.data(), &px, albedo.data(), 0, 240.0f};
+  internal::MultipathSources sources;
+  sources.Build(view);
+  ASSERT_GT(sources.size(), 150);
+  internal::MultipathReceivers receivers;
+  std::vector<float> bias(W * H, 12345.0f);
+  receivers.Collect(view, depth.data(), bias.data());
+  internal::ComputeMultipathSamples(view, sources, 1.0f, receivers, 0, receivers.groups(),
+                                    bias.data());
+  int compared = 0, differ = 0, not_nan = 0, positive = 0;
+  for (int v = 0; v < H; v += 2) {
+    for (int u = 0; u < W; u += 2) {
+      const int i = v * W + u;
+      const bool receiver = px.object[i] > 0 && depth[i] > 0;
+      if (!receiver) {
+        not_nan += !std::isnan(bias[i]);
+        continue;
+      }
+      ++compared;
+      positive += bias[i] > 0;
+      differ += bias[i] != ReferenceBias(view, sources, 1.0f, i);
+    }
+  }
+  EXPECT_GT(compared, 2000);          // receivers enough to fill many groups
+  EXPECT_GT(positive, compared / 4);  // and a bounce that reaches many of them
+  EXPECT_EQ(differ, 0);
+  EXPECT_EQ(not_nan, 0);
+}
+
 TEST(Multipath, ABoxFaceOverTheFloorLooksFartherByWhatOneBounceGives) {
   const BoxOnFloor w;
   const RenderedView plain = Render(w.scene, w.X_BC, 0);
