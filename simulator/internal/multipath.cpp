@@ -275,6 +275,18 @@ struct Receivers {
   return k * sum_we / (2 * (1 + k * sum_w));
 }
 
+// Whether any of object[0, 16) is a robot's or occluder's (not the floor, not nothing), two
+// vectors of eight at once.
+[[gnu::always_inline]] inline bool AnyObject(const int* object, int floor_object) {
+  using Unaligned = std::int32_t __attribute__((vector_size(32), aligned(4)));
+  const SumsMask a = *reinterpret_cast<const Unaligned*>(object);
+  const SumsMask b = *reinterpret_cast<const Unaligned*>(object + 8);
+  const SumsMask any = ((a >= 0) & (a != floor_object)) | ((b >= 0) & (b != floor_object));
+  SumsMask fold = any;
+  for (int k = 1; k < 8; ++k) fold[0] |= any[k];
+  return fold[0] != 0;
+}
+
 bool IsReceiver(const MultipathView& v, int i, const float* depth_m) {
   const int o = v.pixels->object[i];
   return o >= 0 && o != v.floor_object && depth_m[i] > 0;
@@ -330,9 +342,15 @@ CYLPOSE_AVX2_CLONES void ComputeMultipathSamples(const MultipathView& v, const M
 CYLPOSE_AVX2_CLONES void AddMultipathBias(const MultipathView& v, const MultipathSources& s,
                                           float scale, int v0, int v1, const float* sample_bias,
                                           float* depth_m) {
+  const int* object = v.pixels->object.data();
+  constexpr int kRun = 16;  // pixels without a robot's or occluder's hit pass sixteen at a time
   for (int row = v0; row < v1; ++row) {
     for (int u = 0; u < v.W; ++u) {
       const int i = row * v.W + u;
+      if (u % kRun == 0 && u + kRun <= v.W && !AnyObject(object + i, v.floor_object)) {
+        u += kRun - 1;
+        continue;
+      }
       if (!IsReceiver(v, i, depth_m)) continue;
       // A receiver takes its 2 x 2 cell's sample when that is a receiver on the same object
       // (the bias varies over millimetres there), else its own.
