@@ -95,12 +95,15 @@ CYLPOSE_AVX2_CLONES void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) 
   auto shaded = [object, floor_object](int j) {  // the floor keeps ShadeColours' colour
     return object[j] >= 0 && object[j] != floor_object;
   };
-  // The shaded pixels, eight pixels' test at a time (most of a chunk is sky or floor).
+  // The shaded pixels: runs of sixteen without one pass at once (most of a chunk is sky or
+  // floor), the others listed without a branch.
   int num_shaded = 0, j = j0;
-  for (; j + 8 <= j1; j += 8) {
-    unsigned mask = 0;
-    for (int i = 0; i < 8; ++i) mask |= static_cast<unsigned>(shaded(j + i)) << i;
-    for (; mask != 0; mask &= mask - 1) shaded_pixel[num_shaded++] = j + __builtin_ctz(mask);
+  for (; j + 16 <= j1; j += 16) {
+    if (!AnyObject16(object + j, floor_object)) continue;
+    for (int i = 0; i < 16; ++i) {
+      shaded_pixel[num_shaded] = j + i;
+      num_shaded += shaded(j + i);
+    }
   }
   for (; j < j1; ++j) {
     if (shaded(j)) shaded_pixel[num_shaded++] = j;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/avx2_clones.h"
+#include "simulator/internal/pixel_kernels.h"
 
 namespace cylpose::simulator::internal {
 
@@ -275,18 +276,6 @@ struct Receivers {
   return k * sum_we / (2 * (1 + k * sum_w));
 }
 
-// Whether any of object[0, 16) is a robot's or occluder's (not the floor, not nothing), two
-// vectors of eight at once.
-[[gnu::always_inline]] inline bool AnyObject(const int* object, int floor_object) {
-  using Unaligned = std::int32_t __attribute__((vector_size(32), aligned(4)));
-  const SumsMask a = *reinterpret_cast<const Unaligned*>(object);
-  const SumsMask b = *reinterpret_cast<const Unaligned*>(object + 8);
-  const SumsMask any = ((a >= 0) & (a != floor_object)) | ((b >= 0) & (b != floor_object));
-  SumsMask fold = any;
-  for (int k = 1; k < 8; ++k) fold[0] |= any[k];
-  return fold[0] != 0;
-}
-
 bool IsReceiver(const MultipathView& v, int i, const float* depth_m) {
   const int o = v.pixels->object[i];
   return o >= 0 && o != v.floor_object && depth_m[i] > 0;
@@ -347,7 +336,7 @@ CYLPOSE_AVX2_CLONES void AddMultipathBias(const MultipathView& v, const Multipat
   for (int row = v0; row < v1; ++row) {
     for (int u = 0; u < v.W; ++u) {
       const int i = row * v.W + u;
-      if (u % kRun == 0 && u + kRun <= v.W && !AnyObject(object + i, v.floor_object)) {
+      if (u % kRun == 0 && u + kRun <= v.W && !AnyObject16(object + i, v.floor_object)) {
         u += kRun - 1;
         continue;
       }

@@ -65,6 +65,20 @@ inline int ClampedRound(double x, int top) {
   return static_cast<int>(c + 0.5);
 }
 
+// Whether any of object[0, 16) is a robot's or an occluder's hit (not the floor's, not
+// nothing): two compares of eight ints. Most runs of a view are sky or floor, which the lab's
+// passes over the robot's pixels skip with it.
+inline bool AnyObject16(const int* object, int floor_object) {
+  using Ints = std::int32_t __attribute__((vector_size(32)));
+  using Unaligned = std::int32_t __attribute__((vector_size(32), aligned(4)));
+  const Ints a = *reinterpret_cast<const Unaligned*>(object);
+  const Ints b = *reinterpret_cast<const Unaligned*>(object + 8);
+  const Ints any = ((a >= 0) & (a != floor_object)) | ((b >= 0) & (b != floor_object));
+  std::int32_t fold = 0;
+  for (int k = 0; k < 8; ++k) fold |= any[k];
+  return fold != 0;
+}
+
 // a . b in Eigen's order for 3-vectors, a0 b0 + (a1 b1 + a2 b2): the loops below give the bytes
 // the Eigen expressions they replace gave.
 inline float Dot3(float a0, float a1, float a2, float b0, float b1, float b2) {
