@@ -303,11 +303,11 @@ void MultipathReceivers::Collect(const MultipathView& v, const float* depth_m, f
   // counting sort), padded to groups of eight with the last: neighbours in a cell face alike,
   // which keeps a group's bounds tight; the order changes no receiver's bias.
   constexpr int kCells = 32;
-  auto cell = [&](int i) {
-    const int cx = std::clamp(static_cast<int>((px.nx[i] + 1) * (kCells / 2)), 0, kCells - 1);
-    const int cy = std::clamp(static_cast<int>((px.ny[i] + 1) * (kCells / 2)), 0, kCells - 1);
-    return cy * kCells + cx;
+  auto bin = [](float n) {  // a normal's component in [-1, 1] to 0..kCells-1 (NaN: 0)
+    const float f = (n + 1) * (kCells / 2);
+    return f >= 1 ? (f < kCells - 1 ? static_cast<int>(f) : kCells - 1) : 0;
   };
+  auto cell = [&](int i) { return bin(px.ny[i]) * kCells + bin(px.nx[i]); };
   start_.assign(kCells * kCells + 1, 0);
   for (int k = 0; k < n; ++k) ++start_[cell(found_[k]) + 1];
   for (int c = 0; c < kCells * kCells; ++c) start_[c + 1] += start_[c];
