@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 #include <Eigen/Core>
 
@@ -70,9 +71,9 @@ inline int ClampedRound(double x, int top) {
 // passes over the robot's pixels skip with it.
 inline bool AnyObject16(const int* object, int floor_object) {
   using Ints = std::int32_t __attribute__((vector_size(32)));
-  using Unaligned = std::int32_t __attribute__((vector_size(32), aligned(4)));
-  const Ints a = *reinterpret_cast<const Unaligned*>(object);
-  const Ints b = *reinterpret_cast<const Unaligned*>(object + 8);
+  Ints a, b;
+  std::memcpy(&a, object, sizeof a);
+  std::memcpy(&b, object + 8, sizeof b);
   const Ints any = ((a >= 0) & (a != floor_object)) | ((b >= 0) & (b != floor_object));
   std::int32_t fold = 0;
   for (int k = 0; k < 8; ++k) fold |= any[k];
