@@ -138,6 +138,13 @@ internal::MultipathSources ReferenceSources(const internal::MultipathView& v) {
   return s;
 }
 
+// The planes of a synthetic view of n pixels as multipath reads them.
+struct SyntheticPixels {
+  internal::MultipathPixels px;
+  std::vector<float> x, y, ray, solid;  // normalized coordinates, |(x, y, 1)|, solid angle
+  explicit SyntheticPixels(int n) : x(n), y(n), ray(n), solid(n) { px.Resize(n); }
+};
+
 // A view that is not whole blocks (the last row and column of blocks are cut), with sky, floor
 // and two objects mixed pixel by pixel, some blocks all sky and one object with albedo 0 (a
 // source that emits nothing is left out): every source bit-identical to the reference's.
@@ -145,9 +152,8 @@ TEST(Multipath, SourcesAreEachBlocksSumsInPixelOrder) {
   constexpr int W = 100, H = 70;
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  internal::MultipathPixels px;
-  px.Resize(W * H);
-  std::vector<float> x(W * H), y(W * H), ray(W * H), solid(W * H);
+  SyntheticPixels planes(W * H);
+  auto& [px, x, y, ray, solid] = planes;
   for (int i = 0; i < W * H; ++i) {
     const int u = i % W, v = i / W;
     const float r = unit(rng);
@@ -216,9 +222,9 @@ TEST(Multipath, GroupedReceiversGiveEachReceiversOwnBits) {
   constexpr int W = 320, H = 240;
   std::mt19937 rng(17);
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  internal::MultipathPixels px;
-  px.Resize(W * H);
-  std::vector<float> x(W * H), y(W * H), ray(W * H), solid(W * H), depth(W * H);
+  SyntheticPixels planes(W * H);
+  auto& [px, x, y, ray, solid] = planes;
+  std::vector<float> depth(W * H);
   for (int i = 0; i < W * H; ++i) {
     const int u = i % W, v = i / W;
     x[i] = (u - W / 2) / 240.0f;
