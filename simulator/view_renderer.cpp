@@ -448,6 +448,7 @@ void RenderView(const Scene& scene, const SensorModel& sensor, const Eigen::Isom
     w.multipath_sources.Build(view);
     const float scale = static_cast<float>(sensor.noise.multipath_scale);
     w.multipath_bias.resize(static_cast<size_t>(s.W) * s.H);
+    // The receiver samples listed, then their groups of eight split over the threads as rows.
     w.multipath_receivers.Collect(view, t.depth_m.data(), w.multipath_bias.data());
     ParallelRows(w.multipath_receivers.groups(), threads, [&](int g0, int g1) {
       ComputeMultipathSamples(view, w.multipath_sources, scale, w.multipath_receivers, g0, g1,
