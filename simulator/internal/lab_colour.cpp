@@ -93,7 +93,7 @@ CYLPOSE_AVX2_CLONES void LabShade(const ViewSetup& s, Chunk& c, int j0, int j1) 
   float* paint_terms = c.paint_terms.data();
   float* lab = c.lab.data();
   auto shaded = [object, floor_object](int j) {  // the floor keeps ShadeColours' colour
-    return object[j] >= 0 && object[j] != floor_object;
+    return RobotOrOccluder(object[j], floor_object);
   };
   // The shaded pixels: runs of sixteen without one pass at once (most of a chunk is sky or
   // floor), the others listed without a branch.

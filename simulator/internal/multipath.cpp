@@ -124,35 +124,65 @@ namespace {
 constexpr int kGroup = 8;
 static_assert(kGroup == kMultipathLanes, "the lanes' sums by source are kept per receiver");
 
+// A receiver as the sums read it: its point and unit normal in the camera frame, its range and
+// incidence.
+struct Receiver {
+  float px, py, pz, nx, ny, nz, r, cos_theta;
+};
+[[gnu::always_inline]] inline Receiver ReceiverAt(const MultipathView& v, int i) {
+  const MultipathPixels& px = *v.pixels;
+  const float t = px.t[i];
+  Receiver g{t * v.x[i], t * v.y[i], t, px.nx[i], px.ny[i], px.nz[i], t * v.ray[i], 0};
+  g.cos_theta = std::max(1e-3f, -(g.nx * g.px + g.ny * g.py + g.nz * g.pz) / g.r);
+  return g;
+}
+
+// Source j's terms for the receiver at p (normal n, range r) into its lane's sums:
+// (W . u)+ (-n . u)+ / (d^2 + soft^2), u = d / |d|, one division and one square root.
+[[gnu::always_inline]] inline void AddPair(const MultipathSources& s, int j, float px, float py,
+                                           float pz, float nx, float ny, float nz, float r,
+                                           float* sum_w, float* sum_we) {
+  const float dx = px - s.qx[j], dy = py - s.qy[j], dz = pz - s.qz[j];
+  const float d2 = std::max(dx * dx + dy * dy + dz * dz, 1e-12f);
+  const float emit = std::max(0.0f, s.wx[j] * dx + s.wy[j] * dy + s.wz[j] * dz);
+  const float take = std::max(0.0f, -(nx * dx + ny * dy + nz * dz));
+  const float w = emit * take / (d2 * (d2 + s.soft2[j]));
+  *sum_w += w;
+  *sum_we += w * std::max(0.0f, s.range[j] + std::sqrt(d2) - r);
+}
+
+// The range bias from the indirect light's summed weight and weighted excess path.
+[[gnu::always_inline]] inline float BiasOf(float scale, const Receiver& g, float sum_w,
+                                           float sum_we) {
+  const float k = scale * g.r * g.r / (kPiF * g.cos_theta);
+  return k * sum_we / (2 * (1 + k * sum_w));
+}
+
+// Eight receivers' fields, each a plane (the weights' loop runs over the receivers).
 struct Receivers {
   float px[kGroup], py[kGroup], pz[kGroup];  // the point, camera frame
   float nx[kGroup], ny[kGroup], nz[kGroup];  // its unit normal
   float r[kGroup];                           // its range
-  float cos_theta[kGroup];
 };
 
 // pixel[0, 8)'s biases into bias[0, 8); `live` holds s.size() ints of scratch.
 [[gnu::always_inline]] inline void BiasesAt(const MultipathView& v, const MultipathSources& s,
                                             float scale, const int* pixel, int* live, float* bias) {
-  const MultipathPixels& px = *v.pixels;
+  Receiver one[kGroup];
   Receivers g;
   for (int l = 0; l < kGroup; ++l) {
-    const int i = pixel[l];
-    const float t = px.t[i];
-    g.px[l] = t * v.x[i];
-    g.py[l] = t * v.y[i];
-    g.pz[l] = t;
-    g.nx[l] = px.nx[i];
-    g.ny[l] = px.ny[i];
-    g.nz[l] = px.nz[i];
-    g.r[l] = t * v.ray[i];
-    g.cos_theta[l] =
-        std::max(1e-3f, -(g.nx[l] * g.px[l] + g.ny[l] * g.py[l] + g.nz[l] * g.pz[l]) / g.r[l]);
+    one[l] = ReceiverAt(v, pixel[l]);
+    g.px[l] = one[l].px;
+    g.py[l] = one[l].py;
+    g.pz[l] = one[l].pz;
+    g.nx[l] = one[l].nx;
+    g.ny[l] = one[l].ny;
+    g.nz[l] = one[l].nz;
+    g.r[l] = one[l].r;
   }
   const int n = s.size();
   const float *qx = s.qx.data(), *qy = s.qy.data(), *qz = s.qz.data();
   const float *wx = s.wx.data(), *wy = s.wy.data(), *wz = s.wz.data();
-  const float *range = s.range.data(), *soft2 = s.soft2.data();
   // The group's bounds: the points' centroid c and radius rp, their mean normal nm and how far
   // each normal is from it (dn), and how far in front of c along nm the points reach (a).
   float cx = 0, cy = 0, cz = 0, mx = 0, my = 0, mz = 0;
@@ -213,14 +243,7 @@ struct Receivers {
     float* sw = lane_w[j % kMultipathLanes];
     float* swe = lane_we[j % kMultipathLanes];
     for (int l = 0; l < kGroup; ++l) {
-      const float dx = g.px[l] - qx[j], dy = g.py[l] - qy[j], dz = g.pz[l] - qz[j];
-      const float d2 = std::max(dx * dx + dy * dy + dz * dz, 1e-12f);
-      // (W . u)+ (-n . u)+ / (d^2 + soft^2), u = d / |d|: one division, one square root.
-      const float emit = std::max(0.0f, wx[j] * dx + wy[j] * dy + wz[j] * dz);
-      const float take = std::max(0.0f, -(g.nx[l] * dx + g.ny[l] * dy + g.nz[l] * dz));
-      const float w = emit * take / (d2 * (d2 + soft2[j]));
-      sw[l] += w;
-      swe[l] += w * std::max(0.0f, range[j] + std::sqrt(d2) - g.r[l]);
+      AddPair(s, j, g.px[l], g.py[l], g.pz[l], g.nx[l], g.ny[l], g.nz[l], g.r[l], &sw[l], &swe[l]);
     }
   }
   float sum_w[kGroup] = {}, sum_we[kGroup] = {};
@@ -230,10 +253,7 @@ struct Receivers {
       sum_we[l] += lane_we[lane][l];
     }
   }
-  for (int l = 0; l < kGroup; ++l) {
-    const float k = scale * g.r[l] * g.r[l] / (kPiF * g.cos_theta[l]);
-    bias[l] = k * sum_we[l] / (2 * (1 + k * sum_w[l]));
-  }
+  for (int l = 0; l < kGroup; ++l) bias[l] = BiasOf(scale, one[l], sum_w[l], sum_we[l]);
 }
 
 // The range bias of receiver pixel i (a robot or occluder return), along its ray: the sum over
@@ -242,29 +262,12 @@ struct Receivers {
 // target_clones without FMA, so both give the same bytes): eight lanes are one AVX register.
 [[gnu::always_inline]] inline float BiasAt(const MultipathView& v, const MultipathSources& s,
                                            float scale, int i) {
-  const MultipathPixels& px = *v.pixels;
-  const int n = s.size();
-  const float *qx = s.qx.data(), *qy = s.qy.data(), *qz = s.qz.data();
-  const float *wx = s.wx.data(), *wy = s.wy.data(), *wz = s.wz.data();
-  const float *range = s.range.data(), *soft2 = s.soft2.data();
-  const float x = v.x[i], y = v.y[i], t = px.t[i];
-  const float px_ = t * x, py = t * y, pz = t;
-  const float nx = px.nx[i], ny = px.ny[i], nz = px.nz[i];
-  const float r = t * v.ray[i];
-  const float cos_theta = std::max(1e-3f, -(nx * px_ + ny * py + nz * pz) / r);
+  const Receiver g = ReceiverAt(v, i);
   // Sums in kMultipathLanes lanes (a fixed order: the loop vectorizes without reassociating).
   float lane_w[kMultipathLanes] = {}, lane_we[kMultipathLanes] = {};
-  for (int j0 = 0; j0 < n; j0 += kMultipathLanes) {
+  for (int j0 = 0; j0 < s.size(); j0 += kMultipathLanes) {
     for (int l = 0; l < kMultipathLanes; ++l) {
-      const int j = j0 + l;
-      const float dx = px_ - qx[j], dy = py - qy[j], dz = pz - qz[j];
-      const float d2 = std::max(dx * dx + dy * dy + dz * dz, 1e-12f);
-      // (W . u)+ (-n . u)+ / (d^2 + soft^2), u = d / |d|: one division, one square root.
-      const float emit = std::max(0.0f, wx[j] * dx + wy[j] * dy + wz[j] * dz);
-      const float take = std::max(0.0f, -(nx * dx + ny * dy + nz * dz));
-      const float w = emit * take / (d2 * (d2 + soft2[j]));
-      lane_w[l] += w;
-      lane_we[l] += w * std::max(0.0f, range[j] + std::sqrt(d2) - r);
+      AddPair(s, j0 + l, g.px, g.py, g.pz, g.nx, g.ny, g.nz, g.r, &lane_w[l], &lane_we[l]);
     }
   }
   float sum_w = 0, sum_we = 0;
@@ -272,31 +275,27 @@ struct Receivers {
     sum_w += lane_w[l];
     sum_we += lane_we[l];
   }
-  const float k = scale * r * r / (kPiF * cos_theta);
-  return k * sum_we / (2 * (1 + k * sum_w));
+  return BiasOf(scale, g, sum_w, sum_we);
 }
 
+// A robot's or occluder's return (without a branch: most rows mix sky, floor and the robot).
 bool IsReceiver(const MultipathView& v, int i, const float* depth_m) {
-  const int o = v.pixels->object[i];
-  return o >= 0 && o != v.floor_object && depth_m[i] > 0;
+  return RobotOrOccluder(v.pixels->object[i], v.floor_object) & (depth_m[i] > 0);
 }
 
 }  // namespace
 
 void MultipathReceivers::Collect(const MultipathView& v, const float* depth_m, float* sample_bias) {
   const MultipathPixels& px = *v.pixels;
-  const int* object = px.object.data();
-  const int floor_object = v.floor_object;
-  // Every sample NaN, then those that are receivers listed (no branch: most rows mix sky,
-  // floor and the robot).
+  // Every sample NaN, then those that are receivers listed.
   found_.resize(static_cast<size_t>((v.W + 1) / 2) * ((v.H + 1) / 2));
   int n = 0;
   for (int row = 0; row < v.H; row += 2) {
     for (int u = 0; u < v.W; u += 2) {
-      const int i = row * v.W + u, o = object[i];
+      const int i = row * v.W + u;
       sample_bias[i] = NAN;
       found_[n] = i;
-      n += (o >= 0) & (o != floor_object) & (depth_m[i] > 0);
+      n += IsReceiver(v, i, depth_m);
     }
   }
   // By the normal's cell on a 32 x 32 grid over (nx, ny), in pixel order within a cell (a
@@ -344,10 +343,9 @@ CYLPOSE_AVX2_CLONES void AddMultipathBias(const MultipathView& v, const Multipat
       // A receiver takes its 2 x 2 cell's sample when that is a receiver on the same object
       // (the bias varies over millimetres there), else its own.
       const int sample = (row & ~1) * v.W + (u & ~1);
-      const float bias =
-          !std::isnan(sample_bias[sample]) && v.pixels->object[sample] == v.pixels->object[i]
-              ? sample_bias[sample]
-              : BiasAt(v, s, scale, i);
+      const float bias = !std::isnan(sample_bias[sample]) && object[sample] == object[i]
+                             ? sample_bias[sample]
+                             : BiasAt(v, s, scale, i);
       depth_m[i] += bias / v.ray[i];
     }
   }

@@ -66,8 +66,12 @@ inline int ClampedRound(double x, int top) {
   return static_cast<int>(c + 0.5);
 }
 
-// Whether any of object[0, 16) is a robot's or an occluder's hit (not the floor's, not
-// nothing): two compares of eight ints. Most runs of a view are sky or floor, which the lab's
+// Whether object index o (Scene::object(), -1 for nothing) is a robot's or an occluder's hit: not
+// the floor's, not nothing.
+inline bool RobotOrOccluder(int o, int floor_object) { return (o >= 0) & (o != floor_object); }
+
+// Whether any of object[0, 16) is a robot's or an occluder's hit (RobotOrOccluder): two
+// compares of eight ints. Most runs of a view are sky or floor, which the lab's
 // passes over the robot's pixels skip with it.
 inline bool AnyObject16(const int* object, int floor_object) {
   using Ints = std::int32_t __attribute__((vector_size(32)));
