@@ -15,6 +15,7 @@
 #include "estimator/internal/angles.h"
 #include "estimator/internal/arm_geometry.h"
 #include "estimator/internal/fast_stages.h"
+#include "estimator/internal/pcl_module.h"
 #include "estimator/internal/pcl_stages.h"
 #include "estimator/internal/wall_fit.h"
 #include "estimator/model_fit.h"
@@ -466,6 +467,8 @@ MethodEstimator::MethodEstimator(Method method, Implementation implementation,
                                  const CameraRefinement& cameras)
     : options_(model ? EstimatorOptions::ForRobot(method, implementation, *model)
                      : EstimatorOptions::ForMethod(method, implementation)) {
+  // PCL's stages opened now, before a run writes anything (internal/pcl_module.h).
+  if (implementation == Implementation::kPclReference) pcl_module::Loaded();
   options_.calibration_rotation_deg = cameras.rotation_deg;
   options_.calibration_translation_m = cameras.translation_mm / 1000;
   if (method != Method::kModelFit) return;

@@ -41,7 +41,9 @@ enum class Method { kOriginal, kProposed, kModelFit };
 //                  Gauss-Newton cylinder refinement (estimator/fast.cpp);
 //   kPclReference  PCL's stock classes on the merged cloud, as the paper did: kd-tree normals,
 //                  StatisticalOutlierRemoval, SACSegmentationFromNormals
-//                  (estimator/internal/pcl_stages.h).
+//                  (estimator/internal/pcl_stages.h; PCL's libraries are linked only to the
+//                  module libcylpose_pcl_stages.so, opened on first use, installed in
+//                  <libdir>/cylpose/).
 // Both compute the same method; the reference is the baseline every speed figure is compared
 // against and the fast one is checked against it for accuracy.
 enum class Implementation { kFast, kPclReference };
@@ -193,7 +195,9 @@ struct CameraRefinement {
 
 class MethodEstimator {
  public:
-  // InputError naming `source` when model_fit has no model or `cameras` is invalid.
+  // InputError naming `source` when model_fit has no model or `cameras` is invalid;
+  // std::runtime_error when kPclReference's module of PCL's stages cannot be opened (its
+  // message names the paths tried and CYLPOSE_PCL_MODULE, which names the file).
   MethodEstimator(Method method, Implementation implementation, const robots::KinematicModel* model,
                   const std::string& source = "--method", const CameraRefinement& cameras = {});
   JointEstimate Estimate(const Observation& observation) const;

@@ -125,6 +125,10 @@ int BuildIdNote(dl_phdr_info* info, size_t, void* data) {
   state->second = true;
   const char* name = info->dlpi_name ? info->dlpi_name : "";
   if (!main_program && std::strstr(name, "libcylpose") == nullptr) return 0;
+  // Not pcl_reference's module of PCL's stages (estimator/internal/pcl_module.h): it is open
+  // only once a process has run that implementation, which the run's description names anyway,
+  // and a process that has opened it may go on to a fast run.
+  if (std::strstr(name, "libcylpose_pcl_stages") != nullptr) return 0;
   for (int i = 0; i < info->dlpi_phnum; ++i) {
     const ElfW(Phdr)& ph = info->dlpi_phdr[i];
     if (ph.p_type != PT_NOTE) continue;

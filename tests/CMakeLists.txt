@@ -25,7 +25,9 @@ target_include_directories(simulator_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(simulator_test PRIVATE ${PCL_LIBRARIES} opencv_core opencv_imgcodecs)
 cylpose_test_folder(estimator LIBS cylpose::estimator cylpose::simulator)
 # PCL's PCD reader and writers: the references for estimator/internal/pcd.h.
-target_link_libraries(estimator_test PRIVATE ${PCL_IO_LIBRARIES})
+# and PCL's classes the stage tests use directly (the module holds the estimator's own).
+target_link_libraries(estimator_test PRIVATE ${PCL_IO_LIBRARIES} ${PCL_FILTERS_LIBRARIES}
+                      ${PCL_FEATURES_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES})
 cylpose_test_folder(scenarios LIBS cylpose::scenarios)
 cylpose_test_folder(reports LIBS cylpose::reports nlohmann_json::nlohmann_json)
 cylpose_test_folder(harness LIBS cylpose::harness nlohmann_json::nlohmann_json)

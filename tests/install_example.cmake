@@ -31,6 +31,22 @@ foreach(file bin/cylpose lib/cmake/cylpose/cylposeConfig.cmake
   endif()
 endforeach()
 
+# pcl_reference's module of PCL's stages, found from the installed binary (LD_DEBUG lists what
+# the loader maps): the prefix's, not the build tree's.
+file(GLOB module ${prefix}/lib*/cylpose/libcylpose_pcl_stages.so
+     ${prefix}/lib*/*/cylpose/libcylpose_pcl_stages.so)
+if(NOT module)
+  message(FATAL_ERROR "libcylpose_pcl_stages.so not installed in ${prefix}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -E env LD_DEBUG=files ${prefix}/bin/cylpose evaluate
+                        ${SOURCE_DIR}/scenarios/smoke.yaml --impl pcl_reference --frames 1
+                        --methods proposed --out ${WORK}/pcl_reference
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE loader)
+string(FIND "${loader}" "file=${module} [" at)
+if(NOT rc EQUAL 0 OR at EQUAL -1)
+  message(FATAL_ERROR "the installed cylpose did not run pcl_reference on ${module} (${rc})")
+endif()
+
 run("configuring the example" ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/own_estimator
     -B ${WORK}/build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix})
 run("building the example" ${CMAKE_COMMAND} --build ${WORK}/build)

@@ -1,13 +1,14 @@
 #include "estimator/internal/pcl_stages.h"
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <cmath>
-#include <limits>
+#include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
 
-#include <pcl/features/normal_3d.h>
-#include <pcl/filters/statistical_outlier_removal.h>
-#include <pcl/search/kdtree.h>
-#include <pcl/segmentation/sac_segmentation.h>
+#include "estimator/internal/pcl_module.h"
 
 namespace cylpose::estimator {
 
@@ -78,69 +79,84 @@ std::array<Cloud::Ptr, 3> SegmentByColour(const Cloud& cloud, const ColourThresh
   return clusters;
 }
 
+// The stages on PCL's compiled classes, through the module (pcl_module.h).
 Cloud::Ptr RemoveStatisticalOutliers(const Cloud& cloud, int k, double alpha) {
-  auto out = std::make_shared<Cloud>();
-  if (static_cast<int>(cloud.size()) <= k) {
-    *out = cloud;  // too few points to estimate the distribution: keep them
-    return out;
-  }
-  pcl::StatisticalOutlierRemoval<pcl::PointXYZRGB> sor;
-  sor.setInputCloud(cloud.makeShared());
-  sor.setMeanK(k);
-  sor.setStddevMulThresh(alpha);
-  sor.filter(*out);
-  return out;
+  return pcl_module::Loaded().remove_statistical_outliers(cloud, k, alpha);
 }
 
 Normals::Ptr EstimateNormals(const Cloud& cloud, int k) {
-  auto normals = std::make_shared<Normals>();
-  pcl::NormalEstimation<pcl::PointXYZRGB, pcl::Normal> ne;
-  ne.setInputCloud(cloud.makeShared());
-  ne.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointXYZRGB>>());
-  ne.setKSearch(std::min<int>(k, static_cast<int>(cloud.size()) - 1));
-  ne.compute(*normals);
-  return normals;
+  return pcl_module::Loaded().estimate_normals(cloud, k);
 }
 
 CylinderFit FitCylinder(const Cloud& cloud, const Normals& normals, const EstimatorOptions& o) {
-  CylinderFit fit;
-  if (cloud.size() < 3 || normals.size() != cloud.size()) return fit;
-  // Points all within a few millimetres of each other hold no cylinder (and make PCL complain
-  // about identical samples on every iteration).
-  Eigen::AlignedBox3f box;
-  for (const pcl::PointXYZRGB& p : cloud) box.extend(p.getVector3fMap());
-  if (box.diagonal().norm() < 0.005f) return fit;
-  pcl::SACSegmentationFromNormals<pcl::PointXYZRGB, pcl::Normal> seg;
-  seg.setOptimizeCoefficients(true);
-  seg.setModelType(pcl::SACMODEL_CYLINDER);
-  seg.setMethodType(pcl::SAC_RANSAC);
-  seg.setNormalDistanceWeight(o.normal_distance_weight);
-  seg.setMaxIterations(o.max_iterations);
-  seg.setDistanceThreshold(o.distance_threshold_m);
-  seg.setRadiusLimits(o.radius_min_m, o.radius_max_m);
-  seg.setInputCloud(cloud.makeShared());
-  seg.setInputNormals(normals.makeShared());
-  pcl::PointIndices inliers;
-  pcl::ModelCoefficients coefficients;
-  seg.segment(inliers, coefficients);
-  if (inliers.indices.empty() || coefficients.values.size() != 7) return fit;
-  const auto& v = coefficients.values;
-  const Eigen::Vector3d axis(v[3], v[4], v[5]);
-  if (!axis.allFinite() || axis.norm() < 1e-9 || !std::isfinite(v[6])) return fit;
-  fit.valid = true;
-  fit.axis_B = axis.normalized();
-  const Eigen::Vector3d on_axis(v[0], v[1], v[2]);
-  double t_min = std::numeric_limits<double>::infinity(), t_max = -t_min;
-  for (int i : inliers.indices) {
-    const double t = (cloud[i].getVector3fMap().cast<double>() - on_axis).dot(fit.axis_B);
-    t_min = std::min(t_min, t);
-    t_max = std::max(t_max, t);
-  }
-  fit.point_B = on_axis + t_min * fit.axis_B;
-  fit.length_m = t_max - t_min;
-  fit.radius_m = v[6];
-  fit.inliers = static_cast<int>(inliers.indices.size());
-  return fit;
+  return pcl_module::Loaded().fit_cylinder(cloud, normals, o);
 }
+
+namespace pcl_module {
+
+std::vector<std::string> Candidates(const char* env, const std::string& object) {
+  if (env != nullptr && *env != '\0') return {env};
+  std::vector<std::string> out;
+  const auto add = [&](const std::filesystem::path& path) {
+    const std::string p = path.lexically_normal().string();
+    if (std::find(out.begin(), out.end(), p) == out.end()) out.push_back(p);
+  };
+  if (!object.empty()) {
+    const std::filesystem::path dir = std::filesystem::path(object).parent_path();
+    add(dir / CYLPOSE_PCL_MODULE_FROM_BIN / CYLPOSE_PCL_MODULE_NAME);
+    add(dir / CYLPOSE_PCL_MODULE_FROM_PYTHON / CYLPOSE_PCL_MODULE_NAME);
+  }
+  add(CYLPOSE_PCL_MODULE_INSTALLED);
+  add(CYLPOSE_PCL_MODULE_BUILT);
+  return out;
+}
+
+namespace {
+
+// The file this code was loaded from: the Python extension's path, or the executable's.
+std::string ThisObject() {
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&ThisObject), &info) != 0 && info.dli_fname != nullptr &&
+      info.dli_fname[0] == '/') {
+    return info.dli_fname;
+  }
+  std::error_code error;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", error);
+  return error ? std::string() : exe.string();
+}
+
+const Stages* Open() {
+  const std::vector<std::string> candidates =
+      Candidates(std::getenv("CYLPOSE_PCL_MODULE"), ThisObject());
+  std::string tried;
+  for (const std::string& path : candidates) {
+    tried += (tried.empty() ? "" : "; ") + path + ": ";
+    void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);  // never closed
+    if (handle == nullptr) {
+      const char* why = dlerror();
+      tried += why != nullptr ? why : "not loaded";
+      continue;
+    }
+    const auto entry = reinterpret_cast<EntryPoint>(dlsym(handle, kEntryPoint));
+    const Stages* stages = entry != nullptr ? entry() : nullptr;
+    if (stages != nullptr && stages->abi == kAbi &&
+        stages->size == static_cast<int>(sizeof(Stages))) {
+      return stages;
+    }
+    tried += "not this build's module";
+  }
+  throw std::runtime_error("--impl pcl_reference: cannot load PCL's stages, " +
+                           std::string(CYLPOSE_PCL_MODULE_NAME) + " (" + tried +
+                           "); set CYLPOSE_PCL_MODULE to its path");
+}
+
+}  // namespace
+
+const Stages& Loaded() {
+  static const Stages* const stages = Open();  // a failed open is tried again on the next call
+  return *stages;
+}
+
+}  // namespace pcl_module
 
 }  // namespace cylpose::estimator

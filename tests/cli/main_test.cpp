@@ -415,5 +415,31 @@ TEST(Cli, PrintsItsVersionAndEachSubcommandsHelp) {
   EXPECT_EQ(Cylpose("no_such_command", dir).exit_code, 2);
 }
 
+// PCL's libraries come with pcl_reference's module alone (estimator/internal/pcl_module.h): a
+// process that does not run that implementation maps none of them (linked, they cost each
+// process about 60 ms of relocation before main), and one that cannot open the module says
+// where it looked in one line, exit 2, before it writes anything.
+TEST(Cli, MapsPclsLibrariesOnlyForThePclReference) {
+  const fs::path dir = TestDir();
+  const std::string out = (dir / "out.txt").string();
+  setenv("LD_DEBUG", "files", 1);  // the dynamic loader lists every library it maps on stderr
+  CommandResult r = Cylpose("--version > " + out, dir);
+  unsetenv("LD_DEBUG");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr("libembree3"));  // the list is there
+  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("libpcl_")));
+
+  const fs::path evaluation = dir / "evaluation";
+  setenv("CYLPOSE_PCL_MODULE", "/nonexistent/libcylpose_pcl_stages.so", 1);
+  r = Cylpose(
+      "evaluate " + kSmoke + " --impl pcl_reference --frames 1 --out " + evaluation.string(), dir);
+  unsetenv("CYLPOSE_PCL_MODULE");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("/nonexistent/libcylpose_pcl_stages.so"));
+  EXPECT_THAT(r.err, HasSubstr("CYLPOSE_PCL_MODULE"));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(evaluation));
+}
+
 }  // namespace
 }  // namespace cylpose

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -10,6 +11,7 @@
 #include <Eigen/Geometry>
 
 #include "core/units.h"
+#include "estimator/internal/pcl_module.h"
 #include "robots/urdf.h"
 #include "simulator/simulator.h"
 #include "tests/support/clouds.h"
@@ -220,6 +222,28 @@ TEST(AdaptiveNeighbourCount, GrowsWithDensityAndStaysInItsBounds) {
   EXPECT_LT(k_sparse, k_dense);
   EXPECT_GE(k_sparse, 12);
   EXPECT_NEAR(k_sparse, 14, 2);  // 300 points: a tenth of the density, about 14
+}
+
+// The module of PCL's stages is looked for where `cmake --install` puts it from the binary the
+// code is in (bin/cylpose and the Python package's extension find the same file,
+// <prefix>/<libdir>/cylpose/), then at the configured prefix and in the build tree;
+// CYLPOSE_PCL_MODULE alone when it is set.
+TEST(PclModule, IsLookedForBesideTheInstalledBinariesThenThePrefixAndTheBuildTree) {
+  EXPECT_EQ(pcl_module::Candidates("/x/stages.so", "/p/bin/cylpose"),
+            std::vector<std::string>{"/x/stages.so"});
+  const std::vector<std::string> bin = pcl_module::Candidates(nullptr, "/p/bin/cylpose");
+  const std::vector<std::string> python =
+      pcl_module::Candidates(nullptr, "/p/lib/python3/dist-packages/cylpose/_cylpose.so");
+  ASSERT_EQ(bin.size(), 4u);
+  ASSERT_EQ(python.size(), 4u);
+  EXPECT_EQ(bin[0], python[1]);
+  EXPECT_EQ(bin[0].rfind("/p/", 0), 0u) << bin[0];
+  EXPECT_NE(bin[0].find("/cylpose/libcylpose_pcl_stages.so"), std::string::npos) << bin[0];
+  EXPECT_EQ(bin[0].find(".."), std::string::npos) << bin[0];
+  EXPECT_EQ(bin[2], python[2]);  // the configured prefix's
+  // This test runs in the build tree, where the last is the module itself.
+  EXPECT_TRUE(std::filesystem::exists(bin[3])) << bin[3];
+  EXPECT_EQ(pcl_module::Loaded().abi, pcl_module::kAbi);
 }
 
 }  // namespace
