@@ -80,13 +80,13 @@ int OverlayFrame(const std::vector<ErrorRow>& rows) {
 
 EvaluationResult WriteEvaluation(const fs::path& dir, const Evaluation& e) {
   fs::create_directories(dir);
+  // gnuplot draws while errors.csv is written and the statistics are computed (about 0.01 s and
+  // 0.05 s of 543 frames' rows, bootstrap and sorting, once serial before and after the plots).
+  std::future<std::vector<Plot>> drawn =
+      std::async(std::launch::async, [&] { return DrawPlots(dir, e.rows, e.plot_processes); });
   std::string csv = ErrorsCsvHeader() + "\n";
   for (const ErrorRow& r : e.rows) csv += ErrorsCsvRow(r) + "\n";
   WriteFileAtomically(dir / "errors.csv", csv);
-  // gnuplot draws while the statistics are computed (about 0.05 s of 543 frames' bootstrap and
-  // sorting, once serial after the plots).
-  std::future<std::vector<Plot>> drawn =
-      std::async(std::launch::async, [&] { return DrawPlots(dir, e.rows, e.plot_processes); });
   const std::map<std::string, MethodSummary> summaries = SummarizeRows(e.rows);
   const std::vector<GateResult> gates = EvaluateGates(e.gates, summaries);
   const ReductionIntervals intervals = BootstrapReductions(e.rows, "original", "proposed");

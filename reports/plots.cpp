@@ -258,8 +258,12 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
 }
 
 std::vector<Plot> DrawPlots(const fs::path& dir, const std::vector<ErrorRow>& rows, int processes) {
+  // Each part's script (every script lists every plot); parts that would draw none dropped.
   std::vector<Plot> plots;
-  const std::string whole = PlotScript(dir, rows, &plots);  // part 0 of 1
+  std::vector<std::string> texts;
+  for (int part = 0; part < std::max(1, processes); ++part) {
+    texts.push_back(PlotScript(dir, rows, &plots, part, std::max(1, processes)));
+  }
   const int parts = std::max(1, std::min(processes, static_cast<int>(plots.size())));
   const auto shell_quoted = [](const std::string& text) {  // '...' with ' as '\''
     std::string out = "'";
@@ -272,9 +276,8 @@ std::vector<Plot> DrawPlots(const fs::path& dir, const std::vector<ErrorRow>& ro
     const std::string suffix = parts == 1 ? "" : "." + std::to_string(part);
     scripts.push_back(dir / ("plots" + suffix + ".gp.tmp"));
     logs.push_back(dir / ("plots" + suffix + ".log.tmp"));
-    std::vector<Plot> same;
     std::ofstream file(scripts.back(), std::ios::trunc);
-    file << (parts == 1 ? whole : PlotScript(dir, rows, &same, part, parts));
+    file << texts[part];
     if (!file) throw std::runtime_error(scripts.back().string() + ": cannot write");
   }
   std::vector<std::future<int>> runs;
