@@ -29,8 +29,14 @@ install(TARGETS cylpose_pcl_stages LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/c
 file(RELATIVE_PATH pcl_from_bin /${CMAKE_INSTALL_BINDIR} /${CMAKE_INSTALL_LIBDIR}/cylpose)
 file(RELATIVE_PATH pcl_from_python /${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/cylpose
      /${CMAKE_INSTALL_LIBDIR}/cylpose)
+set(pcl_module_paths
+    "CYLPOSE_PCL_MODULE_NAME=\"$<TARGET_FILE_NAME:cylpose_pcl_stages>\""
+    "CYLPOSE_PCL_MODULE_FROM_BIN=\"${pcl_from_bin}\""
+    "CYLPOSE_PCL_MODULE_FROM_PYTHON=\"${pcl_from_python}\""
+    "CYLPOSE_PCL_MODULE_INSTALLED=\"${CMAKE_INSTALL_FULL_LIBDIR}/cylpose/$<TARGET_FILE_NAME:cylpose_pcl_stages>\""
+    "CYLPOSE_PCL_MODULE_BUILT=\"$<TARGET_FILE:cylpose_pcl_stages>\"")
 set_source_files_properties(internal/pcl_stages.cpp PROPERTIES COMPILE_DEFINITIONS
-  "CYLPOSE_PCL_MODULE_NAME=\"$<TARGET_FILE_NAME:cylpose_pcl_stages>\";CYLPOSE_PCL_MODULE_FROM_BIN=\"${pcl_from_bin}\";CYLPOSE_PCL_MODULE_FROM_PYTHON=\"${pcl_from_python}\";CYLPOSE_PCL_MODULE_INSTALLED=\"${CMAKE_INSTALL_FULL_LIBDIR}/cylpose/$<TARGET_FILE_NAME:cylpose_pcl_stages>\";CYLPOSE_PCL_MODULE_BUILT=\"$<TARGET_FILE:cylpose_pcl_stages>\"")
+                            "${pcl_module_paths}")
 # PCL's headers for the sources and for the stage tests that include estimator/internal/pcl_stages.h.
 target_include_directories(cylpose_estimator SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 # Without errno the library's sqrt is one instruction, inline and, on four lanes, one vector
