@@ -415,10 +415,10 @@ TEST(Cli, PrintsItsVersionAndEachSubcommandsHelp) {
   EXPECT_EQ(Cylpose("no_such_command", dir).exit_code, 2);
 }
 
-// PCL's libraries come with pcl_reference's module alone (estimator/internal/pcl_module.h): a
-// process that does not run that implementation maps none of them (linked, they cost each
-// process about 60 ms of relocation before main), and one that cannot open the module says
-// where it looked in one line, exit 2, before it writes anything.
+// PCL's libraries of pcl_reference's stages come with its module alone
+// (estimator/internal/pcl_module.h): a process that does not run that implementation maps none
+// of them (linked, they cost each process about 60 ms of relocation before main), and one that
+// cannot open the module says where it looked in one line, exit 2, before it writes anything.
 TEST(Cli, MapsPclsLibrariesOnlyForThePclReference) {
   const fs::path dir = TestDir();
   const std::string out = (dir / "out.txt").string();
@@ -427,7 +427,12 @@ TEST(Cli, MapsPclsLibrariesOnlyForThePclReference) {
   unsetenv("LD_DEBUG");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_THAT(r.err, HasSubstr("libembree3"));  // the list is there
-  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("libpcl_")));
+  // The module's (pcl_common, its PointCloud's few compiled helpers, may come with the simulator:
+  // the sanitizer builds link it).
+  for (const char* library : {"libpcl_features", "libpcl_filters", "libpcl_segmentation",
+                              "libpcl_sample_consensus", "libpcl_search", "libpcl_kdtree"}) {
+    EXPECT_THAT(r.err, ::testing::Not(HasSubstr(library)));
+  }
 
   const fs::path evaluation = dir / "evaluation";
   setenv("CYLPOSE_PCL_MODULE", "/nonexistent/libcylpose_pcl_stages.so", 1);
