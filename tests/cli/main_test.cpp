@@ -427,8 +427,8 @@ TEST(Cli, MapsPclsLibrariesOnlyForThePclReference) {
   unsetenv("LD_DEBUG");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_THAT(r.err, HasSubstr("libembree3"));  // the list is there
-  // The module's (pcl_common, its PointCloud's few compiled helpers, may come with the simulator:
-  // the sanitizer builds link it).
+  // None of the module's libraries (pcl_common, PointCloud's few compiled helpers, may come
+  // with the simulator: the sanitizer builds link it).
   for (const char* library : {"libpcl_features", "libpcl_filters", "libpcl_segmentation",
                               "libpcl_sample_consensus", "libpcl_search", "libpcl_kdtree"}) {
     EXPECT_THAT(r.err, ::testing::Not(HasSubstr(library)));
