@@ -137,15 +137,19 @@ TEST(OwnEstimator, NaNIsUnmeasurableAndDefectsNameTheEstimatorAndTheFrame) {
 }
 
 // The relative speed gate: a method timed against another on the same frames of the same run.
-// The slowed estimator does four times the work of the one it is compared with: its speedup is
-// about 1/4 whatever the machine's load, the copy's about 1 (a little more: it runs after
-// proposed on the same frame, in warm caches). Measured over ten runs beside a two-thread build
-// on this 2-core machine: copy 0.97 to 1.53, slowed 0.22 to 0.35 (both are timed frame by frame
-// on the same worker, so a load that slows one slows the other). A threshold of 0.6 leaves a
-// margin of 1.6x on either side. Only the verdicts are asserted: the ratios themselves are
-// timings, reported as test properties (--gtest_output=xml).
+// The slowed estimator does sixteen times the work of the one it is compared with: its speedup
+// is about 1/16, the copy's about 1 (a little more: it runs after proposed on the same frame, in
+// warm caches). Both are timed frame by frame on the same worker, so a load that slows one slows
+// the other, but not by the same factor: a frame preempted for a scheduler slice (a few ms, when
+// ctest runs a multi-threaded test beside this one on two cores) gains the same milliseconds
+// whatever its length, which pulls the ratio towards 1. With four times the work the slowed
+// speedup measured 0.22 to 0.35 beside a build, and 0.63 and 0.67 beside the simulator's tests
+// (session 35: the gate passed it); with sixteen, 0.048 to 0.135 there (the copy 1.11 to 3.37,
+// eight runs): a proposed frame of about 1 ms would need 8 ms more delay than its slowed one's,
+// in the median of sixteen frames, to reach 0.6. Only the verdicts are asserted: the ratios
+// themselves are timings, reported as test properties (--gtest_output=xml).
 TEST(SpeedupGate, FailsOnAnEstimatorSlowedOnPurposeAndPassesOnItsCopy) {
-  EvaluateOptions o = BesideProposed(16, {ProposedAsOwn("copy"), ProposedAsOwn("slowed", 4)});
+  EvaluateOptions o = BesideProposed(16, {ProposedAsOwn("copy"), ProposedAsOwn("slowed", 16)});
   for (const char* m : {"copy", "slowed"}) {
     o.gates.push_back({std::string(m) + " speed", m, "speedup", ">=", 0.6, "proposed"});
   }
