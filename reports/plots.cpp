@@ -259,12 +259,12 @@ std::string PlotScript(const fs::path& dir, const std::vector<ErrorRow>& rows,
 
 std::vector<Plot> DrawPlots(const fs::path& dir, const std::vector<ErrorRow>& rows, int processes) {
   // Each part's script (every script lists every plot); parts that would draw none dropped.
+  const int asked = std::max(1, processes);
   std::vector<Plot> plots;
   std::vector<std::string> texts;
-  for (int part = 0; part < std::max(1, processes); ++part) {
-    texts.push_back(PlotScript(dir, rows, &plots, part, std::max(1, processes)));
-  }
-  const int parts = std::max(1, std::min(processes, static_cast<int>(plots.size())));
+  for (int part = 0; part < asked; ++part)
+    texts.push_back(PlotScript(dir, rows, &plots, part, asked));
+  const int parts = std::max(1, std::min(asked, static_cast<int>(plots.size())));
   const auto shell_quoted = [](const std::string& text) {  // '...' with ' as '\''
     std::string out = "'";
     for (char c : text) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
